@@ -1,0 +1,108 @@
+//! Disturbances of the plant that the controller does not know about: a push on the torso,
+//! multiplicative input noise. (Model errors such as a heavier torso are a different plant
+//! `Model`; initial-state offsets are applied to the initial state.)
+
+use crate::state::{Torques, Vec2};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+/// When a push acts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PushWindow {
+    /// During the whole of step `k` (0 is the first stance phase).
+    Step(usize),
+    /// During `start <= t < end` (s).
+    Time { start: f64, end: f64 },
+}
+
+/// A constant force on the torso centre of mass.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Push {
+    /// N (x forward, y up).
+    pub force: Vec2,
+    pub window: PushWindow,
+}
+
+impl Push {
+    /// A forward push of `newtons` during step `step` (the thesis' disturbance, §3.7, §4.6).
+    pub fn forward_during_step(newtons: f64, step: usize) -> Push {
+        Push {
+            force: Vec2::new(newtons, 0.0),
+            window: PushWindow::Step(step),
+        }
+    }
+
+    /// The force at time `t` during step `step`.
+    pub fn force_at(&self, t: f64, step: usize) -> Vec2 {
+        let on = match self.window {
+            PushWindow::Step(k) => step == k,
+            PushWindow::Time { start, end } => t >= start && t < end,
+        };
+        if on { self.force } else { Vec2::zeros() }
+    }
+}
+
+/// Multiplicative Gaussian torque noise: `u_i (1 + sigma n_i)`, `n_i ~ N(0, 1)`,
+/// `sigma = percent / 100`, drawn per tick and joint from a seeded ChaCha8 stream.
+#[derive(Debug, Clone)]
+pub struct InputNoise {
+    sigma: f64,
+    rng: ChaCha8Rng,
+}
+
+impl InputNoise {
+    pub fn new(percent: f64, seed: u64) -> InputNoise {
+        InputNoise {
+            sigma: percent / 100.0,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
+    }
+
+    pub fn percent(&self) -> f64 {
+        self.sigma * 100.0
+    }
+
+    pub fn apply(&mut self, u: &Torques) -> Torques {
+        if self.sigma == 0.0 {
+            return *u;
+        }
+        u.map(|ui| {
+            let n: f64 = StandardNormal.sample(&mut self.rng);
+            ui * (1.0 + self.sigma * n)
+        })
+    }
+}
+
+/// Everything that disturbs one run.
+#[derive(Debug, Clone, Default)]
+pub struct Disturbances {
+    pub pushes: Vec<Push>,
+    pub noise: Option<InputNoise>,
+}
+
+impl Disturbances {
+    /// The sum of all pushes acting at time `t` in step `step`.
+    pub fn push_at(&self, t: f64, step: usize) -> Vec2 {
+        self.pushes
+            .iter()
+            .fold(Vec2::zeros(), |acc, p| acc + p.force_at(t, step))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn noise_is_reproducible_from_its_seed() {
+        let u = Torques::new(10.0, -20.0, 30.0, 5.0);
+        let mut a = InputNoise::new(30.0, 7);
+        let mut b = InputNoise::new(30.0, 7);
+        let mut c = InputNoise::new(30.0, 8);
+        let (ua, ub, uc) = (a.apply(&u), b.apply(&u), c.apply(&u));
+        assert_eq!(ua, ub);
+        assert_ne!(ua, uc);
+        assert_ne!(ua, u);
+    }
+}

@@ -1,0 +1,319 @@
+//! The hybrid simulator of walking: stance ODE → impact event → impact map → relabel,
+//! repeated (thesis 2.13, 2.23; book 3.4). A controller is sampled at a fixed rate (1 kHz by
+//! default) and its torques are held over each period (zero-order hold).
+//!
+//! The event is the swing-foot height crossing zero downward (book's `S`): in front of the
+//! stance foot it is an impact, behind it a scuff. A run starts from a pre-impact state `x-`
+//! (thesis 3.75) and begins with its impact, as the thesis does (`x+ = Delta(x-)`). After an
+//! initial-state offset the new swing foot may start below the ground; it must rise before it
+//! can land, so only downward crossings from above count.
+//!
+//! After an impact the control clock restarts: the controller is sampled at the impact instant.
+
+use crate::contact::Reaction;
+use crate::disturbance::Disturbances;
+use crate::dynamics::Model;
+use crate::impact::ImpactViolation;
+use crate::integrate::{self, Integrator};
+use crate::kinematics::Pose;
+use crate::state::{State, Torques, Vec2};
+use crate::trajectory::{FallReason, ImpactEvent, Leg, Outcome, Sample, Trajectory};
+use nalgebra::SVector;
+
+/// A feedback law sampled by the simulator.
+pub trait Controller {
+    /// The torques to hold over the next control period, from the measured state.
+    fn control(&mut self, t: f64, x: &State) -> Torques;
+
+    /// Called after each impact with the relabelled post-impact state (a new step begins).
+    fn on_impact(&mut self, _t: f64, _post: &State) {}
+}
+
+/// When a run is declared a fall, besides the impact-validity checks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FallLimits {
+    /// m; the hip below this height is a fall (`hip-low`).
+    pub min_hip_height: f64,
+    /// s; no impact within this long after the last one is `stalled`.
+    pub max_step_time: f64,
+    /// m; the hip moving this far backward from the farthest it got this step is `stalled`.
+    pub max_backward_hip: f64,
+    /// Enforce the friction cone `|F_T| <= mu F_N` in stance (`slip`).
+    pub enforce_friction: bool,
+}
+
+impl Default for FallLimits {
+    fn default() -> Self {
+        FallLimits {
+            min_hip_height: 0.5,
+            max_step_time: 2.0,
+            max_backward_hip: 0.1,
+            enforce_friction: false,
+        }
+    }
+}
+
+/// Settings of one run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConfig {
+    /// s, the zero-order-hold period of the controller (1 ms: thesis §3.7).
+    pub control_period: f64,
+    pub integrator: Integrator,
+    /// Impacts after which the run ends as `Walked`.
+    pub steps: usize,
+    /// Ground friction coefficient for the impact and stance checks (thesis: 0.6).
+    pub mu: f64,
+    pub limits: FallLimits,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            control_period: 1e-3,
+            integrator: Integrator::default(),
+            steps: 10,
+            mu: 0.6,
+            limits: FallLimits::default(),
+        }
+    }
+}
+
+/// A running simulation; advance it tick by tick (the window does) or `run` it to the end.
+#[derive(Debug, Clone)]
+pub struct HybridSim {
+    pub plant: Model,
+    pub config: SimConfig,
+    pub disturbances: Disturbances,
+    pub trajectory: Trajectory,
+    state: State,
+    t: f64,
+    step: usize,
+    stance_leg: Leg,
+    stance_foot_x: f64,
+    step_start: f64,
+    hip_x_max: f64,
+    h_hint: f64,
+    outcome: Option<Outcome>,
+}
+
+impl HybridSim {
+    /// Starts a run from the pre-impact state `x_minus`: its impact is applied first
+    /// (without validity checks: it is how the thesis initialises, and offsets may make it
+    /// unphysical), and step 0 begins at t = 0 with leg 1 in stance.
+    pub fn new(
+        plant: Model,
+        config: SimConfig,
+        disturbances: Disturbances,
+        x_minus: &State,
+    ) -> HybridSim {
+        let post = plant.impact(x_minus).post;
+        let hip_x = Pose::new(&post.q).position(&plant.geometry.hip).x;
+        HybridSim {
+            plant,
+            config,
+            disturbances,
+            trajectory: Trajectory::default(),
+            state: post,
+            t: 0.0,
+            step: 0,
+            stance_leg: Leg::One,
+            stance_foot_x: 0.0,
+            step_start: 0.0,
+            hip_x_max: hip_x,
+            h_hint: config.control_period,
+            outcome: if post.is_finite() {
+                None
+            } else {
+                Some(Outcome::Fell {
+                    step: 0,
+                    time: 0.0,
+                    reason: FallReason::Diverged,
+                })
+            },
+        }
+    }
+
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Index of the step in progress.
+    pub fn step(&self) -> usize {
+        self.step
+    }
+
+    pub fn stance_leg(&self) -> Leg {
+        self.stance_leg
+    }
+
+    /// World x of the stance foot.
+    pub fn stance_foot_x(&self) -> f64 {
+        self.stance_foot_x
+    }
+
+    /// `Some` once the run has ended.
+    pub fn outcome(&self) -> Option<Outcome> {
+        self.outcome
+    }
+
+    fn fall(&mut self, reason: FallReason) -> Option<Outcome> {
+        self.outcome = Some(Outcome::Fell {
+            step: self.step,
+            time: self.t,
+            reason,
+        });
+        self.outcome
+    }
+
+    /// One control period: sample the controller, hold its torques, integrate to the next
+    /// tick or to an impact. `extra_force` is added to the scheduled pushes on the torso
+    /// (the window's mouse drag). Returns the outcome once the run has ended.
+    pub fn tick(&mut self, controller: &mut dyn Controller, extra_force: Vec2) -> Option<Outcome> {
+        if self.outcome.is_some() {
+            return self.outcome;
+        }
+        let commanded = controller.control(self.t, &self.state);
+        let u = match self.disturbances.noise.as_mut() {
+            Some(noise) => noise.apply(&commanded),
+            None => commanded,
+        };
+        let push = self.disturbances.push_at(self.t, self.step) + extra_force;
+        let f_torso = (push != Vec2::zeros()).then_some(push);
+        let plant = &self.plant;
+        let x = self.state;
+
+        // Stance force at the tick from the acceleration the held input produces.
+        let pose = Pose::new(&x.q);
+        let ddq = plant.forward_dynamics(&x, &u, f_torso.as_ref());
+        let grf = plant.ground_reaction_from_acceleration(&pose, &x.dq, &ddq, f_torso.as_ref());
+        self.trajectory.samples.push(Sample {
+            t: self.t,
+            step: self.step,
+            stance_leg: self.stance_leg,
+            stance_foot_x: self.stance_foot_x,
+            state: x,
+            u,
+            grf,
+            push,
+        });
+        if !(x.is_finite() && u.iter().all(|v| v.is_finite()) && ddq.iter().all(|v| v.is_finite()))
+        {
+            return self.fall(FallReason::Diverged);
+        }
+        if let Some(reason) = self.stance_violation(&grf) {
+            return self.fall(reason);
+        }
+
+        let mut f = |xv: &SVector<f64, 10>| {
+            let s = State::from_vector(xv);
+            let acc = plant.forward_dynamics(&s, &u, f_torso.as_ref());
+            let mut d = SVector::<f64, 10>::zeros();
+            d.fixed_rows_mut::<5>(0).copy_from(&s.dq);
+            d.fixed_rows_mut::<5>(5).copy_from(&acc);
+            d
+        };
+        let swing_foot = plant.geometry.swing_foot;
+        let mut height = |xv: &SVector<f64, 10>| {
+            Pose::new(&xv.fixed_rows::<5>(0).into_owned())
+                .position(&swing_foot)
+                .y
+        };
+        let adv = integrate::advance(
+            self.config.integrator,
+            &mut f,
+            &mut height,
+            &x.to_vector(),
+            self.config.control_period,
+            &mut self.h_hint,
+        );
+        self.t += adv.elapsed;
+        self.state = State::from_vector(&adv.x);
+        if !self.state.is_finite() {
+            return self.fall(FallReason::Diverged);
+        }
+        if let Some(reason) = self.posture_violation() {
+            return self.fall(reason);
+        }
+        if adv.event {
+            return self.land(controller);
+        }
+        if self.t - self.step_start > self.config.limits.max_step_time {
+            return self.fall(FallReason::Stalled);
+        }
+        None
+    }
+
+    fn stance_violation(&self, grf: &Reaction) -> Option<FallReason> {
+        if grf.normal < 0.0 {
+            Some(FallReason::StanceLiftoff)
+        } else if self.config.limits.enforce_friction
+            && grf.tangential.abs() > self.config.mu * grf.normal
+        {
+            Some(FallReason::Slip)
+        } else {
+            None
+        }
+    }
+
+    fn posture_violation(&mut self) -> Option<FallReason> {
+        let hip = Pose::new(&self.state.q).position(&self.plant.geometry.hip);
+        self.hip_x_max = self.hip_x_max.max(hip.x);
+        if hip.y < self.config.limits.min_hip_height {
+            Some(FallReason::HipLow)
+        } else if hip.x < self.hip_x_max - self.config.limits.max_backward_hip {
+            Some(FallReason::Stalled)
+        } else {
+            None
+        }
+    }
+
+    /// The swing foot reached the ground: impact (thesis 2.19–2.23) or scuff.
+    fn land(&mut self, controller: &mut dyn Controller) -> Option<Outcome> {
+        let pre = self.state;
+        let imp = self.plant.impact(&pre);
+        if imp.step.x <= 0.0 {
+            return self.fall(FallReason::Scuff);
+        }
+        if let Err(v) = imp.check(self.config.mu) {
+            return self.fall(match v {
+                ImpactViolation::NegativeNormalImpulse => FallReason::StanceLiftoff,
+                ImpactViolation::Slip => FallReason::Slip,
+                ImpactViolation::NoLiftOff => FallReason::Scuff,
+            });
+        }
+        let new_leg = self.stance_leg.other();
+        self.trajectory.impacts.push(ImpactEvent {
+            t: self.t,
+            step: self.step,
+            pre,
+            post: imp.post,
+            impulse: imp.impulse,
+            step_vector: imp.step,
+            new_stance_leg: new_leg,
+        });
+        self.state = imp.post;
+        self.stance_leg = new_leg;
+        self.stance_foot_x += imp.step.x;
+        self.step += 1;
+        self.step_start = self.t;
+        self.hip_x_max = Pose::new(&imp.post.q).position(&self.plant.geometry.hip).x;
+        controller.on_impact(self.t, &imp.post);
+        if self.step >= self.config.steps {
+            self.outcome = Some(Outcome::Walked { steps: self.step });
+        }
+        self.outcome
+    }
+
+    /// Runs to the end: `Walked` after `config.steps` impacts, or the first fall.
+    pub fn run(mut self, controller: &mut dyn Controller) -> (Trajectory, Outcome) {
+        loop {
+            if let Some(outcome) = self.tick(controller, Vec2::zeros()) {
+                return (self.trajectory, outcome);
+            }
+        }
+    }
+}

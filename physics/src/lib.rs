@@ -1,0 +1,29 @@
+//! The five-link planar point-foot walker (RABBIT) of Sovukluk's thesis (ch. 2) and
+//! Westervelt et al. (ch. 3): exact Lagrangian plant, an independent recursive Newton–Euler
+//! formulation, the rigid impact map, and a hybrid simulator.
+//!
+//! Conventions (binding; `docs/MODEL.md`): `q = (q1..q5)` = stance hip, swing hip (femur
+//! relative to torso), stance knee, swing knee (tibia relative to femur), absolute torso
+//! angle from the upward vertical; stance foot at the origin, walking toward +x.
+
+pub mod contact;
+pub mod disturbance;
+pub mod dynamics;
+pub mod hybrid;
+pub mod impact;
+pub mod integrate;
+pub mod kinematics;
+pub mod params;
+pub mod rnea;
+pub mod state;
+pub mod trajectory;
+
+pub use contact::Reaction;
+pub use disturbance::{Disturbances, InputNoise, Push, PushWindow};
+pub use dynamics::Model;
+pub use hybrid::{Controller, FallLimits, HybridSim, SimConfig};
+pub use impact::Impact;
+pub use integrate::Integrator;
+pub use params::{Params, ParamsError};
+pub use state::{Config, Mat5, Rates, State, Torques, Vec2};
+pub use trajectory::{FallReason, Leg, Outcome, Sample, StepStats, Trajectory};

@@ -1,0 +1,180 @@
+//! What a simulation leaves behind: one record per control tick, the impact events, the
+//! outcome. Every consumer (CSV/JSON, plots, renderer, analyses) reads this one type.
+
+use crate::contact::Reaction;
+use crate::state::{State, Torques, Vec2};
+use std::fmt;
+
+/// A physical leg. Leg 1 is the stance leg of the first step; the legs alternate at impact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Leg {
+    One,
+    Two,
+}
+
+impl Leg {
+    pub fn other(self) -> Leg {
+        match self {
+            Leg::One => Leg::Two,
+            Leg::Two => Leg::One,
+        }
+    }
+
+    pub fn number(self) -> u8 {
+        match self {
+            Leg::One => 1,
+            Leg::Two => 2,
+        }
+    }
+}
+
+/// One control tick: the state at its start and the input held over it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// s
+    pub t: f64,
+    /// Index of the step in progress (0 is the first stance phase).
+    pub step: usize,
+    pub stance_leg: Leg,
+    /// World x of the stance foot (m): the sum of the steps taken so far.
+    pub stance_foot_x: f64,
+    pub state: State,
+    /// Torques applied to the plant (after noise), N m.
+    pub u: Torques,
+    /// Stance-foot ground reaction (thesis 3.55).
+    pub grf: Reaction,
+    /// External force on the torso centre of mass, N.
+    pub push: Vec2,
+}
+
+/// A swing-foot impact that ended step `step`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImpactEvent {
+    pub t: f64,
+    /// Index of the step this impact ended.
+    pub step: usize,
+    pub pre: State,
+    /// Relabelled post-impact state: the initial state of step `step + 1`.
+    pub post: State,
+    /// Impulse on the landing foot, N s.
+    pub impulse: Reaction,
+    /// Landing-foot position relative to the stance foot (the step length is `.x`).
+    pub step_vector: Vec2,
+    /// The leg that lands and becomes the stance leg.
+    pub new_stance_leg: Leg,
+}
+
+/// Why a run stopped before its steps were done.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum FallReason {
+    /// The swing foot crossed the ground downward behind (or at) the stance foot, or the
+    /// old stance foot did not lift off after an impact.
+    Scuff,
+    /// The hip dropped below the fall height.
+    HipLow,
+    /// The stance foot's normal force became negative (or the landing impulse was not pushing).
+    StanceLiftoff,
+    /// The stance force left the friction cone (when enforced), or the landing foot slipped.
+    Slip,
+    /// No impact within the time limit, or the walker moved backward.
+    Stalled,
+    /// The state became non-finite.
+    Diverged,
+}
+
+impl FallReason {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FallReason::Scuff => "scuff",
+            FallReason::HipLow => "hip-low",
+            FallReason::StanceLiftoff => "stance-liftoff",
+            FallReason::Slip => "slip",
+            FallReason::Stalled => "stalled",
+            FallReason::Diverged => "diverged",
+        }
+    }
+}
+
+impl fmt::Display for FallReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Outcome {
+    Walked { steps: usize },
+    Fell {
+        step: usize,
+        time: f64,
+        reason: FallReason,
+    },
+}
+
+impl Outcome {
+    pub fn walked(&self) -> bool {
+        matches!(self, Outcome::Walked { .. })
+    }
+}
+
+impl fmt::Display for Outcome {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Outcome::Walked { steps } => write!(f, "walked {steps} steps"),
+            Outcome::Fell { step, time, reason } => {
+                write!(f, "fell in step {step} at t = {time:.3} s ({reason})")
+            }
+        }
+    }
+}
+
+/// Per-step statistics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepStats {
+    pub index: usize,
+    pub duration_s: f64,
+    pub length_m: f64,
+    pub speed_mps: f64,
+    /// max |u_i| over the step, i = 1..4 (N m)
+    pub peak_abs_torque_nm: [f64; 4],
+    /// max |u_i q_i'| over the step (W)
+    pub peak_power_w: [f64; 4],
+}
+
+/// The record of one run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trajectory {
+    pub samples: Vec<Sample>,
+    pub impacts: Vec<ImpactEvent>,
+}
+
+impl Trajectory {
+    /// Statistics of every completed step (those that ended in an impact).
+    pub fn steps(&self) -> Vec<StepStats> {
+        let mut start = self.samples.first().map_or(0.0, |s| s.t);
+        self.impacts
+            .iter()
+            .map(|imp| {
+                let mut peak_u = [0.0f64; 4];
+                let mut peak_p = [0.0f64; 4];
+                for s in self.samples.iter().filter(|s| s.step == imp.step) {
+                    for i in 0..4 {
+                        peak_u[i] = peak_u[i].max(s.u[i].abs());
+                        peak_p[i] = peak_p[i].max((s.u[i] * s.state.dq[i]).abs());
+                    }
+                }
+                let duration = imp.t - start;
+                start = imp.t;
+                StepStats {
+                    index: imp.step,
+                    duration_s: duration,
+                    length_m: imp.step_vector.x,
+                    speed_mps: imp.step_vector.x / duration,
+                    peak_abs_torque_nm: peak_u,
+                    peak_power_w: peak_p,
+                }
+            })
+            .collect()
+    }
+}
