@@ -141,7 +141,10 @@ mod tests {
         assert!((a.tangential - b.tangential).abs() < 1e-9, "{a:?} {b:?}");
         assert!((a.normal - b.normal).abs() < 1e-9, "{a:?} {b:?}");
         // Standing still the stance leg carries the weight.
-        let rest = State::new(Config::new(std::f64::consts::PI, std::f64::consts::PI, 0.0, 0.0, 0.0), Rates::zeros());
+        let rest = State::new(
+            Config::new(std::f64::consts::PI, std::f64::consts::PI, 0.0, 0.0, 0.0),
+            Rates::zeros(),
+        );
         let r = m.ground_reaction(&rest, &Torques::zeros(), None);
         let ddq = m.forward_dynamics(&rest, &Torques::zeros(), None);
         assert!(ddq.norm() < 1e-9, "upright equilibrium");

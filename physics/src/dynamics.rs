@@ -166,18 +166,46 @@ impl Model {
 
     /// Generalised force of a force `f` acting at the torso centre of mass: `J^T f`.
     pub fn torso_force(&self, pose: &Pose, f: &Vec2) -> Rates {
-        pose.jacobian(&self.geometry.com[Link::Torso as usize]).transpose() * f
+        pose.jacobian(&self.geometry.com[Link::Torso as usize])
+            .transpose()
+            * f
+    }
+
+    /// The stance dynamics at `x`, factorised once: accelerations for any generalised force.
+    pub fn stance(&self, x: &State) -> Stance {
+        let pose = Pose::new(&x.q);
+        let dth = kinematics::absolute_rates(&x.dq);
+        let (c, s) = (&pose.cos, &pose.sin);
+        // Cth th' + Gth in absolute angles: sum_j M_ij sin(th_i - th_j) th'_j^2 + g mu_i cos th_i.
+        let w2 = dth.component_mul(&dth);
+        let bias = Weights::from_fn(|i, _| {
+            let mut b = self.params.gravity * self.first_moments[i] * c[i];
+            for j in 0..5 {
+                b += self.mass_moments[(i, j)] * (s[i] * c[j] - c[i] * s[j]) * w2[j];
+            }
+            b
+        });
+        let d = self.inertia_absolute(&pose);
+        let chol = d.cholesky();
+        Stance {
+            pose,
+            bias,
+            chol,
+            friction: self.friction(&x.dq),
+        }
     }
 
     /// Forward dynamics of the pinned model, thesis (2.13)–(2.14) with friction and an
     /// optional force at the torso centre of mass: `q'' = D^-1 (B u + J^T f - C q' - G - F q')`.
     pub fn forward_dynamics(&self, x: &State, u: &Torques, f_torso: Option<&Vec2>) -> Rates {
-        let t = self.terms(x);
-        let mut rhs = Self::input(u) - t.c_dq - t.g - t.f_dq;
+        let st = self.stance(x);
+        let mut force = st.to_absolute(&(Self::input(u) - st.friction));
         if let Some(f) = f_torso {
-            rhs += self.torso_force(&t.pose, f);
+            let w = &self.geometry.com[Link::Torso as usize];
+            let (c, s) = (&st.pose.cos, &st.pose.sin);
+            force += Weights::from_fn(|j, _| w[j] * (-s[j] * f.x + c[j] * f.y));
         }
-        solve_spd(&t.d, &rhs)
+        st.accelerate_absolute(&force)
     }
 
     /// Kinetic energy `1/2 q'^T D q'`, thesis (2.9).
@@ -275,10 +303,64 @@ mod tests {
     fn torso_com_force_is_virtual_work() {
         // A force at the torso COM does the same work as J^T f on any virtual displacement.
         let m = Model::rabbit();
-        let x = State::new(Config::new(3.0, 3.4, -0.2, -0.4, 0.05), Rates::new(0.1, -0.2, 0.3, 0.4, -0.5));
+        let x = State::new(
+            Config::new(3.0, 3.4, -0.2, -0.4, 0.05),
+            Rates::new(0.1, -0.2, 0.3, 0.4, -0.5),
+        );
         let pose = Pose::new(&x.q);
         let f = Vec2::new(40.0, -3.0);
         let v = pose.velocity(&m.geometry.com[Link::Torso as usize], &x.dq);
         assert!((m.torso_force(&pose, &f).dot(&x.dq) - f.dot(&v)).abs() < 1e-12);
+    }
+}
+
+/// The stance dynamics at one state, solved in absolute link angles where the mass matrix is
+/// `Dth = A^-T D A^-1` and the Coriolis and gravity terms are a few products
+/// (module docs); results are mapped back to q.
+#[derive(Debug, Clone)]
+pub struct Stance {
+    pub pose: Pose,
+    /// `Cth th' + Gth`.
+    bias: Weights,
+    chol: Option<nalgebra::Cholesky<f64, nalgebra::Const<5>>>,
+    /// `F q'`.
+    pub friction: Rates,
+}
+
+impl Stance {
+    /// `A^-T tau`: a generalised force on q expressed on the absolute angles.
+    pub fn to_absolute(&self, tau: &Rates) -> Weights {
+        Weights::new(
+            tau[0] - tau[2],
+            tau[1] - tau[3],
+            tau[2],
+            tau[3],
+            tau[4] - tau[0] - tau[1],
+        )
+    }
+
+    /// `A^-1 a`: absolute-angle accelerations as q''.
+    fn to_relative(a: &Weights) -> Rates {
+        Rates::new(a[0] - a[4], a[1] - a[4], a[2] - a[0], a[3] - a[1], a[4])
+    }
+
+    fn accelerate_absolute(&self, force: &Weights) -> Rates {
+        match &self.chol {
+            Some(ch) => Self::to_relative(&ch.solve(&(force - self.bias))),
+            None => Rates::repeat(f64::NAN),
+        }
+    }
+
+    /// `q'' = D^-1 (tau - C q' - G)` for a generalised force `tau` on q (friction not included).
+    pub fn acceleration(&self, tau: &Rates) -> Rates {
+        self.accelerate_absolute(&self.to_absolute(tau))
+    }
+
+    /// `D^-1 b`, without the Coriolis and gravity terms.
+    pub fn solve(&self, b: &Rates) -> Rates {
+        match &self.chol {
+            Some(ch) => Self::to_relative(&ch.solve(&self.to_absolute(b))),
+            None => Rates::repeat(f64::NAN),
+        }
     }
 }

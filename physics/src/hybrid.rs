@@ -222,11 +222,15 @@ impl HybridSim {
                 .position(&swing_foot)
                 .y
         };
+        let mut dx = SVector::<f64, 10>::zeros();
+        dx.fixed_rows_mut::<5>(0).copy_from(&x.dq);
+        dx.fixed_rows_mut::<5>(5).copy_from(&ddq);
         let adv = integrate::advance(
             self.config.integrator,
             &mut f,
             &mut height,
             &x.to_vector(),
+            &dx,
             self.config.control_period,
             &mut self.h_hint,
         );

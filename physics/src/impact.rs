@@ -40,7 +40,7 @@ impl Impact {
     /// Checks the impact's validity (thesis 2.18 and its assumptions): `F2_N > 0`,
     /// `|F2_T| <= mu F2_N` and lift-off of the old stance foot.
     pub fn check(&self, mu: f64) -> Result<(), ImpactViolation> {
-        if !(self.impulse.normal > 0.0) {
+        if self.impulse.normal.is_nan() || self.impulse.normal <= 0.0 {
             Err(ImpactViolation::NegativeNormalImpulse)
         } else if self.impulse.tangential.abs() > mu * self.impulse.normal {
             Err(ImpactViolation::Slip)
@@ -65,7 +65,8 @@ impl Model {
         e2[(1, 6)] = 1.0;
         let mut lhs = SMatrix::<f64, 9, 9>::zeros();
         lhs.fixed_view_mut::<7, 7>(0, 0).copy_from(&de);
-        lhs.fixed_view_mut::<7, 2>(0, 7).copy_from(&(-e2.transpose()));
+        lhs.fixed_view_mut::<7, 2>(0, 7)
+            .copy_from(&(-e2.transpose()));
         lhs.fixed_view_mut::<2, 7>(7, 0).copy_from(&e2);
         let mut dqe = Vec7::zeros();
         dqe.fixed_rows_mut::<5>(0).copy_from(&pre.dq);
@@ -96,8 +97,7 @@ mod tests {
 
     fn thesis_x_minus() -> State {
         State::from_array([
-            2.9195, 3.5369, -0.1483, -0.3626, 0.0147, -0.2077, -0.1565, -0.2521, 0.2285,
-            -0.8486,
+            2.9195, 3.5369, -0.1483, -0.3626, 0.0147, -0.2077, -0.1565, -0.2521, 0.2285, -0.8486,
         ])
     }
 
@@ -118,12 +118,18 @@ mod tests {
         let p2 = imp.step;
         let h_pre = m.angular_momentum(&pre, &Vec2::zeros(), &Vec2::zeros(), &p2);
         let h_post = m.angular_momentum(&mid, &Vec2::zeros(), &imp.old_stance_foot_velocity, &p2);
-        assert!((h_pre - h_post).abs() < 1e-10 * h_pre.abs(), "{h_pre} vs {h_post}");
+        assert!(
+            (h_pre - h_post).abs() < 1e-10 * h_pre.abs(),
+            "{h_pre} vs {h_post}"
+        );
         // After relabelling the new stance foot is at the old swing foot: the new swing foot is
         // one step behind, at ground height.
         let back = Pose::new(&imp.post.q).position(&m.geometry.swing_foot);
         assert!((back + p2).norm() < 1e-12, "{back} {p2}");
-        assert_eq!(imp.post.q, Config::new(pre.q[1], pre.q[0], pre.q[3], pre.q[2], pre.q[4]));
+        assert_eq!(
+            imp.post.q,
+            Config::new(pre.q[1], pre.q[0], pre.q[3], pre.q[2], pre.q[4])
+        );
     }
 
     #[test]

@@ -20,7 +20,7 @@ pub enum Integrator {
 
 impl Default for Integrator {
     fn default() -> Self {
-        Integrator::Rk4 { substeps: 2 }
+        Integrator::Rk4 { substeps: 1 }
     }
 }
 
@@ -41,6 +41,16 @@ pub fn rk4_step<const N: usize>(
     h: f64,
 ) -> SVector<f64, N> {
     let k1 = f(x);
+    rk4_step_from(f, x, &k1, h)
+}
+
+/// One classical Runge–Kutta step given the derivative `k1 = f(x)` the caller already has.
+pub fn rk4_step_from<const N: usize>(
+    f: &mut impl FnMut(&SVector<f64, N>) -> SVector<f64, N>,
+    x: &SVector<f64, N>,
+    k1: &SVector<f64, N>,
+    h: f64,
+) -> SVector<f64, N> {
     let k2 = f(&(x + k1 * (h / 2.0)));
     let k3 = f(&(x + k2 * (h / 2.0)));
     let k4 = f(&(x + k3 * h));
@@ -92,7 +102,8 @@ pub fn dopri_step<const N: usize>(
     (x5, err)
 }
 
-/// Advances `x` by `dt` (or to the first downward zero of `event` inside it).
+/// Advances `x0` by `dt` (or to the first downward zero of `event` inside it); `dx0` is
+/// `f(x0)`, which the simulator has already computed for the stance force.
 ///
 /// A crossing is `event(x_prev) > 0 && event(x_new) <= 0`: a function that starts at or below
 /// zero (a swing foot that starts below the ground) must first rise before it can fire.
@@ -101,6 +112,7 @@ pub fn advance<const N: usize>(
     f: &mut impl FnMut(&SVector<f64, N>) -> SVector<f64, N>,
     event: &mut impl FnMut(&SVector<f64, N>) -> f64,
     x0: &SVector<f64, N>,
+    dx0: &SVector<f64, N>,
     dt: f64,
     h_hint: &mut f64,
 ) -> Advance<N> {
@@ -111,9 +123,13 @@ pub fn advance<const N: usize>(
         Integrator::Rk4 { substeps } => {
             let n = substeps.max(1);
             let h = dt / n as f64;
-            for _ in 0..n {
+            for i in 0..n {
+                let xn = if i == 0 {
+                    rk4_step_from(f, &x, dx0, h)
+                } else {
+                    rk4_step(f, &x, h)
+                };
                 let mut step = |x: &SVector<f64, N>, h: f64| rk4_step(f, x, h);
-                let xn = step(&x, h);
                 let gn = event(&xn);
                 if g > 0.0 && gn <= 0.0 {
                     let (tau, xr) = locate(&mut step, event, &x, g, h, gn, xn);
@@ -253,9 +269,15 @@ mod tests {
         ] {
             let mut hint = 0.1;
             let mut event = |x: &Vector2<f64>| x[0];
-            let r = advance(integrator, &mut f, &mut event, &Vector2::new(1.0, 0.0), 3.0, &mut hint);
+            let x0 = Vector2::new(1.0, 0.0);
+            let dx0 = f(&x0);
+            let r = advance(integrator, &mut f, &mut event, &x0, &dx0, 3.0, &mut hint);
             assert!(r.event);
-            assert!((r.elapsed - std::f64::consts::FRAC_PI_2).abs() < 1e-9, "{integrator:?}: {}", r.elapsed);
+            assert!(
+                (r.elapsed - std::f64::consts::FRAC_PI_2).abs() < 1e-9,
+                "{integrator:?}: {}",
+                r.elapsed
+            );
             assert!(r.x[0].abs() < 1e-9);
         }
     }

@@ -65,7 +65,13 @@ pub fn angle_map() -> SMatrix<f64, 5, 5> {
 pub fn absolute_angles(q: &Config) -> SVector<f64, 5> {
     let h = std::f64::consts::FRAC_PI_2;
     let th5 = h + q[4];
-    SVector::<f64, 5>::new(th5 + q[0], th5 + q[1], th5 + q[0] + q[2], th5 + q[1] + q[3], th5)
+    SVector::<f64, 5>::new(
+        th5 + q[0],
+        th5 + q[1],
+        th5 + q[0] + q[2],
+        th5 + q[1] + q[3],
+        th5,
+    )
 }
 
 /// Absolute link rates `th' = A q'`.
@@ -170,10 +176,11 @@ pub struct Pose {
 impl Pose {
     pub fn new(q: &Config) -> Pose {
         let angle = absolute_angles(q);
+        let sc = angle.map(f64::sin_cos);
         Pose {
             angle,
-            cos: angle.map(f64::cos),
-            sin: angle.map(f64::sin),
+            cos: sc.map(|(_, c)| c),
+            sin: sc.map(|(s, _)| s),
         }
     }
 

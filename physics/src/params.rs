@@ -206,13 +206,28 @@ mod tests {
         assert!(msg.contains("femur.mass"), "{msg}");
         let mut p = Params::RABBIT;
         p.tibia.inertia = f64::NAN;
-        assert!(p.validate().unwrap_err().to_string().contains("tibia.inertia"));
+        assert!(
+            p.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("tibia.inertia")
+        );
         let mut p = Params::RABBIT;
         p.torso.length = 0.0;
-        assert!(p.validate().unwrap_err().to_string().contains("torso.length"));
+        assert!(
+            p.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("torso.length")
+        );
         let mut p = Params::RABBIT;
         p.friction.knee = -5.0;
-        assert!(p.validate().unwrap_err().to_string().contains("friction.knee"));
+        assert!(
+            p.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("friction.knee")
+        );
     }
 
     #[test]

@@ -104,7 +104,9 @@ impl fmt::Display for FallReason {
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Outcome {
-    Walked { steps: usize },
+    Walked {
+        steps: usize,
+    },
     Fell {
         step: usize,
         time: f64,

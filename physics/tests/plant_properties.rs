@@ -112,11 +112,19 @@ fn energy_is_conserved_without_friction_or_torque() {
         };
         let mut never = |_: &SVector<f64, 10>| 1.0;
         let mut hint = 1e-3;
-        let adaptive = Integrator::Adaptive { rtol: 1e-12, atol: 1e-12 };
-        let r = integrate::advance(adaptive, &mut f, &mut never, &x0.to_vector(), 2.0, &mut hint);
+        let adaptive = Integrator::Adaptive {
+            rtol: 1e-12,
+            atol: 1e-12,
+        };
+        let (xv, dxv) = (x0.to_vector(), f(&x0.to_vector()));
+        let r = integrate::advance(adaptive, &mut f, &mut never, &xv, &dxv, 2.0, &mut hint);
         let e0 = m.energy(&x0);
         let e1 = m.energy(&State::from_vector(&r.x));
         let scale = m.kinetic_energy(&x0) + m.potential_energy(&x0.q).abs();
-        assert!((e1 - e0).abs() < 1e-8 * scale, "energy drift {} of {scale}", e1 - e0);
+        assert!(
+            (e1 - e0).abs() < 1e-8 * scale,
+            "energy drift {} of {scale}",
+            e1 - e0
+        );
     }
 }

@@ -1,1 +1,42 @@
+//! Helpers for the integration tests: run the `walker` command line in-process (the binary
+//! is a three-line wrapper around the same function) and read its JSON.
 
+use std::path::PathBuf;
+
+/// What one command line produced.
+pub struct CliRun {
+    pub code: i32,
+    pub stdout: String,
+    pub stderr: String,
+}
+
+impl CliRun {
+    pub fn json(&self) -> serde_json::Value {
+        serde_json::from_str(&self.stdout)
+            .unwrap_or_else(|e| panic!("stdout is not JSON ({e}): {}", self.stdout))
+    }
+}
+
+/// Runs `walker <args>` with the repository root as the base of relative paths.
+pub fn walker(args: &[&str]) -> CliRun {
+    let (mut out, mut err) = (Vec::new(), Vec::new());
+    let argv = std::iter::once("walker").chain(args.iter().copied());
+    let code = walker_app::cli::run(argv, &mut out, &mut err);
+    CliRun {
+        code,
+        stdout: String::from_utf8(out).expect("utf-8 stdout"),
+        stderr: String::from_utf8(err).expect("utf-8 stderr"),
+    }
+}
+
+/// The repository root (assets/ lives there).
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// A fresh scratch file path for one test.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("walker-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir.join(name)
+}

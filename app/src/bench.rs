@@ -1,0 +1,132 @@
+//! `walker bench`: the performance table. Each row is the median over repeated batches of the
+//! time per call (the machines are shared: medians, never single runs).
+
+use anyhow::Result;
+use std::hint::black_box;
+use std::io::Write;
+use std::time::Instant;
+use walker_control::{Gait, Scenario};
+use walker_physics::{Model, Rates, State, Torques, Vec2, rnea};
+
+/// Median seconds per call of `f`, over `batches` batches sized to take ~`target` s each.
+pub fn median_seconds(batches: usize, target: f64, mut f: impl FnMut()) -> f64 {
+    let mut n = 1usize;
+    loop {
+        let t = Instant::now();
+        for _ in 0..n {
+            f();
+        }
+        let e = t.elapsed().as_secs_f64();
+        if e > target / 4.0 || n > 1 << 30 {
+            n = ((n as f64) * target / e.max(1e-9)).ceil().max(1.0) as usize;
+            break;
+        }
+        n *= 4;
+    }
+    let mut times: Vec<f64> = (0..batches)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..n {
+                f();
+            }
+            t.elapsed().as_secs_f64() / n as f64
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+fn human(seconds: f64) -> String {
+    if seconds < 1e-6 {
+        format!("{:.1} ns", seconds * 1e9)
+    } else if seconds < 1e-3 {
+        format!("{:.2} µs", seconds * 1e6)
+    } else if seconds < 1.0 {
+        format!("{:.2} ms", seconds * 1e3)
+    } else {
+        format!("{seconds:.2} s")
+    }
+}
+
+pub fn run(quick: bool, out: &mut dyn Write) -> Result<()> {
+    let (batches, target) = if quick { (5, 0.02) } else { (15, 0.1) };
+    let model = Model::rabbit();
+    let gait = Gait::thesis();
+    let x = gait.x_minus;
+    let u = Torques::new(20.0, -30.0, 10.0, 5.0);
+    let push = Vec2::new(40.0, 0.0);
+    let mut rows: Vec<(String, f64, String)> = Vec::new();
+
+    let fd = median_seconds(batches, target, || {
+        black_box(model.forward_dynamics(black_box(&x), black_box(&u), None));
+    });
+    rows.push((
+        "forward dynamics q'' (D, C, G, Cholesky)".into(),
+        fd,
+        "target ≤ 0.5 µs".into(),
+    ));
+    let fd_push = median_seconds(batches, target, || {
+        black_box(model.forward_dynamics(black_box(&x), black_box(&u), Some(&push)));
+    });
+    rows.push((
+        "forward dynamics with a torso push".into(),
+        fd_push,
+        String::new(),
+    ));
+    let ddq = Rates::new(1.0, -2.0, 3.0, -4.0, 0.5);
+    let ne = median_seconds(batches, target, || {
+        black_box(rnea::inverse_dynamics(
+            &model.params,
+            black_box(&x.q),
+            &x.dq,
+            &ddq,
+        ));
+    });
+    rows.push((
+        "recursive Newton–Euler inverse dynamics".into(),
+        ne,
+        String::new(),
+    ));
+    let imp = median_seconds(batches, target, || {
+        black_box(model.impact(black_box(&x)));
+    });
+    rows.push(("impact map (9x9 solve)".into(), imp, String::new()));
+    let grf = median_seconds(batches, target, || {
+        black_box(model.ground_reaction(black_box(&x), &u, None));
+    });
+    rows.push(("ground reaction, thesis (3.55)".into(), grf, String::new()));
+
+    let scenario = Scenario::default();
+    let mut ctl = walker_control::controllers::build("ctpd", &model, &gait)?;
+    let post: State = model.impact(&x).post;
+    let ct = median_seconds(batches, target, || {
+        black_box(ctl.control(0.0, black_box(&post)));
+    });
+    rows.push((
+        "computed torque + PD, one 1 kHz tick".into(),
+        ct,
+        String::new(),
+    ));
+
+    let mut steps_done = 0;
+    let mut sim_time = 0.0;
+    let ten = median_seconds(batches.min(9), target * 2.0, || {
+        let setup = scenario.build().expect("default scenario builds");
+        let mut c = setup.controller;
+        let (traj, outcome) = setup.sim.run(c.as_mut());
+        steps_done = traj.impacts.len();
+        sim_time = traj.impacts.last().map_or(0.0, |i| i.t);
+        black_box(outcome);
+    });
+    rows.push((
+        format!("10 steps of ctpd at 1 kHz ({steps_done} steps, {sim_time:.2} s simulated)"),
+        ten,
+        format!("{:.0}x real time (target ≥ 1000x)", sim_time / ten),
+    ));
+
+    writeln!(out, "{:<58} {:>12}  note", "benchmark", "median")?;
+    for (name, t, note) in rows {
+        writeln!(out, "{name:<58} {:>12}  {note}", human(t))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,222 @@
+//! Command-line interface (the contract of ARCHITECTURE.md). Errors are one line on stderr
+//! naming the bad input, exit code 2.
+
+use crate::{atomic, bench, report};
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+use std::ffi::OsString;
+use std::io::Write;
+use std::path::PathBuf;
+use walker_control::Scenario;
+use walker_control::scenario::PushSpec;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "walker",
+    version,
+    about = "Underactuated planar bipedal walking: the five-link RABBIT walker"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run a scenario: per-step table, --csv with every sample, --json summary.
+    Simulate(Box<SimulateArgs>),
+    /// The performance table (medians of repeated timings).
+    Bench(BenchArgs),
+}
+
+/// The options shared by every command that runs the walker.
+#[derive(Args, Debug, Clone, Default)]
+pub struct RunArgs {
+    /// Scenario file (assets/scenarios/*.toml); the flags below override it.
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Gait file (default: the thesis gait, assets/gaits/thesis.json).
+    #[arg(long)]
+    gait: Option<PathBuf>,
+    /// Parameter file (default: RABBIT, assets/params/rabbit.toml).
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// Controller: ctpd | ctpd-sat.
+    #[arg(long)]
+    controller: Option<String>,
+    /// Steps to walk.
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Multiplies the plant's torso mass (the controller keeps the nominal model).
+    #[arg(long, allow_hyphen_values = true)]
+    torso_mass_scale: Option<f64>,
+    /// Forward force on the torso COM (N) during --push-step.
+    #[arg(long, allow_hyphen_values = true)]
+    push: Option<f64>,
+    /// The step during which --push acts (0 is the first).
+    #[arg(long, default_value_t = 0)]
+    push_step: usize,
+    /// Multiplicative Gaussian torque noise (percent).
+    #[arg(long, allow_hyphen_values = true)]
+    noise: Option<f64>,
+    /// Seed of the noise.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Offset added to q5 of the initial pre-impact state (rad).
+    #[arg(long, allow_hyphen_values = true)]
+    dq5: Option<f64>,
+    /// Offset added to q5' of the initial pre-impact state (rad/s).
+    #[arg(long, allow_hyphen_values = true)]
+    dq5dot: Option<f64>,
+    /// Treat leaving the friction cone (mu = 0.6) as a fall.
+    #[arg(long)]
+    enforce_friction: bool,
+}
+
+impl RunArgs {
+    /// The scenario file (or the default) with the flags applied.
+    pub fn scenario(&self) -> Result<Scenario> {
+        let mut s = match &self.scenario {
+            Some(path) => Scenario::load(path)?,
+            None => Scenario::default(),
+        };
+        if let Some(g) = &self.gait {
+            s.gait = Some(g.clone());
+        }
+        if let Some(p) = &self.params {
+            s.params = Some(p.clone());
+        }
+        if let Some(c) = &self.controller {
+            s.controller = c.clone();
+        }
+        if let Some(n) = self.steps {
+            s.steps = n;
+        }
+        if let Some(x) = self.torso_mass_scale {
+            s.torso_mass_scale = x;
+        }
+        if let Some(f) = self.push {
+            s.push.push(PushSpec {
+                force: f,
+                vertical: 0.0,
+                step: Some(self.push_step),
+                start: None,
+                end: None,
+            });
+        }
+        if let Some(n) = self.noise {
+            s.noise_percent = n;
+        }
+        if let Some(seed) = self.seed {
+            s.seed = seed;
+        }
+        if let Some(x) = self.dq5 {
+            s.dq5 = x;
+        }
+        if let Some(x) = self.dq5dot {
+            s.dq5dot = x;
+        }
+        s.enforce_friction |= self.enforce_friction;
+        s.validate()?;
+        Ok(s)
+    }
+}
+
+#[derive(Args, Debug)]
+struct SimulateArgs {
+    #[command(flatten)]
+    run: RunArgs,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Write every sample (1 kHz) to this CSV file.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct BenchArgs {
+    /// Fewer repetitions (for a quick look; medians get noisier).
+    #[arg(long)]
+    quick: bool,
+}
+
+/// Runs the command line `args` (including the program name); returns the exit code.
+pub fn run<I, T>(args: I, out: &mut dyn Write, err: &mut dyn Write) -> i32
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let text = e.render().to_string();
+            let _ = if code == 0 {
+                write!(out, "{text}")
+            } else {
+                // One line: clap's first line names the problem.
+                writeln!(
+                    err,
+                    "{}",
+                    text.lines().next().unwrap_or("invalid arguments")
+                )
+            };
+            return code;
+        }
+    };
+    match dispatch(cli, out) {
+        Ok(()) => 0,
+        Err(e) => {
+            let _ = writeln!(err, "error: {}", one_line(&e));
+            2
+        }
+    }
+}
+
+fn one_line(e: &anyhow::Error) -> String {
+    let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+    chain.join(": ").replace('\n', " ")
+}
+
+fn dispatch(cli: Cli, out: &mut dyn Write) -> Result<()> {
+    match cli.command {
+        Some(Command::Simulate(a)) => simulate(&a, out),
+        Some(Command::Bench(b)) => bench::run(b.quick, out),
+        None => {
+            writeln!(
+                out,
+                "walker: the window is not built yet; running `walker simulate` on the nominal scenario.\n"
+            )?;
+            simulate(
+                &SimulateArgs {
+                    run: RunArgs::default(),
+                    json: false,
+                    csv: None,
+                },
+                out,
+            )
+        }
+    }
+}
+
+fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
+    let scenario = a.run.scenario()?;
+    let setup = scenario.build()?;
+    let mut controller = setup.controller;
+    let (traj, outcome) = setup.sim.run(controller.as_mut());
+    if let Some(path) = &a.csv {
+        atomic::write(path, report::samples_csv(&traj).as_bytes())
+            .with_context(|| format!("--csv {}", path.display()))?;
+    }
+    if a.json {
+        let v = report::summary_json(&scenario, &traj, &outcome);
+        writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
+    } else {
+        write!(out, "{}", report::step_table(&traj, &outcome))?;
+    }
+    if traj.samples.is_empty() {
+        bail!("the simulation produced no samples");
+    }
+    Ok(())
+}

@@ -1,0 +1,198 @@
+//! A periodic HZD gait: Bézier virtual constraints `alpha`, the phase range `theta+ .. theta-`,
+//! and the pre-impact fixed point `x-` it was designed around (thesis 3.29–3.43, 3.75).
+//! Stored as JSON in `assets/gaits/`.
+
+use crate::bezier::Alpha;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use walker_physics::state::relabel;
+use walker_physics::{Config, State};
+
+/// The phase variable (internal clock) of thesis (3.2): `theta = c q`, `c = [-1 0 -1/2 0 -1]`.
+pub fn phase(q: &Config) -> f64 {
+    -q[0] - 0.5 * q[2] - q[4]
+}
+
+/// Its rate, `theta' = c q'`.
+pub fn phase_rate(dq: &walker_physics::Rates) -> f64 {
+    -dq[0] - 0.5 * dq[2] - dq[4]
+}
+
+/// A gait and what is known about it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gait {
+    pub name: String,
+    /// Rows q1..q4, columns alpha_0..alpha_6.
+    pub alpha: Alpha,
+    /// Phase at the beginning of a step (after impact).
+    pub theta_plus: f64,
+    /// Phase at the end of a step (before impact).
+    pub theta_minus: f64,
+    /// The pre-impact state on the periodic orbit.
+    pub x_minus: State,
+    /// Where the gait comes from (a citation, or the optimiser's settings).
+    pub source: Option<String>,
+    /// Free-form statistics written by the optimiser (cost, delta², z*, ...), kept verbatim.
+    pub stats: Option<serde_json::Value>,
+}
+
+/// The file form of a [`Gait`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GaitFile {
+    name: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    source: Option<String>,
+    alpha: Vec<Vec<f64>>,
+    theta_plus: f64,
+    theta_minus: f64,
+    x_minus: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    stats: Option<serde_json::Value>,
+}
+
+/// A gait file that cannot be used, with the reason.
+#[derive(Debug, thiserror::Error)]
+pub enum GaitError {
+    #[error("cannot read gait file {path}: {message}")]
+    Read { path: String, message: String },
+    #[error("gait file {path} is not valid gait JSON: {message}")]
+    Parse { path: String, message: String },
+    #[error("gait file {path}: {message}")]
+    Invalid { path: String, message: String },
+}
+
+impl Gait {
+    /// The thesis gait: Bézier coefficients of Table 3.1, fixed point x- of (3.75),
+    /// `theta+- ` from x- and its relabelling.
+    pub fn thesis() -> Gait {
+        Gait::from_json(
+            include_str!("../../assets/gaits/thesis.json"),
+            "thesis.json",
+        )
+        .expect("the shipped thesis gait is valid")
+    }
+
+    /// Builds a gait whose phase range follows from `x_minus`: `theta- = c q-`,
+    /// `theta+ = c R q-` (the relabelled pre-impact configuration, thesis 2.22).
+    pub fn from_fixed_point(name: &str, alpha: Alpha, x_minus: State) -> Gait {
+        Gait {
+            name: name.into(),
+            alpha,
+            theta_plus: phase(&relabel(&x_minus.q)),
+            theta_minus: phase(&x_minus.q),
+            x_minus,
+            source: None,
+            stats: None,
+        }
+    }
+
+    /// Normalised phase `s = (theta - theta+) / (theta- - theta+)` (thesis 3.29).
+    pub fn normalised_phase(&self, theta: f64) -> f64 {
+        (theta - self.theta_plus) / (self.theta_minus - self.theta_plus)
+    }
+
+    pub fn from_json(text: &str, path: &str) -> Result<Gait, GaitError> {
+        let file: GaitFile = serde_json::from_str(text).map_err(|e| GaitError::Parse {
+            path: path.into(),
+            message: e.to_string(),
+        })?;
+        let invalid = |message: String| GaitError::Invalid {
+            path: path.into(),
+            message,
+        };
+        if file.alpha.len() != 4 || file.alpha.iter().any(|r| r.len() != 7) {
+            let shape: Vec<usize> = file.alpha.iter().map(Vec::len).collect();
+            return Err(invalid(format!(
+                "`alpha` must be 4 rows of 7 coefficients (got rows of lengths {shape:?})"
+            )));
+        }
+        if file.x_minus.len() != 10 {
+            return Err(invalid(format!(
+                "`x_minus` must have 10 entries (q1..q5, q1'..q5'), got {}",
+                file.x_minus.len()
+            )));
+        }
+        let finite = file
+            .alpha
+            .iter()
+            .flatten()
+            .chain(&file.x_minus)
+            .all(|v| v.is_finite());
+        if !finite || !file.theta_plus.is_finite() || !file.theta_minus.is_finite() {
+            return Err(invalid("every number must be finite".into()));
+        }
+        if (file.theta_minus - file.theta_plus).abs() < 1e-6 {
+            return Err(invalid(format!(
+                "`theta_minus` ({}) must differ from `theta_plus` ({})",
+                file.theta_minus, file.theta_plus
+            )));
+        }
+        let alpha = Alpha::from_fn(|i, k| file.alpha[i][k]);
+        let mut x = [0.0; 10];
+        x.copy_from_slice(&file.x_minus);
+        Ok(Gait {
+            name: file.name,
+            alpha,
+            theta_plus: file.theta_plus,
+            theta_minus: file.theta_minus,
+            x_minus: State::from_array(x),
+            source: file.source,
+            stats: file.stats,
+        })
+    }
+
+    pub fn load(path: &Path) -> Result<Gait, GaitError> {
+        let text = std::fs::read_to_string(path).map_err(|e| GaitError::Read {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Gait::from_json(&text, &path.display().to_string())
+    }
+
+    pub fn to_json(&self) -> String {
+        let file = GaitFile {
+            name: self.name.clone(),
+            source: self.source.clone(),
+            alpha: (0..4)
+                .map(|i| self.alpha.row(i).iter().copied().collect())
+                .collect(),
+            theta_plus: self.theta_plus,
+            theta_minus: self.theta_minus,
+            x_minus: self.x_minus.to_array().to_vec(),
+            stats: self.stats.clone(),
+        };
+        serde_json::to_string_pretty(&file).expect("a gait serialises")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thesis_gait_phase_range_follows_from_its_fixed_point() {
+        let g = Gait::thesis();
+        let from_x = Gait::from_fixed_point("x", g.alpha, g.x_minus);
+        assert!((g.theta_minus - from_x.theta_minus).abs() < 1e-12);
+        assert!((g.theta_plus - from_x.theta_plus).abs() < 1e-12);
+        assert!(
+            g.theta_minus > g.theta_plus,
+            "theta increases during a step"
+        );
+        assert_eq!(g.alpha[(0, 0)], 3.54);
+        assert_eq!(g.alpha[(3, 6)], -0.36);
+    }
+
+    #[test]
+    fn malformed_gaits_are_rejected_with_the_reason() {
+        let good = Gait::thesis().to_json();
+        let short = good.replacen("3.54,", "", 1);
+        let e = Gait::from_json(&short, "g.json").unwrap_err().to_string();
+        assert!(e.contains("alpha") && e.contains("g.json"), "{e}");
+        let e = Gait::from_json("{", "g.json").unwrap_err().to_string();
+        assert!(e.contains("not valid gait JSON"), "{e}");
+        let back = Gait::from_json(&good, "g.json").unwrap();
+        assert_eq!(back.alpha, Gait::thesis().alpha);
+    }
+}

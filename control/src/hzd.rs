@@ -1,0 +1,104 @@
+//! Virtual constraints and their input-output linearisation, thesis (3.1)–(3.5), book (5.4).
+//!
+//! Output `y = h(q) = H0 q - hd(s(theta(q)))` with `H0 = [I4 0]` (3.3), the Bézier `hd` of
+//! the gait (3.30) and the phase `theta = c q` (3.2). Differentiating twice along the stance
+//! dynamics (with the viscous friction in the drift, as the thesis folds it into C):
+//! `y'' = Lf²h + LgLfh u` (3.4), where with `H = dh/dq = H0 - hd'(s) c / (theta- - theta+)`
+//! - `LgLfh = H D^-1 B` (the decoupling matrix),
+//! - `Lf²h = H D^-1 (-C q' - G - F q') - hd''(s) s'^2`.
+
+use crate::bezier;
+use crate::gait::{Gait, phase, phase_rate};
+use nalgebra::{SMatrix, SVector};
+use walker_physics::{Model, State, Torques};
+
+/// The outputs and their Lie derivatives at one state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutputDynamics {
+    /// Phase `theta = c q`.
+    pub theta: f64,
+    /// Normalised phase `s` (3.29).
+    pub s: f64,
+    /// `y = H0 q - hd(s)`.
+    pub y: SVector<f64, 4>,
+    /// `y' = H q'`.
+    pub dy: SVector<f64, 4>,
+    /// `Lf²h(q, q')`.
+    pub lf2h: SVector<f64, 4>,
+    /// Decoupling matrix `LgLfh(q)`.
+    pub decoupling: SMatrix<f64, 4, 4>,
+}
+
+impl OutputDynamics {
+    /// Evaluates the outputs of `gait` on the controller's `model` at `x`.
+    pub fn new(model: &Model, gait: &Gait, x: &State) -> OutputDynamics {
+        let span = gait.theta_minus - gait.theta_plus;
+        let theta = phase(&x.q);
+        let s = (theta - gait.theta_plus) / span;
+        let ds = phase_rate(&x.dq) / span;
+        let hd = bezier::evaluate(&gait.alpha, s);
+        let c = SMatrix::<f64, 1, 5>::new(-1.0, 0.0, -0.5, 0.0, -1.0);
+        let h = Model::input_matrix().transpose() - hd.d1 * c / span;
+        let y = x.q.fixed_rows::<4>(0) - hd.value;
+        let dy = h * x.dq;
+        let st = model.stance(x);
+        let drift = st.acceleration(&(-st.friction));
+        let mut d_inv_b = SMatrix::<f64, 5, 4>::zeros();
+        for j in 0..4 {
+            d_inv_b.set_column(j, &st.solve(&walker_physics::Rates::ith(j, 1.0)));
+        }
+        OutputDynamics {
+            theta,
+            s,
+            y,
+            dy,
+            lf2h: h * drift - hd.d2 * (ds * ds),
+            decoupling: h * d_inv_b,
+        }
+    }
+
+    /// `u = (LgLfh)^-1 (v - Lf²h)`: the input that gives `y'' = v` (thesis 3.70–3.71).
+    pub fn input_for(&self, v: &SVector<f64, 4>) -> Torques {
+        self.decoupling
+            .lu()
+            .solve(&(v - self.lf2h))
+            .unwrap_or(Torques::repeat(f64::NAN))
+    }
+
+    /// `u* = -(LgLfh)^-1 Lf²h`, the input that keeps the zero-dynamics manifold invariant (3.5).
+    pub fn u_star(&self) -> Torques {
+        self.input_for(&SVector::<f64, 4>::zeros())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use walker_physics::Rates;
+
+    /// Applying u = input_for(v) to the plant gives y'' = v (checked by finite differences of
+    /// y' along the true dynamics).
+    #[test]
+    fn input_output_linearisation_is_exact() {
+        let m = Model::rabbit();
+        let g = Gait::thesis();
+        let x = State::new(
+            walker_physics::Config::new(3.4, 3.0, -0.35, -0.3, 0.02),
+            Rates::new(-0.8, 1.5, 0.3, -1.0, -0.6),
+        );
+        let v = SVector::<f64, 4>::new(1.0, -2.0, 3.0, 0.5);
+        let od = OutputDynamics::new(&m, &g, &x);
+        let u = od.input_for(&v);
+        let ddq = m.forward_dynamics(&x, &u, None);
+        let h = 1e-6;
+        let step = |sign: f64| {
+            let xs = State::new(
+                x.q + x.dq * (sign * h) + ddq * (0.5 * h * h),
+                x.dq + ddq * (sign * h),
+            );
+            OutputDynamics::new(&m, &g, &xs).dy
+        };
+        let ddy = (step(1.0) - step(-1.0)) / (2.0 * h);
+        assert!((ddy - v).norm() < 1e-5, "y'' = {ddy}, v = {v}");
+    }
+}

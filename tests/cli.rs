@@ -1,0 +1,156 @@
+//! The command line as a user meets it: outputs, files, and one-line errors with exit code 2.
+
+use walker_tests::{repo, scratch, walker};
+
+fn assert_one_line_error(args: &[&str], needle: &str) {
+    let run = walker(args);
+    assert_eq!(
+        run.code, 2,
+        "walker {args:?} should fail with exit code 2; stdout: {}",
+        run.stdout
+    );
+    let err = run.stderr.trim_end();
+    assert_eq!(
+        err.lines().count(),
+        1,
+        "walker {args:?}: not one line: {err:?}"
+    );
+    assert!(
+        err.contains(needle),
+        "walker {args:?}: {err:?} should mention {needle:?}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn unknown_controller_is_named_with_the_alternatives() {
+    assert_one_line_error(
+        &["simulate", "--controller", "pid"],
+        "unknown controller `pid`",
+    );
+    assert_one_line_error(&["simulate", "--controller", "pid"], "ctpd-sat");
+}
+
+#[test]
+fn nan_and_absurd_values_are_refused() {
+    assert_one_line_error(&["simulate", "--dq5", "NaN"], "dq5");
+    assert_one_line_error(
+        &["simulate", "--torso-mass-scale", "-2"],
+        "torso_mass_scale",
+    );
+    assert_one_line_error(&["simulate", "--noise", "inf"], "noise_percent");
+    assert_one_line_error(&["simulate", "--steps", "0"], "steps");
+    assert_one_line_error(&["simulate", "--steps", "many"], "--steps");
+}
+
+#[test]
+fn malformed_and_wrong_shaped_gait_files_are_refused() {
+    let bad = scratch("bad.json");
+    std::fs::write(&bad, "{ \"name\": \"x\", \"alpha\": [").unwrap();
+    let path = bad.to_str().unwrap();
+    assert_one_line_error(&["simulate", "--gait", path], "not valid gait JSON");
+    let thesis = std::fs::read_to_string(repo().join("assets/gaits/thesis.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&thesis).unwrap();
+    v["alpha"][2] = serde_json::json!([0.1, 0.2, 0.3]);
+    let shaped = scratch("shape.json");
+    std::fs::write(&shaped, v.to_string()).unwrap();
+    assert_one_line_error(
+        &["simulate", "--gait", shaped.to_str().unwrap()],
+        "4 rows of 7",
+    );
+    assert_one_line_error(
+        &["simulate", "--gait", "/nonexistent/gait.json"],
+        "cannot read gait file",
+    );
+}
+
+#[test]
+fn negative_mass_is_refused_naming_the_field() {
+    let text = std::fs::read_to_string(repo().join("assets/params/rabbit.toml")).unwrap();
+    let bad = scratch("neg.toml");
+    std::fs::write(&bad, text.replacen("mass = 6.8", "mass = -6.8", 1)).unwrap();
+    assert_one_line_error(
+        &["simulate", "--params", bad.to_str().unwrap()],
+        "femur.mass",
+    );
+}
+
+#[test]
+fn shipped_parameter_sets_and_gait_load() {
+    let rabbit = repo().join("assets/params/rabbit.toml");
+    let run = walker(&[
+        "simulate",
+        "--json",
+        "--steps",
+        "2",
+        "--params",
+        rabbit.to_str().unwrap(),
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let default = walker(&["simulate", "--json", "--steps", "2"]);
+    assert_eq!(
+        run.json()["steps"],
+        default.json()["steps"],
+        "rabbit.toml is the built-in default"
+    );
+    let gait = repo().join("assets/gaits/thesis.json");
+    let run = walker(&[
+        "simulate",
+        "--json",
+        "--steps",
+        "2",
+        "--gait",
+        gait.to_str().unwrap(),
+    ]);
+    assert_eq!(run.json()["steps"], default.json()["steps"]);
+    let book = repo().join("assets/params/rabbit-book.toml");
+    let run = walker(&[
+        "simulate",
+        "--json",
+        "--steps",
+        "2",
+        "--params",
+        book.to_str().unwrap(),
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+}
+
+#[test]
+fn csv_has_every_sample_and_is_written_atomically() {
+    let path = scratch("run.csv");
+    let run = walker(&["simulate", "--steps", "2", "--csv", path.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let csv = std::fs::read_to_string(&path).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with("t,step,stance_leg,stance_foot_x,q1"));
+    let rows: Vec<&str> = lines.collect();
+    // 1 kHz over two ~0.5 s steps.
+    assert!((900..1200).contains(&rows.len()), "{} rows", rows.len());
+    assert!(
+        rows.iter()
+            .all(|r| r.split(',').count() == header.split(',').count())
+    );
+    let dir = path.parent().unwrap();
+    let leftovers = std::fs::read_dir(dir).unwrap().filter(|e| {
+        e.as_ref()
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .ends_with(".tmp")
+    });
+    assert_eq!(leftovers.count(), 0, "temporary files left behind");
+    // The table names every step and the outcome.
+    assert!(
+        run.stdout.contains("outcome: walked 2 steps"),
+        "{}",
+        run.stdout
+    );
+}
+
+#[test]
+fn help_lists_the_commands() {
+    let run = walker(&["--help"]);
+    assert_eq!(run.code, 0);
+    assert!(run.stdout.contains("simulate") && run.stdout.contains("bench"));
+}
