@@ -12,9 +12,9 @@ use crate::gait::{Gait, phase, phase_rate};
 use nalgebra::{SMatrix, SVector};
 use walker_physics::{Model, State, Torques};
 
-/// The outputs and their Lie derivatives at one state.
+/// The outputs at one state: what the virtual constraints say without the dynamics.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct OutputDynamics {
+pub struct Outputs {
     /// Phase `theta = c q`.
     pub theta: f64,
     /// Normalised phase `s` (3.29).
@@ -23,6 +23,36 @@ pub struct OutputDynamics {
     pub y: SVector<f64, 4>,
     /// `y' = H q'`.
     pub dy: SVector<f64, 4>,
+    /// `H = dh/dq = H0 - hd'(s) c / (theta- - theta+)`.
+    pub h: SMatrix<f64, 4, 5>,
+    /// `hd''(s) s'^2`: with it, `y'' = H q'' - hd''(s) s'^2`.
+    pub curvature: SVector<f64, 4>,
+}
+
+impl Outputs {
+    pub fn new(gait: &Gait, x: &State) -> Outputs {
+        let span = gait.theta_minus - gait.theta_plus;
+        let theta = phase(&x.q);
+        let s = (theta - gait.theta_plus) / span;
+        let ds = phase_rate(&x.dq) / span;
+        let hd = bezier::evaluate(&gait.alpha, s);
+        let c = SMatrix::<f64, 1, 5>::new(-1.0, 0.0, -0.5, 0.0, -1.0);
+        let h = Model::input_matrix().transpose() - hd.d1 * c / span;
+        Outputs {
+            theta,
+            s,
+            y: x.q.fixed_rows::<4>(0) - hd.value,
+            dy: h * x.dq,
+            h,
+            curvature: hd.d2 * (ds * ds),
+        }
+    }
+}
+
+/// The outputs and their Lie derivatives at one state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutputDynamics {
+    pub outputs: Outputs,
     /// `Lf²h(q, q')`.
     pub lf2h: SVector<f64, 4>,
     /// Decoupling matrix `LgLfh(q)`.
@@ -32,28 +62,17 @@ pub struct OutputDynamics {
 impl OutputDynamics {
     /// Evaluates the outputs of `gait` on the controller's `model` at `x`.
     pub fn new(model: &Model, gait: &Gait, x: &State) -> OutputDynamics {
-        let span = gait.theta_minus - gait.theta_plus;
-        let theta = phase(&x.q);
-        let s = (theta - gait.theta_plus) / span;
-        let ds = phase_rate(&x.dq) / span;
-        let hd = bezier::evaluate(&gait.alpha, s);
-        let c = SMatrix::<f64, 1, 5>::new(-1.0, 0.0, -0.5, 0.0, -1.0);
-        let h = Model::input_matrix().transpose() - hd.d1 * c / span;
-        let y = x.q.fixed_rows::<4>(0) - hd.value;
-        let dy = h * x.dq;
+        let outputs = Outputs::new(gait, x);
         let st = model.stance(x);
-        let drift = st.acceleration(&(-st.friction));
+        let drift = st.acceleration(&(-st.terms.friction));
         let mut d_inv_b = SMatrix::<f64, 5, 4>::zeros();
         for j in 0..4 {
             d_inv_b.set_column(j, &st.solve(&walker_physics::Rates::ith(j, 1.0)));
         }
         OutputDynamics {
-            theta,
-            s,
-            y,
-            dy,
-            lf2h: h * drift - hd.d2 * (ds * ds),
-            decoupling: h * d_inv_b,
+            lf2h: outputs.h * drift - outputs.curvature,
+            decoupling: outputs.h * d_inv_b,
+            outputs,
         }
     }
 
@@ -96,7 +115,7 @@ mod tests {
                 x.q + x.dq * (sign * h) + ddq * (0.5 * h * h),
                 x.dq + ddq * (sign * h),
             );
-            OutputDynamics::new(&m, &g, &xs).dy
+            OutputDynamics::new(&m, &g, &xs).outputs.dy
         };
         let ddy = (step(1.0) - step(-1.0)) / (2.0 * h);
         assert!((ddy - v).norm() < 1e-5, "y'' = {ddy}, v = {v}");

@@ -171,38 +171,57 @@ impl Model {
             * f
     }
 
-    /// The stance dynamics at `x`, factorised once: accelerations for any generalised force.
-    pub fn stance(&self, x: &State) -> Stance {
+    /// The stance dynamics at `x` in absolute angles (pose, `Dth`, bias), not factorised.
+    pub fn absolute_terms(&self, x: &State) -> AbsoluteTerms {
         let pose = Pose::new(&x.q);
         let dth = kinematics::absolute_rates(&x.dq);
         let (c, s) = (&pose.cos, &pose.sin);
-        // Cth th' + Gth in absolute angles: sum_j M_ij sin(th_i - th_j) th'_j^2 + g mu_i cos th_i.
+        // Dth_ij = M_ij cos(th_i - th_j) + delta_ij I_i, and the bias Cth th' + Gth with
+        // (Cth th')_i = sum_j M_ij sin(th_i - th_j) th'_j^2: each pair i < j once.
         let w2 = dth.component_mul(&dth);
-        let bias = Weights::from_fn(|i, _| {
-            let mut b = self.params.gravity * self.first_moments[i] * c[i];
-            for j in 0..5 {
-                b += self.mass_moments[(i, j)] * (s[i] * c[j] - c[i] * s[j]) * w2[j];
+        let mut inertia = Mat5::zeros();
+        let mut bias = self.first_moments.component_mul(c) * self.params.gravity;
+        for i in 0..5 {
+            inertia[(i, i)] = self.mass_moments[(i, i)] + self.inertia[i];
+            for j in i + 1..5 {
+                let m = self.mass_moments[(i, j)];
+                let cos_ij = c[i] * c[j] + s[i] * s[j];
+                let sin_ij = s[i] * c[j] - c[i] * s[j];
+                inertia[(i, j)] = m * cos_ij;
+                inertia[(j, i)] = m * cos_ij;
+                bias[i] += m * sin_ij * w2[j];
+                bias[j] -= m * sin_ij * w2[i];
             }
-            b
-        });
-        let d = self.inertia_absolute(&pose);
-        let chol = d.cholesky();
-        Stance {
+        }
+        AbsoluteTerms {
             pose,
+            inertia,
             bias,
-            chol,
             friction: self.friction(&x.dq),
+        }
+    }
+
+    /// The stance dynamics at `x`, factorised once: accelerations for any generalised force.
+    pub fn stance(&self, x: &State) -> Stance {
+        let terms = self.absolute_terms(x);
+        Stance {
+            chol: terms.inertia.cholesky(),
+            terms,
         }
     }
 
     /// Forward dynamics of the pinned model, thesis (2.13)–(2.14) with friction and an
     /// optional force at the torso centre of mass: `q'' = D^-1 (B u + J^T f - C q' - G - F q')`.
     pub fn forward_dynamics(&self, x: &State, u: &Torques, f_torso: Option<&Vec2>) -> Rates {
-        let st = self.stance(x);
-        let mut force = st.to_absolute(&(Self::input(u) - st.friction));
+        self.accelerate(&self.stance(x), u, f_torso)
+    }
+
+    /// Forward dynamics from an already evaluated [`Stance`].
+    pub fn accelerate(&self, st: &Stance, u: &Torques, f_torso: Option<&Vec2>) -> Rates {
+        let mut force = to_absolute(&(Self::input(u) - st.terms.friction));
         if let Some(f) = f_torso {
             let w = &self.geometry.com[Link::Torso as usize];
-            let (c, s) = (&st.pose.cos, &st.pose.sin);
+            let (c, s) = (&st.terms.pose.cos, &st.terms.pose.sin);
             force += Weights::from_fn(|j, _| w[j] * (-s[j] * f.x + c[j] * f.y));
         }
         st.accelerate_absolute(&force)
@@ -314,52 +333,78 @@ mod tests {
     }
 }
 
-/// The stance dynamics at one state, solved in absolute link angles where the mass matrix is
-/// `Dth = A^-T D A^-1` and the Coriolis and gravity terms are a few products
-/// (module docs); results are mapped back to q.
-#[derive(Debug, Clone)]
-pub struct Stance {
+/// `A^-T tau`: a generalised force on q expressed on the absolute angles.
+pub fn to_absolute(tau: &Rates) -> Weights {
+    Weights::new(
+        tau[0] - tau[2],
+        tau[1] - tau[3],
+        tau[2],
+        tau[3],
+        tau[4] - tau[0] - tau[1],
+    )
+}
+
+/// `A^-1 a`: absolute-angle accelerations as q''.
+fn to_relative(a: &Weights) -> Rates {
+    Rates::new(a[0] - a[4], a[1] - a[4], a[2] - a[0], a[3] - a[1], a[4])
+}
+
+/// The stance dynamics at one state in absolute link angles, where the mass matrix is
+/// `Dth = A^-T D A^-1` and the Coriolis and gravity terms are a few products (module docs).
+#[derive(Debug, Clone, Copy)]
+pub struct AbsoluteTerms {
     pub pose: Pose,
+    /// `Dth`.
+    pub inertia: Mat5,
     /// `Cth th' + Gth`.
-    bias: Weights,
-    chol: Option<nalgebra::Cholesky<f64, nalgebra::Const<5>>>,
+    pub bias: Weights,
     /// `F q'`.
     pub friction: Rates,
 }
 
+impl AbsoluteTerms {
+    /// Inverse dynamics without friction: `D q'' + C q' + G = A^T (Dth A q'' + Cth th' + Gth)`.
+    pub fn generalized_force(&self, ddq: &Rates) -> Rates {
+        kinematics::pull_back(&(self.inertia * kinematics::absolute_rates(ddq) + self.bias))
+    }
+
+    /// Row 5 of D (the unactuated torso row): `1^T Dth A`.
+    pub fn unactuated_mass_row(&self) -> Rates {
+        let ones = Weights::repeat(1.0);
+        kinematics::pull_back(&(self.inertia.transpose() * ones))
+    }
+
+    /// `(C q' + G)_5`, the torso row of the bias: `1^T (Cth th' + Gth)`.
+    pub fn unactuated_bias(&self) -> f64 {
+        self.bias.sum()
+    }
+}
+
+/// [`AbsoluteTerms`] with `Dth` factorised: accelerations for any generalised force, mapped
+/// back to q.
+#[derive(Debug, Clone)]
+pub struct Stance {
+    pub terms: AbsoluteTerms,
+    chol: Option<nalgebra::Cholesky<f64, nalgebra::Const<5>>>,
+}
+
 impl Stance {
-    /// `A^-T tau`: a generalised force on q expressed on the absolute angles.
-    pub fn to_absolute(&self, tau: &Rates) -> Weights {
-        Weights::new(
-            tau[0] - tau[2],
-            tau[1] - tau[3],
-            tau[2],
-            tau[3],
-            tau[4] - tau[0] - tau[1],
-        )
-    }
-
-    /// `A^-1 a`: absolute-angle accelerations as q''.
-    fn to_relative(a: &Weights) -> Rates {
-        Rates::new(a[0] - a[4], a[1] - a[4], a[2] - a[0], a[3] - a[1], a[4])
-    }
-
     fn accelerate_absolute(&self, force: &Weights) -> Rates {
         match &self.chol {
-            Some(ch) => Self::to_relative(&ch.solve(&(force - self.bias))),
+            Some(ch) => to_relative(&ch.solve(&(force - self.terms.bias))),
             None => Rates::repeat(f64::NAN),
         }
     }
 
     /// `q'' = D^-1 (tau - C q' - G)` for a generalised force `tau` on q (friction not included).
     pub fn acceleration(&self, tau: &Rates) -> Rates {
-        self.accelerate_absolute(&self.to_absolute(tau))
+        self.accelerate_absolute(&to_absolute(tau))
     }
 
     /// `D^-1 b`, without the Coriolis and gravity terms.
     pub fn solve(&self, b: &Rates) -> Rates {
         match &self.chol {
-            Some(ch) => Self::to_relative(&ch.solve(&self.to_absolute(b))),
+            Some(ch) => to_relative(&ch.solve(&to_absolute(b))),
             None => Rates::repeat(f64::NAN),
         }
     }

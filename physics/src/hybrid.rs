@@ -93,6 +93,8 @@ pub struct HybridSim {
     step_start: f64,
     hip_x_max: f64,
     h_hint: f64,
+    /// Swing-foot height at `state` (the event function).
+    swing_height: f64,
     outcome: Option<Outcome>,
 }
 
@@ -107,7 +109,9 @@ impl HybridSim {
         x_minus: &State,
     ) -> HybridSim {
         let post = plant.impact(x_minus).post;
-        let hip_x = Pose::new(&post.q).position(&plant.geometry.hip).x;
+        let pose = Pose::new(&post.q);
+        let hip_x = pose.position(&plant.geometry.hip).x;
+        let swing_height = pose.position(&plant.geometry.swing_foot).y;
         HybridSim {
             plant,
             config,
@@ -121,6 +125,7 @@ impl HybridSim {
             step_start: 0.0,
             hip_x_max: hip_x,
             h_hint: config.control_period,
+            swing_height,
             outcome: if post.is_finite() {
                 None
             } else {
@@ -183,13 +188,17 @@ impl HybridSim {
         };
         let push = self.disturbances.push_at(self.t, self.step) + extra_force;
         let f_torso = (push != Vec2::zeros()).then_some(push);
-        let plant = &self.plant;
         let x = self.state;
 
         // Stance force at the tick from the acceleration the held input produces.
-        let pose = Pose::new(&x.q);
-        let ddq = plant.forward_dynamics(&x, &u, f_torso.as_ref());
-        let grf = plant.ground_reaction_from_acceleration(&pose, &x.dq, &ddq, f_torso.as_ref());
+        let st = self.plant.stance(&x);
+        let ddq = self.plant.accelerate(&st, &u, f_torso.as_ref());
+        let grf = self.plant.ground_reaction_from_acceleration(
+            &st.terms.pose,
+            &x.dq,
+            &ddq,
+            f_torso.as_ref(),
+        );
         self.trajectory.samples.push(Sample {
             t: self.t,
             step: self.step,
@@ -204,10 +213,14 @@ impl HybridSim {
         {
             return self.fall(FallReason::Diverged);
         }
-        if let Some(reason) = self.stance_violation(&grf) {
+        if let Some(reason) = self
+            .stance_violation(&grf)
+            .or_else(|| self.posture_violation(&st.terms.pose))
+        {
             return self.fall(reason);
         }
 
+        let plant = &self.plant;
         let mut f = |xv: &SVector<f64, 10>| {
             let s = State::from_vector(xv);
             let acc = plant.forward_dynamics(&s, &u, f_torso.as_ref());
@@ -231,16 +244,15 @@ impl HybridSim {
             &mut height,
             &x.to_vector(),
             &dx,
+            self.swing_height,
             self.config.control_period,
             &mut self.h_hint,
         );
         self.t += adv.elapsed;
         self.state = State::from_vector(&adv.x);
+        self.swing_height = adv.g;
         if !self.state.is_finite() {
             return self.fall(FallReason::Diverged);
-        }
-        if let Some(reason) = self.posture_violation() {
-            return self.fall(reason);
         }
         if adv.event {
             return self.land(controller);
@@ -263,8 +275,9 @@ impl HybridSim {
         }
     }
 
-    fn posture_violation(&mut self) -> Option<FallReason> {
-        let hip = Pose::new(&self.state.q).position(&self.plant.geometry.hip);
+    /// Hip too low, or moving backward; checked on the state at the start of each tick.
+    fn posture_violation(&mut self, pose: &Pose) -> Option<FallReason> {
+        let hip = pose.position(&self.plant.geometry.hip);
         self.hip_x_max = self.hip_x_max.max(hip.x);
         if hip.y < self.config.limits.min_hip_height {
             Some(FallReason::HipLow)
@@ -304,7 +317,9 @@ impl HybridSim {
         self.stance_foot_x += imp.step.x;
         self.step += 1;
         self.step_start = self.t;
-        self.hip_x_max = Pose::new(&imp.post.q).position(&self.plant.geometry.hip).x;
+        let pose = Pose::new(&imp.post.q);
+        self.hip_x_max = pose.position(&self.plant.geometry.hip).x;
+        self.swing_height = pose.position(&self.plant.geometry.swing_foot).y;
         controller.on_impact(self.t, &imp.post);
         if self.step >= self.config.steps {
             self.outcome = Some(Outcome::Walked { steps: self.step });

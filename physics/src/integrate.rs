@@ -32,6 +32,8 @@ pub struct Advance<const N: usize> {
     pub elapsed: f64,
     /// Whether the interval ended at a zero of the event function.
     pub event: bool,
+    /// The event function at `x` (to pass as `g0` of the next interval).
+    pub g: f64,
 }
 
 /// One classical Runge–Kutta step.
@@ -103,22 +105,24 @@ pub fn dopri_step<const N: usize>(
 }
 
 /// Advances `x0` by `dt` (or to the first downward zero of `event` inside it); `dx0` is
-/// `f(x0)`, which the simulator has already computed for the stance force.
+/// `f(x0)` and `g0` is `event(x0)`, which the simulator already has.
 ///
 /// A crossing is `event(x_prev) > 0 && event(x_new) <= 0`: a function that starts at or below
 /// zero (a swing foot that starts below the ground) must first rise before it can fire.
+#[allow(clippy::too_many_arguments)]
 pub fn advance<const N: usize>(
     integrator: Integrator,
     f: &mut impl FnMut(&SVector<f64, N>) -> SVector<f64, N>,
     event: &mut impl FnMut(&SVector<f64, N>) -> f64,
     x0: &SVector<f64, N>,
     dx0: &SVector<f64, N>,
+    g0: f64,
     dt: f64,
     h_hint: &mut f64,
 ) -> Advance<N> {
     let mut x = *x0;
     let mut t = 0.0;
-    let mut g = event(&x);
+    let mut g = g0;
     match integrator {
         Integrator::Rk4 { substeps } => {
             let n = substeps.max(1);
@@ -137,6 +141,7 @@ pub fn advance<const N: usize>(
                         x: xr,
                         elapsed: t + tau,
                         event: true,
+                        g: 0.0,
                     };
                 }
                 x = xn;
@@ -159,6 +164,7 @@ pub fn advance<const N: usize>(
                         x: xn,
                         elapsed: t + h,
                         event: false,
+                        g: f64::NAN,
                     };
                 }
                 let factor = (0.9 * e.powf(-0.2)).clamp(0.2, 5.0);
@@ -174,6 +180,7 @@ pub fn advance<const N: usize>(
                         x: xr,
                         elapsed: t + tau,
                         event: true,
+                        g: 0.0,
                     };
                 }
                 x = xn;
@@ -193,6 +200,7 @@ pub fn advance<const N: usize>(
         x,
         elapsed: dt,
         event: false,
+        g,
     }
 }
 
@@ -271,7 +279,9 @@ mod tests {
             let mut event = |x: &Vector2<f64>| x[0];
             let x0 = Vector2::new(1.0, 0.0);
             let dx0 = f(&x0);
-            let r = advance(integrator, &mut f, &mut event, &x0, &dx0, 3.0, &mut hint);
+            let r = advance(
+                integrator, &mut f, &mut event, &x0, &dx0, 1.0, 3.0, &mut hint,
+            );
             assert!(r.event);
             assert!(
                 (r.elapsed - std::f64::consts::FRAC_PI_2).abs() < 1e-9,

@@ -175,12 +175,29 @@ pub struct Pose {
 
 impl Pose {
     pub fn new(q: &Config) -> Pose {
-        let angle = absolute_angles(q);
-        let sc = angle.map(f64::sin_cos);
+        // Sines and cosines by angle addition from the small deviations q5, q1 - pi, q2 - pi,
+        // q3, q4: libm's sincos is several times faster on small arguments than on the
+        // absolute angles (~4.5 rad), and the plant evaluates a pose five times per tick.
+        use std::f64::consts::PI;
+        let (s5q, c5q) = q[4].sin_cos();
+        let (sin5, cos5) = (c5q, -s5q); // th5 = pi/2 + q5
+        // th = th5 + pi + d: (sin, cos) = -(rotate (sin5, cos5) by d)
+        let femur = |d: f64| {
+            let (sd, cd) = d.sin_cos();
+            (-(sin5 * cd + cos5 * sd), -(cos5 * cd - sin5 * sd))
+        };
+        let tibia = |(sf, cf): (f64, f64), d: f64| {
+            let (sd, cd) = d.sin_cos();
+            (sf * cd + cf * sd, cf * cd - sf * sd)
+        };
+        let f1 = femur(q[0] - PI);
+        let f2 = femur(q[1] - PI);
+        let t1 = tibia(f1, q[2]);
+        let t2 = tibia(f2, q[3]);
         Pose {
-            angle,
-            cos: sc.map(|(_, c)| c),
-            sin: sc.map(|(s, _)| s),
+            angle: absolute_angles(q),
+            cos: SVector::<f64, 5>::new(f1.1, f2.1, t1.1, t2.1, cos5),
+            sin: SVector::<f64, 5>::new(f1.0, f2.0, t1.0, t2.0, sin5),
         }
     }
 
@@ -293,6 +310,19 @@ mod tests {
             let dq = Rates::new(0.3, -1.0, 2.0, 0.5, -0.7);
             let v = Pose::new(&q).velocity(&w, &dq);
             assert!((v - j * dq).norm() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn pose_trigonometry_matches_libm_on_the_absolute_angles() {
+        for q in [
+            Config::new(3.0196, 3.5254, -0.0873, -0.0873, -0.0873),
+            Config::new(-2.0, 7.0, 1.5, -3.0, 2.5),
+        ] {
+            let p = Pose::new(&q);
+            let th = absolute_angles(&q);
+            assert!((p.cos - th.map(f64::cos)).amax() < 1e-15);
+            assert!((p.sin - th.map(f64::sin)).amax() < 1e-15);
         }
     }
 

@@ -117,7 +117,7 @@ fn energy_is_conserved_without_friction_or_torque() {
             atol: 1e-12,
         };
         let (xv, dxv) = (x0.to_vector(), f(&x0.to_vector()));
-        let r = integrate::advance(adaptive, &mut f, &mut never, &xv, &dxv, 2.0, &mut hint);
+        let r = integrate::advance(adaptive, &mut f, &mut never, &xv, &dxv, 1.0, 2.0, &mut hint);
         let e0 = m.energy(&x0);
         let e1 = m.energy(&State::from_vector(&r.x));
         let scale = m.kinetic_energy(&x0) + m.potential_energy(&x0.q).abs();
