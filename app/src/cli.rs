@@ -1,7 +1,7 @@
 //! Command-line interface (the contract of ARCHITECTURE.md). Errors are one line on stderr
 //! naming the bad input, exit code 2.
 
-use crate::{atomic, bench, report};
+use crate::{atomic, bench, report, viewer};
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 use std::ffi::OsString;
@@ -27,6 +27,10 @@ enum Command {
     Simulate(Box<SimulateArgs>),
     /// The performance table (medians of repeated timings).
     Bench(BenchArgs),
+    /// Open the window (the default without a subcommand).
+    Window(Box<WindowArgs>),
+    /// Render a scenario off-screen to numbered PNGs (the window's frames, deterministic).
+    Headless(Box<HeadlessArgs>),
 }
 
 /// The options shared by every command that runs the walker.
@@ -134,6 +138,36 @@ struct SimulateArgs {
     csv: Option<PathBuf>,
 }
 
+#[derive(Args, Debug, Default)]
+struct WindowArgs {
+    #[command(flatten)]
+    run: RunArgs,
+    /// Close after this many seconds and print frames/s and simulated/real time.
+    #[arg(long)]
+    exit_after: Option<f64>,
+}
+
+#[derive(Args, Debug)]
+struct HeadlessArgs {
+    #[command(flatten)]
+    run: RunArgs,
+    /// Frames to render; frame i shows simulation time i / fps.
+    #[arg(long, default_value_t = 60)]
+    frames: u32,
+    /// Frames per simulated second.
+    #[arg(long, default_value_t = 30.0)]
+    fps: f64,
+    /// Image size, WxH.
+    #[arg(long, default_value = "1280x720")]
+    size: String,
+    /// Output directory (frame_00000.png, ...).
+    #[arg(long)]
+    out: PathBuf,
+    /// Write every k-th frame only.
+    #[arg(long, default_value_t = 1)]
+    every: u32,
+}
+
 #[derive(Args, Debug)]
 struct BenchArgs {
     /// Fewer repetitions (for a quick look; medians get noisier).
@@ -183,21 +217,57 @@ fn dispatch(cli: Cli, out: &mut dyn Write) -> Result<()> {
     match cli.command {
         Some(Command::Simulate(a)) => simulate(&a, out),
         Some(Command::Bench(b)) => bench::run(b.quick, out),
-        None => {
-            writeln!(
-                out,
-                "walker: the window is not built yet; running `walker simulate` on the nominal scenario.\n"
-            )?;
-            simulate(
-                &SimulateArgs {
-                    run: RunArgs::default(),
-                    json: false,
-                    csv: None,
-                },
-                out,
-            )
-        }
+        Some(Command::Window(w)) => window(&w, out),
+        Some(Command::Headless(h)) => headless(&h, out),
+        None => window(&WindowArgs::default(), out),
     }
+}
+
+fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
+    let mut scenario = w.run.scenario()?;
+    // The window walks until the user stops it, unless told otherwise.
+    scenario.steps = w.run.steps.unwrap_or(100_000);
+    if let Some(s) = w.exit_after
+        && !(s.is_finite() && s > 0.0)
+    {
+        bail!("--exit-after must be a positive number of seconds (got {s})");
+    }
+    let stats = viewer::run_window(scenario, w.exit_after)?;
+    if w.exit_after.is_some() {
+        writeln!(
+            out,
+            "window: {} frames in {:.1} s ({:.1} frames/s); simulated {:.2} s in {:.2} s of wall time ({:.2}x real time)",
+            stats.frames,
+            stats.wall_s,
+            stats.frames as f64 / stats.wall_s.max(1e-9),
+            stats.simulated_s,
+            stats.wall_s,
+            stats.simulated_s / stats.wall_s.max(1e-9)
+        )?;
+    }
+    Ok(())
+}
+
+fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
+    let scenario = h.run.scenario()?;
+    let (width, height) = viewer::parse_size(&h.size)?;
+    let opts = viewer::Headless {
+        frames: h.frames,
+        fps: h.fps,
+        width,
+        height,
+        out: h.out.clone(),
+        every: h.every,
+    };
+    let report = viewer::run_headless(scenario, opts)?;
+    writeln!(
+        out,
+        "wrote {} frames ({width}x{height}) to {}; rendered {:.1} frames/s",
+        report.written.len(),
+        h.out.display(),
+        report.fps
+    )?;
+    Ok(())
 }
 
 fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {

@@ -1,7 +1,8 @@
-//! The `walker` command line (and, in time, the window and the headless renderer).
+//! The `walker` command line, the window and the headless renderer.
 //! The binary is a thin wrapper around [`cli::run`], so tests drive exactly what users run.
 
 pub mod atomic;
 pub mod bench;
 pub mod cli;
 pub mod report;
+pub mod viewer;

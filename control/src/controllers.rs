@@ -31,8 +31,8 @@ pub struct UnknownController {
     pub available: String,
 }
 
-/// A boxed controller that can move to another thread (the window's background tasks).
-pub type BoxedController = Box<dyn Controller + Send>;
+/// A boxed controller that can live in the window's resources and move to background tasks.
+pub type BoxedController = Box<dyn Controller + Send + Sync>;
 
 /// Builds the controller `name` around the controller's own (nominal) `model` and `gait`.
 pub fn build(name: &str, model: &Model, gait: &Gait) -> Result<BoxedController, UnknownController> {

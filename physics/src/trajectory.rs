@@ -152,6 +152,13 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
+    /// Drops samples older than `t` (a long interactive run keeps a rolling window); impact
+    /// events are kept.
+    pub fn forget_before(&mut self, t: f64) {
+        let keep_from = self.samples.partition_point(|s| s.t < t);
+        self.samples.drain(..keep_from);
+    }
+
     /// Statistics of every completed step (those that ended in an impact).
     pub fn steps(&self) -> Vec<StepStats> {
         let mut start = self.samples.first().map_or(0.0, |s| s.t);

@@ -1,0 +1,202 @@
+//! Off-screen rendering: the camera and its egui context draw into an `Image`; frames are read
+//! back with `Screenshot::image` and written as PNG (atomically) on a background thread.
+
+use super::{FrameClock, Headless, OffscreenTarget};
+use bevy::prelude::*;
+use bevy::render::render_resource::{PipelineCache, TextureFormat, TextureUsages};
+use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
+use bevy::render::{Render, RenderApp, RenderSystems};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::{Arc, Mutex, mpsc};
+use std::time::Instant;
+
+/// Warm-up frames before the first capture (shaders compile during the first ~10).
+const WARMUP_FRAMES: u32 = 30;
+
+/// What a headless run did, for the command line.
+#[derive(Debug, Clone, Default)]
+pub struct Report {
+    pub written: Vec<PathBuf>,
+    /// Frames rendered per second of wall-clock time after the warm-up.
+    pub fps: f64,
+    pub error: Option<String>,
+}
+
+/// Shared with the app so the caller can read the report after `run`.
+#[derive(Clone, Default)]
+pub struct ReportHandle(Arc<Mutex<Report>>);
+
+impl ReportHandle {
+    pub fn take(&self) -> Report {
+        std::mem::take(&mut *self.0.lock().expect("report lock"))
+    }
+}
+
+#[derive(Resource, Clone, Default)]
+struct PipelinesSettled(Arc<AtomicU32>);
+
+#[derive(Resource, Clone, Default)]
+struct Saved(Arc<AtomicU32>);
+
+#[derive(Resource)]
+struct PngWriter(mpsc::Sender<(PathBuf, u32, u32, Vec<u8>)>);
+
+#[derive(Resource, Default)]
+struct Capture {
+    warm: u32,
+    next: u32,
+    requested: u32,
+    first: Option<Instant>,
+    waiting: u32,
+}
+
+#[derive(Resource, Clone)]
+struct Shared(ReportHandle);
+
+pub fn install(app: &mut App, opts: Headless) -> ReportHandle {
+    let report = ReportHandle::default();
+    let settled = PipelinesSettled::default();
+    let saved = Saved::default();
+    let (tx, rx) = mpsc::channel::<(PathBuf, u32, u32, Vec<u8>)>();
+    let (saved_thread, report_thread) = (saved.0.clone(), report.clone());
+    std::thread::spawn(move || {
+        for (path, w, h, rgba) in rx {
+            let result = image::RgbaImage::from_raw(w, h, rgba)
+                .ok_or_else(|| anyhow::anyhow!("frame of unexpected size"))
+                .and_then(|img| encode_png(&image::DynamicImage::ImageRgba8(img).to_rgb8()))
+                .and_then(|png| crate::atomic::write(&path, &png));
+            let mut r = report_thread.0.lock().expect("report lock");
+            match result {
+                Ok(()) => r.written.push(path),
+                Err(e) => r.error = Some(format!("cannot write {}: {e:#}", path.display())),
+            }
+            saved_thread.fetch_add(1, Ordering::SeqCst);
+        }
+    });
+    app.insert_resource(opts)
+        .insert_resource(settled.clone())
+        .insert_resource(saved)
+        .insert_resource(PngWriter(tx))
+        .insert_resource(Shared(report.clone()))
+        .init_resource::<Capture>()
+        .add_systems(PreStartup, create_target)
+        .add_systems(Update, drive_capture);
+    app.sub_app_mut(RenderApp)
+        .insert_resource(settled)
+        .add_systems(Render, watch_pipelines.after(RenderSystems::Render));
+    report
+}
+
+/// Encodes an RGB image as PNG bytes, favouring speed over size (frames are many).
+pub fn encode_png(img: &image::RgbImage) -> anyhow::Result<Vec<u8>> {
+    use image::ImageEncoder;
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    let mut bytes = Vec::new();
+    PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, FilterType::Sub).write_image(
+        img.as_raw(),
+        img.width(),
+        img.height(),
+        image::ExtendedColorType::Rgb8,
+    )?;
+    Ok(bytes)
+}
+
+fn watch_pipelines(cache: Res<PipelineCache>, settled: Res<PipelinesSettled>) {
+    if cache.waiting_pipelines().next().is_none() {
+        settled.0.fetch_add(1, Ordering::SeqCst);
+    } else {
+        settled.0.store(0, Ordering::SeqCst);
+    }
+}
+
+fn create_target(
+    mut commands: Commands,
+    mut images: ResMut<Assets<Image>>,
+    opts: Res<Headless>,
+    mut clock: ResMut<FrameClock>,
+) {
+    let mut image =
+        Image::new_target_texture(opts.width, opts.height, TextureFormat::Rgba8UnormSrgb, None);
+    image.texture_descriptor.usage |= TextureUsages::COPY_SRC;
+    commands.insert_resource(OffscreenTarget(images.add(image)));
+    clock.hold = true;
+}
+
+#[allow(clippy::too_many_arguments)]
+fn drive_capture(
+    mut commands: Commands,
+    opts: Res<Headless>,
+    target: Res<OffscreenTarget>,
+    settled: Res<PipelinesSettled>,
+    saved: Res<Saved>,
+    shared: Res<Shared>,
+    mut state: ResMut<Capture>,
+    mut clock: ResMut<FrameClock>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    if clock.hold {
+        state.warm += 1;
+        // One throw-away capture so the screenshot pipeline is compiled before frame 0.
+        if state.warm == 5 {
+            commands.spawn(Screenshot::image(target.0.clone()));
+        }
+        if state.warm < WARMUP_FRAMES || settled.0.load(Ordering::SeqCst) < 10 {
+            if state.warm > 5000 {
+                shared.0.0.lock().expect("report lock").error =
+                    Some("shaders never finished compiling".into());
+                exit.write(AppExit::error());
+            }
+            return;
+        }
+        clock.hold = false;
+        state.first = Some(Instant::now());
+    }
+    if state.next < opts.frames {
+        let i = state.next;
+        state.next += 1;
+        if i.is_multiple_of(opts.every) {
+            state.requested += 1;
+            let path = opts.out.join(format!("frame_{i:05}.png"));
+            commands.spawn(Screenshot::image(target.0.clone())).observe(
+                move |captured: On<ScreenshotCaptured>,
+                      writer: Res<PngWriter>,
+                      saved: Res<Saved>| {
+                    let img = &captured.image;
+                    match &img.data {
+                        Some(data) => {
+                            let _ = writer.0.send((
+                                path.clone(),
+                                img.width(),
+                                img.height(),
+                                data.clone(),
+                            ));
+                        }
+                        None => {
+                            saved.0.fetch_add(1, Ordering::SeqCst);
+                        }
+                    }
+                },
+            );
+        }
+        return;
+    }
+    state.waiting += 1;
+    if saved.0.load(Ordering::SeqCst) >= state.requested {
+        let secs = state.first.map_or(0.0, |t| t.elapsed().as_secs_f64());
+        let mut r = shared.0.0.lock().expect("report lock");
+        r.fps = opts.frames as f64 / secs.max(1e-9);
+        r.written.sort();
+        let failed = r.error.is_some();
+        drop(r);
+        exit.write(if failed {
+            AppExit::error()
+        } else {
+            AppExit::Success
+        });
+    } else if state.waiting > 5000 {
+        shared.0.0.lock().expect("report lock").error =
+            Some("frames never arrived from the GPU".into());
+        exit.write(AppExit::error());
+    }
+}

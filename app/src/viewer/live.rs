@@ -1,0 +1,414 @@
+//! The live simulation behind the window: a scenario turned into a simulator, the settings a
+//! user changes, and a clock that only simulation time drives.
+
+use anyhow::Result;
+use bevy::prelude::Resource;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+use walker_control::{BoxedController, Scenario};
+use walker_physics::kinematics::Skeleton;
+use walker_physics::{
+    Controller, HybridSim, InputNoise, Model, Outcome, Push, PushWindow, State, Torques, Vec2,
+};
+
+/// Seconds of history the plots and the trail show.
+pub const HISTORY_S: f64 = 6.0;
+/// Ranges of the user's settings (the sliders clamp to them; files are clamped on load).
+pub const MASS_SCALE_RANGE: (f64, f64) = (0.5, 3.0);
+pub const NOISE_RANGE: (f64, f64) = (0.0, 100.0);
+pub const SPEED_RANGE: (f64, f64) = (0.1, 4.0);
+pub const OFFSET_Q5_RANGE: (f64, f64) = (-0.3, 0.3);
+pub const OFFSET_DQ5_RANGE: (f64, f64) = (-2.0, 2.0);
+/// The mouse spring: stiffness (N/m), damping (N s/m) and the largest force it may apply (N).
+pub const DRAG_STIFFNESS: f64 = 300.0;
+pub const DRAG_DAMPING: f64 = 30.0;
+pub const DRAG_MAX_N: f64 = 2000.0;
+
+/// Clamps to a range, mapping NaN to the range's low end.
+pub fn clamp(v: f64, (lo, hi): (f64, f64)) -> f64 {
+    if v.is_nan() { lo } else { v.clamp(lo, hi) }
+}
+
+/// Times each call of the wrapped controller (window only: wall-clock never reaches a
+/// headless frame).
+struct Timed {
+    inner: BoxedController,
+    last: Duration,
+}
+
+impl Controller for Timed {
+    fn control(&mut self, t: f64, x: &State) -> Torques {
+        let start = Instant::now();
+        let u = self.inner.control(t, x);
+        self.last = start.elapsed();
+        u
+    }
+
+    fn on_impact(&mut self, t: f64, post: &State) {
+        self.inner.on_impact(t, post);
+    }
+}
+
+/// What the user has set in the panel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    pub controller: String,
+    pub gait: Option<PathBuf>,
+    pub torso_mass_scale: f64,
+    pub noise_percent: f64,
+    pub dq5: f64,
+    pub dq5dot: f64,
+    pub speed: f64,
+    pub paused: bool,
+    pub auto_reset: bool,
+    /// The panel's push: force (N), direction (deg, 0 = forward, 90 = up), duration (s).
+    pub push_force: f64,
+    pub push_direction_deg: f64,
+    pub push_duration: f64,
+}
+
+impl Settings {
+    pub fn from_scenario(s: &Scenario) -> Settings {
+        Settings {
+            controller: s.controller.clone(),
+            gait: s.gait.clone(),
+            torso_mass_scale: clamp(s.torso_mass_scale, MASS_SCALE_RANGE),
+            noise_percent: clamp(s.noise_percent, NOISE_RANGE),
+            dq5: clamp(s.dq5, OFFSET_Q5_RANGE),
+            dq5dot: clamp(s.dq5dot, OFFSET_DQ5_RANGE),
+            speed: 1.0,
+            paused: false,
+            auto_reset: false,
+            push_force: 40.0,
+            push_direction_deg: 0.0,
+            push_duration: 0.2,
+        }
+    }
+}
+
+/// The simulation the window shows.
+#[derive(Resource)]
+pub struct Live {
+    /// The scenario the window was opened with (pushes, seed, params, steps).
+    pub base: Scenario,
+    pub settings: Settings,
+    pub sim: HybridSim,
+    controller: Timed,
+    nominal_params: walker_physics::Params,
+    /// Simulated time the display has asked for.
+    target: f64,
+    /// The force of the mouse spring (N), zero when not dragging.
+    pub drag: Vec2,
+    /// Where the spring pulls the torso centre of mass to (world), when dragging.
+    pub drag_anchor: Option<Vec2>,
+    /// Hip positions (world) every 20 ms of simulated time, for the trail.
+    pub trail: Vec<(f64, Vec2)>,
+    /// Wall-clock time of the last controller call.
+    pub compute: Duration,
+    /// Why the last reset failed (a bad gait file), shown in the panel.
+    pub error: Option<String>,
+    /// Simulated time at which the run ended.
+    ended_at: Option<f64>,
+}
+
+impl Live {
+    pub fn new(base: Scenario) -> Result<Live> {
+        let settings = Settings::from_scenario(&base);
+        let scenario = Self::scenario_for(&base, &settings);
+        let setup = scenario.build()?;
+        Ok(Live {
+            nominal_params: setup.nominal.params,
+            sim: setup.sim,
+            controller: Timed {
+                inner: setup.controller,
+                last: Duration::ZERO,
+            },
+            base,
+            settings,
+            target: 0.0,
+            drag: Vec2::zeros(),
+            drag_anchor: None,
+            trail: Vec::new(),
+            compute: Duration::ZERO,
+            error: None,
+            ended_at: None,
+        })
+    }
+
+    /// The scenario the current settings describe.
+    fn scenario_for(base: &Scenario, s: &Settings) -> Scenario {
+        Scenario {
+            controller: s.controller.clone(),
+            gait: s.gait.clone(),
+            torso_mass_scale: s.torso_mass_scale,
+            noise_percent: s.noise_percent,
+            dq5: s.dq5,
+            dq5dot: s.dq5dot,
+            ..base.clone()
+        }
+    }
+
+    /// Restarts from the gait's x- with the current settings; a bad gait keeps the old run
+    /// and reports why.
+    pub fn reset(&mut self) {
+        match Self::scenario_for(&self.base, &self.settings).build() {
+            Ok(setup) => {
+                self.nominal_params = setup.nominal.params;
+                self.sim = setup.sim;
+                self.controller.inner = setup.controller;
+                self.target = 0.0;
+                self.trail.clear();
+                self.drag = Vec2::zeros();
+                self.drag_anchor = None;
+                self.ended_at = None;
+                self.error = None;
+            }
+            Err(e) => self.error = Some(format!("{e}")),
+        }
+    }
+
+    /// Switches the controller now, keeping the state (the new controller takes over at the
+    /// next tick).
+    pub fn set_controller(&mut self, name: &str) {
+        let model = Model::new(self.nominal_params).expect("validated at build");
+        let gait = match Self::scenario_for(&self.base, &self.settings).load_gait() {
+            Ok(g) => g,
+            Err(e) => {
+                self.error = Some(e.to_string());
+                return;
+            }
+        };
+        match walker_control::controllers::build(name, &model, &gait) {
+            Ok(c) => {
+                self.controller.inner = c;
+                self.settings.controller = name.into();
+            }
+            Err(e) => self.error = Some(e.to_string()),
+        }
+    }
+
+    /// Applies the plant-mass and noise settings to the running simulation.
+    pub fn apply_plant_settings(&mut self) {
+        self.settings.torso_mass_scale = clamp(self.settings.torso_mass_scale, MASS_SCALE_RANGE);
+        self.settings.noise_percent = clamp(self.settings.noise_percent, NOISE_RANGE);
+        let params = self
+            .nominal_params
+            .with_torso_mass_scale(self.settings.torso_mass_scale);
+        if params != self.sim.plant.params {
+            self.sim.plant = Model::new(params).expect("scale within range keeps params valid");
+        }
+        let noise_now = self
+            .sim
+            .disturbances
+            .noise
+            .as_ref()
+            .map_or(0.0, |n| n.percent());
+        if (noise_now - self.settings.noise_percent).abs() > 1e-12 {
+            self.sim.disturbances.noise = (self.settings.noise_percent > 0.0)
+                .then(|| InputNoise::new(self.settings.noise_percent, self.base.seed));
+        }
+    }
+
+    /// The panel's push button: a push of the chosen force, direction and duration, now.
+    pub fn push_now(&mut self) {
+        let f = clamp(self.settings.push_force, (0.0, DRAG_MAX_N));
+        let a = self.settings.push_direction_deg.to_radians();
+        let t = self.sim.time();
+        let d = clamp(self.settings.push_duration, (0.01, 2.0));
+        self.sim.disturbances.pushes.push(Push {
+            force: Vec2::new(f * a.cos(), f * a.sin()),
+            window: PushWindow::Time {
+                start: t,
+                end: t + d,
+            },
+        });
+    }
+
+    /// The skeleton in world coordinates (stance foot at its place on the ground).
+    pub fn skeleton(&self) -> Skeleton {
+        Skeleton::new(&self.sim.plant.geometry, &self.sim.state().q)
+            .translated(Vec2::new(self.sim.stance_foot_x(), 0.0))
+    }
+
+    /// World position and velocity of the torso centre of mass.
+    pub fn torso_com(&self) -> (Vec2, Vec2) {
+        let g = &self.sim.plant.geometry;
+        let w = g.com[walker_physics::kinematics::Link::Torso as usize];
+        let pose = walker_physics::kinematics::Pose::new(&self.sim.state().q);
+        let p = pose.position(&w) + Vec2::new(self.sim.stance_foot_x(), 0.0);
+        (p, pose.velocity(&w, &self.sim.state().dq))
+    }
+
+    /// Sets the mouse spring's anchor (world), or releases it.
+    pub fn set_drag(&mut self, anchor: Option<Vec2>) {
+        self.drag_anchor = anchor;
+        self.update_drag();
+    }
+
+    fn update_drag(&mut self) {
+        self.drag = match self.drag_anchor {
+            Some(a) => {
+                let (p, v) = self.torso_com();
+                let f = (a - p) * DRAG_STIFFNESS - v * DRAG_DAMPING;
+                let n = f.norm();
+                if n.is_finite() && n > DRAG_MAX_N {
+                    f * (DRAG_MAX_N / n)
+                } else if n.is_finite() {
+                    f
+                } else {
+                    Vec2::zeros()
+                }
+            }
+            None => Vec2::zeros(),
+        };
+    }
+
+    /// Advances the display clock by `dt` seconds of wall or frame time (scaled by the speed
+    /// setting) and the simulation with it, tick by tick.
+    pub fn advance(&mut self, dt: f64) {
+        if self.settings.paused {
+            return;
+        }
+        let speed = clamp(self.settings.speed, SPEED_RANGE);
+        self.run_for(dt.clamp(0.0, 0.1) * speed);
+    }
+
+    /// Runs `seconds` of simulated time (also the paused "step" button).
+    pub fn run_for(&mut self, seconds: f64) {
+        self.target += seconds;
+        while self.sim.outcome().is_none() && self.sim.time() + 1e-9 < self.target {
+            self.update_drag();
+            let drag = self.drag;
+            self.sim.tick(&mut self.controller, drag);
+            self.compute = self.controller.last;
+            let t = self.sim.time();
+            if self.trail.last().is_none_or(|(tl, _)| t - tl >= 0.02) {
+                let hip = self.skeleton().hip;
+                self.trail.push((t, hip));
+            }
+        }
+        if let Some(end) = self
+            .ended_at
+            .or_else(|| self.sim.outcome().map(|_| self.sim.time()))
+        {
+            self.ended_at = Some(end);
+            // Auto-reset 1.5 s of display time after a fall.
+            if self.settings.auto_reset && self.target - end > 1.5 && !self.walked() {
+                self.reset();
+            }
+        }
+        let horizon = self.sim.time() - HISTORY_S;
+        self.trail.retain(|(t, _)| *t >= horizon);
+        self.sim.trajectory.forget_before(horizon - 1.0);
+    }
+
+    pub fn outcome(&self) -> Option<Outcome> {
+        self.sim.outcome()
+    }
+
+    fn walked(&self) -> bool {
+        self.sim.outcome().is_some_and(|o| o.walked())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn live(controller: &str) -> Live {
+        Live::new(Scenario {
+            controller: controller.into(),
+            steps: 100_000,
+            ..Scenario::default()
+        })
+        .unwrap()
+    }
+
+    fn all_finite(l: &Live) -> bool {
+        l.sim.state().is_finite()
+            && l.sim.trajectory.samples.iter().all(|s| {
+                s.state.is_finite() && s.u.iter().all(|v| v.is_finite()) && s.grf.normal.is_finite()
+            })
+    }
+
+    #[test]
+    fn a_2000_newton_push_ends_in_a_reported_fall() {
+        let mut l = live("ctpd");
+        l.run_for(0.2);
+        l.settings.push_force = 2000.0;
+        l.settings.push_duration = 0.1;
+        l.push_now();
+        l.run_for(3.0);
+        assert!(
+            matches!(l.outcome(), Some(Outcome::Fell { .. })),
+            "{:?}",
+            l.outcome()
+        );
+        assert!(all_finite(&l));
+    }
+
+    #[test]
+    fn mass_scale_and_noise_at_the_ends_of_their_ranges_never_diverge() {
+        for (mass, noise) in [
+            (0.5, 0.0),
+            (3.0, 0.0),
+            (1.0, 100.0),
+            (3.0, 100.0),
+            (f64::NAN, f64::INFINITY),
+        ] {
+            let mut l = live("ctpd-sat");
+            l.settings.torso_mass_scale = mass;
+            l.settings.noise_percent = noise;
+            l.apply_plant_settings();
+            assert!(l.settings.torso_mass_scale.is_finite() && l.settings.noise_percent <= 100.0);
+            l.run_for(4.0);
+            assert!(all_finite(&l), "mass {mass} noise {noise}");
+            if let Some(Outcome::Fell { reason, .. }) = l.outcome() {
+                assert_ne!(
+                    reason,
+                    walker_physics::FallReason::Diverged,
+                    "mass {mass} noise {noise}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn dragging_the_torso_underground_is_a_fall_not_a_crash() {
+        let mut l = live("ctpd");
+        l.run_for(0.1);
+        let (com, _) = l.torso_com();
+        l.set_drag(Some(Vec2::new(com.x, -1.0)));
+        l.run_for(2.0);
+        assert!(matches!(l.outcome(), Some(Outcome::Fell { .. })));
+        assert!(l.drag.norm() <= DRAG_MAX_N + 1e-9);
+        assert!(all_finite(&l));
+    }
+
+    #[test]
+    fn reset_restarts_and_auto_reset_follows_a_fall() {
+        let mut l = live("ctpd-sat");
+        l.settings.dq5dot = -0.4;
+        l.reset();
+        l.settings.auto_reset = true;
+        l.run_for(0.5);
+        assert!(l.outcome().is_some(), "falls within the first step");
+        l.run_for(2.0);
+        assert!(
+            l.outcome().is_none() || l.sim.time() < 0.5,
+            "auto-reset restarted the run"
+        );
+    }
+
+    #[test]
+    fn switching_controller_keeps_walking() {
+        let mut l = live("ctpd");
+        l.run_for(1.0);
+        l.set_controller("ctpd-sat");
+        l.run_for(2.0);
+        assert!(l.outcome().is_none());
+        assert_eq!(l.settings.controller, "ctpd-sat");
+        l.set_controller("nope");
+        assert!(l.error.as_deref().unwrap().contains("unknown controller"));
+    }
+}

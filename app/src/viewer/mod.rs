@@ -1,0 +1,308 @@
+//! The window and the headless renderer: one Bevy app, two ways to run it. Simulation time
+//! is the only clock the picture depends on: the window advances it by wall-clock time
+//! (times the speed setting), the headless renderer by exactly 1/fps per frame.
+
+mod headless;
+mod input;
+pub mod live;
+mod panel;
+mod scene;
+
+use anyhow::{Context, Result, bail};
+use bevy::app::ScheduleRunnerPlugin;
+use bevy::log::LogPlugin;
+use bevy::prelude::*;
+use bevy::render::RenderPlugin;
+use bevy::time::TimeUpdateStrategy;
+use bevy::window::{ExitCondition, PrimaryWindow, WindowResolution};
+use bevy::winit::WinitPlugin;
+use bevy_egui::{
+    EguiGlobalSettings, EguiInput, EguiPlugin, EguiPreUpdateSet, EguiPrimaryContextPass,
+};
+use live::Live;
+use std::path::PathBuf;
+use std::time::Duration;
+use walker_control::Scenario;
+
+/// Width of the right-hand control panel and height of the bottom plot panel (logical px).
+const SIDE_PANEL: f32 = 330.0;
+const BOTTOM_PANEL: f32 = 270.0;
+
+/// What the headless renderer writes.
+#[derive(Debug, Clone, Resource)]
+pub struct Headless {
+    /// Frames to simulate and render; frame i shows simulation time i / fps.
+    pub frames: u32,
+    pub fps: f64,
+    pub width: u32,
+    pub height: u32,
+    pub out: PathBuf,
+    /// Write every k-th frame only (frame_00000.png, frame_0000k.png, ...).
+    pub every: u32,
+}
+
+impl Headless {
+    pub fn validate(&self) -> Result<()> {
+        if self.frames == 0 {
+            bail!("--frames must be at least 1");
+        }
+        if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0) {
+            bail!("--fps must be a number in (0, 1000] (got {})", self.fps);
+        }
+        if !(16..=8192).contains(&self.width) || !(16..=8192).contains(&self.height) {
+            bail!(
+                "--size must be between 16x16 and 8192x8192 (got {}x{})",
+                self.width,
+                self.height
+            );
+        }
+        if self.every == 0 {
+            bail!("--every must be at least 1");
+        }
+        Ok(())
+    }
+}
+
+/// Parses `WxH`.
+pub fn parse_size(s: &str) -> Result<(u32, u32)> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .with_context(|| format!("--size must look like 1280x720 (got `{s}`)"))?;
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .with_context(|| format!("--size must look like 1280x720 (got `{s}`)"))
+    };
+    Ok((parse(w)?, parse(h)?))
+}
+
+/// The logical size of the picture and of the panels, for laying out the scene.
+#[derive(Debug, Clone, Copy, Resource)]
+pub struct Layout {
+    pub width: f32,
+    pub height: f32,
+    pub side_panel: f32,
+    pub bottom_panel: f32,
+}
+
+/// The gait files offered in the panel (`assets/gaits/*.json`).
+#[derive(Debug, Clone, Resource)]
+pub struct GaitFiles(pub Vec<PathBuf>);
+
+impl GaitFiles {
+    fn scan() -> GaitFiles {
+        let mut files: Vec<PathBuf> = std::fs::read_dir("assets/gaits")
+            .map(|d| {
+                d.filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| p.extension().is_some_and(|x| x == "json"))
+                    .collect()
+            })
+            .unwrap_or_default();
+        files.sort();
+        GaitFiles(files)
+    }
+}
+
+/// Render target of the headless camera.
+#[derive(Resource)]
+pub struct OffscreenTarget(pub Handle<Image>);
+
+/// Counts frames and holds the simulation during the headless warm-up.
+#[derive(Resource, Default)]
+struct FrameClock {
+    frames: u64,
+    hold: bool,
+}
+
+fn app_with(live: Live, layout: Layout) -> App {
+    let mut app = App::new();
+    app.insert_resource(live)
+        .insert_resource(layout)
+        .insert_resource(GaitFiles::scan())
+        .init_resource::<FrameClock>();
+    app
+}
+
+fn add_common(app: &mut App) {
+    app.insert_resource(EguiGlobalSettings {
+        auto_create_primary_context: false,
+        ..default()
+    })
+    .add_plugins(EguiPlugin::default())
+    .add_plugins(scene::ScenePlugin)
+    .add_systems(EguiPrimaryContextPass, panel::panels);
+}
+
+fn quiet_log() -> LogPlugin {
+    LogPlugin {
+        level: bevy::log::Level::WARN,
+        filter: "wgpu=error,naga=error,bevy_egui=error,bevy_render=error,winit=error".into(),
+        ..default()
+    }
+}
+
+/// Frame and simulation-time counts of a window session.
+#[derive(Debug, Clone, Default)]
+pub struct WindowStats {
+    pub frames: u64,
+    pub wall_s: f64,
+    pub simulated_s: f64,
+}
+
+#[derive(Resource)]
+struct WindowRun {
+    /// Wall clock and simulation time at the first frame (window creation and shader
+    /// compilation come before it).
+    started: Option<std::time::Instant>,
+    exit_after: Option<f64>,
+    stats: std::sync::Arc<std::sync::Mutex<WindowStats>>,
+    sim_start: Option<f64>,
+}
+
+fn count_window_frames(
+    mut run: ResMut<WindowRun>,
+    live: Res<Live>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    let wall = run
+        .started
+        .get_or_insert_with(std::time::Instant::now)
+        .elapsed()
+        .as_secs_f64();
+    let t = live.sim.time();
+    let start = *run.sim_start.get_or_insert(t);
+    {
+        let mut s = run.stats.lock().expect("stats lock");
+        s.frames += 1;
+        s.wall_s = wall;
+        s.simulated_s = t - start;
+    }
+    if run.exit_after.is_some_and(|limit| wall >= limit) {
+        exit.write(AppExit::Success);
+    }
+}
+
+/// Opens the window (1280x720) on `scenario`; with `exit_after` it closes itself after that
+/// many seconds (for measurements and smoke tests). Returns frame and time counts.
+pub fn run_window(scenario: Scenario, exit_after: Option<f64>) -> Result<WindowStats> {
+    let live = Live::new(scenario)?;
+    let mut app = app_with(
+        live,
+        Layout {
+            width: 1280.0,
+            height: 720.0,
+            side_panel: SIDE_PANEL,
+            bottom_panel: BOTTOM_PANEL,
+        },
+    );
+    app.add_plugins(
+        DefaultPlugins
+            .set(WindowPlugin {
+                primary_window: Some(Window {
+                    title: "walker — RABBIT, underactuated planar walking".into(),
+                    resolution: WindowResolution::new(1280, 720),
+                    ..default()
+                }),
+                ..default()
+            })
+            .set(quiet_log()),
+    );
+    add_common(&mut app);
+    let stats = std::sync::Arc::new(std::sync::Mutex::new(WindowStats::default()));
+    app.insert_resource(WindowRun {
+        started: None,
+        exit_after,
+        stats: stats.clone(),
+        sim_start: None,
+    })
+    .add_systems(PreUpdate, window_layout)
+    .add_systems(Update, input::drag_torso)
+    .add_systems(Last, (advance_by_wall_clock, count_window_frames).chain());
+    let result = app.run();
+    let stats = stats.lock().expect("stats lock").clone();
+    match result {
+        AppExit::Success => Ok(stats),
+        AppExit::Error(code) => bail!("the window closed with error code {code}"),
+    }
+}
+
+/// Renders `scenario` off-screen to numbered PNGs.
+pub fn run_headless(scenario: Scenario, opts: Headless) -> Result<headless::Report> {
+    opts.validate()?;
+    std::fs::create_dir_all(&opts.out)
+        .with_context(|| format!("--out {}: cannot create the directory", opts.out.display()))?;
+    let live = Live::new(scenario)?;
+    let mut app = app_with(
+        live,
+        Layout {
+            width: opts.width as f32,
+            height: opts.height as f32,
+            side_panel: SIDE_PANEL,
+            bottom_panel: BOTTOM_PANEL,
+        },
+    );
+    app.add_plugins(
+        DefaultPlugins
+            .set(WindowPlugin {
+                primary_window: None,
+                exit_condition: ExitCondition::DontExit,
+                ..default()
+            })
+            .set(RenderPlugin {
+                synchronous_pipeline_compilation: true,
+                ..default()
+            })
+            .set(quiet_log())
+            .disable::<WinitPlugin>(),
+    )
+    .add_plugins(ScheduleRunnerPlugin::run_loop(Duration::ZERO))
+    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+        1.0 / opts.fps,
+    )))
+    .add_systems(
+        PreUpdate,
+        deterministic_egui_time
+            .after(EguiPreUpdateSet::ProcessInput)
+            .before(EguiPreUpdateSet::BeginPass),
+    )
+    .add_systems(Last, advance_by_frame);
+    let report = headless::install(&mut app, opts);
+    add_common(&mut app);
+    match app.run() {
+        AppExit::Success => Ok(report.take()),
+        AppExit::Error(_) => bail!(
+            "headless rendering failed: {}",
+            report.take().error.unwrap_or_default()
+        ),
+    }
+}
+
+/// bevy_egui feeds egui wall-clock time; headless frames must not see it.
+fn deterministic_egui_time(
+    clock: Res<FrameClock>,
+    h: Res<Headless>,
+    mut inputs: Query<&mut EguiInput>,
+) {
+    for mut input in &mut inputs {
+        input.0.time = Some(clock.frames as f64 / h.fps);
+        input.0.predicted_dt = (1.0 / h.fps) as f32;
+    }
+}
+
+fn window_layout(mut layout: ResMut<Layout>, window: Single<&Window, With<PrimaryWindow>>) {
+    layout.width = window.width();
+    layout.height = window.height();
+}
+
+fn advance_by_wall_clock(time: Res<Time<Real>>, mut live: ResMut<Live>) {
+    live.advance(time.delta_secs_f64());
+}
+
+/// At the end of frame i (which showed simulation time i / fps), advance by 1 / fps.
+fn advance_by_frame(mut clock: ResMut<FrameClock>, h: Res<Headless>, mut live: ResMut<Live>) {
+    if clock.hold {
+        return;
+    }
+    clock.frames += 1;
+    live.advance(1.0 / h.fps);
+}

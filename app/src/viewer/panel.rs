@@ -1,0 +1,428 @@
+//! The egui panels: controls and status on the right, plots along the bottom, and the fall
+//! banner over the scene.
+
+use super::live::{self, Live};
+use super::{GaitFiles, Headless, Layout};
+use bevy::prelude::*;
+use bevy_egui::{EguiContexts, egui};
+use egui_plot::{HLine, Line, LineStyle, Plot, PlotPoints, Points};
+use walker_control::CONTROLLERS;
+use walker_control::ctpd::THESIS_LIMITS;
+use walker_physics::{Outcome, Sample};
+
+const JOINT_COLORS: [egui::Color32; 5] = [
+    egui::Color32::from_rgb(215, 60, 50),
+    egui::Color32::from_rgb(50, 105, 215),
+    egui::Color32::from_rgb(240, 150, 40),
+    egui::Color32::from_rgb(60, 170, 200),
+    egui::Color32::from_rgb(120, 120, 130),
+];
+const LIMIT_COLOR: egui::Color32 = egui::Color32::from_rgb(220, 70, 70);
+const KNEE_LIMIT_COLOR: egui::Color32 = egui::Color32::from_rgb(230, 150, 90);
+const JOINT_NAMES: [&str; 5] = ["q1", "q2", "q3", "q4", "q5"];
+/// Points per plotted line (the 1 kHz history is thinned to this).
+const PLOT_POINTS: usize = 150;
+
+pub fn panels(
+    mut contexts: EguiContexts,
+    mut live: ResMut<Live>,
+    layout: Res<Layout>,
+    gaits: Res<GaitFiles>,
+    headless: Option<Res<Headless>>,
+) -> Result {
+    let ctx = contexts.ctx_mut()?;
+    // Lavapipe rasterises on the CPU: egui's anti-aliasing fringe doubles the triangles of
+    // every plotted line and costs a third of the frame rate; at plot scale it is not missed.
+    ctx.tessellation_options_mut(|t| t.feathering = false);
+    let live: &mut Live = &mut live;
+    let mut root = egui::Ui::new(
+        ctx.clone(),
+        "root".into(),
+        egui::UiBuilder::new()
+            .layer_id(egui::LayerId::background())
+            .max_rect(ctx.viewport_rect()),
+    );
+    egui::Panel::right("controls")
+        .exact_size(layout.side_panel)
+        .resizable(false)
+        .show(&mut root, |ui| {
+            controls(ui, live, &gaits, headless.is_some())
+        });
+    egui::Panel::bottom("plots")
+        .exact_size(layout.bottom_panel)
+        .resizable(false)
+        .show(&mut root, |ui| plots(ui, live));
+    if let Some(outcome) = live.outcome() {
+        banner(ctx, live, &layout, outcome);
+    }
+    Ok(())
+}
+
+fn status(ui: &mut egui::Ui, live: &Live, headless: bool) {
+    let sim = &live.sim;
+    let last_speed = sim
+        .trajectory
+        .impacts
+        .iter()
+        .rev()
+        .take(2)
+        .collect::<Vec<_>>();
+    let speed = match last_speed.as_slice() {
+        [b, a] => format!("{:.3} m/s", b.step_vector.x / (b.t - a.t)),
+        [b] => format!("{:.3} m/s", b.step_vector.x / b.t),
+        _ => "—".into(),
+    };
+    let compute = if headless {
+        "— (headless)".into()
+    } else {
+        format!("{:.1} µs", live.compute.as_secs_f64() * 1e6)
+    };
+    egui::Grid::new("status").num_columns(2).show(ui, |ui| {
+        ui.label("time");
+        ui.monospace(format!("{:.3} s", sim.time()));
+        ui.end_row();
+        ui.label("steps");
+        ui.monospace(format!("{}", sim.trajectory.impacts.len()));
+        ui.end_row();
+        ui.label("speed (last step)");
+        ui.monospace(speed);
+        ui.end_row();
+        ui.label("controller / tick");
+        ui.monospace(compute);
+        ui.end_row();
+    });
+}
+
+fn slider(ui: &mut egui::Ui, value: &mut f64, range: (f64, f64), text: &str) -> bool {
+    ui.add(
+        egui::Slider::new(value, range.0..=range.1)
+            .clamping(egui::SliderClamping::Always)
+            .text(text),
+    )
+    .changed()
+}
+
+fn controls(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles, headless: bool) {
+    ui.add_space(4.0);
+    ui.heading("RABBIT walker");
+    status(ui, live, headless);
+    if let Some(e) = &live.error {
+        ui.colored_label(LIMIT_COLOR, e);
+    }
+    ui.separator();
+
+    let mut name = live.settings.controller.clone();
+    egui::ComboBox::from_label("controller")
+        .selected_text(name.clone())
+        .show_ui(ui, |ui| {
+            for c in CONTROLLERS {
+                ui.selectable_value(&mut name, c.name.to_string(), c.name)
+                    .on_hover_text(c.summary);
+            }
+        });
+    if name != live.settings.controller {
+        live.set_controller(&name);
+    }
+    let current = live.settings.gait.clone();
+    let label = |p: &Option<std::path::PathBuf>| match p {
+        Some(p) => p
+            .file_stem()
+            .map_or("?".into(), |s| s.to_string_lossy().into_owned()),
+        None => "thesis (built in)".to_string(),
+    };
+    let mut chosen = current.clone();
+    egui::ComboBox::from_label("gait")
+        .selected_text(label(&current))
+        .show_ui(ui, |ui| {
+            ui.selectable_value(&mut chosen, None, label(&None));
+            for f in &gaits.0 {
+                ui.selectable_value(&mut chosen, Some(f.clone()), label(&Some(f.clone())));
+            }
+        });
+    if chosen != current {
+        live.settings.gait = chosen;
+        live.reset();
+    }
+
+    ui.separator();
+    ui.label("plant (live; the controller keeps the nominal model)");
+    let s = &mut live.settings;
+    let mut plant_changed = slider(
+        ui,
+        &mut s.torso_mass_scale,
+        live::MASS_SCALE_RANGE,
+        "torso mass ×",
+    );
+    plant_changed |= slider(ui, &mut s.noise_percent, live::NOISE_RANGE, "input noise %");
+    ui.label("initial offsets (on reset)");
+    slider(ui, &mut s.dq5, live::OFFSET_Q5_RANGE, "q5 offset rad");
+    slider(
+        ui,
+        &mut s.dq5dot,
+        live::OFFSET_DQ5_RANGE,
+        "q5' offset rad/s",
+    );
+    if plant_changed {
+        live.apply_plant_settings();
+    }
+
+    ui.separator();
+    let s = &mut live.settings;
+    ui.add(
+        egui::Slider::new(&mut s.speed, live::SPEED_RANGE.0..=live::SPEED_RANGE.1)
+            .logarithmic(true)
+            .clamping(egui::SliderClamping::Always)
+            .text("speed ×"),
+    );
+    ui.horizontal(|ui| {
+        let label = if live.settings.paused {
+            "▶ run"
+        } else {
+            "⏸ pause"
+        };
+        if ui.button(label).clicked() {
+            live.settings.paused = !live.settings.paused;
+        }
+        if ui
+            .add_enabled(live.settings.paused, egui::Button::new("step 10 ms"))
+            .clicked()
+        {
+            live.run_for(0.01);
+        }
+        if ui.button("⟲ reset").clicked() {
+            live.reset();
+        }
+    });
+    ui.checkbox(
+        &mut live.settings.auto_reset,
+        "reset automatically after a fall",
+    );
+
+    ui.separator();
+    ui.label("push the torso (or drag it with the mouse)");
+    let s = &mut live.settings;
+    ui.add(
+        egui::Slider::new(&mut s.push_force, 0.0..=live::DRAG_MAX_N)
+            .logarithmic(true)
+            .clamping(egui::SliderClamping::Always)
+            .text("force N"),
+    );
+    slider(
+        ui,
+        &mut s.push_direction_deg,
+        (-180.0, 180.0),
+        "direction °",
+    );
+    slider(ui, &mut s.push_duration, (0.01, 1.0), "duration s");
+    if ui.button("push").clicked() {
+        live.push_now();
+    }
+    warm_glyphs(ui);
+}
+
+/// Lays out every glyph the panels can show, invisibly, from the first frame: egui adds a
+/// glyph to its font atlas the first time it is laid out, and the atlas upload lands a frame
+/// late, so a digit seen for the first time would be missing from that headless frame.
+fn warm_glyphs(ui: &mut egui::Ui) {
+    const GLYPHS: &str = "0123456789.,:;-+−×·±°%µ()[]/|' ms Ns kWJ abcdefghijklmnopqrstuvwxyz ABCDEFGHIJKLMNOPQRSTUVWXYZ";
+    let clear = egui::Color32::TRANSPARENT;
+    ui.label(egui::RichText::new(GLYPHS).monospace().color(clear));
+    ui.label(egui::RichText::new(GLYPHS).small().color(clear));
+    ui.label(egui::RichText::new(GLYPHS).color(clear));
+    ui.label(egui::RichText::new(GLYPHS).size(18.0).strong().color(clear));
+}
+
+/// The samples of the history window, thinned to about [`PLOT_POINTS`].
+fn recent(live: &Live) -> impl Iterator<Item = &Sample> {
+    let samples = &live.sim.trajectory.samples;
+    let t0 = live.sim.time() - live::HISTORY_S;
+    let from = samples.partition_point(|s| s.t < t0);
+    let stride = ((samples.len() - from) / PLOT_POINTS).max(1);
+    samples[from..].iter().step_by(stride)
+}
+
+fn finite(points: impl Iterator<Item = [f64; 2]>) -> PlotPoints<'static> {
+    points
+        .filter(|p| p[0].is_finite() && p[1].is_finite())
+        .collect::<Vec<_>>()
+        .into()
+}
+
+/// A small fixed plot with a title line whose series names are drawn in their colours (a
+/// legend would cover the data at this size).
+fn small_plot(
+    ui: &mut egui::Ui,
+    id: &str,
+    title: &str,
+    series: &[(&str, egui::Color32)],
+    (w, h): (f32, f32),
+    body: impl FnOnce(&mut egui_plot::PlotUi),
+) {
+    ui.vertical(|ui| {
+        ui.set_width(w);
+        ui.horizontal(|ui| {
+            ui.spacing_mut().item_spacing.x = 6.0;
+            ui.small(title);
+            for (name, color) in series {
+                ui.label(egui::RichText::new(*name).small().color(*color));
+            }
+        });
+        Plot::new(id)
+            .width(w)
+            .height(h)
+            .allow_drag(false)
+            .allow_zoom(false)
+            .allow_scroll(false)
+            .allow_boxed_zoom(false)
+            .show_x(false)
+            .show_y(false)
+            .show(ui, body);
+    });
+}
+
+/// One line per joint over time, in the joint colours.
+fn per_joint(
+    p: &mut egui_plot::PlotUi,
+    samples: &[&Sample],
+    names: &[&str],
+    value: impl Fn(&Sample, usize) -> f64,
+) {
+    for (j, (name, color)) in names.iter().zip(JOINT_COLORS).enumerate() {
+        let pts = finite(samples.iter().map(|s| [s.t, value(s, j)]));
+        p.line(Line::new(*name, pts).color(color));
+    }
+}
+
+fn plots(ui: &mut egui::Ui, live: &Live) {
+    let size = (
+        (ui.available_width() - 16.0) / 3.0,
+        (ui.available_height() - 44.0) / 2.0,
+    );
+    let samples: Vec<&Sample> = recent(live).collect();
+    let c = JOINT_COLORS;
+    let joints = |names: &'static [&'static str]| -> Vec<(&'static str, egui::Color32)> {
+        names.iter().copied().zip(c).collect()
+    };
+    ui.horizontal(|ui| {
+        small_plot(
+            ui,
+            "angles",
+            "angles (rad) vs t (s):",
+            &joints(&JOINT_NAMES),
+            size,
+            |p| per_joint(p, &samples, &JOINT_NAMES, |s, j| s.state.q[j]),
+        );
+        let limits = [("hip ±75", LIMIT_COLOR), ("knee ±50", KNEE_LIMIT_COLOR)];
+        let mut series = joints(&["u1", "u2", "u3", "u4"]);
+        series.extend(limits);
+        small_plot(ui, "torques", "torques (N·m):", &series, size, |p| {
+            per_joint(p, &samples, &["u1", "u2", "u3", "u4"], |s, j| s.u[j]);
+            for ((name, color), lim) in limits.into_iter().zip([THESIS_LIMITS[0], THESIS_LIMITS[2]])
+            {
+                for sign in [1.0, -1.0] {
+                    p.hline(
+                        HLine::new(name, sign * lim)
+                            .color(color)
+                            .style(LineStyle::dashed_loose()),
+                    );
+                }
+            }
+        });
+        let series = [("|F_T/F_N|", c[3]), ("mu", LIMIT_COLOR)];
+        small_plot(
+            ui,
+            "friction",
+            "stance friction ratio:",
+            &series,
+            size,
+            |p| {
+                let pts = finite(
+                    samples
+                        .iter()
+                        .map(|s| [s.t, s.grf.friction_ratio().min(2.0)]),
+                );
+                p.line(Line::new("|F_T/F_N|", pts).color(c[3]));
+                let mu = live.sim.config.mu;
+                p.hline(
+                    HLine::new("mu", mu)
+                        .color(LIMIT_COLOR)
+                        .style(LineStyle::dashed_loose()),
+                );
+            },
+        );
+    });
+    ui.horizontal(|ui| {
+        small_plot(
+            ui,
+            "power",
+            "joint power u·q' (W):",
+            &joints(&["P1", "P2", "P3", "P4"]),
+            size,
+            |p| {
+                per_joint(p, &samples, &["P1", "P2", "P3", "P4"], |s, j| {
+                    s.u[j] * s.state.dq[j]
+                })
+            },
+        );
+        let series = [("orbit", c[4]), ("now", c[0])];
+        small_plot(ui, "phase", "torso (q5, q5'):", &series, size, |p| {
+            let pts = finite(samples.iter().map(|s| [s.state.q[4], s.state.dq[4]]));
+            p.line(Line::new("orbit", pts).color(c[4]));
+            let x = live.sim.state();
+            let now = finite(std::iter::once([x.q[4], x.dq[4]]));
+            p.points(Points::new("now", now).radius(3.5).color(c[0]));
+        });
+        let series = [
+            ("length m", c[0]),
+            ("duration s", c[2]),
+            ("speed m/s", c[3]),
+        ];
+        small_plot(ui, "steps", "per step:", &series, size, |p| {
+            let mut prev = 0.0;
+            let rows: Vec<[f64; 4]> = live
+                .sim
+                .trajectory
+                .impacts
+                .iter()
+                .map(|imp| {
+                    let d = imp.t - prev;
+                    prev = imp.t;
+                    [imp.step as f64, imp.step_vector.x, d, imp.step_vector.x / d]
+                })
+                .collect();
+            for (k, (name, color)) in series.into_iter().enumerate() {
+                let pts = || finite(rows.iter().map(|r| [r[0], r[k + 1]]));
+                p.line(Line::new(name, pts()).color(color));
+                p.points(Points::new(name, pts()).radius(2.5).color(color));
+            }
+        });
+    });
+}
+
+fn banner(ctx: &egui::Context, live: &mut Live, layout: &Layout, outcome: Outcome) {
+    let text = match outcome {
+        Outcome::Fell { step, time, reason } => {
+            format!("Fell: {reason} in step {step} at t = {time:.2} s")
+        }
+        Outcome::Walked { steps } => format!("Walked {steps} steps"),
+    };
+    let _ = layout;
+    egui::Area::new("banner".into())
+        .fixed_pos(egui::pos2(16.0, 16.0))
+        .show(ctx, |ui| {
+            egui::Frame::popup(ui.style()).show(ui, |ui| {
+                ui.set_width(340.0);
+                ui.vertical_centered(|ui| {
+                    let color = if outcome.walked() {
+                        egui::Color32::from_rgb(40, 140, 60)
+                    } else {
+                        LIMIT_COLOR
+                    };
+                    ui.label(egui::RichText::new(text).size(18.0).color(color).strong());
+                    if ui.button("⟲ reset").clicked() {
+                        live.reset();
+                    }
+                });
+            });
+        });
+}

@@ -1,0 +1,386 @@
+//! The world drawn in metres: ground with 0.1 m ticks and labels, the walker as capsules
+//! (leg 1 red, leg 2 blue, as in the thesis figures), the stance-foot marker, the fading hip
+//! trail, the stance ground-reaction arrow, push and drag arrows. The camera follows the hip.
+
+use super::live::Live;
+use super::{Layout, OffscreenTarget};
+use bevy::camera::RenderTarget;
+use bevy::core_pipeline::tonemapping::Tonemapping;
+use bevy::prelude::*;
+use bevy_egui::PrimaryEguiContext;
+use walker_physics::Leg;
+
+/// Pixels per metre.
+pub const PX_PER_M: f32 = 210.0;
+
+pub const LEG1_COLOR: Color = Color::srgb(0.85, 0.22, 0.20);
+pub const LEG2_COLOR: Color = Color::srgb(0.20, 0.42, 0.85);
+const TORSO_COLOR: Color = Color::srgb(0.50, 0.52, 0.57);
+const JOINT_COLOR: Color = Color::srgb(0.14, 0.14, 0.17);
+const GROUND_COLOR: Color = Color::srgb(0.25, 0.25, 0.28);
+const GROUND_FILL: Color = Color::srgb(0.86, 0.82, 0.74);
+const GRF_COLOR: Color = Color::srgb(0.10, 0.60, 0.30);
+const PUSH_COLOR: Color = Color::srgb(0.95, 0.55, 0.05);
+const DRAG_COLOR: Color = Color::srgb(0.60, 0.20, 0.75);
+pub const CLEAR_COLOR: Color = Color::srgb(0.93, 0.95, 0.97);
+
+/// Metres of arrow per newton.
+const GRF_SCALE: f32 = 0.0012;
+const PUSH_SCALE: f32 = 0.004;
+/// Longest arrow drawn (m); longer forces are drawn at this length.
+const MAX_ARROW: f32 = 1.2;
+const LABEL_POOL: usize = 24;
+
+#[derive(Component)]
+pub struct MainCamera;
+
+/// One drawn link: a leg segment of a physical leg, or the torso.
+#[derive(Component, Clone, Copy, PartialEq)]
+enum Segment {
+    Femur(Leg),
+    Tibia(Leg),
+    Torso,
+}
+
+#[derive(Component, Clone, Copy)]
+enum Joint {
+    Knee(Leg),
+    Foot(Leg),
+    Hip,
+    Head,
+}
+
+#[derive(Component)]
+struct GroundFill;
+
+#[derive(Component)]
+struct GroundLabel(usize);
+
+/// Thick lines (ground, arrows).
+#[derive(Default, Reflect, GizmoConfigGroup)]
+struct ThickGizmos;
+
+pub struct ScenePlugin;
+
+impl Plugin for ScenePlugin {
+    fn build(&self, app: &mut App) {
+        app.insert_resource(ClearColor(CLEAR_COLOR))
+            .init_gizmo_group::<ThickGizmos>()
+            .add_systems(Startup, (setup_camera, setup_scene, setup_gizmos))
+            .add_systems(
+                Update,
+                (
+                    (place_walker, follow_camera).chain(),
+                    (update_labels, move_ground_fill, draw_gizmos).after(follow_camera),
+                ),
+            );
+    }
+}
+
+fn setup_camera(mut commands: Commands, target: Option<Res<OffscreenTarget>>) {
+    let mut cam = commands.spawn((
+        Camera2d,
+        MainCamera,
+        PrimaryEguiContext,
+        Tonemapping::None,
+        Msaa::Off,
+        Projection::Orthographic(OrthographicProjection {
+            scale: 1.0 / PX_PER_M,
+            ..OrthographicProjection::default_2d()
+        }),
+        Transform::from_xyz(0.0, 0.5, 0.0),
+    ));
+    if let Some(target) = target {
+        cam.insert(RenderTarget::Image(target.0.clone().into()));
+    }
+}
+
+fn setup_scene(
+    mut commands: Commands,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<ColorMaterial>>,
+    live: Res<Live>,
+) {
+    let p = &live.sim.plant.params;
+    let leg1 = materials.add(LEG1_COLOR);
+    let leg2 = materials.add(LEG2_COLOR);
+    let torso = materials.add(TORSO_COLOR);
+    let joint = materials.add(JOINT_COLOR);
+    let femur_mesh = meshes.add(Capsule2d::new(0.038, p.femur.length as f32));
+    let tibia_mesh = meshes.add(Capsule2d::new(0.033, p.tibia.length as f32));
+    let torso_mesh = meshes.add(Capsule2d::new(0.05, p.torso.length as f32));
+    let joint_mesh = meshes.add(Circle::new(0.026));
+    let head_mesh = meshes.add(Circle::new(0.075));
+    // Leg 2 behind the torso, leg 1 in front.
+    for (leg, mat, z) in [(Leg::Two, &leg2, 0.1), (Leg::One, &leg1, 0.3)] {
+        for (seg, mesh) in [
+            (Segment::Femur(leg), &femur_mesh),
+            (Segment::Tibia(leg), &tibia_mesh),
+        ] {
+            commands.spawn((
+                seg,
+                Mesh2d(mesh.clone()),
+                MeshMaterial2d(mat.clone()),
+                Transform::from_xyz(0.0, 0.0, z),
+            ));
+        }
+        for j in [Joint::Knee(leg), Joint::Foot(leg)] {
+            commands.spawn((
+                j,
+                Mesh2d(joint_mesh.clone()),
+                MeshMaterial2d(joint.clone()),
+                Transform::from_xyz(0.0, 0.0, z + 0.05),
+            ));
+        }
+    }
+    commands.spawn((
+        Segment::Torso,
+        Mesh2d(torso_mesh),
+        MeshMaterial2d(torso.clone()),
+        Transform::from_xyz(0.0, 0.0, 0.2),
+    ));
+    commands.spawn((
+        Joint::Hip,
+        Mesh2d(joint_mesh),
+        MeshMaterial2d(joint),
+        Transform::from_xyz(0.0, 0.0, 0.4),
+    ));
+    commands.spawn((
+        Joint::Head,
+        Mesh2d(head_mesh),
+        MeshMaterial2d(torso),
+        Transform::from_xyz(0.0, 0.0, 0.2),
+    ));
+    commands.spawn((
+        GroundFill,
+        Mesh2d(meshes.add(Rectangle::new(20.0, 3.0))),
+        MeshMaterial2d(materials.add(GROUND_FILL)),
+        Transform::from_xyz(0.0, -1.5, -1.0),
+    ));
+    for i in 0..LABEL_POOL {
+        commands.spawn((
+            GroundLabel(i),
+            Text2d::new(""),
+            TextFont::from_font_size(13.0),
+            TextColor(GROUND_COLOR),
+            Transform::from_xyz(0.0, -0.1, 1.0).with_scale(Vec3::splat(1.0 / PX_PER_M)),
+        ));
+    }
+}
+
+fn setup_gizmos(mut store: ResMut<GizmoConfigStore>) {
+    let (cfg, _) = store.config_mut::<DefaultGizmoConfigGroup>();
+    cfg.line.width = 2.0;
+    let (cfg, _) = store.config_mut::<ThickGizmos>();
+    cfg.line.width = 4.0;
+    cfg.line.joints = GizmoLineJoint::Round(4);
+}
+
+fn v2(p: walker_physics::Vec2) -> Vec2 {
+    // Non-finite points (never expected: the simulator stops first) are drawn at the origin.
+    if p.x.is_finite() && p.y.is_finite() {
+        Vec2::new(p.x as f32, p.y as f32)
+    } else {
+        Vec2::ZERO
+    }
+}
+
+/// Places a capsule (aligned with +Y) on the segment a-b.
+fn segment_transform(tf: &mut Transform, a: Vec2, b: Vec2) {
+    let d = b - a;
+    let mid = (a + b) * 0.5;
+    tf.translation.x = mid.x;
+    tf.translation.y = mid.y;
+    tf.rotation = Quat::from_rotation_z(Vec2::Y.angle_to(d));
+}
+
+fn place_walker(
+    live: Res<Live>,
+    mut segments: Query<(&Segment, &mut Transform), Without<Joint>>,
+    mut joints: Query<(&Joint, &mut Transform), Without<Segment>>,
+) {
+    let s = live.skeleton();
+    let stance = live.sim.stance_leg();
+    let (hip, top) = (v2(s.hip), v2(s.torso_top));
+    // Which physical leg is which role this step.
+    let knee = |leg: Leg| {
+        v2(if leg == stance {
+            s.stance_knee
+        } else {
+            s.swing_knee
+        })
+    };
+    let foot = |leg: Leg| {
+        v2(if leg == stance {
+            s.stance_foot
+        } else {
+            s.swing_foot
+        })
+    };
+    for (seg, mut tf) in &mut segments {
+        match *seg {
+            Segment::Femur(leg) => segment_transform(&mut tf, hip, knee(leg)),
+            Segment::Tibia(leg) => segment_transform(&mut tf, knee(leg), foot(leg)),
+            Segment::Torso => segment_transform(&mut tf, hip, top),
+        }
+    }
+    let head = top + (top - hip).normalize_or_zero() * 0.1;
+    for (j, mut tf) in &mut joints {
+        let p = match *j {
+            Joint::Knee(leg) => knee(leg),
+            Joint::Foot(leg) => foot(leg),
+            Joint::Hip => hip,
+            Joint::Head => head,
+        };
+        tf.translation.x = p.x;
+        tf.translation.y = p.y;
+    }
+}
+
+/// The camera centre that puts the hip in the middle of the area the panels leave free,
+/// with the ground near the bottom of that area.
+fn camera_centre(live: &Live, layout: &Layout) -> Vec2 {
+    let hip_x = v2(live.skeleton().hip).x;
+    let free_w = layout.width - layout.side_panel;
+    let free_h = layout.height - layout.bottom_panel;
+    let x = hip_x + (layout.width / 2.0 - free_w / 2.0) / PX_PER_M;
+    let ground_px = free_h * 0.88; // from the top
+    let y = (ground_px - layout.height / 2.0) / PX_PER_M;
+    Vec2::new(x, y)
+}
+
+fn follow_camera(
+    live: Res<Live>,
+    layout: Res<Layout>,
+    mut cam: Single<&mut Transform, With<MainCamera>>,
+) {
+    let c = camera_centre(&live, &layout);
+    cam.translation.x = c.x;
+    cam.translation.y = c.y;
+}
+
+fn move_ground_fill(
+    cam: Single<&Transform, (With<MainCamera>, Without<GroundFill>)>,
+    mut fill: Single<&mut Transform, With<GroundFill>>,
+) {
+    fill.translation.x = cam.translation.x;
+}
+
+/// Horizontal extent of the visible world.
+fn visible_x(cam_x: f32, layout: &Layout) -> (f32, f32) {
+    let half = 0.5 * layout.width / PX_PER_M + 0.2;
+    (cam_x - half, cam_x + half)
+}
+
+fn update_labels(
+    layout: Res<Layout>,
+    cam: Single<&Transform, (With<MainCamera>, Without<GroundLabel>)>,
+    mut labels: Query<(&GroundLabel, &mut Text2d, &mut Transform)>,
+) {
+    let (x0, _) = visible_x(cam.translation.x, &layout);
+    let first = (x0 / 0.5).floor() as i64;
+    for (GroundLabel(i), mut text, mut tf) in &mut labels {
+        let k = first + *i as i64;
+        tf.translation.x = k as f32 * 0.5;
+        let s = format!("{:.1} m", k as f32 * 0.5);
+        if text.0 != s {
+            text.0 = s;
+        }
+    }
+}
+
+/// An arrow from `from` along `force` (N) at `scale` m/N, capped at [`MAX_ARROW`].
+fn arrow(g: &mut Gizmos<ThickGizmos>, from: Vec2, force: Vec2, scale: f32, color: Color) {
+    let mut d = force * scale;
+    if !d.is_finite() || d.length() < 1e-3 {
+        return;
+    }
+    if d.length() > MAX_ARROW {
+        d = d.normalize() * MAX_ARROW;
+    }
+    g.arrow_2d(from, from + d, color).with_tip_length(0.05);
+}
+
+fn draw_gizmos(
+    live: Res<Live>,
+    layout: Res<Layout>,
+    cam: Single<&Transform, With<MainCamera>>,
+    mut gizmos: Gizmos,
+    mut thick: Gizmos<ThickGizmos>,
+) {
+    let (x0, x1) = visible_x(cam.translation.x, &layout);
+    thick.line_2d(Vec2::new(x0, 0.0), Vec2::new(x1, 0.0), GROUND_COLOR);
+    for k in (x0 / 0.1).floor() as i64..=(x1 / 0.1).ceil() as i64 {
+        let x = k as f32 * 0.1;
+        let len = if k.rem_euclid(5) == 0 { 0.06 } else { 0.03 };
+        gizmos.line_2d(Vec2::new(x, 0.0), Vec2::new(x, -len), GROUND_COLOR);
+    }
+
+    // Fading hip trail.
+    let n = live.trail.len();
+    for (i, (_, p)) in live.trail.iter().enumerate() {
+        let alpha = 0.8 * (i + 1) as f32 / n as f32;
+        gizmos
+            .circle_2d(
+                Isometry2d::from_translation(v2(*p)),
+                0.008,
+                LEG2_COLOR.with_alpha(alpha),
+            )
+            .resolution(10);
+    }
+
+    let s = live.skeleton();
+    let stance_color = match live.sim.stance_leg() {
+        Leg::One => LEG1_COLOR,
+        Leg::Two => LEG2_COLOR,
+    };
+    // Stance-foot marker: a ring and a small pin into the ground.
+    let foot = v2(s.stance_foot);
+    gizmos
+        .circle_2d(Isometry2d::from_translation(foot), 0.045, stance_color)
+        .resolution(24);
+    gizmos.line_2d(
+        foot + Vec2::new(-0.04, -0.07),
+        foot + Vec2::new(0.04, -0.07),
+        stance_color,
+    );
+    gizmos.line_2d(foot + Vec2::new(-0.04, -0.07), foot, stance_color);
+    gizmos.line_2d(foot + Vec2::new(0.04, -0.07), foot, stance_color);
+
+    if let Some(sample) = live.sim.trajectory.samples.last() {
+        if live.sim.outcome().is_none() {
+            let grf = Vec2::new(sample.grf.tangential as f32, sample.grf.normal as f32);
+            arrow(&mut thick, foot, grf, GRF_SCALE, GRF_COLOR);
+        }
+        let (com, _) = live.torso_com();
+        let push = sample.push - live.drag;
+        let push = Vec2::new(push.x as f32, push.y as f32);
+        arrow(&mut thick, v2(com), push, PUSH_SCALE, PUSH_COLOR);
+    }
+    if let Some(anchor) = live.drag_anchor {
+        let (com, _) = live.torso_com();
+        let (a, b) = (v2(com), v2(anchor));
+        // The mouse spring as a zig-zag from the torso to the cursor.
+        let d = b - a;
+        let normal = d.perp().normalize_or_zero() * 0.025;
+        let mut prev = a;
+        for i in 1..=12 {
+            let t = i as f32 / 12.0;
+            let wiggle = if i == 12 {
+                0.0
+            } else if i % 2 == 0 {
+                1.0
+            } else {
+                -1.0
+            };
+            let p = a + d * t + normal * wiggle;
+            gizmos.line_2d(prev, p, DRAG_COLOR);
+            prev = p;
+        }
+        gizmos
+            .circle_2d(Isometry2d::from_translation(b), 0.02, DRAG_COLOR)
+            .resolution(16);
+        let f = Vec2::new(live.drag.x as f32, live.drag.y as f32);
+        arrow(&mut thick, a, f, PUSH_SCALE, DRAG_COLOR);
+    }
+}
