@@ -33,3 +33,19 @@ fn simulate_json_walks() {
     assert_eq!(v["outcome"], "walked");
     assert_eq!(v["steps_completed"], 3);
 }
+
+#[test]
+fn the_window_without_a_display_is_a_clear_error() {
+    let out = Command::new(env!("CARGO_BIN_EXE_walker"))
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("WAYLAND_SOCKET")
+        .output()
+        .expect("the walker binary runs");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("no display") && err.trim_end().lines().count() == 1,
+        "{err}"
+    );
+}

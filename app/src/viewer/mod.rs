@@ -185,40 +185,54 @@ fn count_window_frames(
 /// Opens the window (1280x720) on `scenario`; with `exit_after` it closes itself after that
 /// many seconds (for measurements and smoke tests). Returns frame and time counts.
 pub fn run_window(scenario: Scenario, exit_after: Option<f64>) -> Result<WindowStats> {
+    // winit panics without a display server; say so instead.
+    if cfg!(target_os = "linux")
+        && ["DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"]
+            .iter()
+            .all(|v| std::env::var_os(v).is_none_or(|s| s.is_empty()))
+    {
+        bail!(
+            "no display to open the window on (DISPLAY is not set); run it under X11 or Xvfb, \
+             or use `walker headless` to render frames or `walker simulate` for numbers"
+        );
+    }
     let live = Live::new(scenario)?;
-    let mut app = app_with(
-        live,
-        Layout {
-            width: 1280.0,
-            height: 720.0,
-            side_panel: SIDE_PANEL,
-            bottom_panel: BOTTOM_PANEL,
-        },
-    );
-    app.add_plugins(
-        DefaultPlugins
-            .set(WindowPlugin {
-                primary_window: Some(Window {
-                    title: "walker — RABBIT, underactuated planar walking".into(),
-                    resolution: WindowResolution::new(1280, 720),
-                    ..default()
-                }),
-                ..default()
-            })
-            .set(quiet_log()),
-    );
-    add_common(&mut app);
     let stats = std::sync::Arc::new(std::sync::Mutex::new(WindowStats::default()));
-    app.insert_resource(WindowRun {
-        started: None,
-        exit_after,
-        stats: stats.clone(),
-        sim_start: None,
-    })
-    .add_systems(PreUpdate, window_layout)
-    .add_systems(Update, input::drag_torso)
-    .add_systems(Last, (advance_by_wall_clock, count_window_frames).chain());
-    let result = app.run();
+    let shared = stats.clone();
+    let result = guarded(move || {
+        let mut app = app_with(
+            live,
+            Layout {
+                width: 1280.0,
+                height: 720.0,
+                side_panel: SIDE_PANEL,
+                bottom_panel: BOTTOM_PANEL,
+            },
+        );
+        app.add_plugins(
+            DefaultPlugins
+                .set(WindowPlugin {
+                    primary_window: Some(Window {
+                        title: "walker — RABBIT, underactuated planar walking".into(),
+                        resolution: WindowResolution::new(1280, 720),
+                        ..default()
+                    }),
+                    ..default()
+                })
+                .set(quiet_log()),
+        );
+        add_common(&mut app);
+        app.insert_resource(WindowRun {
+            started: None,
+            exit_after,
+            stats: shared,
+            sim_start: None,
+        })
+        .add_systems(PreUpdate, window_layout)
+        .add_systems(Update, input::drag_torso)
+        .add_systems(Last, (advance_by_wall_clock, count_window_frames).chain());
+        app.run()
+    })?;
     let stats = stats.lock().expect("stats lock").clone();
     match result {
         AppExit::Success => Ok(stats),
@@ -232,49 +246,77 @@ pub fn run_headless(scenario: Scenario, opts: Headless) -> Result<headless::Repo
     std::fs::create_dir_all(&opts.out)
         .with_context(|| format!("--out {}: cannot create the directory", opts.out.display()))?;
     let live = Live::new(scenario)?;
-    let mut app = app_with(
-        live,
-        Layout {
-            width: opts.width as f32,
-            height: opts.height as f32,
-            side_panel: SIDE_PANEL,
-            bottom_panel: BOTTOM_PANEL,
-        },
-    );
-    app.add_plugins(
-        DefaultPlugins
-            .set(WindowPlugin {
-                primary_window: None,
-                exit_condition: ExitCondition::DontExit,
-                ..default()
-            })
-            .set(RenderPlugin {
-                synchronous_pipeline_compilation: true,
-                ..default()
-            })
-            .set(quiet_log())
-            .disable::<WinitPlugin>(),
-    )
-    .add_plugins(ScheduleRunnerPlugin::run_loop(Duration::ZERO))
-    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-        1.0 / opts.fps,
-    )))
-    .add_systems(
-        PreUpdate,
-        deterministic_egui_time
-            .after(EguiPreUpdateSet::ProcessInput)
-            .before(EguiPreUpdateSet::BeginPass),
-    )
-    .add_systems(Last, advance_by_frame);
-    let report = headless::install(&mut app, opts);
-    add_common(&mut app);
-    match app.run() {
+    let (exit, report) = guarded(move || {
+        let mut app = app_with(
+            live,
+            Layout {
+                width: opts.width as f32,
+                height: opts.height as f32,
+                side_panel: SIDE_PANEL,
+                bottom_panel: BOTTOM_PANEL,
+            },
+        );
+        app.add_plugins(
+            DefaultPlugins
+                .set(WindowPlugin {
+                    primary_window: None,
+                    exit_condition: ExitCondition::DontExit,
+                    ..default()
+                })
+                .set(RenderPlugin {
+                    synchronous_pipeline_compilation: true,
+                    ..default()
+                })
+                .set(quiet_log())
+                .disable::<WinitPlugin>(),
+        )
+        .add_plugins(ScheduleRunnerPlugin::run_loop(Duration::ZERO))
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+            1.0 / opts.fps,
+        )))
+        .add_systems(
+            PreUpdate,
+            deterministic_egui_time
+                .after(EguiPreUpdateSet::ProcessInput)
+                .before(EguiPreUpdateSet::BeginPass),
+        )
+        .add_systems(Last, advance_by_frame);
+        let report = headless::install(&mut app, opts);
+        add_common(&mut app);
+        (app.run(), report)
+    })?;
+    match exit {
         AppExit::Success => Ok(report.take()),
         AppExit::Error(_) => bail!(
             "headless rendering failed: {}",
             report.take().error.unwrap_or_default()
         ),
     }
+}
+
+/// Runs a Bevy app, turning a panic inside the engine (no GPU or Vulkan driver, a display
+/// that went away) into a one-line error instead of a backtrace.
+fn guarded<T>(f: impl FnOnce() -> T) -> Result<T> {
+    let message = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
+    let sink = message.clone();
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let text = info
+            .payload()
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| info.payload().downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_else(|| "unknown panic".into());
+        *sink.lock().expect("panic message lock") = text;
+    }));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    std::panic::set_hook(previous);
+    result.map_err(|_| {
+        let m = message.lock().expect("panic message lock").replace('\n', " ");
+        anyhow::anyhow!(
+            "the renderer stopped: {m} (headless rendering needs a Vulkan driver: apt-get install mesa-vulkan-drivers libvulkan1)"
+        )
+    })
 }
 
 /// bevy_egui feeds egui wall-clock time; headless frames must not see it.

@@ -347,16 +347,25 @@ fn draw_gizmos(
     gizmos.line_2d(foot + Vec2::new(-0.04, -0.07), foot, stance_color);
     gizmos.line_2d(foot + Vec2::new(0.04, -0.07), foot, stance_color);
 
-    if let Some(sample) = live.sim.trajectory.samples.last() {
-        if live.sim.outcome().is_none() {
-            let grf = Vec2::new(sample.grf.tangential as f32, sample.grf.normal as f32);
-            arrow(&mut thick, foot, grf, GRF_SCALE, GRF_COLOR);
-        }
-        let (com, _) = live.torso_com();
-        let push = sample.push - live.drag;
-        let push = Vec2::new(push.x as f32, push.y as f32);
-        arrow(&mut thick, v2(com), push, PUSH_SCALE, PUSH_COLOR);
+    if let Some(sample) = live.sim.trajectory.samples.last()
+        && live.sim.outcome().is_none()
+    {
+        let grf = Vec2::new(sample.grf.tangential as f32, sample.grf.normal as f32);
+        arrow(&mut thick, foot, grf, GRF_SCALE, GRF_COLOR);
     }
+    // Scheduled pushes (scenario, panel button) acting now; the mouse spring is drawn below.
+    let push = live
+        .sim
+        .disturbances
+        .push_at(live.sim.time(), live.sim.step());
+    let (com, _) = live.torso_com();
+    arrow(
+        &mut thick,
+        v2(com),
+        Vec2::new(push.x as f32, push.y as f32),
+        PUSH_SCALE,
+        PUSH_COLOR,
+    );
     if let Some(anchor) = live.drag_anchor {
         let (com, _) = live.torso_com();
         let (a, b) = (v2(com), v2(anchor));
