@@ -1,7 +1,7 @@
 //! Command-line interface (the contract of ARCHITECTURE.md). Errors are one line on stderr
 //! naming the bad input, exit code 2.
 
-use crate::{atomic, bench, report, viewer};
+use crate::{analysis, atomic, bench, report, viewer};
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 use std::ffi::OsString;
@@ -27,6 +27,12 @@ enum Command {
     Simulate(Box<SimulateArgs>),
     /// The performance table (medians of repeated timings).
     Bench(BenchArgs),
+    /// The hybrid zero dynamics of a gait: V_zero, δ², ζ*, existence and stability.
+    ZeroDynamics(ZeroDynamicsArgs),
+    /// Fixed point and eigenvalues of the closed-loop stride-to-stride map.
+    Poincare(PoincareArgs),
+    /// Basin of attraction over q5, q5' offsets of the initial state (thesis 6.1).
+    Basin(Box<BasinArgs>),
     /// Open the window (the default without a subcommand).
     Window(Box<WindowArgs>),
     /// Render a scenario off-screen to numbered PNGs (the window's frames, deterministic).
@@ -138,6 +144,81 @@ struct SimulateArgs {
     csv: Option<PathBuf>,
 }
 
+#[derive(Args, Debug)]
+struct ZeroDynamicsArgs {
+    /// Gait file (default: the thesis gait).
+    #[arg(long)]
+    gait: Option<PathBuf>,
+    /// Parameter file (default: RABBIT).
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// Plot V_zero(θ) and ρ(ζ) with its fixed point to this PNG.
+    #[arg(long)]
+    png: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub struct PoincareArgs {
+    /// Controller: ctpd | ctpd-sat.
+    #[arg(long, default_value = "ctpd")]
+    pub controller: String,
+    /// Multiplies the plant's torso mass (the controller keeps the nominal model).
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    pub torso_mass_scale: f64,
+    /// Gait file (default: the thesis gait).
+    #[arg(long)]
+    pub gait: Option<PathBuf>,
+    /// Parameter file (default: RABBIT).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Jacobian method: variational, stencil (thesis 6.2–6.3) or both.
+    #[arg(long, default_value = "both")]
+    pub method: String,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct BasinArgs {
+    /// Controller: ctpd | ctpd-sat.
+    #[arg(long, default_value = "ctpd-sat")]
+    pub controller: String,
+    /// Gait file (default: the thesis gait).
+    #[arg(long)]
+    pub gait: Option<PathBuf>,
+    /// Parameter file (default: RABBIT).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Multiplies the plant's torso mass.
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    pub torso_mass_scale: f64,
+    /// Grid points along q5 x along q5'.
+    #[arg(long, default_value = "21x21")]
+    pub grid: String,
+    /// q5 offsets swept, rad: a,b.
+    #[arg(long, default_value = "-0.2,0.2", allow_hyphen_values = true)]
+    pub q5_range: String,
+    /// q5' offsets swept, rad/s: a,b.
+    #[arg(long, default_value = "-1.5,1.5", allow_hyphen_values = true)]
+    pub dq5dot_range: String,
+    /// Steps after which a run counts as walking.
+    #[arg(long, default_value_t = 6)]
+    pub steps: usize,
+    /// Heatmap PNG.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// Every cell as CSV.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
 #[derive(Args, Debug, Default)]
 struct WindowArgs {
     #[command(flatten)]
@@ -217,6 +298,11 @@ fn dispatch(cli: Cli, out: &mut dyn Write) -> Result<()> {
     match cli.command {
         Some(Command::Simulate(a)) => simulate(&a, out),
         Some(Command::Bench(b)) => bench::run(b.quick, out),
+        Some(Command::ZeroDynamics(z)) => {
+            analysis::zero_dynamics(&z.gait, &z.params, z.json, z.png.as_deref(), out)
+        }
+        Some(Command::Poincare(p)) => analysis::poincare(&p, out),
+        Some(Command::Basin(b)) => analysis::basin(&b, out),
         Some(Command::Window(w)) => window(&w, out),
         Some(Command::Headless(h)) => headless(&h, out),
         None => window(&WindowArgs::default(), out),

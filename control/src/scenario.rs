@@ -224,8 +224,12 @@ impl Scenario {
     /// Builds the plant (with the torso-mass error), the controller (nominal model) and the
     /// simulator starting from the gait's x- with the q5, q5' offsets.
     pub fn build(&self) -> Result<Setup, ScenarioError> {
+        self.build_with_gait(self.load_gait()?)
+    }
+
+    /// [`Scenario::build`] with the gait already loaded (sweeps load it once).
+    pub fn build_with_gait(&self, gait: Gait) -> Result<Setup, ScenarioError> {
         self.validate()?;
-        let gait = self.load_gait()?;
         let params = self.load_params()?;
         let nominal = Model::new(params)?;
         let plant = Model::new(params.with_torso_mass_scale(self.torso_mass_scale))?;

@@ -206,7 +206,7 @@ pub fn advance<const N: usize>(
 
 /// Illinois regula falsi for the step length `tau` in `(0, h]` at which the event crosses
 /// zero, given `g(0) = g0 > 0` and `g(h) = gh <= 0`.
-fn locate<const N: usize>(
+pub fn locate<const N: usize>(
     step: &mut impl FnMut(&SVector<f64, N>, f64) -> SVector<f64, N>,
     event: &mut impl FnMut(&SVector<f64, N>) -> f64,
     x: &SVector<f64, N>,
