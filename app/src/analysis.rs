@@ -384,3 +384,81 @@ pub fn basin(a: &crate::cli::BasinArgs, out: &mut dyn Write) -> Result<()> {
     }
     Ok(())
 }
+
+/// `walker tune-pd`.
+pub fn tune_pd(a: &crate::cli::TunePdArgs, out: &mut dyn Write) -> Result<()> {
+    if !(a.start.is_finite() && a.start > 0.0 && a.delta.is_finite() && a.delta > 0.0) {
+        bail!(
+            "--start and --delta must be positive numbers (got {} and {})",
+            a.start,
+            a.delta
+        );
+    }
+    let gait = load_gait(&a.gait)?;
+    let model = Model::rabbit();
+    let fmt = |g: &walker_control::Gains| {
+        format!(
+            "Kp = diag({:.0}, {:.0}, {:.0}, {:.0}), Kd = diag({:.0}, {:.0}, {:.0}, {:.0})",
+            g.kp[0], g.kp[1], g.kp[2], g.kp[3], g.kd[0], g.kd[1], g.kd[2], g.kd[3]
+        )
+    };
+    let mut lines = Vec::new();
+    let path = walker_control::tune::tune_pd(
+        &model,
+        &model,
+        &gait,
+        walker_control::Gains::uniform(a.start, a.start),
+        a.delta,
+        a.max_sweeps,
+        &mut |i, s| {
+            let line = format!(
+                "sweep {i:>2}: {}  cost {:.4}  max |lambda| {:.4}",
+                fmt(&s.gains),
+                s.cost,
+                s.max_abs_eigenvalue
+            );
+            if !a.json {
+                eprintln!("{line}");
+            }
+            lines.push(line);
+        },
+    );
+    let best = path
+        .iter()
+        .min_by(|x, y| x.cost.total_cmp(&y.cost))
+        .expect("non-empty path");
+    if a.json {
+        let v = json!({
+            "path": path.iter().map(|s| json!({
+                "kp": s.gains.kp.iter().copied().collect::<Vec<_>>(),
+                "kd": s.gains.kd.iter().copied().collect::<Vec<_>>(),
+                "cost": s.cost,
+                "max_abs_eigenvalue": s.max_abs_eigenvalue,
+            })).collect::<Vec<_>>(),
+            "kp": best.gains.kp.iter().copied().collect::<Vec<_>>(),
+            "kd": best.gains.kd.iter().copied().collect::<Vec<_>>(),
+            "cost": best.cost,
+            "max_abs_eigenvalue": best.max_abs_eigenvalue,
+        });
+        writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
+    } else {
+        for l in &lines {
+            writeln!(out, "{l}")?;
+        }
+        writeln!(
+            out,
+            "result: {}  (cost {:.4}, max |lambda| {:.4})",
+            fmt(&best.gains),
+            best.cost,
+            best.max_abs_eigenvalue
+        )?;
+        let thesis = walker_control::Gains::thesis();
+        let (c, m) = walker_control::tune::cost(&model, &model, &gait, &thesis);
+        writeln!(
+            out,
+            "thesis:  {}  (cost {c:.4}, max |lambda| {m:.4})",
+            fmt(&thesis)
+        )?;
+    }
+    Ok(())
+}

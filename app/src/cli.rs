@@ -33,6 +33,8 @@ enum Command {
     Poincare(PoincareArgs),
     /// Basin of attraction over q5, q5' offsets of the initial state (thesis 6.1).
     Basin(Box<BasinArgs>),
+    /// The thesis' PD gain search (§3.6.1) on the Poincaré eigenvalues.
+    TunePd(TunePdArgs),
     /// Open the window (the default without a subcommand).
     Window(Box<WindowArgs>),
     /// Render a scenario off-screen to numbered PNGs (the window's frames, deterministic).
@@ -219,6 +221,25 @@ pub struct BasinArgs {
     pub json: bool,
 }
 
+#[derive(Args, Debug)]
+pub struct TunePdArgs {
+    /// Gait file (default: the thesis gait).
+    #[arg(long)]
+    pub gait: Option<PathBuf>,
+    /// Starting gains Kp = Kd = diag(s, s, s, s).
+    #[arg(long, default_value_t = 20.0)]
+    pub start: f64,
+    /// Increment tried on each gain.
+    #[arg(long, default_value_t = 10.0)]
+    pub delta: f64,
+    /// At most this many sweeps.
+    #[arg(long, default_value_t = 30)]
+    pub max_sweeps: usize,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
 #[derive(Args, Debug, Default)]
 struct WindowArgs {
     #[command(flatten)]
@@ -303,6 +324,7 @@ fn dispatch(cli: Cli, out: &mut dyn Write) -> Result<()> {
         }
         Some(Command::Poincare(p)) => analysis::poincare(&p, out),
         Some(Command::Basin(b)) => analysis::basin(&b, out),
+        Some(Command::TunePd(t)) => analysis::tune_pd(&t, out),
         Some(Command::Window(w)) => window(&w, out),
         Some(Command::Headless(h)) => headless(&h, out),
         None => window(&WindowArgs::default(), out),

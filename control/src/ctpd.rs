@@ -17,6 +17,14 @@ pub struct Gains {
 }
 
 impl Gains {
+    /// Equal diagonal gains, e.g. the search's start `Kp = Kd = diag(20, 20, 20, 20)`.
+    pub fn uniform(kp: f64, kd: f64) -> Gains {
+        Gains {
+            kp: SVector::<f64, 4>::repeat(kp),
+            kd: SVector::<f64, 4>::repeat(kd),
+        }
+    }
+
     /// The result of the thesis' gain search (§3.6.1): `Kp = diag(60, 90, 90, 50)`,
     /// `Kd = diag(10, 20, 20, 10)`.
     pub fn thesis() -> Gains {

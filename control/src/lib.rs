@@ -9,6 +9,7 @@ pub mod gait;
 pub mod hzd;
 pub mod poincare;
 pub mod scenario;
+pub mod tune;
 pub mod zero_dynamics;
 
 pub use controllers::{BoxedController, CONTROLLERS, ControllerInfo};

@@ -166,6 +166,26 @@ impl<'a> ReturnMap<'a> {
         Ok(Linearization::new(jac, sims))
     }
 
+    /// The stencil (6.2) at one fixed step size `h` for every element.
+    pub fn jacobian_fixed_step(&self, x: &Vec10, h: f64) -> Result<Mat10, PoincareError> {
+        let columns: Vec<Result<Vec10, PoincareError>> = (0..10)
+            .into_par_iter()
+            .map(|k| {
+                let at = |s: f64| -> Result<Vec10, PoincareError> {
+                    let mut xp = *x;
+                    xp[k] += s * h;
+                    Ok(self.apply(&xp)?.0)
+                };
+                Ok((-at(2.0)? + at(1.0)? * 8.0 - at(-1.0)? * 8.0 + at(-2.0)?) / (12.0 * h))
+            })
+            .collect();
+        let mut jac = Mat10::zeros();
+        for (k, c) in columns.into_iter().enumerate() {
+            jac.set_column(k, &c?);
+        }
+        Ok(jac)
+    }
+
     /// The variational equations along the orbit from `x` (module docs). Returns the
     /// linearization, `P(x)` and the step time.
     pub fn jacobian_variational(
@@ -218,7 +238,8 @@ impl<'a> ReturnMap<'a> {
             s = Mat10::from_column_slice(adv.x.fixed_rows::<100>(10).as_slice());
             t += adv.elapsed;
             g = adv.g;
-            if !xk.iter().all(|v| v.is_finite()) {
+            let hip = Pose::new(&xk.fixed_rows::<5>(0).into_owned()).position(&plant.geometry.hip);
+            if !xk.iter().all(|v| v.is_finite()) || hip.y < self.config.limits.min_hip_height {
                 break;
             }
             if adv.event {
@@ -244,10 +265,11 @@ impl<'a> ReturnMap<'a> {
     /// Newton's method on `P(x) - x` from `x0`, with the variational Jacobian, halving the
     /// step when a trial state falls.
     pub fn fixed_point(&self, x0: &Vec10) -> Result<FixedPoint, PoincareError> {
+        const MAX_ITERATIONS: usize = 15;
         let mut x = *x0;
         let (mut lin, mut p, mut time) = self.jacobian_variational(&x)?;
         let mut residual = (p - x).norm();
-        for iterations in 0..30 {
+        for iterations in 0..MAX_ITERATIONS {
             if residual < 1e-11 {
                 return Ok(FixedPoint {
                     x,
@@ -256,35 +278,30 @@ impl<'a> ReturnMap<'a> {
                     iterations,
                 });
             }
+            let fail = PoincareError::NoFixedPoint {
+                residual,
+                iterations,
+            };
             let step = (lin.jacobian - Mat10::identity())
                 .lu()
                 .solve(&(x - p))
-                .ok_or(PoincareError::NoFixedPoint {
-                    residual,
-                    iterations,
-                })?;
-            let mut scale = 1.0;
-            loop {
-                let trial = x + step * scale;
-                match self.jacobian_variational(&trial) {
-                    Ok((l, pt, tt)) if (pt - trial).norm() < residual || scale < 1e-3 => {
-                        (x, lin, p, time) = (trial, l, pt, tt);
-                        residual = (p - x).norm();
-                        break;
-                    }
-                    _ if scale < 1e-3 => {
-                        return Err(PoincareError::NoFixedPoint {
-                            residual,
-                            iterations,
-                        });
-                    }
-                    _ => scale *= 0.5,
-                }
-            }
+                .ok_or(fail.clone())?;
+            // Backtracking: accept the first of 1, 1/2, ..., 1/16 of the step that lowers the
+            // residual; none does means no fixed point near here.
+            let accepted = (0..5).find_map(|halvings| {
+                let trial = x + step * 0.5f64.powi(halvings);
+                let (l, pt, tt) = self.jacobian_variational(&trial).ok()?;
+                ((pt - trial).norm() < residual).then_some((trial, l, pt, tt))
+            });
+            let Some(next) = accepted else {
+                return Err(fail);
+            };
+            (x, lin, p, time) = next;
+            residual = (p - x).norm();
         }
         Err(PoincareError::NoFixedPoint {
             residual,
-            iterations: 30,
+            iterations: MAX_ITERATIONS,
         })
     }
 }
