@@ -12,6 +12,11 @@ use crate::poincare::ReturnMap;
 use rayon::prelude::*;
 use walker_physics::Model;
 
+/// `a < b`, with NaN never lowering anything.
+fn lowers(a: f64, b: f64) -> bool {
+    a < b
+}
+
 /// One sweep's outcome.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sweep {
@@ -110,14 +115,14 @@ pub fn tune_pd(
             break;
         }
         let mut s = eval(&next);
-        if !(s.cost < current) {
+        if !lowers(s.cost, current) {
             // The eight moves together overshoot: take only the best single one.
             let (i, &c) = costs
                 .iter()
                 .enumerate()
                 .min_by(|a, b| a.1.total_cmp(b.1))
                 .expect("sixteen trials");
-            if !(c < current) {
+            if !lowers(c, current) {
                 break;
             }
             let (p, d) = trials[i];
