@@ -124,6 +124,57 @@ pub fn run(quick: bool, out: &mut dyn Write) -> Result<()> {
         format!("{:.0}x real time (target ≥ 1000x)", sim_time / ten),
     ));
 
+    // Stability analyses (slower: few repetitions).
+    let slow = if quick { 1 } else { 3 };
+    let factory =
+        || walker_control::controllers::build("ctpd", &model, &gait).expect("ctpd exists");
+    let map = walker_control::poincare::ReturnMap::new(model.clone(), &factory);
+    let fp = map.fixed_point(&gait.x_minus.to_vector())?;
+    let mut sims = 0;
+    let stencil = median_seconds(slow, 0.0, || {
+        sims = map.jacobian_stencil(&fp.x).expect("stencil").simulations;
+    });
+    rows.push((
+        format!("Poincaré Jacobian, stencil (6.2)-(6.3), ctpd ({sims} sims)"),
+        stencil,
+        "target < 2 s (thesis: ≥ 1200 sims)".into(),
+    ));
+    let variational = median_seconds(slow, 0.0, || {
+        black_box(map.jacobian_variational(&fp.x).expect("variational"));
+    });
+    rows.push((
+        "Poincaré Jacobian, variational equations, ctpd".into(),
+        variational,
+        format!(
+            "target < 0.2 s; {:.0}x faster than the stencil",
+            stencil / variational
+        ),
+    ));
+    let basin_scenario = Scenario {
+        controller: "ctpd-sat".into(),
+        ..Scenario::default()
+    };
+    let spec = walker_control::basin::BasinSpec {
+        q5_range: (-0.2, 0.2),
+        dq5dot_range: (-1.5, 1.5),
+        nx: 41,
+        ny: 41,
+        steps: 6,
+    };
+    let basin = median_seconds(slow, 0.0, || {
+        black_box(
+            walker_control::basin::Basin::compute(&basin_scenario, &spec, &|| {}).expect("basin"),
+        );
+    });
+    rows.push((
+        format!(
+            "basin 41x41, 6 steps, ctpd-sat ({} threads)",
+            rayon::current_num_threads()
+        ),
+        basin,
+        "target < 60 s".into(),
+    ));
+
     writeln!(out, "{:<58} {:>12}  note", "benchmark", "median")?;
     for (name, t, note) in rows {
         writeln!(out, "{name:<58} {:>12}  {note}", human(t))?;

@@ -148,6 +148,11 @@ impl Live {
         }
     }
 
+    /// The scenario the panel's settings describe now (for the background analyses).
+    pub fn current_scenario(&self) -> Scenario {
+        Self::scenario_for(&self.base, &self.settings)
+    }
+
     /// Restarts from the gait's x- with the current settings; a bad gait keeps the old run
     /// and reports why.
     pub fn reset(&mut self) {

@@ -7,6 +7,7 @@ mod input;
 pub mod live;
 mod panel;
 mod scene;
+mod stability;
 
 use anyhow::{Context, Result, bail};
 use bevy::app::ScheduleRunnerPlugin;
@@ -119,6 +120,7 @@ fn app_with(live: Live, layout: Layout) -> App {
     app.insert_resource(live)
         .insert_resource(layout)
         .insert_resource(GaitFiles::scan())
+        .init_resource::<stability::Stability>()
         .init_resource::<FrameClock>();
     app
 }

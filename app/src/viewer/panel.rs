@@ -29,6 +29,7 @@ pub fn panels(
     layout: Res<Layout>,
     gaits: Res<GaitFiles>,
     headless: Option<Res<Headless>>,
+    mut stability: ResMut<super::stability::Stability>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     // Lavapipe rasterises on the CPU: egui's anti-aliasing fringe doubles the triangles of
@@ -46,7 +47,10 @@ pub fn panels(
         .exact_size(layout.side_panel)
         .resizable(false)
         .show(&mut root, |ui| {
-            controls(ui, live, &gaits, headless.is_some())
+            controls(ui, live, &gaits, headless.is_some());
+            ui.separator();
+            super::stability::panel(ui, live, &mut stability);
+            warm_glyphs(ui);
         });
     egui::Panel::bottom("plots")
         .exact_size(layout.bottom_panel)
@@ -217,7 +221,6 @@ fn controls(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles, headless: boo
     if ui.button("push").clicked() {
         live.push_now();
     }
-    warm_glyphs(ui);
 }
 
 /// Lays out every glyph the panels can show, invisibly, from the first frame: egui adds a
