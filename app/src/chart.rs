@@ -856,7 +856,10 @@ mod tests {
         empty[1].markers.clear();
         assert!(err(line_charts_png(&p, &empty, 800, 600)).contains("no finite"));
         assert!(err(line_charts_png(&p, &sample_panels(), 10, 10)).contains("too small"));
-        let bad = dir.join("no-such-dir").join("x.png");
+        // A file where a directory should be cannot be written to.
+        let blocker = dir.join("blocker");
+        std::fs::write(&blocker, b"x").unwrap();
+        let bad = blocker.join("x.png");
         let e = err(line_charts_png(&bad, &sample_panels(), 800, 400));
         assert!(e.contains("cannot write"), "{e}");
         assert!(!e.contains('\n'));
@@ -915,7 +918,9 @@ mod tests {
             })
             .contains("highlight")
         );
-        let bad = dir.join("no-such-dir").join("x.png");
+        let blocker = dir.join("blocker");
+        std::fs::write(&blocker, b"x").unwrap();
+        let bad = blocker.join("x.png");
         assert!(
             err(&Heatmap {
                 max_value: u32::MAX,

@@ -62,9 +62,8 @@ pub fn install(app: &mut App, opts: Headless) -> ReportHandle {
     let (saved_thread, report_thread) = (saved.0.clone(), report.clone());
     std::thread::spawn(move || {
         for (path, w, h, rgba) in rx {
-            let result = image::RgbaImage::from_raw(w, h, rgba)
-                .ok_or_else(|| anyhow::anyhow!("frame of unexpected size"))
-                .and_then(|img| encode_png(&image::DynamicImage::ImageRgba8(img).to_rgb8()))
+            let result = rgba_to_rgb(&rgba, w, h)
+                .and_then(|rgb| encode_png(&rgb))
                 .and_then(|png| crate::atomic::write(&path, &png));
             let mut r = report_thread.0.lock().expect("report lock");
             match result {
@@ -88,12 +87,25 @@ pub fn install(app: &mut App, opts: Headless) -> ReportHandle {
     report
 }
 
+/// Drops the (opaque) alpha channel of a frame read back from the GPU.
+fn rgba_to_rgb(rgba: &[u8], w: u32, h: u32) -> anyhow::Result<image::RgbImage> {
+    anyhow::ensure!(
+        rgba.len() == (w * h * 4) as usize,
+        "frame of unexpected size"
+    );
+    let rgb: Vec<u8> = rgba
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    image::RgbImage::from_raw(w, h, rgb).ok_or_else(|| anyhow::anyhow!("frame of unexpected size"))
+}
+
 /// Encodes an RGB image as PNG bytes, favouring speed over size (frames are many).
 pub fn encode_png(img: &image::RgbImage) -> anyhow::Result<Vec<u8>> {
     use image::ImageEncoder;
     use image::codecs::png::{CompressionType, FilterType, PngEncoder};
     let mut bytes = Vec::new();
-    PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, FilterType::Sub).write_image(
+    PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, FilterType::Up).write_image(
         img.as_raw(),
         img.width(),
         img.height(),
