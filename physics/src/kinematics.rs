@@ -176,18 +176,18 @@ pub struct Pose {
 impl Pose {
     pub fn new(q: &Config) -> Pose {
         // Sines and cosines by angle addition from the small deviations q5, q1 - pi, q2 - pi,
-        // q3, q4: libm's sincos is several times faster on small arguments than on the
-        // absolute angles (~4.5 rad), and the plant evaluates a pose five times per tick.
+        // q3, q4 (the plant evaluates a pose five times per tick; see `trig`).
+        use crate::trig::sin_cos;
         use std::f64::consts::PI;
-        let (s5q, c5q) = q[4].sin_cos();
+        let (s5q, c5q) = sin_cos(q[4]);
         let (sin5, cos5) = (c5q, -s5q); // th5 = pi/2 + q5
         // th = th5 + pi + d: (sin, cos) = -(rotate (sin5, cos5) by d)
         let femur = |d: f64| {
-            let (sd, cd) = d.sin_cos();
+            let (sd, cd) = sin_cos(d);
             (-(sin5 * cd + cos5 * sd), -(cos5 * cd - sin5 * sd))
         };
         let tibia = |(sf, cf): (f64, f64), d: f64| {
-            let (sd, cd) = d.sin_cos();
+            let (sd, cd) = sin_cos(d);
             (sf * cd + cf * sd, cf * cd - sf * sd)
         };
         let f1 = femur(q[0] - PI);

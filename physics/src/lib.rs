@@ -17,6 +17,7 @@ pub mod params;
 pub mod rnea;
 pub mod state;
 pub mod trajectory;
+pub mod trig;
 
 pub use contact::Reaction;
 pub use disturbance::{Disturbances, InputNoise, Push, PushWindow};
