@@ -4,6 +4,7 @@
 use crate::gait::Gait;
 use crate::hzd::Outputs;
 use nalgebra::{SMatrix, SVector};
+use walker_physics::kinematics::Pose;
 use walker_physics::{Controller, Model, State, Torques};
 
 /// Actuator limits of thesis §3.7: hips ±75 N m, knees ±50 N m.
@@ -67,9 +68,14 @@ impl ComputedTorque {
     /// actuated rows then give `u = (D q'' + C q' + G + F q')_{1..4}`. Algebraically identical
     /// to [`crate::hzd::OutputDynamics::input_for`] wherever LgLfh is invertible (tested).
     pub fn unclamped(&self, x: &State) -> Torques {
+        self.unclamped_at(&Pose::new(&x.q), x)
+    }
+
+    /// [`ComputedTorque::unclamped`] with the pose of `x.q` given.
+    pub fn unclamped_at(&self, pose: &Pose, x: &State) -> Torques {
         let out = Outputs::new(&self.gait, x);
         let v = self.pd(&out);
-        let t = self.model.absolute_terms(x);
+        let t = self.model.absolute_terms_at(*pose, x);
         let mut m = SMatrix::<f64, 5, 5>::zeros();
         m.set_row(0, &t.unactuated_mass_row().transpose());
         m.fixed_view_mut::<4, 5>(1, 0).copy_from(&out.h);
@@ -99,8 +105,12 @@ pub fn saturate(u: &Torques, limits: &Torques) -> Torques {
 }
 
 impl Controller for ComputedTorque {
-    fn control(&mut self, _t: f64, x: &State) -> Torques {
-        let u = self.unclamped(x);
+    fn control(&mut self, t: f64, x: &State) -> Torques {
+        self.control_at(t, x, &Pose::new(&x.q))
+    }
+
+    fn control_at(&mut self, _t: f64, x: &State, pose: &Pose) -> Torques {
+        let u = self.unclamped_at(pose, x);
         match &self.limits {
             Some(l) => saturate(&u, l),
             None => u,

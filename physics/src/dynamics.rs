@@ -173,7 +173,11 @@ impl Model {
 
     /// The stance dynamics at `x` in absolute angles (pose, `Dth`, bias), not factorised.
     pub fn absolute_terms(&self, x: &State) -> AbsoluteTerms {
-        let pose = Pose::new(&x.q);
+        self.absolute_terms_at(Pose::new(&x.q), x)
+    }
+
+    /// [`Model::absolute_terms`] with the pose of `x.q` already evaluated.
+    pub fn absolute_terms_at(&self, pose: Pose, x: &State) -> AbsoluteTerms {
         let dth = kinematics::absolute_rates(&x.dq);
         let (c, s) = (&pose.cos, &pose.sin);
         // Dth_ij = M_ij cos(th_i - th_j) + delta_ij I_i, and the bias Cth th' + Gth with
@@ -203,7 +207,12 @@ impl Model {
 
     /// The stance dynamics at `x`, factorised once: accelerations for any generalised force.
     pub fn stance(&self, x: &State) -> Stance {
-        let terms = self.absolute_terms(x);
+        self.stance_at(Pose::new(&x.q), x)
+    }
+
+    /// [`Model::stance`] with the pose of `x.q` already evaluated.
+    pub fn stance_at(&self, pose: Pose, x: &State) -> Stance {
+        let terms = self.absolute_terms_at(pose, x);
         Stance {
             chol: terms.inertia.cholesky(),
             terms,

@@ -25,6 +25,12 @@ pub trait Controller {
     /// The torques to hold over the next control period, from the measured state.
     fn control(&mut self, t: f64, x: &State) -> Torques;
 
+    /// The same, given the pose of `x.q` the simulator has already evaluated (a controller
+    /// with a model of its own can skip the trigonometry). Must equal `control`.
+    fn control_at(&mut self, t: f64, x: &State, _pose: &Pose) -> Torques {
+        self.control(t, x)
+    }
+
     /// Called after each impact with the relabelled post-impact state (a new step begins).
     fn on_impact(&mut self, _t: f64, _post: &State) {}
 }
@@ -95,6 +101,8 @@ pub struct HybridSim {
     h_hint: f64,
     /// Swing-foot height at `state` (the event function).
     swing_height: f64,
+    /// The pose of `state.q`, when the event function already evaluated it.
+    pose: Option<Pose>,
     outcome: Option<Outcome>,
 }
 
@@ -126,6 +134,7 @@ impl HybridSim {
             hip_x_max: hip_x,
             h_hint: config.control_period,
             swing_height,
+            pose: Some(pose),
             outcome: if post.is_finite() {
                 None
             } else {
@@ -181,7 +190,11 @@ impl HybridSim {
         if self.outcome.is_some() {
             return self.outcome;
         }
-        let commanded = controller.control(self.t, &self.state);
+        let pose = match self.pose.take() {
+            Some(p) => p,
+            None => Pose::new(&self.state.q),
+        };
+        let commanded = controller.control_at(self.t, &self.state, &pose);
         let u = match self.disturbances.noise.as_mut() {
             Some(noise) => noise.apply(&commanded),
             None => commanded,
@@ -191,7 +204,7 @@ impl HybridSim {
         let x = self.state;
 
         // Stance force at the tick from the acceleration the held input produces.
-        let st = self.plant.stance(&x);
+        let st = self.plant.stance_at(pose, &x);
         let ddq = self.plant.accelerate(&st, &u, f_torso.as_ref());
         let grf = self.plant.ground_reaction_from_acceleration(
             &st.terms.pose,
@@ -230,10 +243,13 @@ impl HybridSim {
             d
         };
         let swing_foot = plant.geometry.swing_foot;
+        // The pose at the last event evaluation is the pose at the end of the tick: keep it
+        // for the next tick's controller and stance terms.
+        let last_pose = std::cell::Cell::new(None::<Pose>);
         let mut height = |xv: &SVector<f64, 10>| {
-            Pose::new(&xv.fixed_rows::<5>(0).into_owned())
-                .position(&swing_foot)
-                .y
+            let p = Pose::new(&xv.fixed_rows::<5>(0).into_owned());
+            last_pose.set(Some(p));
+            p.position(&swing_foot).y
         };
         let mut dx = SVector::<f64, 10>::zeros();
         dx.fixed_rows_mut::<5>(0).copy_from(&x.dq);
@@ -251,6 +267,11 @@ impl HybridSim {
         self.t += adv.elapsed;
         self.state = State::from_vector(&adv.x);
         self.swing_height = adv.g;
+        // Valid only if the last evaluation was at the returned state (always for RK4 and
+        // accepted adaptive steps; checked to be sure).
+        self.pose = last_pose
+            .take()
+            .filter(|p| p.angle == crate::kinematics::absolute_angles(&self.state.q));
         if !self.state.is_finite() {
             return self.fall(FallReason::Diverged);
         }
@@ -320,6 +341,7 @@ impl HybridSim {
         let pose = Pose::new(&imp.post.q);
         self.hip_x_max = pose.position(&self.plant.geometry.hip).x;
         self.swing_height = pose.position(&self.plant.geometry.swing_foot).y;
+        self.pose = Some(pose);
         controller.on_impact(self.t, &imp.post);
         if self.step >= self.config.steps {
             self.outcome = Some(Outcome::Walked { steps: self.step });

@@ -6,23 +6,23 @@
 //! paths: arguments here are joint angles, |x| < 1e5 (beyond that it falls back to libm).
 //! Tested against libm to 2 ulp; deterministic on every IEEE-754 machine.
 
-const PIO2_HI: f64 = 1.570_796_326_734_125_614_17; // first 33 bits of π/2
-const PIO2_LO: f64 = 6.077_100_506_506_192_249_32e-11; // π/2 - PIO2_HI
+const PIO2_HI: f64 = 1.5707963267341256; // first 33 bits of π/2
+const PIO2_LO: f64 = 6.077100506506192e-11; // π/2 - PIO2_HI
 const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
 
-const S1: f64 = -1.666_666_666_666_663_243_48e-01;
-const S2: f64 = 8.333_333_333_322_489_461_24e-03;
-const S3: f64 = -1.984_126_982_985_794_931_34e-04;
-const S4: f64 = 2.755_731_370_707_006_767_89e-06;
-const S5: f64 = -2.505_076_025_340_686_341_95e-08;
-const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+const S1: f64 = -0.16666666666666632;
+const S2: f64 = 0.00833333333332249;
+const S3: f64 = -0.0001984126982985795;
+const S4: f64 = 2.7557313707070068e-06;
+const S5: f64 = -2.5050760253406863e-08;
+const S6: f64 = 1.58969099521155e-10;
 
-const C1: f64 = 4.166_666_666_666_660_190_37e-02;
-const C2: f64 = -1.388_888_888_887_410_957_49e-03;
-const C3: f64 = 2.480_158_728_947_672_941_78e-05;
-const C4: f64 = -2.755_731_435_139_066_330_35e-07;
-const C5: f64 = 2.087_572_321_298_174_827_90e-09;
-const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+const C1: f64 = 0.0416666666666666;
+const C2: f64 = -0.001388888888887411;
+const C3: f64 = 2.480158728947673e-05;
+const C4: f64 = -2.7557314351390663e-07;
+const C5: f64 = 2.087572321298175e-09;
+const C6: f64 = -1.1359647557788195e-11;
 
 /// fdlibm `__kernel_sin` for |x| ≤ π/4.
 fn kernel_sin(x: f64) -> f64 {
@@ -45,11 +45,11 @@ fn kernel_cos(x: f64) -> f64 {
 
 /// `(sin x, cos x)`.
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() < 1e5) {
+    if x.is_nan() || x.abs() >= 1e5 {
         return x.sin_cos();
     }
     // Round to nearest by the 1.5·2^52 trick (no libm call on baseline x86-64).
-    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    const SHIFT: f64 = 6755399441055744.0;
     let k = (x * TWO_OVER_PI + SHIFT) - SHIFT;
     let r = (x - k * PIO2_HI) - k * PIO2_LO;
     let (s, c) = (kernel_sin(r), kernel_cos(r));
@@ -81,7 +81,11 @@ mod tests {
             let (s, c) = sin_cos(x);
             let (ls, lc) = x.sin_cos();
             for (a, b) in [(s, ls), (c, lc)] {
-                let e = if b.abs() < 1e-3 { (a - b).abs() / 1e-16 } else { ulps(a, b) };
+                let e = if b.abs() < 1e-3 {
+                    (a - b).abs() / 1e-16
+                } else {
+                    ulps(a, b)
+                };
                 worst = worst.max(e);
             }
         }

@@ -38,8 +38,17 @@ struct Timed {
 
 impl Controller for Timed {
     fn control(&mut self, t: f64, x: &State) -> Torques {
+        self.control_at(t, x, &walker_physics::kinematics::Pose::new(&x.q))
+    }
+
+    fn control_at(
+        &mut self,
+        t: f64,
+        x: &State,
+        pose: &walker_physics::kinematics::Pose,
+    ) -> Torques {
         let start = Instant::now();
-        let u = self.inner.control(t, x);
+        let u = self.inner.control_at(t, x, pose);
         self.last = start.elapsed();
         u
     }

@@ -57,7 +57,7 @@ pub fn panels(
         .resizable(false)
         .show(&mut root, |ui| plots(ui, live));
     if let Some(outcome) = live.outcome() {
-        banner(ctx, live, &layout, outcome);
+        banner(ctx, live, outcome);
     }
     Ok(())
 }
@@ -402,14 +402,14 @@ fn plots(ui: &mut egui::Ui, live: &Live) {
     });
 }
 
-fn banner(ctx: &egui::Context, live: &mut Live, layout: &Layout, outcome: Outcome) {
+/// Over the top-left of the scene: the fall's reason and a reset button.
+fn banner(ctx: &egui::Context, live: &mut Live, outcome: Outcome) {
     let text = match outcome {
         Outcome::Fell { step, time, reason } => {
             format!("Fell: {reason} in step {step} at t = {time:.2} s")
         }
         Outcome::Walked { steps } => format!("Walked {steps} steps"),
     };
-    let _ = layout;
     egui::Area::new("banner".into())
         .fixed_pos(egui::pos2(16.0, 16.0))
         .show(ctx, |ui| {
