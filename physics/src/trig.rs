@@ -2,9 +2,10 @@
 //!
 //! fdlibm's algorithm as musl ports it: the argument is reduced by multiples of π/2 with a
 //! two-part (Cody–Waite) constant, then the fdlibm minimax kernels on |r| ≤ π/4 (error below
-//! one ulp). It is several times cheaper than the platform's `sincos` because it has no slow
-//! paths: arguments here are joint angles, |x| < 1e5 (beyond that it falls back to libm).
-//! Tested against libm to 2 ulp; deterministic on every IEEE-754 machine.
+//! one ulp); arguments here are joint angles, |x| < 1e5 (beyond that it falls back to libm).
+//! Why not the platform's `sincos`: its results may differ between libm builds, and the
+//! simulator promises the same bits for the same inputs on every machine; this is pure
+//! IEEE-754 arithmetic. (It is also a few per cent faster here.) Tested against libm to 2 ulp.
 
 const PIO2_HI: f64 = 1.5707963267341256; // first 33 bits of π/2
 const PIO2_LO: f64 = 6.077100506506192e-11; // π/2 - PIO2_HI
