@@ -120,11 +120,16 @@ impl HybridSim {
         let pose = Pose::new(&post.q);
         let hip_x = pose.position(&plant.geometry.hip).x;
         let swing_height = pose.position(&plant.geometry.swing_foot).y;
+        // One sample per tick: reserve for the run (capped) so the 1 kHz loop does not
+        // reallocate and copy the record as it grows.
+        let expected = (config.steps.min(20) as f64 * 0.6 / config.control_period) as usize;
+        let mut trajectory = Trajectory::default();
+        trajectory.samples.reserve(expected);
         HybridSim {
             plant,
             config,
             disturbances,
-            trajectory: Trajectory::default(),
+            trajectory,
             state: post,
             t: 0.0,
             step: 0,
