@@ -75,44 +75,42 @@ fn negative_mass_is_refused_naming_the_field() {
     );
 }
 
+/// Two steps with `--flag` set to a shipped asset.
+fn two_steps_with(flag: &str, asset: &str) -> walker_tests::CliRun {
+    let path = repo().join(asset);
+    let run = walker(&[
+        "simulate",
+        "--json",
+        "--steps",
+        "2",
+        flag,
+        path.to_str().unwrap(),
+    ]);
+    assert_eq!(run.code, 0, "{flag} {asset}: {}", run.stderr);
+    run
+}
+
 #[test]
 fn shipped_parameter_sets_and_gait_load() {
-    let rabbit = repo().join("assets/params/rabbit.toml");
-    let run = walker(&[
-        "simulate",
-        "--json",
-        "--steps",
-        "2",
-        "--params",
-        rabbit.to_str().unwrap(),
-    ]);
-    assert_eq!(run.code, 0, "{}", run.stderr);
-    let default = walker(&["simulate", "--json", "--steps", "2"]);
+    let default = walker(&["simulate", "--json", "--steps", "2"]).json()["steps"].clone();
+    let rabbit = two_steps_with("--params", "assets/params/rabbit.toml");
     assert_eq!(
-        run.json()["steps"],
-        default.json()["steps"],
+        rabbit.json()["steps"],
+        default,
         "rabbit.toml is the built-in default"
     );
-    let gait = repo().join("assets/gaits/thesis.json");
-    let run = walker(&[
-        "simulate",
-        "--json",
-        "--steps",
-        "2",
-        "--gait",
-        gait.to_str().unwrap(),
-    ]);
-    assert_eq!(run.json()["steps"], default.json()["steps"]);
-    let book = repo().join("assets/params/rabbit-book.toml");
-    let run = walker(&[
-        "simulate",
-        "--json",
-        "--steps",
-        "2",
-        "--params",
-        book.to_str().unwrap(),
-    ]);
-    assert_eq!(run.code, 0, "{}", run.stderr);
+    let thesis = two_steps_with("--gait", "assets/gaits/thesis.json");
+    assert_eq!(
+        thesis.json()["steps"],
+        default,
+        "thesis.json is the built-in gait"
+    );
+    let book = two_steps_with("--params", "assets/params/rabbit-book.toml");
+    assert_ne!(
+        book.json()["steps"],
+        default,
+        "the book's friction changes the walk"
+    );
 }
 
 #[test]
