@@ -197,6 +197,9 @@ impl<'a> ReturnMap<'a> {
         };
         let plant = &self.plant;
         let mut controller = (self.controller)();
+        // A second instance for the differences of the control law, so that probing never
+        // disturbs the state of the one that drives the orbit.
+        let mut probe = (self.controller)();
         let impact = |v: &Vec10| plant.impact(&State::from_vector(v)).post.to_vector();
         let mut xk = impact(x);
         let mut s = central_jacobian(x, |v| impact(v));
@@ -213,7 +216,6 @@ impl<'a> ReturnMap<'a> {
         for _ in 0..max_ticks {
             let state = State::from_vector(&xk);
             let u = controller.control(t, &state);
-            let mut probe = (self.controller)();
             let k_x: SMatrix<f64, 4, 10> =
                 central_jacobian(&xk, |v| probe.control(t, &State::from_vector(v)));
             let held = k_x * s;
