@@ -491,7 +491,8 @@ fn cell_axis(name: &str, (a, b): (f64, f64), n: usize) -> Result<(f64, f64, f64)
 }
 
 /// Viridis, sampled at ten evenly spaced stops and interpolated linearly; `t` in 0..=1.
-fn viridis(t: f64) -> RGBColor {
+/// The viridis colormap at `t` in [0, 1] (NaN maps to 0), shared with the window's basin view.
+pub fn viridis(t: f64) -> RGBColor {
     const STOPS: [(u8, u8, u8); 10] = [
         (68, 1, 84),
         (72, 40, 120),

@@ -96,21 +96,33 @@ fn peek<T: Clone>(slot: &Option<Slot<T>>) -> Option<Option<Result<T, String>>> {
     slot.as_ref().map(|s| s.lock().expect("slot lock").clone())
 }
 
-/// Steps 0..=6 to a viridis-like colour.
+/// Steps to the same viridis colours as the basin PNG (`chart::viridis`).
 fn colour(v: u32, max: u32) -> egui::Color32 {
-    const STOPS: [(u8, u8, u8); 5] = [
-        (68, 1, 84),
-        (59, 82, 139),
-        (33, 145, 140),
-        (94, 201, 98),
-        (253, 231, 37),
-    ];
-    let t = (v as f32 / max.max(1) as f32).clamp(0.0, 1.0) * 4.0;
-    let i = (t.floor() as usize).min(3);
-    let f = t - i as f32;
-    let (a, b) = (STOPS[i], STOPS[i + 1]);
-    let mix = |x: u8, y: u8| (x as f32 + (y as f32 - x as f32) * f).round() as u8;
-    egui::Color32::from_rgb(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+    let c = crate::chart::viridis(v as f64 / max.max(1) as f64);
+    egui::Color32::from_rgb(c.0, c.1, c.2)
+}
+
+/// Shows a background result: a hint before it is asked for, progress while it runs, the
+/// error, or the drawing.
+fn show_slot<T: Clone>(
+    ui: &mut egui::Ui,
+    slot: &Option<Slot<T>>,
+    idle: &str,
+    busy: &str,
+    draw: impl FnOnce(&mut egui::Ui, &T),
+) {
+    match peek(slot) {
+        None => {
+            ui.small(idle);
+        }
+        Some(None) => {
+            ui.small(busy);
+        }
+        Some(Some(Err(e))) => {
+            ui.colored_label(egui::Color32::from_rgb(220, 70, 70), e);
+        }
+        Some(Some(Ok(v))) => draw(ui, &v),
+    }
 }
 
 pub fn panel(ui: &mut egui::Ui, live: &Live, st: &mut Stability) {
@@ -141,31 +153,21 @@ pub fn panel(ui: &mut egui::Ui, live: &Live, st: &mut Stability) {
         ui.available_height().max(120.0) - 40.0,
     );
     if st.show_basin {
-        match peek(&st.basin) {
-            None => {
-                ui.small("press “basin” to sweep q5, q5' offsets (6 steps)");
-            }
-            Some(None) => {
-                ui.small("computing the basin…");
-            }
-            Some(Some(Err(e))) => {
-                ui.colored_label(egui::Color32::from_rgb(220, 70, 70), e);
-            }
-            Some(Some(Ok(b))) => draw_basin(ui, &b, size),
-        }
+        show_slot(
+            ui,
+            &st.basin,
+            "press “basin” to sweep q5, q5' offsets (6 steps)",
+            "computing the basin…",
+            |ui, b| draw_basin(ui, b, size),
+        );
     } else {
-        match peek(&st.eigen) {
-            None => {
-                ui.small("press “eigenvalues” for the stride map's spectrum");
-            }
-            Some(None) => {
-                ui.small("computing the fixed point and its Jacobian…");
-            }
-            Some(Some(Err(e))) => {
-                ui.colored_label(egui::Color32::from_rgb(220, 70, 70), e);
-            }
-            Some(Some(Ok(e))) => draw_eigen(ui, &e, size),
-        }
+        show_slot(
+            ui,
+            &st.eigen,
+            "press “eigenvalues” for the stride map's spectrum",
+            "computing the fixed point and its Jacobian…",
+            |ui, e| draw_eigen(ui, e, size),
+        );
     }
 }
 
