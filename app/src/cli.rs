@@ -53,7 +53,7 @@ pub struct RunArgs {
     /// Parameter file (default: RABBIT, assets/params/rabbit.toml).
     #[arg(long)]
     params: Option<PathBuf>,
-    /// Controller: ctpd | ctpd-sat.
+    /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus.
     #[arg(long)]
     controller: Option<String>,
     /// Steps to walk.
@@ -83,6 +83,37 @@ pub struct RunArgs {
     /// Treat leaving the friction cone (mu = 0.6) as a fall.
     #[arg(long)]
     enforce_friction: bool,
+    /// MPC: number of optimised inputs N (thesis: 5).
+    #[arg(long)]
+    mpc_horizon: Option<usize>,
+    /// MPC: predicted steps P >= N; inputs after N are held (thesis: P = N).
+    #[arg(long)]
+    mpc_prediction: Option<usize>,
+    /// MPC: inner input of the prediction: zero (thesis) | u-star (feedback linearising, 4.4).
+    #[arg(long)]
+    mpc_inner: Option<String>,
+    /// MPC: input sensitivities: thesis (4.7 as printed) | propagated (through the Euler steps).
+    #[arg(long)]
+    mpc_sensitivity: Option<String>,
+    /// MPC: continue the prediction through the impact map.
+    #[arg(long)]
+    mpc_through_impact: bool,
+    /// MPC: friction-cone and contact rows with this coefficient (0 removes them).
+    #[arg(long)]
+    mpc_friction_cone: Option<f64>,
+    /// MPC: QP method: auto (active set, Clarabel when a row binds) | clarabel.
+    #[arg(long)]
+    mpc_qp: Option<String>,
+}
+
+/// Parses a kebab-case option value with serde (the names the scenario file uses).
+fn option_value<T: serde::de::DeserializeOwned>(
+    flag: &str,
+    accepted: &str,
+    value: &str,
+) -> Result<T> {
+    serde_json::from_value(serde_json::Value::String(value.into()))
+        .map_err(|_| anyhow::anyhow!("--{flag}: `{value}` is not one of {accepted}"))
 }
 
 impl RunArgs {
@@ -128,6 +159,28 @@ impl RunArgs {
         if let Some(x) = self.dq5dot {
             s.dq5dot = x;
         }
+        let m = &mut s.mpc;
+        if let Some(n) = self.mpc_horizon {
+            m.control_horizon = Some(n);
+        }
+        if let Some(p) = self.mpc_prediction {
+            m.prediction_horizon = Some(p);
+        }
+        if let Some(v) = &self.mpc_inner {
+            m.inner = Some(option_value("mpc-inner", "zero | u-star", v)?);
+        }
+        if let Some(v) = &self.mpc_sensitivity {
+            m.sensitivity = Some(option_value("mpc-sensitivity", "thesis | propagated", v)?);
+        }
+        if self.mpc_through_impact {
+            m.through_impact = Some(true);
+        }
+        if let Some(mu) = self.mpc_friction_cone {
+            m.friction_cone = Some(mu);
+        }
+        if let Some(v) = &self.mpc_qp {
+            m.qp = Some(option_value("mpc-qp", "auto | clarabel", v)?);
+        }
         s.enforce_friction |= self.enforce_friction;
         s.validate()?;
         Ok(s)
@@ -164,7 +217,7 @@ struct ZeroDynamicsArgs {
 
 #[derive(Args, Debug)]
 pub struct PoincareArgs {
-    /// Controller: ctpd | ctpd-sat.
+    /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus.
     #[arg(long, default_value = "ctpd")]
     pub controller: String,
     /// Multiplies the plant's torso mass (the controller keeps the nominal model).
@@ -186,7 +239,7 @@ pub struct PoincareArgs {
 
 #[derive(Args, Debug)]
 pub struct BasinArgs {
-    /// Controller: ctpd | ctpd-sat.
+    /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus.
     #[arg(long, default_value = "ctpd-sat")]
     pub controller: String,
     /// Gait file (default: the thesis gait).
@@ -382,13 +435,15 @@ fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
     let scenario = a.run.scenario()?;
     let setup = scenario.build()?;
     let mut controller = setup.controller;
-    let (traj, outcome) = setup.sim.run(controller.as_mut());
+    let mut timed = walker_control::controllers::Timed::new(controller.as_mut());
+    let (traj, outcome) = setup.sim.run(&mut timed);
+    let tick_us = timed.median_p99_us();
     if let Some(path) = &a.csv {
         atomic::write(path, report::samples_csv(&traj).as_bytes())
             .with_context(|| format!("--csv {}", path.display()))?;
     }
     if a.json {
-        let v = report::summary_json(&scenario, &traj, &outcome);
+        let v = report::summary_json(&scenario, &traj, &outcome, tick_us);
         writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
     } else {
         write!(out, "{}", report::step_table(&traj, &outcome))?;

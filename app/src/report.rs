@@ -9,6 +9,7 @@ pub fn summary_json(
     scenario: &walker_control::Scenario,
     traj: &Trajectory,
     outcome: &Outcome,
+    controller_tick_us: Option<(f64, f64)>,
 ) -> Value {
     let steps: Vec<Value> = traj.steps().iter().map(step_json).collect();
     let fall = match outcome {
@@ -22,9 +23,26 @@ pub fn summary_json(
         "steps_completed": traj.impacts.len(),
         "fall": fall,
         "controller": scenario.controller,
+        // Wall-clock time of the controller per 1 kHz tick: the one field that is not
+        // deterministic.
+        "controller_tick_us": controller_tick_us.map(|(median, p99)| json!({ "median": median, "p99": p99 })),
+        "fallback_ticks": traj.fallback_ticks(),
+        "peak_power_w": traj.peak_power_w(0..usize::MAX),
+        "peak_abs_torque_nm": peak_abs_torque(traj),
         "scenario": scenario,
         "steps": steps,
     })
+}
+
+/// max |u_i| (N m) per joint over the run.
+fn peak_abs_torque(traj: &Trajectory) -> [f64; 4] {
+    let mut peak = [0.0f64; 4];
+    for s in &traj.samples {
+        for (m, u) in peak.iter_mut().zip(s.u.iter()) {
+            *m = m.max(u.abs());
+        }
+    }
+    peak
 }
 
 fn step_json(s: &StepStats) -> Value {

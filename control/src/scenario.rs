@@ -3,6 +3,7 @@
 //! a run into a simulator and a controller.
 
 use crate::controllers::{self, BoxedController};
+use crate::mpc::MpcOptions;
 use crate::gait::Gait;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -54,6 +55,9 @@ pub struct Scenario {
     /// Enforce the stance friction cone (a slip is a fall).
     pub enforce_friction: bool,
     pub push: Vec<PushSpec>,
+    /// Overrides for the predictive controllers (`[mpc]` table).
+    #[serde(skip_serializing_if = "MpcOptions::is_empty")]
+    pub mpc: MpcOptions,
 }
 
 impl Default for Scenario {
@@ -72,6 +76,7 @@ impl Default for Scenario {
             dq5dot: 0.0,
             enforce_friction: false,
             push: Vec::new(),
+            mpc: MpcOptions::default(),
         }
     }
 }
@@ -94,7 +99,7 @@ pub enum ScenarioError {
     #[error(transparent)]
     Params(#[from] walker_physics::ParamsError),
     #[error(transparent)]
-    Controller(#[from] controllers::UnknownController),
+    Controller(#[from] controllers::ControllerError),
 }
 
 /// A scenario made ready to run.
@@ -233,7 +238,7 @@ impl Scenario {
         let params = self.load_params()?;
         let nominal = Model::new(params)?;
         let plant = Model::new(params.with_torso_mass_scale(self.torso_mass_scale))?;
-        let controller = controllers::build(&self.controller, &nominal, &gait)?;
+        let controller = controllers::build_with(&self.controller, &nominal, &gait, &self.mpc)?;
         let mut x0 = gait.x_minus;
         x0.q[4] += self.dq5;
         x0.dq[4] += self.dq5dot;

@@ -33,6 +33,12 @@ pub trait Controller {
 
     /// Called after each impact with the relabelled post-impact state (a new step begins).
     fn on_impact(&mut self, _t: f64, _post: &State) {}
+
+    /// Whether the last command came from a fallback law because the controller's own method
+    /// failed (an optimiser that did not converge). Recorded in each [`Sample`].
+    fn fell_back(&self) -> bool {
+        false
+    }
 }
 
 /// When a run is declared a fall, besides the impact-validity checks.
@@ -200,6 +206,7 @@ impl HybridSim {
             None => Pose::new(&self.state.q),
         };
         let commanded = controller.control_at(self.t, &self.state, &pose);
+        let fallback = controller.fell_back();
         let u = match self.disturbances.noise.as_mut() {
             Some(noise) => noise.apply(&commanded),
             None => commanded,
@@ -226,6 +233,7 @@ impl HybridSim {
             u,
             grf,
             push,
+            fallback,
         });
         if !(x.is_finite() && u.iter().all(|v| v.is_finite()) && ddq.iter().all(|v| v.is_finite()))
         {

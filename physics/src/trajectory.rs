@@ -45,6 +45,8 @@ pub struct Sample {
     pub grf: Reaction,
     /// External force on the torso centre of mass, N.
     pub push: Vec2,
+    /// The controller's method failed this tick and its fallback law supplied `u`.
+    pub fallback: bool,
 }
 
 /// A swing-foot impact that ended step `step`.
@@ -151,7 +153,31 @@ pub struct Trajectory {
     pub impacts: Vec<ImpactEvent>,
 }
 
+impl Sample {
+    /// Actuator power `u_i q_i'` (W) of joints 1..4 (the relative joint rates are the
+    /// actuator rates, so this is the mechanical power of each motor; thesis ch. 5).
+    pub fn power(&self) -> [f64; 4] {
+        std::array::from_fn(|i| self.u[i] * self.state.dq[i])
+    }
+}
+
 impl Trajectory {
+    /// Ticks on which the controller's fallback law supplied the input.
+    pub fn fallback_ticks(&self) -> usize {
+        self.samples.iter().filter(|s| s.fallback).count()
+    }
+
+    /// max |u_i q_i'| (W) per joint over the samples of steps `steps` (all: `0..usize::MAX`).
+    pub fn peak_power_w(&self, steps: std::ops::Range<usize>) -> [f64; 4] {
+        let mut peak = [0.0f64; 4];
+        for s in self.samples.iter().filter(|s| steps.contains(&s.step)) {
+            for (m, p) in peak.iter_mut().zip(s.power()) {
+                *m = m.max(p.abs());
+            }
+        }
+        peak
+    }
+
     /// Drops samples older than `t` (a long interactive run keeps a rolling window); impact
     /// events are kept.
     pub fn forget_before(&mut self, t: f64) {
@@ -168,9 +194,10 @@ impl Trajectory {
                 let mut peak_u = [0.0f64; 4];
                 let mut peak_p = [0.0f64; 4];
                 for s in self.samples.iter().filter(|s| s.step == imp.step) {
+                    let p = s.power();
                     for i in 0..4 {
                         peak_u[i] = peak_u[i].max(s.u[i].abs());
-                        peak_p[i] = peak_p[i].max((s.u[i] * s.state.dq[i]).abs());
+                        peak_p[i] = peak_p[i].max(p[i].abs());
                     }
                 }
                 let duration = imp.t - start;
