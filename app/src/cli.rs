@@ -83,6 +83,9 @@ pub struct RunArgs {
     /// Treat leaving the friction cone (mu = 0.6) as a fall.
     #[arg(long)]
     enforce_friction: bool,
+    /// Let the stance foot pull on the ground (a pin): a negative normal force is not a fall.
+    #[arg(long)]
+    pinned_foot: bool,
     /// MPC: number of optimised inputs N (thesis: 5).
     #[arg(long)]
     mpc_horizon: Option<usize>,
@@ -158,6 +161,9 @@ impl RunArgs {
         }
         if let Some(x) = self.dq5dot {
             s.dq5dot = x;
+        }
+        if self.pinned_foot {
+            s.pinned_stance_foot = true;
         }
         let m = &mut s.mpc;
         if let Some(n) = self.mpc_horizon {

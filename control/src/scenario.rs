@@ -54,6 +54,8 @@ pub struct Scenario {
     pub dq5dot: f64,
     /// Enforce the stance friction cone (a slip is a fall).
     pub enforce_friction: bool,
+    /// Let the stance foot pull on the ground (a pin, as the thesis' simulations treat it).
+    pub pinned_stance_foot: bool,
     pub push: Vec<PushSpec>,
     /// Overrides for the predictive controllers (`[mpc]` table).
     #[serde(skip_serializing_if = "MpcOptions::is_empty")]
@@ -75,6 +77,7 @@ impl Default for Scenario {
             dq5: 0.0,
             dq5dot: 0.0,
             enforce_friction: false,
+            pinned_stance_foot: false,
             push: Vec::new(),
             mpc: MpcOptions::default(),
         }
@@ -223,6 +226,7 @@ impl Scenario {
             ..SimConfig::default()
         };
         config.limits.enforce_friction = self.enforce_friction;
+        config.limits.pinned_stance_foot = self.pinned_stance_foot;
         config
     }
 

@@ -52,6 +52,10 @@ pub struct FallLimits {
     pub max_backward_hip: f64,
     /// Enforce the friction cone `|F_T| <= mu F_N` in stance (`slip`).
     pub enforce_friction: bool,
+    /// The stance foot is a pin that may pull on the ground: a negative normal force in
+    /// stance is not a fall. The thesis' simulations evidently treat the foot so (README);
+    /// off by default, because a point foot cannot pull.
+    pub pinned_stance_foot: bool,
 }
 
 impl Default for FallLimits {
@@ -61,6 +65,7 @@ impl Default for FallLimits {
             max_step_time: 2.0,
             max_backward_hip: 0.1,
             enforce_friction: false,
+            pinned_stance_foot: false,
         }
     }
 }
@@ -298,7 +303,7 @@ impl HybridSim {
     }
 
     fn stance_violation(&self, grf: &Reaction) -> Option<FallReason> {
-        if grf.normal < 0.0 {
+        if grf.normal < 0.0 && !self.config.limits.pinned_stance_foot {
             Some(FallReason::StanceLiftoff)
         } else if self.config.limits.enforce_friction
             && grf.tangential.abs() > self.config.mu * grf.normal
