@@ -313,6 +313,7 @@ pub fn basin(a: &crate::cli::BasinArgs, out: &mut dyn Write) -> Result<()> {
         gait: a.gait.clone(),
         params: a.params.clone(),
         torso_mass_scale: a.torso_mass_scale,
+        pinned_stance_foot: a.pinned_foot,
         ..Scenario::default()
     };
     scenario.validate()?;

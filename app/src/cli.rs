@@ -102,7 +102,7 @@ pub struct RunArgs {
     #[arg(long)]
     mpc_through_impact: bool,
     /// MPC: friction-cone and contact rows with this coefficient (0 removes them).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     mpc_friction_cone: Option<f64>,
     /// MPC: QP method: auto (active set, Clarabel when a row binds) | clarabel.
     #[arg(long)]
@@ -278,6 +278,9 @@ pub struct BasinArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// Let the stance foot pull on the ground (a pin, as the thesis' simulations treat it).
+    #[arg(long)]
+    pub pinned_foot: bool,
 }
 
 #[derive(Args, Debug)]
