@@ -74,7 +74,14 @@ fn mpc_walks_the_thesis_gait_inside_the_torque_limits() {
 /// computed torque cannot finish a step; the MPC walks on, inside the limits.
 #[test]
 fn mpc_walks_where_saturated_computed_torque_cannot_finish_a_step() {
-    let sat = simulate(&["--controller", "ctpd-sat", "--dq5dot", "-0.4", "--steps", "15"]);
+    let sat = simulate(&[
+        "--controller",
+        "ctpd-sat",
+        "--dq5dot",
+        "-0.4",
+        "--steps",
+        "15",
+    ]);
     assert_eq!(fall(&sat).0, 0);
     let v = simulate(&["--controller", "mpc", "--dq5dot", "-0.4", "--steps", "15"]);
     assert_walked_within_limits(&v, 15);
@@ -199,14 +206,33 @@ fn mpc_stride_map_contracts_faster_than_computed_torque() {
 #[test]
 fn bad_mpc_options_are_one_line_errors() {
     for (args, needle) in [
-        (&["--controller", "mpc", "--mpc-inner", "guess"][..], "--mpc-inner"),
-        (&["--controller", "mpc", "--mpc-horizon", "0"][..], "control horizon"),
         (
-            &["--controller", "mpc", "--mpc-horizon", "6", "--mpc-prediction", "3"][..],
+            &["--controller", "mpc", "--mpc-inner", "guess"][..],
+            "--mpc-inner",
+        ),
+        (
+            &["--controller", "mpc", "--mpc-horizon", "0"][..],
+            "control horizon",
+        ),
+        (
+            &[
+                "--controller",
+                "mpc",
+                "--mpc-horizon",
+                "6",
+                "--mpc-prediction",
+                "3",
+            ][..],
             "prediction horizon",
         ),
-        (&["--controller", "mpc", "--mpc-friction-cone", "-1"][..], "friction cone"),
-        (&["--controller", "ctpd", "--mpc-horizon", "3"][..], "not predictive"),
+        (
+            &["--controller", "mpc", "--mpc-friction-cone", "-1"][..],
+            "friction cone",
+        ),
+        (
+            &["--controller", "ctpd", "--mpc-horizon", "3"][..],
+            "not predictive",
+        ),
     ] {
         let mut all = vec!["simulate"];
         all.extend_from_slice(args);
@@ -224,7 +250,10 @@ fn bad_mpc_options_are_one_line_errors() {
 fn every_mpc_option_walks_the_undisturbed_gait() {
     for (controller, args) in [
         ("mpc", &["--mpc-inner", "u-star"][..]),
-        ("mpc", &["--mpc-sensitivity", "propagated", "--mpc-prediction", "10"][..]),
+        (
+            "mpc",
+            &["--mpc-sensitivity", "propagated", "--mpc-prediction", "10"][..],
+        ),
         ("mpc", &["--mpc-friction-cone", "0.6"][..]),
         ("mpc", &["--mpc-qp", "clarabel"][..]),
         ("power", &["--mpc-inner", "u-star"][..]),

@@ -5,6 +5,7 @@ use anyhow::Result;
 use std::hint::black_box;
 use std::io::Write;
 use std::time::Instant;
+use walker_control::mpc::{MpcOptions, QpMethod};
 use walker_control::{Gait, Scenario};
 use walker_physics::{Model, Rates, State, Torques, Vec2, rnea};
 
@@ -123,6 +124,60 @@ pub fn run(quick: bool, out: &mut dyn Write) -> Result<()> {
         ten,
         format!("{:.0}x real time (target ≥ 1000x)", sim_time / ten),
     ));
+
+    // The predictive controllers: whole 10-step runs, and every tick timed inside them.
+    for (name, options, target_note) in [
+        (
+            "mpc",
+            MpcOptions::default(),
+            "target ≥ 10x real time; tick ≤ 50 µs",
+        ),
+        ("power", MpcOptions::default(), ""),
+        ("mpc-plus", MpcOptions::default(), ""),
+        (
+            "mpc",
+            MpcOptions {
+                qp: Some(QpMethod::Clarabel),
+                ..MpcOptions::default()
+            },
+            "every QP by Clarabel",
+        ),
+    ] {
+        let scenario = Scenario {
+            controller: name.into(),
+            mpc: options,
+            ..Scenario::default()
+        };
+        let mut ticks = Vec::new();
+        let mut sim_time = 0.0;
+        let mut done = 0;
+        let run = median_seconds(if quick { 1 } else { 3 }, 0.0, || {
+            let setup = scenario.build().expect("predictive scenario builds");
+            let mut c = setup.controller;
+            let mut timed = walker_control::controllers::Timed::new(c.as_mut());
+            let (traj, outcome) = setup.sim.run(&mut timed);
+            sim_time = traj.impacts.last().map_or(0.0, |i| i.t);
+            done = traj.impacts.len();
+            ticks = timed.ticks_us.clone();
+            black_box(outcome);
+        });
+        let stats = walker_control::controllers::median_p99(&ticks).unwrap_or((f64::NAN, f64::NAN));
+        let label = if scenario.mpc.is_empty() {
+            name.to_string()
+        } else {
+            format!("{name}, Clarabel")
+        };
+        rows.push((
+            format!("{label} tick (prediction + QP), median of a run"),
+            stats.0 * 1e-6,
+            format!("p99 {:.1} µs; {target_note}", stats.1),
+        ));
+        rows.push((
+            format!("10 steps of {label} ({done} done, {sim_time:.2} s simulated)"),
+            run,
+            format!("{:.0}x real time", sim_time / run),
+        ));
+    }
 
     // Stability analyses (slower: few repetitions).
     let slow = if quick { 1 } else { 3 };

@@ -395,6 +395,10 @@ fn dispatch(cli: Cli, out: &mut dyn Write) -> Result<()> {
 
 fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
     let mut scenario = w.run.scenario()?;
+    // The window opens on the thesis' contribution, the adaptive MPC (ARCHITECTURE).
+    if w.run.controller.is_none() && w.run.scenario.is_none() {
+        scenario.controller = "mpc".into();
+    }
     // The window walks until the user stops it, unless told otherwise.
     scenario.steps = w.run.steps.unwrap_or(100_000);
     if let Some(s) = w.exit_after

@@ -107,14 +107,19 @@ impl<'a> Timed<'a> {
 
     /// `(median, p99)` of the recorded tick times, µs (`None` before the first tick).
     pub fn median_p99_us(&self) -> Option<(f64, f64)> {
-        let mut v = self.ticks_us.clone();
-        if v.is_empty() {
-            return None;
-        }
-        v.sort_by(f64::total_cmp);
-        let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
-        Some((at(0.5), at(0.99)))
+        median_p99(&self.ticks_us)
     }
+}
+
+/// `(median, p99)` of `values` (nearest rank; `None` when empty).
+pub fn median_p99(values: &[f64]) -> Option<(f64, f64)> {
+    let mut v = values.to_vec();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+    Some((at(0.5), at(0.99)))
 }
 
 impl Controller for Timed<'_> {

@@ -247,7 +247,9 @@ impl MpcOptions {
         }
         if let Some(mu) = self.friction_cone {
             if !(mu.is_finite() && mu >= 0.0) {
-                return Err(format!("friction cone coefficient {mu} must be finite and >= 0"));
+                return Err(format!(
+                    "friction cone coefficient {mu} must be finite and >= 0"
+                ));
             }
             s.friction_cone = (mu > 0.0).then_some(mu);
         }
@@ -495,9 +497,7 @@ impl Mpc {
         let nu = problem.qp.g.len();
         let start = match &self.warm {
             // Shift the previous plan by one tick, repeating its last input.
-            Some(w) if w.len() == nu => {
-                DVector::from_fn(nu, |i, _| w[(i + 4).min(nu - 4 + i % 4)])
-            }
+            Some(w) if w.len() == nu => DVector::from_fn(nu, |i, _| w[(i + 4).min(nu - 4 + i % 4)]),
             _ => DVector::zeros(nu),
         };
         let sol = self.solve(&problem.qp, &start)?;
@@ -533,5 +533,91 @@ impl Controller for Mpc {
 
     fn fell_back(&self) -> bool {
         self.fell_back
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn states() -> Vec<State> {
+        let m = Model::rabbit();
+        let g = Gait::thesis();
+        let post = m.impact(&g.x_minus).post;
+        let mut pushed = post;
+        pushed.dq[4] -= 0.6;
+        pushed.q[0] += 0.05;
+        vec![post, g.x_minus, pushed]
+    }
+
+    /// (4.15): the desired state has the measured phase and phase rate, so taking it twice
+    /// changes nothing, and on the gait's own curves the torso reference is the torso.
+    #[test]
+    fn desired_state_shares_the_internal_clock() {
+        let g = Gait::thesis();
+        for x in states() {
+            let d = desired_state(&g, &x);
+            assert!((phase(&d.q) - phase(&x.q)).abs() < 1e-12);
+            assert!((phase_rate(&d.dq) - phase_rate(&x.dq)).abs() < 1e-12);
+            let dd = desired_state(&g, &d);
+            assert!((dd.to_vector() - d.to_vector()).amax() < 1e-12);
+        }
+    }
+
+    /// The active-set answer is the QP's minimiser: Clarabel finds the same inputs on the
+    /// controllers' own problems, with and without the contact rows, from saturated states.
+    #[test]
+    fn box_solver_matches_clarabel_on_the_controllers_problems() {
+        let g = Gait::thesis();
+        for settings in [
+            MpcSettings::thesis(),
+            MpcSettings::power(),
+            MpcSettings::plus(),
+        ] {
+            let mpc = Mpc::new(Model::rabbit(), g.clone(), settings);
+            for x in states() {
+                let p = mpc.problem(&x, &Pose::new(&x.q));
+                let fast = qp::solve(&p.qp, &DVector::zeros(20)).unwrap();
+                let reference = qp::solve_clarabel(&p.qp).unwrap();
+                let scale = reference.u.amax().max(1.0);
+                assert!(
+                    (fast.u.clone() - &reference.u).amax() < 1e-5 * scale,
+                    "{} vs {}",
+                    fast.u,
+                    reference.u
+                );
+            }
+        }
+    }
+
+    /// A QP that cannot be solved (here: a non-finite state) falls back to the clamped
+    /// computed torque, says so, and never reaches the plant as NaN.
+    #[test]
+    fn a_failed_solve_falls_back_and_is_reported() {
+        let mut mpc = Mpc::new(Model::rabbit(), Gait::thesis(), MpcSettings::thesis());
+        let mut x = states()[0];
+        let good = mpc.control(0.0, &x);
+        assert!(!mpc.fell_back());
+        assert!(good.iter().all(|u| u.is_finite()));
+        x.dq[2] = f64::NAN;
+        let u = mpc.control(0.001, &x);
+        assert!(mpc.fell_back());
+        assert!(u.iter().all(|v| v.is_finite()), "{u}");
+    }
+
+    /// Thesis (4.3)–(4.4): with `ũ = 0` the prediction is the Euler recursion of the drift.
+    #[test]
+    fn prediction_is_the_euler_recursion_of_the_drift() {
+        let m = Model::rabbit();
+        let mpc = Mpc::new(m.clone(), Gait::thesis(), MpcSettings::thesis());
+        let x0 = states()[0];
+        let p = mpc.problem(&x0, &Pose::new(&x0.q));
+        assert_eq!(p.predicted.len(), 6);
+        let mut x = x0;
+        for k in 0..5 {
+            let acc = m.forward_dynamics(&x, &Torques::zeros(), None);
+            x = State::new(x.q + x.dq * 1e-3, x.dq + acc * 1e-3);
+            assert!((p.predicted[k + 1].to_vector() - x.to_vector()).amax() < 1e-12);
+        }
     }
 }

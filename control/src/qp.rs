@@ -59,7 +59,11 @@ impl Qp {
     fn check(&self) -> Result<(), QpError> {
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         if !(finite(self.h.as_slice()) && finite(self.g.as_slice()))
-            || self.lower.iter().chain(self.upper.iter()).any(|v| v.is_nan())
+            || self
+                .lower
+                .iter()
+                .chain(self.upper.iter())
+                .any(|v| v.is_nan())
         {
             return Err(QpError::NotFinite);
         }
@@ -375,9 +379,19 @@ mod tests {
         // The combined method agrees when the row binds, and takes the box answer when not.
         let auto = solve(&qp, &DVector::zeros(8)).unwrap();
         assert!((auto.u - &c.u).amax() < 1e-6);
-        qp.rows = Some((DMatrix::from_element(1, 8, 1.0), DVector::from_element(1, 100.0)));
+        qp.rows = Some((
+            DMatrix::from_element(1, 8, 1.0),
+            DVector::from_element(1, 100.0),
+        ));
         let loose = solve(&qp, &DVector::zeros(8)).unwrap();
-        let boxed = solve_box(&Qp { rows: None, ..qp.clone() }, &DVector::zeros(8)).unwrap();
+        let boxed = solve_box(
+            &Qp {
+                rows: None,
+                ..qp.clone()
+            },
+            &DVector::zeros(8),
+        )
+        .unwrap();
         assert_eq!(loose.u, boxed.u);
     }
 }

@@ -3,8 +3,8 @@
 //! a run into a simulator and a controller.
 
 use crate::controllers::{self, BoxedController};
-use crate::mpc::MpcOptions;
 use crate::gait::Gait;
+use crate::mpc::MpcOptions;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use walker_physics::{
