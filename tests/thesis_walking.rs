@@ -103,19 +103,33 @@ fn unsaturated_ctpd_recovers_from_both_disturbances() {
     }
 }
 
-/// Same inputs and seed, same bits; another seed, another run.
+/// Same inputs and seed, same bits (everything but the wall-clock `controller_tick_us`);
+/// another seed, another run. For computed torque and for the MPC (its QP is warm-started
+/// from its own previous plan, which is part of the deterministic state).
 #[test]
 fn runs_are_deterministic_including_noise() {
-    let a = walker(&[
-        "simulate", "--json", "--noise", "20", "--seed", "3", "--steps", "4",
-    ]);
-    let b = walker(&[
-        "simulate", "--json", "--noise", "20", "--seed", "3", "--steps", "4",
-    ]);
-    let c = walker(&[
-        "simulate", "--json", "--noise", "20", "--seed", "4", "--steps", "4",
-    ]);
-    assert_eq!(a.code, 0, "{}", a.stderr);
-    assert_eq!(a.stdout, b.stdout);
-    assert_ne!(a.json()["steps"], c.json()["steps"]);
+    let run = |controller: &str, seed: &str| {
+        let r = walker(&[
+            "simulate",
+            "--json",
+            "--controller",
+            controller,
+            "--noise",
+            "20",
+            "--seed",
+            seed,
+            "--steps",
+            "4",
+        ]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        let mut v = r.json();
+        assert!(v["controller_tick_us"]["median"].as_f64().unwrap() > 0.0);
+        v.as_object_mut().unwrap().remove("controller_tick_us");
+        serde_json::to_string(&v).unwrap()
+    };
+    for controller in ["ctpd", "mpc"] {
+        let (a, b, c) = (run(controller, "3"), run(controller, "3"), run(controller, "4"));
+        assert_eq!(a, b, "{controller}");
+        assert_ne!(a, c, "{controller}");
+    }
 }
