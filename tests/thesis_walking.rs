@@ -128,7 +128,11 @@ fn runs_are_deterministic_including_noise() {
         serde_json::to_string(&v).unwrap()
     };
     for controller in ["ctpd", "mpc"] {
-        let (a, b, c) = (run(controller, "3"), run(controller, "3"), run(controller, "4"));
+        let (a, b, c) = (
+            run(controller, "3"),
+            run(controller, "3"),
+            run(controller, "4"),
+        );
         assert_eq!(a, b, "{controller}");
         assert_ne!(a, c, "{controller}");
     }
