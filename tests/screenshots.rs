@@ -153,6 +153,13 @@ fn forty_newton_push_during_the_first_step() {
     check("push-40", "push-40", 0.2);
 }
 
+/// The improved MPC mid-recovery from the 40 N push: torques pinned at the limits, the
+/// controller's tick shown as headless.
+#[test]
+fn mpc_plus_recovering_from_the_forty_newton_push() {
+    check("mpc-plus-push-40", "mpc-plus-push-40", 1.2);
+}
+
 #[test]
 fn doubled_torso_mass() {
     check("heavy-torso", "heavy-torso", 0.5);
