@@ -256,6 +256,18 @@ fn every_mpc_option_walks_the_undisturbed_gait() {
         ),
         ("mpc", &["--mpc-friction-cone", "0.6"][..]),
         ("mpc", &["--mpc-qp", "clarabel"][..]),
+        (
+            "mpc",
+            &[
+                "--mpc-inner",
+                "u-star",
+                "--mpc-sensitivity",
+                "propagated",
+                "--mpc-prediction",
+                "40",
+                "--mpc-through-impact",
+            ][..],
+        ),
         ("power", &["--mpc-inner", "u-star"][..]),
     ] {
         let mut all = vec!["--controller", controller, "--steps", "3"];

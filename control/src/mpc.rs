@@ -620,4 +620,41 @@ mod tests {
             assert!((p.predicted[k + 1].to_vector() - x.to_vector()).amax() < 1e-12);
         }
     }
+
+    /// 7.1: with `through_impact`, a prediction that starts 10 ms before the landing crosses
+    /// it: the predicted state jumps to the relabelled post-impact state (the new swing foot
+    /// is the old stance foot, behind), and the inputs before the impact still act after it.
+    #[test]
+    fn prediction_through_the_impact_relabels_and_keeps_the_input_effect() {
+        let m = Model::rabbit();
+        let g = Gait::thesis();
+        let x = State::new(g.x_minus.q - g.x_minus.dq * 0.01, g.x_minus.dq);
+        let settings = MpcSettings {
+            prediction_horizon: 30,
+            sensitivity: Sensitivity::Propagated,
+            through_impact: true,
+            ..MpcSettings::thesis()
+        };
+        let mpc = Mpc::new(m.clone(), g.clone(), settings.clone());
+        let p = mpc.problem(&x, &Pose::new(&x.q));
+        assert!(p.crossed_impact);
+        let last = p.predicted.last().unwrap();
+        let swing = Pose::new(&last.q).position(&m.geometry.swing_foot);
+        assert!(
+            swing.x < 0.0,
+            "after the impact the swing foot starts behind: {swing:?}"
+        );
+        // Without the option the same prediction runs on through the ground.
+        let plain = Mpc::new(
+            m,
+            g,
+            MpcSettings {
+                through_impact: false,
+                ..settings
+            },
+        );
+        let q = plain.problem(&x, &Pose::new(&x.q));
+        assert!(!q.crossed_impact);
+        assert!(p.qp.h.iter().all(|v| v.is_finite()) && p.qp.h != q.qp.h);
+    }
 }
