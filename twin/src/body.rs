@@ -1,0 +1,79 @@
+//! The walker's five links as rapier rigid bodies, and the conversions between our coordinates
+//! (`q`, thesis 2.6) and rapier's (glam-based poses), at the boundary.
+//!
+//! Each link's body frame has its origin at the link's proximal point (the hip for the torso
+//! and the femurs, the knee for the tibias) and its x-axis along the link's unit vector
+//! `e(th)` of MODEL.md, so the body's rotation angle is the absolute link angle `th`, and the
+//! centre of mass sits at `(l_cm, 0)` in the body frame.
+
+use rapier2d_f64::prelude::*;
+use std::f64::consts::{FRAC_PI_2, PI};
+use walker_physics::kinematics::{Link, absolute_angles, absolute_rates};
+use walker_physics::{Config, Params, Rates, State};
+
+/// The absolute angles (or rates) `th` back to `q`: the inverse of `th = A q + pi/2`.
+pub fn relative_from_absolute(th: &[f64; 5], rates: bool) -> [f64; 5] {
+    let [f1, f2, t1, t2, torso] = *th;
+    let offset = if rates { 0.0 } else { FRAC_PI_2 };
+    [f1 - torso, f2 - torso, t1 - f1, t2 - f2, torso - offset]
+}
+
+/// `q` with each angle brought to its natural branch: hips in (0, 2π], knees and torso in
+/// (−π, π]. Angles read from rotations are only known modulo 2π.
+pub fn unwrap_config(q: [f64; 5]) -> Config {
+    let wrap = |a: f64, centre: f64| centre + (a - centre + PI).rem_euclid(2.0 * PI) - PI;
+    Config::new(
+        wrap(q[0], PI),
+        wrap(q[1], PI),
+        wrap(q[2], 0.0),
+        wrap(q[3], 0.0),
+        wrap(q[4], 0.0),
+    )
+}
+
+/// Mass properties of one link about its body frame.
+pub fn mass_properties(params: &Params, link: Link) -> MassProperties {
+    let l = match link {
+        Link::Torso => params.torso,
+        Link::StanceFemur | Link::SwingFemur => params.femur,
+        Link::StanceTibia | Link::SwingTibia => params.tibia,
+    };
+    MassProperties::new(Vector::new(l.com, 0.0), l.mass, l.inertia)
+}
+
+/// Absolute link angles and rates of a state, indexed like [`Link::ALL`].
+pub fn absolute_state(x: &State) -> ([f64; 5], [f64; 5]) {
+    let th = absolute_angles(&x.q);
+    let w = absolute_rates(&x.dq);
+    (std::array::from_fn(|i| th[i]), std::array::from_fn(|i| w[i]))
+}
+
+/// The state from absolute angles and rates (both indexed like [`Link::ALL`]).
+pub fn state_from_absolute(th: &[f64; 5], w: &[f64; 5]) -> State {
+    let q = unwrap_config(relative_from_absolute(th, false));
+    let dq = relative_from_absolute(w, true);
+    State::new(q, Rates::from(dq))
+}
+
+/// The rotation angle of a rapier body.
+pub fn angle(body: &RigidBody) -> f64 {
+    body.rotation().angle()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn absolute_and_relative_coordinates_round_trip() {
+        let x = State::new(
+            Config::new(3.3, 2.9, -0.4, -0.2, 0.05),
+            Rates::new(-1.0, 2.0, 0.5, -3.0, -0.8),
+        );
+        let (th, w) = absolute_state(&x);
+        // Angles known only modulo 2π still come back on their branch.
+        let shifted = th.map(|a| a + 4.0 * PI);
+        let back = state_from_absolute(&shifted, &w);
+        assert!((back.to_vector() - x.to_vector()).amax() < 1e-12);
+    }
+}

@@ -1,0 +1,77 @@
+//! The rapier twins against the analytic plant (issue: "The rapier2d multibody twin").
+
+use walker_control::{ComputedTorque, Gait, Gains};
+use walker_physics::{Disturbances, HybridSim, Model, SimConfig};
+use walker_twin::crosscheck;
+use walker_twin::floating::ClosedLoop;
+use walker_twin::pinned;
+
+/// At 1000 random states and torques rapier's multibody accelerations equal the closed-form
+/// forward dynamics (thesis 2.13) to 1e-6 of `1 + |q''|`: the two share nothing but the link
+/// parameters. The bound is set by the finite difference of rapier's velocities, whose
+/// first-order step error is cancelled by Richardson extrapolation (what remains is O(dt²)
+/// and round-off, ~5e-8 here).
+#[test]
+fn rapier_accelerations_equal_the_closed_form_forward_dynamics() {
+    let worst = crosscheck::instantaneous(&Model::rabbit(), 1000, 7);
+    assert!(worst < 1e-6, "largest relative error {worst:e}");
+}
+
+/// One stance phase of the thesis gait, replayed open loop from the recorded torques in the
+/// pinned twin: rapier's semi-implicit Euler makes the joint-angle divergence at impact time
+/// shrink in proportion to dt (ratio 2 per halving, to 10 %), and at dt = 1e-4 it is below
+/// 2e-4 rad.
+#[test]
+fn open_loop_divergence_at_impact_shrinks_with_dt_at_first_order() {
+    let m = Model::rabbit();
+    let errors: Vec<f64> = [1e-3, 5e-4, 2.5e-4]
+        .iter()
+        .map(|dt| crosscheck::open_loop(&m, *dt))
+        .collect();
+    for w in errors.windows(2) {
+        let ratio = w[0] / w[1];
+        assert!((1.8..=2.2).contains(&ratio), "{errors:?}");
+    }
+    let fine = crosscheck::open_loop(&m, 1e-4);
+    assert!(fine < 2e-4, "{fine}");
+}
+
+/// The pinned twin, re-rooted at each impact with the analytic impact map, walks the thesis
+/// gait under ctpd like the analytic plant: the same step lengths to 1 mm and landing times
+/// to 2 ms over five steps.
+#[test]
+fn pinned_twin_walks_like_the_analytic_plant() {
+    let m = Model::rabbit();
+    let g = Gait::thesis();
+    let mut ct = ComputedTorque::new(m.clone(), g.clone(), Gains::thesis(), None);
+    let post = m.impact(&g.x_minus).post;
+    let landings = pinned::walk(&m, &mut ct, &post, 5, 1e-4);
+    assert_eq!(landings.len(), 5);
+    let config = SimConfig {
+        steps: 5,
+        ..SimConfig::default()
+    };
+    let mut ct = ComputedTorque::new(m.clone(), g.clone(), Gains::thesis(), None);
+    let (traj, _) = HybridSim::new(m, config, Disturbances::default(), &g.x_minus).run(&mut ct);
+    for (twin, analytic) in landings.iter().zip(&traj.impacts) {
+        assert!((twin.step_length - analytic.step_vector.x).abs() < 1e-3);
+        assert!((twin.t - analytic.t).abs() < 2e-3, "{} vs {}", twin.t, analytic.t);
+    }
+}
+
+/// With a free root and point-foot colliders, rapier's contact solver makes the impacts and
+/// holds the stance foot: the walker takes five steps of 0.405 m under ctpd, the post-impact
+/// rates agree with the analytic impact map of the twin's own pre-impact state to 0.2 rad/s
+/// (of jumps of 1–3 rad/s), the stance foot slips less than 5 mm and no foot sinks 1 mm.
+#[test]
+fn floating_twin_walks_with_rapier_contacts_and_impacts() {
+    let run = ClosedLoop::run(&Model::rabbit(), 5, 1e-4);
+    assert_eq!(run.steps, 5, "{:?}", run.fell);
+    for len in &run.step_lengths {
+        assert!((len - 0.405).abs() < 2e-3, "{:?}", run.step_lengths);
+    }
+    let worst = run.impact_rate_error.iter().copied().fold(0.0, f64::max);
+    assert!(worst < 0.2, "{:?}", run.impact_rate_error);
+    assert!(run.max_slip < 5e-3, "{}", run.max_slip);
+    assert!(run.max_penetration < 1e-3, "{}", run.max_penetration);
+}
