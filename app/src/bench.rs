@@ -125,6 +125,59 @@ pub fn run(quick: bool, out: &mut dyn Write) -> Result<()> {
         format!("{:.0}x real time (target ≥ 1000x)", sim_time / ten),
     ));
 
+    // The analytic plant against the rapier twins, one step each at the same dt.
+    let dt = 1e-4;
+    let post: State = model.impact(&x).post;
+    let mut xv = post.to_vector();
+    let rk4 = median_seconds(batches, target, || {
+        let mut f = |v: &nalgebra::SVector<f64, 10>| {
+            let s = State::from_vector(v);
+            let acc = model.forward_dynamics(&s, &u, None);
+            let mut d = nalgebra::SVector::<f64, 10>::zeros();
+            d.fixed_rows_mut::<5>(0).copy_from(&s.dq);
+            d.fixed_rows_mut::<5>(5).copy_from(&acc);
+            d
+        };
+        xv = walker_physics::integrate::rk4_step(&mut f, black_box(&xv), dt);
+        if !xv.iter().all(|v| v.is_finite()) {
+            xv = post.to_vector();
+        }
+    });
+    rows.push((
+        "analytic plant: one RK4 step (dt = 1e-4 s)".into(),
+        rk4,
+        String::new(),
+    ));
+    let mut pinned = walker_twin::PinnedTwin::new(&model.params, 0.0, &post, dt);
+    let mut pinned_steps = 0;
+    let rapier = median_seconds(batches, target, || {
+        pinned.step(black_box(&u));
+        pinned_steps += 1;
+        if pinned_steps % 1000 == 0 {
+            pinned.set_state(&post);
+        }
+    });
+    rows.push((
+        "rapier pinned multibody: one step (dt = 1e-4 s)".into(),
+        rapier,
+        format!("{:.1}x the analytic RK4 step", rapier / rk4),
+    ));
+    let mut floating = walker_twin::floating::FloatingTwin::new(&model, 0.0, &post, dt);
+    let mut floating_steps = 0;
+    let contact = median_seconds(batches, target, || {
+        floating.step(black_box(&Torques::zeros()), Vec2::zeros());
+        floating_steps += 1;
+        if floating_steps % 1000 == 0 {
+            floating.stance = 0;
+            floating.set_state(&model, 0.0, &post);
+        }
+    });
+    rows.push((
+        "rapier floating multibody with foot contacts: one step".into(),
+        contact,
+        format!("{:.1}x the analytic RK4 step", contact / rk4),
+    ));
+
     // The predictive controllers: whole 10-step runs, and every tick timed inside them.
     for (name, options, target_note) in [
         (

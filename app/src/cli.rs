@@ -39,6 +39,18 @@ enum Command {
     Window(Box<WindowArgs>),
     /// Render a scenario off-screen to numbered PNGs (the window's frames, deterministic).
     Headless(Box<HeadlessArgs>),
+    /// The analytic plant against its rapier2d multibody twins, each metric with its tolerance.
+    Crosscheck(CrosscheckArgs),
+}
+
+#[derive(Args, Debug, Clone, Default)]
+pub struct CrosscheckArgs {
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// 100 random states instead of 1000 for the instantaneous check.
+    #[arg(long)]
+    pub quick: bool,
 }
 
 /// The options shared by every command that runs the walker.
@@ -389,6 +401,7 @@ fn dispatch(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Some(Command::TunePd(t)) => analysis::tune_pd(&t, out),
         Some(Command::Window(w)) => window(&w, out),
         Some(Command::Headless(h)) => headless(&h, out),
+        Some(Command::Crosscheck(c)) => crosscheck(&c, out),
         None => window(&WindowArgs::default(), out),
     }
 }
@@ -441,6 +454,48 @@ fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
         h.out.display(),
         report.fps
     )?;
+    Ok(())
+}
+
+fn crosscheck(a: &CrosscheckArgs, out: &mut dyn Write) -> Result<()> {
+    let metrics = walker_twin::crosscheck::run(&walker_physics::Model::rabbit(), a.quick);
+    let failed = metrics.iter().filter(|m| !m.passed()).count();
+    if a.json {
+        let rows: Vec<serde_json::Value> = metrics
+            .iter()
+            .map(|m| {
+                serde_json::json!({
+                    "name": m.name,
+                    "value": m.value,
+                    "tolerance": m.tolerance,
+                    "unit": m.unit,
+                    "passed": m.passed(),
+                    "why": m.why,
+                })
+            })
+            .collect();
+        let v = serde_json::json!({ "metrics": rows, "failed": failed });
+        writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
+    } else {
+        for m in &metrics {
+            writeln!(
+                out,
+                "{} {}\n     {:.3e} {} (tolerance {:.1e}): {}",
+                if m.passed() { "ok  " } else { "FAIL" },
+                m.name,
+                m.value,
+                m.unit,
+                m.tolerance,
+                m.why
+            )?;
+        }
+    }
+    if failed > 0 {
+        bail!(
+            "crosscheck: {failed} of {} metrics outside their tolerance",
+            metrics.len()
+        );
+    }
     Ok(())
 }
 

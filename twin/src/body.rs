@@ -45,7 +45,10 @@ pub fn mass_properties(params: &Params, link: Link) -> MassProperties {
 pub fn absolute_state(x: &State) -> ([f64; 5], [f64; 5]) {
     let th = absolute_angles(&x.q);
     let w = absolute_rates(&x.dq);
-    (std::array::from_fn(|i| th[i]), std::array::from_fn(|i| w[i]))
+    (
+        std::array::from_fn(|i| th[i]),
+        std::array::from_fn(|i| w[i]),
+    )
 }
 
 /// The state from absolute angles and rates (both indexed like [`Link::ALL`]).

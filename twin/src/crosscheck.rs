@@ -7,7 +7,7 @@ use crate::floating::ClosedLoop;
 use crate::pinned::PinnedTwin;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use walker_control::{ComputedTorque, Gait, Gains};
+use walker_control::{ComputedTorque, Gains, Gait};
 use walker_physics::{
     Config, Disturbances, HybridSim, Model, Rates, SimConfig, State, Torques, Trajectory,
 };
@@ -70,7 +70,12 @@ pub fn reference_step(model: &Model) -> (Trajectory, State) {
         ..SimConfig::default()
     };
     let mut ct = ComputedTorque::new(model.clone(), gait.clone(), Gains::thesis(), None);
-    let sim = HybridSim::new(model.clone(), config, Disturbances::default(), &gait.x_minus);
+    let sim = HybridSim::new(
+        model.clone(),
+        config,
+        Disturbances::default(),
+        &gait.x_minus,
+    );
     let (traj, _) = sim.run(&mut ct);
     let pre = traj.impacts.first().map_or(gait.x_minus, |i| i.pre);
     (traj, pre)
@@ -112,12 +117,15 @@ pub fn run(model: &Model, quick: bool) -> Vec<Metric> {
     }];
     for (dt, tolerance) in [(1e-3, 2e-3), (1e-4, 2e-4)] {
         metrics.push(Metric {
-            name: format!("open loop: one stance replayed at dt = {dt:.0e} s, max |q - q_analytic| at impact"),
+            name: format!(
+                "open loop: one stance replayed at dt = {dt:.0e} s, max |q - q_analytic| at impact"
+            ),
             value: open_loop(model, dt),
             tolerance,
             unit: "rad",
-            why: "rapier integrates semi-implicit Euler, first order: the divergence halves with dt"
-                .into(),
+            why:
+                "rapier integrates semi-implicit Euler, first order: the divergence halves with dt"
+                    .into(),
         });
     }
     let gait = Gait::thesis();
@@ -129,8 +137,13 @@ pub fn run(model: &Model, quick: bool) -> Vec<Metric> {
         ..SimConfig::default()
     };
     let mut ct = ComputedTorque::new(model.clone(), gait.clone(), Gains::thesis(), None);
-    let (traj, _) =
-        HybridSim::new(model.clone(), config, Disturbances::default(), &gait.x_minus).run(&mut ct);
+    let (traj, _) = HybridSim::new(
+        model.clone(),
+        config,
+        Disturbances::default(),
+        &gait.x_minus,
+    )
+    .run(&mut ct);
     let length_error = if landings.len() == 5 && traj.impacts.len() == 5 {
         landings
             .iter()

@@ -11,7 +11,7 @@ use crate::body::{self, mass_properties};
 use crate::crosscheck::Metric;
 use crate::pinned::apply_joint_torques;
 use rapier2d_f64::prelude::*;
-use walker_control::{ComputedTorque, Gait, Gains};
+use walker_control::{ComputedTorque, Gains, Gait};
 use walker_physics::kinematics::{Link, Pose};
 use walker_physics::{Controller, Model, State, Torques, Vec2};
 
@@ -318,7 +318,8 @@ impl ClosedLoop {
     /// Walks the thesis gait from its x+ for `steps` steps.
     pub fn run(model: &Model, steps: usize, dt: f64) -> ClosedLoop {
         let gait = Gait::thesis();
-        let mut controller = ComputedTorque::new(model.clone(), gait.clone(), Gains::thesis(), None);
+        let mut controller =
+            ComputedTorque::new(model.clone(), gait.clone(), Gains::thesis(), None);
         let post = model.impact(&gait.x_minus).post;
         let mut twin = FloatingTwin::new(model, 0.0, &post, dt);
         let substeps = (1e-3 / dt).round().max(1.0) as usize;
@@ -427,7 +428,11 @@ impl Ghost {
     /// Rapier steps of 0.2 ms, five per control tick.
     pub const DT: f64 = 2e-4;
 
-    pub fn new(model: &Model, controller: Box<dyn Controller + Send + Sync>, post: &State) -> Ghost {
+    pub fn new(
+        model: &Model,
+        controller: Box<dyn Controller + Send + Sync>,
+        post: &State,
+    ) -> Ghost {
         Ghost {
             twin: FloatingTwin::new(model, 0.0, post, Ghost::DT),
             controller,

@@ -38,9 +38,8 @@ impl PinnedTwin {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, -params.gravity);
         world.integration_parameters.dt = dt;
-        let ground = world.insert_body(
-            RigidBodyBuilder::fixed().translation(Vector::new(foot_x, 0.0)),
-        );
+        let ground =
+            world.insert_body(RigidBodyBuilder::fixed().translation(Vector::new(foot_x, 0.0)));
         let bodies = Link::ALL.map(|link| {
             world.insert_body(
                 RigidBodyBuilder::dynamic()
@@ -132,7 +131,10 @@ impl PinnedTwin {
             .expect("the walker's multibody");
         let a = mb.generalized_acceleration();
         let acc: [f64; 5] = std::array::from_fn(|i| a[i]);
-        Rates::from(body::relative_from_absolute(&absolute_from_tree(&acc), true))
+        Rates::from(body::relative_from_absolute(
+            &absolute_from_tree(&acc),
+            true,
+        ))
     }
 
     /// One rapier step of `dt` with the joint torques `u` held.

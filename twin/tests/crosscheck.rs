@@ -1,6 +1,6 @@
 //! The rapier twins against the analytic plant (issue: "The rapier2d multibody twin").
 
-use walker_control::{ComputedTorque, Gait, Gains};
+use walker_control::{ComputedTorque, Gains, Gait};
 use walker_physics::{Disturbances, HybridSim, Model, SimConfig};
 use walker_twin::crosscheck;
 use walker_twin::floating::ClosedLoop;
@@ -55,7 +55,12 @@ fn pinned_twin_walks_like_the_analytic_plant() {
     let (traj, _) = HybridSim::new(m, config, Disturbances::default(), &g.x_minus).run(&mut ct);
     for (twin, analytic) in landings.iter().zip(&traj.impacts) {
         assert!((twin.step_length - analytic.step_vector.x).abs() < 1e-3);
-        assert!((twin.t - analytic.t).abs() < 2e-3, "{} vs {}", twin.t, analytic.t);
+        assert!(
+            (twin.t - analytic.t).abs() < 2e-3,
+            "{} vs {}",
+            twin.t,
+            analytic.t
+        );
     }
 }
 
