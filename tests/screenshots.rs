@@ -95,8 +95,12 @@ fn diff(a: &image::RgbImage, b: &image::RgbImage) -> Diff {
 }
 
 fn check(name: &str, scenario: &str, seconds: f64) {
+    check_with(name, scenario, seconds, &[]);
+}
+
+fn check_with(name: &str, scenario: &str, seconds: f64, extra: &[&str]) {
     let frame = (seconds * FPS as f64).round() as u32;
-    let got = render(scenario, frame, &[]);
+    let got = render(scenario, frame, extra);
     let golden_path = repo().join(format!("screenshots/{name}.png"));
     if std::env::var_os("UPDATE_SCREENSHOTS").is_some() {
         got.save(&golden_path).expect("write golden");
@@ -158,6 +162,13 @@ fn forty_newton_push_during_the_first_step() {
 #[test]
 fn mpc_plus_recovering_from_the_forty_newton_push() {
     check("mpc-plus-push-40", "mpc-plus-push-40", 1.2);
+}
+
+/// The rapier twin as a ghost over the analytic walker after the 40 N push (ctpd), with the
+/// divergence readout in the panel. Rapier is deterministic too, so the frame is fixed.
+#[test]
+fn rapier_twin_ghost_after_the_forty_newton_push() {
+    check_with("twin-push-40", "push-40", 1.5, &["--twin"]);
 }
 
 #[test]

@@ -321,6 +321,9 @@ struct WindowArgs {
     /// Close after this many seconds and print frames/s and simulated/real time.
     #[arg(long)]
     exit_after: Option<f64>,
+    /// Show the rapier2d twin as a ghost beside the analytic walker.
+    #[arg(long)]
+    twin: bool,
 }
 
 #[derive(Args, Debug)]
@@ -339,6 +342,9 @@ struct HeadlessArgs {
     /// Output directory (frame_00000.png, ...).
     #[arg(long)]
     out: PathBuf,
+    /// Show the rapier2d twin as a ghost beside the analytic walker.
+    #[arg(long)]
+    twin: bool,
     /// Write every k-th frame only.
     #[arg(long, default_value_t = 1)]
     every: u32,
@@ -419,7 +425,7 @@ fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
     {
         bail!("--exit-after must be a positive number of seconds (got {s})");
     }
-    let stats = viewer::run_window(scenario, w.exit_after)?;
+    let stats = viewer::run_window(scenario, w.exit_after, w.twin)?;
     if w.exit_after.is_some() {
         writeln!(
             out,
@@ -445,6 +451,7 @@ fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
         height,
         out: h.out.clone(),
         every: h.every,
+        twin: h.twin,
     };
     let report = viewer::run_headless(scenario, opts)?;
     writeln!(

@@ -428,17 +428,24 @@ impl Ghost {
     /// Rapier steps of 0.2 ms, five per control tick.
     pub const DT: f64 = 2e-4;
 
+    /// The twin of `model` at state `x`, its stance foot at world `(foot_x, 0)`.
     pub fn new(
         model: &Model,
         controller: Box<dyn Controller + Send + Sync>,
-        post: &State,
+        x: &State,
+        foot_x: f64,
     ) -> Ghost {
         Ghost {
-            twin: FloatingTwin::new(model, 0.0, post, Ghost::DT),
+            twin: FloatingTwin::new(model, foot_x, x, Ghost::DT),
             controller,
             steps: 0,
             fell: None,
         }
+    }
+
+    /// World position of the twin's stance foot.
+    pub fn stance_foot(&self) -> Vec2 {
+        self.twin.feet()[self.twin.stance]
     }
 
     /// One control tick with an extra force on the torso (zero-order hold, like the plant's).

@@ -118,6 +118,20 @@ pub struct Live {
     pub error: Option<String>,
     /// Simulated time at which the run ended.
     ended_at: Option<f64>,
+    /// The rapier twin driven by its own instance of the controller, when shown.
+    pub ghost: Option<walker_twin::floating::Ghost>,
+}
+
+/// How far the rapier twin has drifted from the analytic walker.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Divergence {
+    /// max |q_twin - q_analytic| (rad), when both are in the same step.
+    pub joint_angles: Option<f64>,
+    /// Hip x of the twin minus the analytic walker's (m).
+    pub hip_x: f64,
+    pub analytic_steps: usize,
+    pub twin_steps: usize,
+    pub twin_fell: Option<String>,
 }
 
 impl Live {
@@ -141,6 +155,58 @@ impl Live {
             compute: Duration::ZERO,
             error: None,
             ended_at: None,
+            ghost: None,
+        })
+    }
+
+    /// Shows (or hides) the rapier twin: a free-floating multibody with foot contacts,
+    /// started at the analytic walker's present state, driven by its own controller of the
+    /// same kind and pushed by the same forces.
+    pub fn set_twin(&mut self, on: bool) {
+        self.ghost = None;
+        if !on {
+            return;
+        }
+        let model = Model::new(self.nominal_params).expect("validated at build");
+        let gait = match Self::scenario_for(&self.base, &self.settings).load_gait() {
+            Ok(g) => g,
+            Err(e) => {
+                self.error = Some(e.to_string());
+                return;
+            }
+        };
+        match walker_control::controllers::build(&self.settings.controller, &model, &gait) {
+            Ok(c) => {
+                self.ghost = Some(walker_twin::floating::Ghost::new(
+                    &self.sim.plant,
+                    c,
+                    self.sim.state(),
+                    self.sim.stance_foot_x(),
+                ))
+            }
+            Err(e) => self.error = Some(e.to_string()),
+        }
+    }
+
+    /// The twin's skeleton in world coordinates, when shown.
+    pub fn twin_skeleton(&self) -> Option<Skeleton> {
+        let g = self.ghost.as_ref()?;
+        let x = g.twin.state();
+        x.is_finite()
+            .then(|| Skeleton::new(&self.sim.plant.geometry, &x.q).translated(g.stance_foot()))
+    }
+
+    /// The twin against the analytic walker, when shown.
+    pub fn divergence(&self) -> Option<Divergence> {
+        let g = self.ghost.as_ref()?;
+        let same_step = g.steps == self.sim.step();
+        let dq = (g.twin.state().q - self.sim.state().q).amax();
+        Some(Divergence {
+            joint_angles: (same_step && dq.is_finite()).then_some(dq),
+            hip_x: g.twin.hip().x - self.skeleton().hip.x,
+            analytic_steps: self.sim.step(),
+            twin_steps: g.steps,
+            twin_fell: g.fell.clone(),
         })
     }
 
@@ -176,6 +242,9 @@ impl Live {
                 self.drag_anchor = None;
                 self.ended_at = None;
                 self.error = None;
+                if self.ghost.is_some() {
+                    self.set_twin(true);
+                }
             }
             Err(e) => self.error = Some(format!("{e}")),
         }
@@ -293,8 +362,15 @@ impl Live {
         while self.sim.outcome().is_none() && self.sim.time() + 1e-9 < self.target {
             self.update_drag();
             let drag = self.drag;
+            let t = self.sim.time();
             self.sim.tick(&mut self.controller, drag);
             self.compute = self.controller.last;
+            if let Some(g) = self.ghost.as_mut() {
+                // The same forces on both: the scheduled pushes by the twin's own step count,
+                // and the mouse spring.
+                let push = self.sim.disturbances.push_at(t, g.steps) + drag;
+                g.tick(push);
+            }
             let t = self.sim.time();
             if self.trail.last().is_none_or(|(tl, _)| t - tl >= 0.02) {
                 let hip = self.skeleton().hip;

@@ -40,6 +40,8 @@ pub struct Headless {
     pub out: PathBuf,
     /// Write every k-th frame only (frame_00000.png, frame_0000k.png, ...).
     pub every: u32,
+    /// Show the rapier twin as a ghost.
+    pub twin: bool,
 }
 
 impl Headless {
@@ -186,7 +188,7 @@ fn count_window_frames(
 
 /// Opens the window (1280x720) on `scenario`; with `exit_after` it closes itself after that
 /// many seconds (for measurements and smoke tests). Returns frame and time counts.
-pub fn run_window(scenario: Scenario, exit_after: Option<f64>) -> Result<WindowStats> {
+pub fn run_window(scenario: Scenario, exit_after: Option<f64>, twin: bool) -> Result<WindowStats> {
     // winit panics without a display server; say so instead.
     if cfg!(target_os = "linux")
         && ["DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"]
@@ -198,7 +200,8 @@ pub fn run_window(scenario: Scenario, exit_after: Option<f64>) -> Result<WindowS
              or use `walker headless` to render frames or `walker simulate` for numbers"
         );
     }
-    let live = Live::new(scenario)?;
+    let mut live = Live::new(scenario)?;
+    live.set_twin(twin);
     let stats = std::sync::Arc::new(std::sync::Mutex::new(WindowStats::default()));
     let shared = stats.clone();
     let result = guarded(move || {
@@ -247,7 +250,8 @@ pub fn run_headless(scenario: Scenario, opts: Headless) -> Result<headless::Repo
     opts.validate()?;
     std::fs::create_dir_all(&opts.out)
         .with_context(|| format!("--out {}: cannot create the directory", opts.out.display()))?;
-    let live = Live::new(scenario)?;
+    let mut live = Live::new(scenario)?;
+    live.set_twin(opts.twin);
     let (exit, report) = guarded(move || {
         let mut app = app_with(
             live,

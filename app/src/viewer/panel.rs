@@ -202,6 +202,33 @@ fn controls(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles, headless: boo
         "reset automatically after a fall",
     );
 
+    let mut twin = live.ghost.is_some();
+    if ui
+        .checkbox(&mut twin, "rapier twin (ghost, same controller)")
+        .changed()
+    {
+        live.set_twin(twin);
+    }
+    if let Some(d) = live.divergence() {
+        let q = d
+            .joint_angles
+            .map_or("— (steps differ)".to_string(), |v| format!("{v:.4} rad"));
+        egui::Grid::new("twin").num_columns(2).show(ui, |ui| {
+            ui.label("max |Δq|");
+            ui.monospace(q);
+            ui.end_row();
+            ui.label("hip x twin − analytic");
+            ui.monospace(format!("{:+.4} m", d.hip_x));
+            ui.end_row();
+            ui.label("steps analytic / twin");
+            ui.monospace(format!("{} / {}", d.analytic_steps, d.twin_steps));
+            ui.end_row();
+        });
+        if let Some(why) = &d.twin_fell {
+            ui.label(egui::RichText::new(format!("twin fell: {why}")).small());
+        }
+    }
+
     ui.separator();
     ui.label("push the torso (or drag it with the mouse)");
     let s = &mut live.settings;

@@ -22,6 +22,8 @@ const GROUND_FILL: Color = Color::srgb(0.86, 0.82, 0.74);
 const GRF_COLOR: Color = Color::srgb(0.10, 0.60, 0.30);
 const PUSH_COLOR: Color = Color::srgb(0.95, 0.55, 0.05);
 const DRAG_COLOR: Color = Color::srgb(0.60, 0.20, 0.75);
+/// The rapier twin's ghost: translucent, so the analytic walker shows through.
+const TWIN_COLOR: Color = Color::srgba(0.0, 0.62, 0.60, 0.8);
 pub const CLEAR_COLOR: Color = Color::srgb(0.93, 0.95, 0.97);
 
 /// Metres of arrow per newton.
@@ -327,6 +329,31 @@ fn draw_gizmos(
                 LEG2_COLOR.with_alpha(alpha),
             )
             .resolution(10);
+    }
+
+    if let Some(t) = live.twin_skeleton() {
+        let p = |v| v2(v);
+        for (a, b) in [
+            (t.stance_foot, t.stance_knee),
+            (t.stance_knee, t.hip),
+            (t.hip, t.swing_knee),
+            (t.swing_knee, t.swing_foot),
+            (t.hip, t.torso_top),
+        ] {
+            thick.line_2d(p(a), p(b), TWIN_COLOR);
+        }
+        for j in [t.stance_knee, t.hip, t.swing_knee] {
+            gizmos
+                .circle_2d(Isometry2d::from_translation(p(j)), 0.018, TWIN_COLOR)
+                .resolution(12);
+        }
+        gizmos
+            .circle_2d(
+                Isometry2d::from_translation(p(t.torso_top)),
+                0.05,
+                TWIN_COLOR,
+            )
+            .resolution(20);
     }
 
     let s = live.skeleton();
