@@ -152,3 +152,23 @@ fn help_lists_the_commands() {
     assert_eq!(run.code, 0);
     assert!(run.stdout.contains("simulate") && run.stdout.contains("bench"));
 }
+
+/// `walker crosscheck` prints every metric of the rapier twins with its tolerance, and all of
+/// them hold (the numbers themselves are tested in `twin/tests/crosscheck.rs`).
+#[test]
+fn crosscheck_reports_every_metric_within_its_tolerance() {
+    let run = walker(&["crosscheck", "--json", "--quick"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let v = run.json();
+    let metrics = v["metrics"].as_array().unwrap();
+    assert_eq!(metrics.len(), 8);
+    for m in metrics {
+        assert_eq!(m["passed"], true, "{m}");
+        assert!(m["value"].as_f64().unwrap() <= m["tolerance"].as_f64().unwrap());
+        assert!(!m["why"].as_str().unwrap().is_empty());
+    }
+    assert_eq!(v["failed"], 0);
+    let text = walker(&["crosscheck", "--quick"]);
+    assert_eq!(text.code, 0);
+    assert_eq!(text.stdout.matches("ok   ").count(), 8, "{}", text.stdout);
+}

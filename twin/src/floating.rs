@@ -417,6 +417,8 @@ impl ClosedLoop {
 
 /// Drives a controller on the floating twin one 1 kHz tick at a time (the window's ghost).
 pub struct Ghost {
+    /// Simulated time at which the ghost started (its twin's clock starts at zero).
+    pub start: f64,
     pub twin: FloatingTwin,
     pub controller: Box<dyn Controller + Send + Sync>,
     pub steps: usize,
@@ -428,19 +430,27 @@ impl Ghost {
     /// Rapier steps of 0.2 ms, five per control tick.
     pub const DT: f64 = 2e-4;
 
-    /// The twin of `model` at state `x`, its stance foot at world `(foot_x, 0)`.
+    /// The twin of `model` at state `x` at time `start`, its stance foot at world
+    /// `(foot_x, 0)`.
     pub fn new(
         model: &Model,
         controller: Box<dyn Controller + Send + Sync>,
         x: &State,
         foot_x: f64,
+        start: f64,
     ) -> Ghost {
         Ghost {
+            start,
             twin: FloatingTwin::new(model, foot_x, x, Ghost::DT),
             controller,
             steps: 0,
             fell: None,
         }
+    }
+
+    /// The ghost's simulated time.
+    pub fn time(&self) -> f64 {
+        self.start + self.twin.t
     }
 
     /// World position of the twin's stance foot.

@@ -182,6 +182,7 @@ impl Live {
                     c,
                     self.sim.state(),
                     self.sim.stance_foot_x(),
+                    self.sim.time(),
                 ))
             }
             Err(e) => self.error = Some(e.to_string()),
@@ -362,21 +363,17 @@ impl Live {
         while self.sim.outcome().is_none() && self.sim.time() + 1e-9 < self.target {
             self.update_drag();
             let drag = self.drag;
-            let t = self.sim.time();
             self.sim.tick(&mut self.controller, drag);
             self.compute = self.controller.last;
-            if let Some(g) = self.ghost.as_mut() {
-                // The same forces on both: the scheduled pushes by the twin's own step count,
-                // and the mouse spring.
-                let push = self.sim.disturbances.push_at(t, g.steps) + drag;
-                g.tick(push);
-            }
+            self.tick_ghost(self.sim.time());
             let t = self.sim.time();
             if self.trail.last().is_none_or(|(tl, _)| t - tl >= 0.02) {
                 let hip = self.skeleton().hip;
                 self.trail.push((t, hip));
             }
         }
+        // After the analytic walker's run ends, the ghost carries on.
+        self.tick_ghost(self.target);
         if let Some(end) = self
             .ended_at
             .or_else(|| self.sim.outcome().map(|_| self.sim.time()))
@@ -390,6 +387,18 @@ impl Live {
         let horizon = self.sim.time() - HISTORY_S;
         self.trail.retain(|(t, _)| *t >= horizon);
         self.sim.trajectory.forget_before(horizon - 1.0);
+    }
+
+    /// Ticks the ghost up to simulated time `until`, pushed by the same forces as the analytic
+    /// walker: the scheduled pushes (by the twin's own step count) and the mouse spring.
+    fn tick_ghost(&mut self, until: f64) {
+        let drag = self.drag;
+        if let Some(g) = self.ghost.as_mut() {
+            while g.fell.is_none() && g.time() + 1e-9 < until {
+                let push = self.sim.disturbances.push_at(g.time(), g.steps) + drag;
+                g.tick(push);
+            }
+        }
     }
 
     pub fn outcome(&self) -> Option<Outcome> {
@@ -419,6 +428,36 @@ mod tests {
             && l.sim.trajectory.samples.iter().all(|s| {
                 s.state.is_finite() && s.u.iter().all(|v| v.is_finite()) && s.grf.normal.is_finite()
             })
+    }
+
+    /// The ghost follows the analytic walker (same controller, same pushes): undisturbed it
+    /// stays within a hundredth of a radian over two steps; a 2000 N push fells both, and the
+    /// twin's fall is reported, never a NaN on screen.
+    #[test]
+    fn the_rapier_twin_follows_and_falls_gracefully() {
+        let mut l = live("ctpd");
+        l.set_twin(true);
+        l.run_for(1.0);
+        let d = l.divergence().expect("twin shown");
+        assert_eq!(d.twin_steps, d.analytic_steps);
+        assert!(d.joint_angles.is_some_and(|q| q < 0.02), "{d:?}");
+        assert!(d.hip_x.abs() < 0.01, "{d:?}");
+        l.settings.push_force = 2000.0;
+        l.settings.push_duration = 0.1;
+        l.push_now();
+        l.run_for(3.0);
+        let d = l.divergence().expect("twin shown");
+        assert!(d.twin_fell.is_some(), "{d:?}");
+        if let Some(s) = l.twin_skeleton() {
+            assert!(
+                s.hip
+                    .iter()
+                    .chain(s.swing_foot.iter())
+                    .all(|v| v.is_finite())
+            );
+        }
+        l.set_twin(false);
+        assert!(l.divergence().is_none());
     }
 
     #[test]
