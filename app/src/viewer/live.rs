@@ -280,6 +280,10 @@ impl Live {
             .with_torso_mass_scale(self.settings.torso_mass_scale);
         if params != self.sim.plant.params {
             self.sim.plant = Model::new(params).expect("scale within range keeps params valid");
+            // The twin is rebuilt with the new plant, from the analytic walker's present state.
+            if self.ghost.is_some() {
+                self.set_twin(true);
+            }
         }
         let noise_now = self
             .sim
