@@ -103,6 +103,39 @@ pub fn open_loop(model: &Model, dt: f64) -> f64 {
     (twin.state().q - pre.q).amax()
 }
 
+/// The pinned twin re-rooted at each impact (`pinned::walk`) against the analytic hybrid
+/// simulation, both under ctpd from the thesis gait's x-: the largest step-length (m) and
+/// landing-time (s) differences over `steps` steps (infinite if either falls short).
+pub fn pinned_walk_errors(model: &Model, steps: usize) -> (f64, f64) {
+    let gait = Gait::thesis();
+    let ct = || ComputedTorque::new(model.clone(), gait.clone(), Gains::thesis(), None);
+    let post = model.impact(&gait.x_minus).post;
+    let landings = crate::pinned::walk(model, &mut ct(), &post, steps, 1e-4);
+    let config = SimConfig {
+        steps,
+        ..SimConfig::default()
+    };
+    let sim = HybridSim::new(
+        model.clone(),
+        config,
+        Disturbances::default(),
+        &gait.x_minus,
+    );
+    let (traj, _) = sim.run(&mut ct());
+    if landings.len() < steps || traj.impacts.len() < steps {
+        return (f64::INFINITY, f64::INFINITY);
+    }
+    landings
+        .iter()
+        .zip(&traj.impacts)
+        .fold((0.0f64, 0.0f64), |(l, t), (a, b)| {
+            (
+                l.max((a.step_length - b.step_vector.x).abs()),
+                t.max((a.t - b.t).abs()),
+            )
+        })
+}
+
 /// Every check, as the command line prints them (`quick`: 100 random states, not 1000).
 pub fn run(model: &Model, quick: bool) -> Vec<Metric> {
     let n = if quick { 100 } else { 1000 };
@@ -128,35 +161,11 @@ pub fn run(model: &Model, quick: bool) -> Vec<Metric> {
                     .into(),
         });
     }
-    let gait = Gait::thesis();
-    let mut ct = ComputedTorque::new(model.clone(), gait.clone(), Gains::thesis(), None);
-    let post = model.impact(&gait.x_minus).post;
-    let landings = crate::pinned::walk(model, &mut ct, &post, 5, 1e-4);
-    let config = SimConfig {
-        steps: 5,
-        ..SimConfig::default()
-    };
-    let mut ct = ComputedTorque::new(model.clone(), gait.clone(), Gains::thesis(), None);
-    let (traj, _) = HybridSim::new(
-        model.clone(),
-        config,
-        Disturbances::default(),
-        &gait.x_minus,
-    )
-    .run(&mut ct);
-    let length_error = if landings.len() == 5 && traj.impacts.len() == 5 {
-        landings
-            .iter()
-            .zip(&traj.impacts)
-            .map(|(a, b)| (a.step_length - b.step_vector.x).abs())
-            .fold(0.0, f64::max)
-    } else {
-        f64::INFINITY
-    };
+    let (length_error, _) = pinned_walk_errors(model, 5);
     metrics.push(Metric {
         name: "pinned twin re-rooted at impacts: 5 ctpd steps, max step-length difference".into(),
         value: length_error,
-        tolerance: 1e-3,
+        tolerance: 1e-4,
         unit: "m",
         why: "the same impact map; the stance phases differ by rapier's first-order integration"
             .into(),

@@ -1,10 +1,8 @@
 //! The rapier twins against the analytic plant (issue: "The rapier2d multibody twin").
 
-use walker_control::{ComputedTorque, Gains, Gait};
-use walker_physics::{Disturbances, HybridSim, Model, SimConfig};
+use walker_physics::Model;
 use walker_twin::crosscheck;
 use walker_twin::floating::ClosedLoop;
-use walker_twin::pinned;
 
 /// At 1000 random states and torques rapier's multibody accelerations equal the closed-form
 /// forward dynamics (thesis 2.13) to 1e-6 of `1 + |q''|`: the two share nothing but the link
@@ -37,31 +35,14 @@ fn open_loop_divergence_at_impact_shrinks_with_dt_at_first_order() {
 }
 
 /// The pinned twin, re-rooted at each impact with the analytic impact map, walks the thesis
-/// gait under ctpd like the analytic plant: the same step lengths to 1 mm and landing times
-/// to 2 ms over five steps.
+/// gait under ctpd like the analytic plant: the same step lengths to 1e-4 m over five steps
+/// (4e-5 here; the stance phases differ only by rapier's first-order integration), and the
+/// same landing times to 2 ms.
 #[test]
 fn pinned_twin_walks_like_the_analytic_plant() {
-    let m = Model::rabbit();
-    let g = Gait::thesis();
-    let mut ct = ComputedTorque::new(m.clone(), g.clone(), Gains::thesis(), None);
-    let post = m.impact(&g.x_minus).post;
-    let landings = pinned::walk(&m, &mut ct, &post, 5, 1e-4);
-    assert_eq!(landings.len(), 5);
-    let config = SimConfig {
-        steps: 5,
-        ..SimConfig::default()
-    };
-    let mut ct = ComputedTorque::new(m.clone(), g.clone(), Gains::thesis(), None);
-    let (traj, _) = HybridSim::new(m, config, Disturbances::default(), &g.x_minus).run(&mut ct);
-    for (twin, analytic) in landings.iter().zip(&traj.impacts) {
-        assert!((twin.step_length - analytic.step_vector.x).abs() < 1e-3);
-        assert!(
-            (twin.t - analytic.t).abs() < 2e-3,
-            "{} vs {}",
-            twin.t,
-            analytic.t
-        );
-    }
+    let (length, time) = crosscheck::pinned_walk_errors(&Model::rabbit(), 5);
+    assert!(length < 1e-4, "step lengths differ by {length} m");
+    assert!(time < 2e-3, "landing times differ by {time} s");
 }
 
 /// With a free root and point-foot colliders, rapier's contact solver makes the impacts and
