@@ -2,17 +2,9 @@
 //! what the faithful `mpc` and `power` reproduce, where they depart (pinned as regressions,
 //! with the evidence in the README), and what `mpc-plus` adds.
 
-use walker_tests::walker;
+use walker_tests::{simulate, walker};
 
 const LIMITS: [f64; 4] = [75.0, 75.0, 50.0, 50.0];
-
-fn simulate(args: &[&str]) -> serde_json::Value {
-    let mut all = vec!["simulate", "--json"];
-    all.extend_from_slice(args);
-    let run = walker(&all);
-    assert_eq!(run.code, 0, "walker {all:?} failed: {}", run.stderr);
-    run.json()
-}
 
 fn numbers(v: &serde_json::Value) -> Vec<f64> {
     v.as_array()

@@ -1,14 +1,6 @@
 //! The thesis' walking claims (Sovukluk 2022, §3.7 and §4.6), end to end through the CLI.
 
-use walker_tests::walker;
-
-fn simulate(args: &[&str]) -> serde_json::Value {
-    let mut all = vec!["simulate", "--json"];
-    all.extend_from_slice(args);
-    let run = walker(&all);
-    assert_eq!(run.code, 0, "walker {all:?} failed: {}", run.stderr);
-    run.json()
-}
+use walker_tests::{simulate, walker};
 
 fn fall_step(v: &serde_json::Value) -> Option<u64> {
     v["fall"]["step"].as_u64()

@@ -29,6 +29,15 @@ pub fn walker(args: &[&str]) -> CliRun {
     }
 }
 
+/// `walker simulate --json <args>`, which must succeed, as JSON.
+pub fn simulate(args: &[&str]) -> serde_json::Value {
+    let mut all = vec!["simulate", "--json"];
+    all.extend_from_slice(args);
+    let run = walker(&all);
+    assert_eq!(run.code, 0, "walker {all:?} failed: {}", run.stderr);
+    run.json()
+}
+
 /// The repository root (assets/ lives there).
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")

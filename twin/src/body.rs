@@ -58,6 +58,54 @@ pub fn state_from_absolute(th: &[f64; 5], w: &[f64; 5]) -> State {
     State::new(q, Rates::from(dq))
 }
 
+/// The generalised coordinates of a multibody in dof order: a free root's x, y and angle, then
+/// one angle per revolute joint.
+pub fn coordinates<const N: usize>(mb: &Multibody) -> [f64; N] {
+    let mut r = [0.0; N];
+    for link in mb.links() {
+        let (c, id) = (link.joint().coords(), link.assembly_id());
+        match link.joint().ndofs() {
+            3 => r[id..id + 3].copy_from_slice(&[c[0], c[1], c[2]]),
+            1 => r[id] = c[2],
+            _ => {}
+        }
+    }
+    r
+}
+
+/// Puts the multibody holding `joint` at coordinates `target` and velocities `rates` (dof
+/// order), and moves its link bodies there.
+pub fn place<const N: usize>(
+    world: &mut PhysicsWorld,
+    joint: MultibodyJointHandle,
+    target: &[f64; N],
+    rates: &[f64; N],
+) {
+    let (mb, _) = world
+        .multibody_joints
+        .get_mut(joint)
+        .expect("the walker's multibody");
+    let current: [f64; N] = coordinates(mb);
+    let disp: Vec<f64> = (0..N).map(|i| target[i] - current[i]).collect();
+    mb.apply_displacements(&disp);
+    mb.generalized_velocity_mut().copy_from_slice(rates);
+    mb.forward_kinematics(&world.bodies, false);
+    mb.update_rigid_bodies(&mut world.bodies, true);
+}
+
+/// The coordinates and velocities of the multibody holding `joint` (dof order).
+pub fn read<const N: usize>(
+    world: &PhysicsWorld,
+    joint: MultibodyJointHandle,
+) -> ([f64; N], [f64; N]) {
+    let (mb, _) = world
+        .multibody_joints
+        .get(joint)
+        .expect("the walker's multibody");
+    let v = mb.generalized_velocity();
+    (coordinates(mb), std::array::from_fn(|i| v[i]))
+}
+
 /// The rotation angle of a rapier body.
 pub fn angle(body: &RigidBody) -> f64 {
     body.rotation().angle()

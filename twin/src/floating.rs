@@ -180,29 +180,12 @@ impl FloatingTwin {
         let com_v = hip_v + w[torso] * Vec2::new(-r.y, r.x);
         let target = [com.x + foot_x, com.y, th[torso], h0, k0, h1, k1];
         let rates = [com_v.x, com_v.y, w[torso], wh0, wk0, wh1, wk1];
-        let (mb, _) = self
-            .world
-            .multibody_joints
-            .get_mut(self.any_joint)
-            .expect("the walker's multibody");
-        let current = coordinates(mb);
-        let disp: Vec<f64> = (0..7).map(|i| target[i] - current[i]).collect();
-        mb.apply_displacements(&disp);
-        mb.generalized_velocity_mut().copy_from_slice(&rates);
-        mb.forward_kinematics(&self.world.bodies, false);
-        mb.update_rigid_bodies(&mut self.world.bodies, true);
+        body::place(&mut self.world, self.any_joint, &target, &rates);
     }
 
     /// The state in our coordinates (stance leg = [`FloatingTwin::stance`]).
     pub fn state(&self) -> State {
-        let (mb, _) = self
-            .world
-            .multibody_joints
-            .get(self.any_joint)
-            .expect("the walker's multibody");
-        let r = coordinates(mb);
-        let v = mb.generalized_velocity();
-        let v: [f64; 7] = std::array::from_fn(|i| v[i]);
+        let (r, v) = body::read::<7>(&self.world, self.any_joint);
         let absolute = |c: &[f64; 7]| {
             let torso = c[2];
             let femur = [torso + c[3], torso + c[5]];
@@ -280,23 +263,6 @@ impl FloatingTwin {
             None
         }
     }
-}
-
-/// The seven coordinates: root x, y, angle; hip 0, knee 0, hip 1, knee 1.
-fn coordinates(mb: &Multibody) -> [f64; 7] {
-    let mut r = [0.0; 7];
-    for link in mb.links() {
-        let c = link.joint().coords();
-        let id = link.assembly_id();
-        if link.is_root() {
-            r[0] = c[0];
-            r[1] = c[1];
-            r[2] = c[2];
-        } else {
-            r[id] = c[2];
-        }
-    }
-    r
 }
 
 /// A closed-loop run of the floating twin under computed torque + PD (1 kHz, zero-order hold,

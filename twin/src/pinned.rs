@@ -96,29 +96,12 @@ impl PinnedTwin {
         let (th, w) = body::absolute_state(x);
         let target = tree_coordinates(&th);
         let rates = tree_coordinates(&w);
-        let (mb, _) = self
-            .world
-            .multibody_joints
-            .get_mut(self.foot_joint)
-            .expect("the walker's multibody");
-        let current = coordinates(mb);
-        let disp: Vec<f64> = (0..5).map(|i| target[i] - current[i]).collect();
-        mb.apply_displacements(&disp);
-        mb.generalized_velocity_mut().copy_from_slice(&rates);
-        mb.forward_kinematics(&self.world.bodies, false);
-        mb.update_rigid_bodies(&mut self.world.bodies, true);
+        body::place(&mut self.world, self.foot_joint, &target, &rates);
     }
 
     /// The state read back from the multibody's coordinates and velocities.
     pub fn state(&self) -> State {
-        let (mb, _) = self
-            .world
-            .multibody_joints
-            .get(self.foot_joint)
-            .expect("the walker's multibody");
-        let r = coordinates(mb);
-        let v = mb.generalized_velocity();
-        let rates: [f64; 5] = std::array::from_fn(|i| v[i]);
+        let (r, rates) = body::read::<5>(&self.world, self.foot_joint);
         body::state_from_absolute(&absolute_from_tree(&r), &absolute_from_tree(&rates))
     }
 
@@ -189,16 +172,6 @@ fn absolute_from_tree(r: &[f64; 5]) -> [f64; 5] {
     th[SWING_FEMUR] = th[TORSO] + r[3];
     th[SWING_TIBIA] = th[SWING_FEMUR] + r[4];
     th
-}
-
-/// The revolute coordinates of the five joints, in tree order.
-fn coordinates(mb: &Multibody) -> [f64; 5] {
-    let mut r = [0.0; 5];
-    for link in mb.links().filter(|l| !l.is_root()) {
-        // A revolute joint's one coordinate is its angle (the last spatial coordinate).
-        r[link.assembly_id()] = link.joint().coords()[2];
-    }
-    r
 }
 
 /// One landing of a pinned-twin walk.

@@ -167,25 +167,34 @@ impl Live {
         if !on {
             return;
         }
+        let name = self.settings.controller.clone();
+        if let Some(c) = self.build_controller(&name) {
+            self.ghost = Some(walker_twin::floating::Ghost::new(
+                &self.sim.plant,
+                c,
+                self.sim.state(),
+                self.sim.stance_foot_x(),
+                self.sim.time(),
+            ));
+        }
+    }
+
+    /// A new controller `name` on the nominal model and the current gait; a failure (bad gait
+    /// file, unknown name) is reported in the panel.
+    fn build_controller(&mut self, name: &str) -> Option<BoxedController> {
         let model = Model::new(self.nominal_params).expect("validated at build");
-        let gait = match Self::scenario_for(&self.base, &self.settings).load_gait() {
-            Ok(g) => g,
+        let built = Self::scenario_for(&self.base, &self.settings)
+            .load_gait()
+            .map_err(|e| e.to_string())
+            .and_then(|gait| {
+                walker_control::controllers::build(name, &model, &gait).map_err(|e| e.to_string())
+            });
+        match built {
+            Ok(c) => Some(c),
             Err(e) => {
-                self.error = Some(e.to_string());
-                return;
+                self.error = Some(e);
+                None
             }
-        };
-        match walker_control::controllers::build(&self.settings.controller, &model, &gait) {
-            Ok(c) => {
-                self.ghost = Some(walker_twin::floating::Ghost::new(
-                    &self.sim.plant,
-                    c,
-                    self.sim.state(),
-                    self.sim.stance_foot_x(),
-                    self.sim.time(),
-                ))
-            }
-            Err(e) => self.error = Some(e.to_string()),
         }
     }
 
@@ -254,20 +263,9 @@ impl Live {
     /// Switches the controller now, keeping the state (the new controller takes over at the
     /// next tick).
     pub fn set_controller(&mut self, name: &str) {
-        let model = Model::new(self.nominal_params).expect("validated at build");
-        let gait = match Self::scenario_for(&self.base, &self.settings).load_gait() {
-            Ok(g) => g,
-            Err(e) => {
-                self.error = Some(e.to_string());
-                return;
-            }
-        };
-        match walker_control::controllers::build(name, &model, &gait) {
-            Ok(c) => {
-                self.controller.inner = c;
-                self.settings.controller = name.into();
-            }
-            Err(e) => self.error = Some(e.to_string()),
+        if let Some(c) = self.build_controller(name) {
+            self.controller.inner = c;
+            self.settings.controller = name.into();
         }
     }
 
