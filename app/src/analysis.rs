@@ -126,9 +126,12 @@ pub fn poincare(a: &crate::cli::PoincareArgs, out: &mut dyn Write) -> Result<()>
     };
     let gait = load_gait(&a.gait)?;
     let nominal = load_model(&a.params)?;
-    controllers::build(&a.controller, &nominal, &gait)?;
+    let options = a.mpc.options(&Default::default())?;
+    controllers::build_with(&a.controller, &nominal, &gait, &options)?;
     let plant = Model::new(nominal.params.with_torso_mass_scale(a.torso_mass_scale))?;
-    let factory = || controllers::build(&a.controller, &nominal, &gait).expect("checked above");
+    let factory = || {
+        controllers::build_with(&a.controller, &nominal, &gait, &options).expect("checked above")
+    };
     let map = ReturnMap::new(plant, &factory);
     let fp = map.fixed_point(&gait.x_minus.to_vector())?;
     let var = variational
@@ -314,6 +317,7 @@ pub fn basin(a: &crate::cli::BasinArgs, out: &mut dyn Write) -> Result<()> {
         params: a.params.clone(),
         torso_mass_scale: a.torso_mass_scale,
         pinned_stance_foot: a.pinned_foot,
+        mpc: a.mpc.options(&Default::default())?,
         ..Scenario::default()
     };
     scenario.validate()?;

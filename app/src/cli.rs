@@ -8,6 +8,7 @@ use std::ffi::OsString;
 use std::io::Write;
 use std::path::PathBuf;
 use walker_control::Scenario;
+use walker_control::mpc::MpcOptions;
 use walker_control::scenario::PushSpec;
 
 #[derive(Parser, Debug)]
@@ -98,27 +99,64 @@ pub struct RunArgs {
     /// Let the stance foot pull on the ground (a pin): a negative normal force is not a fall.
     #[arg(long)]
     pinned_foot: bool,
+    #[command(flatten)]
+    mpc: MpcFlags,
+}
+
+/// The predictive controllers' options (thesis ch. 4 and beyond), shared by every command
+/// that builds a controller.
+#[derive(Args, Debug, Clone, Default)]
+pub struct MpcFlags {
     /// MPC: number of optimised inputs N (thesis: 5).
     #[arg(long)]
-    mpc_horizon: Option<usize>,
+    pub mpc_horizon: Option<usize>,
     /// MPC: predicted steps P >= N; inputs after N are held (thesis: P = N).
     #[arg(long)]
-    mpc_prediction: Option<usize>,
+    pub mpc_prediction: Option<usize>,
     /// MPC: inner input of the prediction: zero (thesis) | u-star (feedback linearising, 4.4).
     #[arg(long)]
-    mpc_inner: Option<String>,
+    pub mpc_inner: Option<String>,
     /// MPC: input sensitivities: thesis (4.7 as printed) | propagated (through the Euler steps).
     #[arg(long)]
-    mpc_sensitivity: Option<String>,
+    pub mpc_sensitivity: Option<String>,
     /// MPC: continue the prediction through the impact map.
     #[arg(long)]
-    mpc_through_impact: bool,
+    pub mpc_through_impact: bool,
     /// MPC: friction-cone and contact rows with this coefficient (0 removes them).
     #[arg(long, allow_hyphen_values = true)]
-    mpc_friction_cone: Option<f64>,
+    pub mpc_friction_cone: Option<f64>,
     /// MPC: QP method: auto (active set, Clarabel when a row binds) | clarabel.
     #[arg(long)]
-    mpc_qp: Option<String>,
+    pub mpc_qp: Option<String>,
+}
+
+impl MpcFlags {
+    /// These flags as scenario overrides (on top of `base`).
+    pub fn options(&self, base: &MpcOptions) -> Result<MpcOptions> {
+        let mut m = base.clone();
+        if let Some(n) = self.mpc_horizon {
+            m.control_horizon = Some(n);
+        }
+        if let Some(p) = self.mpc_prediction {
+            m.prediction_horizon = Some(p);
+        }
+        if let Some(v) = &self.mpc_inner {
+            m.inner = Some(option_value("mpc-inner", "zero | u-star", v)?);
+        }
+        if let Some(v) = &self.mpc_sensitivity {
+            m.sensitivity = Some(option_value("mpc-sensitivity", "thesis | propagated", v)?);
+        }
+        if self.mpc_through_impact {
+            m.through_impact = Some(true);
+        }
+        if let Some(mu) = self.mpc_friction_cone {
+            m.friction_cone = Some(mu);
+        }
+        if let Some(v) = &self.mpc_qp {
+            m.qp = Some(option_value("mpc-qp", "auto | clarabel", v)?);
+        }
+        Ok(m)
+    }
 }
 
 /// Parses a kebab-case option value with serde (the names the scenario file uses).
@@ -177,28 +215,7 @@ impl RunArgs {
         if self.pinned_foot {
             s.pinned_stance_foot = true;
         }
-        let m = &mut s.mpc;
-        if let Some(n) = self.mpc_horizon {
-            m.control_horizon = Some(n);
-        }
-        if let Some(p) = self.mpc_prediction {
-            m.prediction_horizon = Some(p);
-        }
-        if let Some(v) = &self.mpc_inner {
-            m.inner = Some(option_value("mpc-inner", "zero | u-star", v)?);
-        }
-        if let Some(v) = &self.mpc_sensitivity {
-            m.sensitivity = Some(option_value("mpc-sensitivity", "thesis | propagated", v)?);
-        }
-        if self.mpc_through_impact {
-            m.through_impact = Some(true);
-        }
-        if let Some(mu) = self.mpc_friction_cone {
-            m.friction_cone = Some(mu);
-        }
-        if let Some(v) = &self.mpc_qp {
-            m.qp = Some(option_value("mpc-qp", "auto | clarabel", v)?);
-        }
+        s.mpc = self.mpc.options(&s.mpc)?;
         s.enforce_friction |= self.enforce_friction;
         s.validate()?;
         Ok(s)
@@ -250,6 +267,8 @@ pub struct PoincareArgs {
     /// Jacobian method: variational, stencil (thesis 6.2–6.3) or both.
     #[arg(long, default_value = "both")]
     pub method: String,
+    #[command(flatten)]
+    pub mpc: MpcFlags,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -293,6 +312,8 @@ pub struct BasinArgs {
     /// Let the stance foot pull on the ground (a pin, as the thesis' simulations treat it).
     #[arg(long)]
     pub pinned_foot: bool,
+    #[command(flatten)]
+    pub mpc: MpcFlags,
 }
 
 #[derive(Args, Debug)]
