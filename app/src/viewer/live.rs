@@ -56,6 +56,10 @@ impl Controller for Timed {
     fn on_impact(&mut self, t: f64, post: &State) {
         self.inner.on_impact(t, post);
     }
+
+    fn fell_back(&self) -> bool {
+        self.inner.fell_back()
+    }
 }
 
 /// What the user has set in the panel.
@@ -430,6 +434,20 @@ mod tests {
             && l.sim.trajectory.samples.iter().all(|s| {
                 s.state.is_finite() && s.u.iter().all(|v| v.is_finite()) && s.grf.normal.is_finite()
             })
+    }
+
+    /// The window's timing wrapper passes the MPC's fallback flag through to the trajectory:
+    /// a non-finite state makes the QP fail, and the sample records it.
+    #[test]
+    fn fallback_ticks_reach_the_window_trajectory() {
+        let mut l = live("mpc");
+        l.run_for(0.01);
+        assert!(l.sim.trajectory.samples.iter().all(|s| !s.fallback));
+        let mut x = *l.sim.state();
+        x.dq[2] = f64::NAN;
+        let pose = walker_physics::kinematics::Pose::new(&x.q);
+        l.controller.control_at(0.0, &x, &pose);
+        assert!(l.controller.fell_back());
     }
 
     /// The ghost follows the analytic walker (same controller, same pushes): undisturbed it
