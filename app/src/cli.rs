@@ -1,7 +1,7 @@
 //! Command-line interface (the contract of ARCHITECTURE.md). Errors are one line on stderr
 //! naming the bad input, exit code 2.
 
-use crate::{analysis, atomic, bench, report, viewer};
+use crate::{analysis, atomic, bench, optimize, report, viewer};
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 use std::ffi::OsString;
@@ -42,6 +42,9 @@ enum Command {
     Headless(Box<HeadlessArgs>),
     /// The analytic plant against its rapier2d multibody twins, each metric with its tolerance.
     Crosscheck(CrosscheckArgs),
+    /// HZD gait design (thesis 3.66): SQP over the Bézier coefficients; --out gait.json.
+    /// Exit code 1 when the design is infeasible or does not converge.
+    Optimize(Box<optimize::OptimizeArgs>),
 }
 
 #[derive(Args, Debug, Clone, Default)]
@@ -402,8 +405,8 @@ where
             return code;
         }
     };
-    match dispatch(cli, out) {
-        Ok(()) => 0,
+    match dispatch(cli, out, err) {
+        Ok(code) => code,
         Err(e) => {
             let _ = writeln!(err, "error: {}", one_line(&e));
             2
@@ -416,7 +419,7 @@ fn one_line(e: &anyhow::Error) -> String {
     chain.join(": ").replace('\n', " ")
 }
 
-fn dispatch(cli: Cli, out: &mut dyn Write) -> Result<()> {
+fn dispatch(cli: Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32> {
     match cli.command {
         Some(Command::Simulate(a)) => simulate(&a, out),
         Some(Command::Bench(b)) => bench::run(b.quick, out),
@@ -429,8 +432,10 @@ fn dispatch(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Some(Command::Window(w)) => window(&w, out),
         Some(Command::Headless(h)) => headless(&h, out),
         Some(Command::Crosscheck(c)) => crosscheck(&c, out),
+        Some(Command::Optimize(o)) => return Ok(if optimize::run(&o, out, err)? { 0 } else { 1 }),
         None => window(&WindowArgs::default(), out),
     }
+    .map(|()| 0)
 }
 
 fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {

@@ -6,5 +6,6 @@ pub mod atomic;
 pub mod bench;
 pub mod chart;
 pub mod cli;
+pub mod optimize;
 pub mod report;
 pub mod viewer;

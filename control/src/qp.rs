@@ -10,7 +10,7 @@
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT,
 };
 use nalgebra::{DMatrix, DVector};
 
@@ -215,18 +215,6 @@ pub fn solve(qp: &Qp, start: &DVector<f64>) -> Result<QpSolution, QpError> {
 pub fn solve_clarabel(qp: &Qp) -> Result<QpSolution, QpError> {
     qp.check()?;
     let n = qp.g.len();
-    // Upper triangle of H, column by column (Clarabel's convention).
-    let mut colptr = vec![0usize];
-    let mut rowval = Vec::new();
-    let mut nzval = Vec::new();
-    for c in 0..n {
-        for r in 0..=c {
-            rowval.push(r);
-            nzval.push(qp.h[(r, c)]);
-        }
-        colptr.push(rowval.len());
-    }
-    let p = CscMatrix::new(n, n, colptr, rowval, nzval);
     // Rows of A U <= b: the general rows, then U <= upper, then -U <= -lower.
     let mut a_rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
     if let Some((a, b)) = &qp.rows {
@@ -247,27 +235,98 @@ pub fn solve_clarabel(qp: &Qp) -> Result<QpSolution, QpError> {
         }
     }
     let m = a_rows.len();
-    let mut dense = DMatrix::<f64>::zeros(m, n);
-    let mut b = vec![0.0; m];
+    let mut a = DMatrix::<f64>::zeros(m, n);
+    let mut b = DVector::<f64>::zeros(m);
     for (r, (entries, rhs)) in a_rows.iter().enumerate() {
         for &(c, v) in entries {
-            dense[(r, c)] = v;
+            a[(r, c)] = v;
         }
         b[r] = *rhs;
     }
+    let sol = solve_general(&qp.h, &qp.g, None, Some((&a, &b)))?;
+    Ok(QpSolution {
+        u: sol.x,
+        iterations: sol.iterations,
+    })
+}
+
+/// A solution of [`solve_general`] with its multipliers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeneralSolution {
+    pub x: DVector<f64>,
+    /// Multipliers of the equality rows: `H x + g + A_eqᵀ y + A_inᵀ z = 0`.
+    pub y: DVector<f64>,
+    /// Multipliers of the inequality rows, `z >= 0`.
+    pub z: DVector<f64>,
+    pub iterations: usize,
+}
+
+/// Why [`solve_general`] failed: the problem is infeasible, or another solver failure.
+pub fn is_infeasible(e: &QpError) -> bool {
+    matches!(e, QpError::Clarabel(s) if s.contains("Infeasible"))
+}
+
+/// `min 1/2 xᵀ H x + gᵀ x` subject to `A_eq x = b_eq` and `A_in x <= b_in`, by Clarabel's
+/// interior-point method, with the multipliers (the subproblem of the gait optimiser's SQP).
+pub fn solve_general(
+    h: &DMatrix<f64>,
+    g: &DVector<f64>,
+    eq: Option<(&DMatrix<f64>, &DVector<f64>)>,
+    ineq: Option<(&DMatrix<f64>, &DVector<f64>)>,
+) -> Result<GeneralSolution, QpError> {
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    let rows_finite = |r: Option<(&DMatrix<f64>, &DVector<f64>)>| {
+        r.is_none_or(|(a, b)| finite(a.as_slice()) && finite(b.as_slice()))
+    };
+    if !(finite(h.as_slice()) && finite(g.as_slice()) && rows_finite(eq) && rows_finite(ineq)) {
+        return Err(QpError::NotFinite);
+    }
+    let n = g.len();
+    let m_eq = eq.map_or(0, |(a, _)| a.nrows());
+    let m_in = ineq.map_or(0, |(a, _)| a.nrows());
+    // Upper triangle of H, column by column (Clarabel's convention).
+    let mut colptr = vec![0usize];
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    for c in 0..n {
+        for r in 0..=c {
+            if h[(r, c)] != 0.0 || r == c {
+                rowval.push(r);
+                nzval.push(h[(r, c)]);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    let p = CscMatrix::new(n, n, colptr, rowval, nzval);
+    let m = m_eq + m_in;
+    let entry = |r: usize, c: usize| -> f64 {
+        if r < m_eq {
+            eq.map_or(0.0, |(a, _)| a[(r, c)])
+        } else {
+            ineq.map_or(0.0, |(a, _)| a[(r - m_eq, c)])
+        }
+    };
     let mut colptr = vec![0usize];
     let mut rowval = Vec::new();
     let mut nzval = Vec::new();
     for c in 0..n {
         for r in 0..m {
-            if dense[(r, c)] != 0.0 {
+            let v = entry(r, c);
+            if v != 0.0 {
                 rowval.push(r);
-                nzval.push(dense[(r, c)]);
+                nzval.push(v);
             }
         }
         colptr.push(rowval.len());
     }
     let a = CscMatrix::new(m, n, colptr, rowval, nzval);
+    let mut b = Vec::with_capacity(m);
+    if let Some((_, be)) = eq {
+        b.extend(be.iter());
+    }
+    if let Some((_, bi)) = ineq {
+        b.extend(bi.iter());
+    }
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .tol_gap_abs(1e-10)
@@ -276,15 +335,26 @@ pub fn solve_clarabel(qp: &Qp) -> Result<QpSolution, QpError> {
         .max_iter(100)
         .build()
         .map_err(|e| QpError::Clarabel(e.to_string()))?;
-    let cones = [NonnegativeConeT(m)];
-    let mut solver = DefaultSolver::new(&p, qp.g.as_slice(), &a, &b, &cones, settings)
+    let mut cones = Vec::new();
+    if m_eq > 0 {
+        cones.push(ZeroConeT(m_eq));
+    }
+    if m_in > 0 {
+        cones.push(NonnegativeConeT(m_in));
+    }
+    let mut solver = DefaultSolver::new(&p, g.as_slice(), &a, &b, &cones, settings)
         .map_err(|e| QpError::Clarabel(e.to_string()))?;
     solver.solve();
     match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(QpSolution {
-            u: DVector::from_vec(solver.solution.x.clone()),
-            iterations: solver.solution.iterations as usize,
-        }),
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            let z = &solver.solution.z;
+            Ok(GeneralSolution {
+                x: DVector::from_vec(solver.solution.x.clone()),
+                y: DVector::from_fn(m_eq, |i, _| z[i]),
+                z: DVector::from_fn(m_in, |i, _| z[m_eq + i]),
+                iterations: solver.solution.iterations as usize,
+            })
+        }
         status => Err(QpError::Clarabel(format!("{status:?}"))),
     }
 }
