@@ -14,6 +14,7 @@ pub mod nlp;
 pub mod poincare;
 pub mod qp;
 pub mod scenario;
+pub mod transition;
 pub mod tune;
 pub mod zero_dynamics;
 

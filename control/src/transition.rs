@@ -1,0 +1,187 @@
+//! Switching between gaits at impacts through a one-step transition gait, book §7.2
+//! (7.11)–(7.13), and the controller that does it ([`GaitSchedule`]).
+//!
+//! From a gait α to a gait β the transition gait `(α→β)` starts where α's steps start and ends
+//! where β's end: its first two columns continue α (so `Δ(S ∩ Z_α) ⊂ Z_(α→β)`, 7.12a), its
+//! last two are β's (so `S ∩ Z_(α→β) = S ∩ Z_β`, 7.12b), and the middle columns are the
+//! average (7.13). One step on `(α→β)` after an impact on α, then β.
+
+use crate::bezier::{Alpha, DEGREE};
+use crate::controllers::{self, BoxedController, ControllerError};
+use crate::gait::Gait;
+use crate::mpc::MpcOptions;
+use walker_physics::kinematics::Pose;
+use walker_physics::{Controller, Model, State, Torques};
+
+/// The transition gait `(α→β)` of book (7.11) and (7.13), all of degree M = 6.
+pub fn transition(a: &Gait, b: &Gait) -> Gait {
+    let (ta_p, ta_m) = (a.theta_plus, a.theta_minus);
+    let (tb_p, tb_m) = (b.theta_plus, b.theta_minus);
+    let m = DEGREE;
+    let mut alpha = Alpha::zeros();
+    for i in 0..4 {
+        let (ai, bi) = (a.alpha.row(i), b.alpha.row(i));
+        alpha[(i, 0)] = ai[0];
+        alpha[(i, 1)] = (tb_m - ta_p) / (ta_m - ta_p) * (ai[1] - ai[0]) + ai[0];
+        for k in 2..=m - 2 {
+            alpha[(i, k)] = 0.5 * (ai[k] + bi[k]);
+        }
+        alpha[(i, m - 1)] = (tb_m - ta_p) / (tb_m - tb_p) * (bi[m - 1] - bi[m]) + bi[m];
+        alpha[(i, m)] = bi[m];
+    }
+    Gait {
+        name: format!("{} → {}", a.name, b.name),
+        alpha,
+        theta_plus: ta_p,
+        theta_minus: tb_m,
+        x_minus: b.x_minus,
+        source: Some("transition gait, book (7.11)–(7.13)".into()),
+        stats: None,
+    }
+}
+
+/// Where a [`GaitSchedule`] is.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Phase {
+    /// Walking on one gait.
+    Steady(String),
+    /// A switch is requested; it starts at the next impact.
+    Pending { from: String, to: String },
+    /// The transition step `(α→β)` is under way; β takes over at the next impact.
+    Transition { from: String, to: String },
+}
+
+/// A controller of one kind (`ctpd`, `mpc`, ...) whose gait can be changed while walking:
+/// a requested gait takes effect through one transition step, switching at impacts.
+pub struct GaitSchedule {
+    name: String,
+    model: Model,
+    options: MpcOptions,
+    /// The gait the walker is on, or is transitioning to.
+    gait: Gait,
+    requested: Option<Gait>,
+    in_transition: bool,
+    /// The gait the transition started from (for [`GaitSchedule::phase`]).
+    from_name: Option<String>,
+    inner: BoxedController,
+}
+
+impl GaitSchedule {
+    pub fn new(
+        name: &str,
+        model: &Model,
+        gait: &Gait,
+        options: &MpcOptions,
+    ) -> Result<GaitSchedule, ControllerError> {
+        Ok(GaitSchedule {
+            inner: controllers::build_with(name, model, gait, options)?,
+            name: name.into(),
+            model: model.clone(),
+            options: options.clone(),
+            gait: gait.clone(),
+            requested: None,
+            in_transition: false,
+            from_name: None,
+        })
+    }
+
+    /// Asks for `gait` from the next impact on (replacing an earlier request).
+    pub fn request(&mut self, gait: Gait) {
+        self.requested = Some(gait);
+    }
+
+    pub fn phase(&self) -> Phase {
+        match (&self.requested, self.in_transition) {
+            (_, true) => Phase::Transition {
+                from: self.inner_gait_from(),
+                to: self.gait.name.clone(),
+            },
+            (Some(r), false) if *r != self.gait => Phase::Pending {
+                from: self.gait.name.clone(),
+                to: r.name.clone(),
+            },
+            _ => Phase::Steady(self.gait.name.clone()),
+        }
+    }
+
+    fn inner_gait_from(&self) -> String {
+        self.from_name.clone().unwrap_or_default()
+    }
+
+    /// The gait the walker ends on (the current one, or the one it is switching to).
+    pub fn gait(&self) -> &Gait {
+        &self.gait
+    }
+
+    fn rebuild(&mut self, gait: &Gait) {
+        // The names and options were validated when the schedule was built.
+        if let Ok(c) = controllers::build_with(&self.name, &self.model, gait, &self.options) {
+            self.inner = c;
+        }
+    }
+}
+
+impl Controller for GaitSchedule {
+    fn control(&mut self, t: f64, x: &State) -> Torques {
+        self.inner.control(t, x)
+    }
+
+    fn control_at(&mut self, t: f64, x: &State, pose: &Pose) -> Torques {
+        self.inner.control_at(t, x, pose)
+    }
+
+    fn on_impact(&mut self, t: f64, post: &State) {
+        if self.in_transition {
+            // The transition step ended on S ∩ Z_β: β from here (7.12b).
+            self.in_transition = false;
+            let target = self.gait.clone();
+            self.rebuild(&target);
+        } else if let Some(to) = self.requested.take().filter(|g| *g != self.gait) {
+            // After an impact on α the state is in Δ(S ∩ Z_α) ⊂ Z_(α→β) (7.12a).
+            let step = transition(&self.gait, &to);
+            self.from_name = Some(self.gait.name.clone());
+            self.rebuild(&step);
+            self.gait = to;
+            self.in_transition = true;
+        }
+        self.inner.on_impact(t, post);
+    }
+
+    fn fell_back(&self) -> bool {
+        self.inner.fell_back()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hzd::Outputs;
+    use crate::zero_dynamics::on_manifold;
+
+    fn library(speed: &str) -> Gait {
+        let path = format!(
+            "{}/../assets/gaits/hzd-{speed}.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        Gait::load(std::path::Path::new(&path)).unwrap()
+    }
+
+    /// (7.12a): α's post-impact states lie on Z_(α→β); (7.12b): the end of the transition
+    /// step lies on Z_β, with the same velocity direction.
+    #[test]
+    fn transition_gait_joins_the_two_zero_dynamics_manifolds() {
+        let m = Model::rabbit();
+        let (a, b) = (library("0.6"), library("1.0"));
+        let ab = transition(&a, &b);
+        let post = m.impact(&a.x_minus).post;
+        let on_a = Outputs::new(&a, &post);
+        assert!(on_a.y.norm() < 1e-9 && on_a.dy.norm() < 1e-9);
+        let out = Outputs::new(&ab, &post);
+        assert!(out.y.norm() < 1e-9, "y = {}", out.y);
+        assert!(out.dy.norm() < 1e-9, "y' = {}", out.dy);
+        let (q, lambda) = on_manifold(&ab, ab.theta_minus);
+        let end = Outputs::new(&b, &State::new(q, lambda));
+        assert!(end.y.norm() < 1e-9, "y_β = {}", end.y);
+        assert!(end.dy.norm() < 1e-9, "y'_β = {}", end.dy);
+    }
+}
