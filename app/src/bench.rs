@@ -283,6 +283,26 @@ pub fn run(quick: bool, out: &mut dyn Write) -> Result<()> {
         "target < 60 s".into(),
     ));
 
+    // The headline: the thesis' 0.8 m/s design from its initial guess (3.67)/(3.68).
+    let design = walker_control::design::Design::new(
+        model.clone(),
+        walker_control::design::DesignSpec::default(),
+    )?;
+    let guess = walker_control::design::thesis_guess(&model, 0.4)
+        .ok_or_else(|| anyhow::anyhow!("the thesis guess cannot be built"))?;
+    let mut iterations = 0;
+    let optimize = median_seconds(slow, 0.0, || {
+        let o = design
+            .solve(&guess, &Default::default(), &mut |_| {})
+            .expect("the design runs");
+        iterations = o.iterations;
+    });
+    rows.push((
+        format!("gait design 0.8 m/s, 0.4 m from the thesis guess ({iterations} SQP iterations)"),
+        optimize,
+        "target < 10 s (book: ~1 min with fmincon)".into(),
+    ));
+
     writeln!(out, "{:<58} {:>12}  note", "benchmark", "median")?;
     for (name, t, note) in rows {
         writeln!(out, "{name:<58} {:>12}  {note}", human(t))?;

@@ -5,7 +5,8 @@ use anyhow::Result;
 use bevy::prelude::Resource;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-use walker_control::{BoxedController, Scenario};
+use walker_control::transition::{GaitSchedule, Phase};
+use walker_control::{Gait, Scenario};
 use walker_physics::kinematics::Skeleton;
 use walker_physics::{
     Controller, HybridSim, InputNoise, Model, Outcome, Push, PushWindow, State, Torques, Vec2,
@@ -32,7 +33,7 @@ pub fn clamp(v: f64, (lo, hi): (f64, f64)) -> f64 {
 /// Times each call of the wrapped controller (window only: wall-clock never reaches a
 /// headless frame).
 struct Timed {
-    inner: BoxedController,
+    inner: GaitSchedule,
     last: Duration,
 }
 
@@ -143,11 +144,17 @@ impl Live {
         let settings = Settings::from_scenario(&base);
         let scenario = Self::scenario_for(&base, &settings);
         let setup = scenario.build()?;
+        let schedule = GaitSchedule::new(
+            &scenario.controller,
+            &setup.nominal,
+            &scenario.load_gait()?,
+            &scenario.mpc,
+        )?;
         Ok(Live {
             nominal_params: setup.nominal.params,
             sim: setup.sim,
             controller: Timed {
-                inner: setup.controller,
+                inner: schedule,
                 last: Duration::ZERO,
             },
             base,
@@ -175,7 +182,7 @@ impl Live {
         if let Some(c) = self.build_controller(&name) {
             self.ghost = Some(walker_twin::floating::Ghost::new(
                 &self.sim.plant,
-                c,
+                Box::new(c),
                 self.sim.state(),
                 self.sim.stance_foot_x(),
                 self.sim.time(),
@@ -185,13 +192,13 @@ impl Live {
 
     /// A new controller `name` on the nominal model and the current gait; a failure (bad gait
     /// file, unknown name) is reported in the panel.
-    fn build_controller(&mut self, name: &str) -> Option<BoxedController> {
+    fn build_controller(&mut self, name: &str) -> Option<GaitSchedule> {
         let model = Model::new(self.nominal_params).expect("validated at build");
         let built = Self::scenario_for(&self.base, &self.settings)
             .load_gait()
             .map_err(|e| e.to_string())
             .and_then(|gait| {
-                walker_control::controllers::build(name, &model, &gait).map_err(|e| e.to_string())
+                GaitSchedule::new(name, &model, &gait, &self.base.mpc).map_err(|e| e.to_string())
             });
         match built {
             Ok(c) => Some(c),
@@ -249,7 +256,10 @@ impl Live {
             Ok(setup) => {
                 self.nominal_params = setup.nominal.params;
                 self.sim = setup.sim;
-                self.controller.inner = setup.controller;
+                let name = self.settings.controller.clone();
+                if let Some(c) = self.build_controller(&name) {
+                    self.controller.inner = c;
+                }
                 self.target = 0.0;
                 self.trail.clear();
                 self.drag = Vec2::zeros();
@@ -262,6 +272,24 @@ impl Live {
             }
             Err(e) => self.error = Some(format!("{e}")),
         }
+    }
+
+    /// Asks for the gait in `path` from the next impact on, through one transition step (book
+    /// 7.11–7.13); a later reset starts on it.
+    pub fn request_gait(&mut self, path: PathBuf) {
+        match Gait::load(&path) {
+            Ok(g) => {
+                self.controller.inner.request(g);
+                self.settings.gait = Some(path);
+                self.error = None;
+            }
+            Err(e) => self.error = Some(e.to_string()),
+        }
+    }
+
+    /// Which gait the controller follows, and whether a switch is under way.
+    pub fn gait_phase(&self) -> Phase {
+        self.controller.inner.phase()
     }
 
     /// Switches the controller now, keeping the state (the new controller takes over at the

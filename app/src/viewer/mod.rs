@@ -90,7 +90,12 @@ pub struct Layout {
 
 /// The gait files offered in the panel (`assets/gaits/*.json`).
 #[derive(Debug, Clone, Resource)]
-pub struct GaitFiles(pub Vec<PathBuf>);
+pub struct GaitFiles {
+    pub files: Vec<PathBuf>,
+    /// The library gaits with a designed speed (`stats.speed_m_s`), slowest first: the
+    /// speed selector's choices.
+    pub speeds: Vec<(f64, PathBuf)>,
+}
 
 impl GaitFiles {
     fn scan() -> GaitFiles {
@@ -102,7 +107,16 @@ impl GaitFiles {
             })
             .unwrap_or_default();
         files.sort();
-        GaitFiles(files)
+        let mut speeds: Vec<(f64, PathBuf)> = files
+            .iter()
+            .filter_map(|p| {
+                let g = walker_control::Gait::load(p).ok()?;
+                let v = g.stats?.get("speed_m_s")?.as_f64()?;
+                v.is_finite().then(|| (v, p.clone()))
+            })
+            .collect();
+        speeds.sort_by(|a, b| a.0.total_cmp(&b.0));
+        GaitFiles { files, speeds }
     }
 }
 

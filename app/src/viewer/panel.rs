@@ -8,6 +8,7 @@ use bevy_egui::{EguiContexts, egui};
 use egui_plot::{HLine, Line, LineStyle, Plot, PlotPoints, Points};
 use walker_control::CONTROLLERS;
 use walker_control::ctpd::THESIS_LIMITS;
+use walker_control::transition::Phase;
 use walker_physics::{Outcome, Sample};
 
 const JOINT_COLORS: [egui::Color32; 5] = [
@@ -106,6 +107,43 @@ fn slider(ui: &mut egui::Ui, value: &mut f64, range: (f64, f64), text: &str) -> 
     .changed()
 }
 
+/// The library's speeds; a choice switches gait at the next impact through a transition step
+/// (book 7.11–7.13), without a restart.
+fn speed_selector(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles) {
+    if gaits.speeds.is_empty() {
+        return;
+    }
+    let target = live.settings.gait.clone();
+    let label = |v: f64| format!("{v:.1} m/s");
+    let selected = gaits
+        .speeds
+        .iter()
+        .find(|(_, p)| Some(p) == target.as_ref())
+        .map_or("—".to_string(), |(v, _)| label(*v));
+    let mut pick = None;
+    egui::ComboBox::from_label("speed (at next impact)")
+        .selected_text(selected)
+        .show_ui(ui, |ui| {
+            for (v, p) in &gaits.speeds {
+                if ui
+                    .selectable_label(Some(p) == target.as_ref(), label(*v))
+                    .clicked()
+                {
+                    pick = Some(p.clone());
+                }
+            }
+        });
+    if let Some(p) = pick.filter(|p| Some(p) != target.as_ref()) {
+        live.request_gait(p);
+    }
+    let text = match live.gait_phase() {
+        Phase::Steady(g) => format!("on {g}"),
+        Phase::Pending { from, to } => format!("{from} → {to} at the next impact"),
+        Phase::Transition { from, to } => format!("transition step {from} → {to}"),
+    };
+    ui.label(egui::RichText::new(text).small());
+}
+
 fn controls(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles, headless: bool) {
     ui.add_space(4.0);
     ui.heading("RABBIT walker");
@@ -139,7 +177,7 @@ fn controls(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles, headless: boo
         .selected_text(label(&current))
         .show_ui(ui, |ui| {
             ui.selectable_value(&mut chosen, None, label(&None));
-            for f in &gaits.0 {
+            for f in &gaits.files {
                 ui.selectable_value(&mut chosen, Some(f.clone()), label(&Some(f.clone())));
             }
         });
@@ -147,6 +185,7 @@ fn controls(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles, headless: boo
         live.settings.gait = chosen;
         live.reset();
     }
+    speed_selector(ui, live, gaits);
 
     ui.separator();
     ui.label("plant (live; the controller keeps the nominal model)");

@@ -1,0 +1,269 @@
+//! Gait design (thesis §3.5, book §6.3) and the gait library: the claims of the design issue.
+
+use walker_control::Gait;
+use walker_control::Scenario;
+use walker_control::design::{Design, DesignSpec, thesis_guess, variables_of};
+use walker_control::mpc::{InnerInput, MpcOptions};
+use walker_control::nlp::{SqpSettings, Status};
+use walker_control::transition::{GaitSchedule, Phase};
+use walker_physics::{Controller, Model, Outcome};
+use walker_tests::{repo, scratch, simulate, walker};
+
+fn walked(v: &serde_json::Value) -> bool {
+    v["outcome"] == "walked"
+}
+
+fn last_step(v: &serde_json::Value) -> (f64, f64) {
+    let s = v["steps"].as_array().unwrap().last().unwrap().clone();
+    (
+        s["length_m"].as_f64().unwrap(),
+        s["speed_mps"].as_f64().unwrap(),
+    )
+}
+
+/// From the thesis initial guess (3.67)/(3.68), `walker optimize` designs a 0.8 m/s, 0.4 m
+/// gait that meets every constraint to 1e-6, is exponentially stable, and walks.
+#[test]
+fn the_thesis_design_from_the_thesis_guess_meets_every_constraint_and_walks() {
+    let out = scratch("design-0.8.json");
+    let path = out.to_str().unwrap();
+    let run = walker(&[
+        "optimize",
+        "--speed",
+        "0.8",
+        "--step-length",
+        "0.4",
+        "--mu",
+        "0.6",
+        "--hip-limit",
+        "75",
+        "--knee-limit",
+        "50",
+        "--out",
+        path,
+        "--json",
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("max violation"),
+        "progress lines on stderr"
+    );
+    let j = run.json();
+    assert_eq!(j["status"], "converged");
+    let s = &j["statistics"];
+    assert!(s["max_violation"].as_f64().unwrap() <= 1e-6, "{s}");
+    let d2 = s["delta_zero_sq"].as_f64().unwrap();
+    assert!(d2 > 0.0 && d2 < 1.0, "exponentially stable: δ² = {d2}");
+    let (z, vmax) = (
+        s["zeta_star"].as_f64().unwrap(),
+        s["v_zero_max"].as_f64().unwrap(),
+    );
+    assert!(
+        z > vmax / d2,
+        "the fixed point exists (3.61): ζ* = {z}, V_max/δ² = {}",
+        vmax / d2
+    );
+    assert!((s["speed_m_s"].as_f64().unwrap() - 0.8).abs() < 1e-3, "{s}");
+    assert!(
+        (s["step_length_m"].as_f64().unwrap() - 0.4).abs() < 1e-6,
+        "{s}"
+    );
+    for (i, limit) in [75.0, 75.0, 50.0, 50.0].iter().enumerate() {
+        assert!(
+            s["peak_torque_nm"][i].as_f64().unwrap() <= limit + 1e-3,
+            "{s}"
+        );
+    }
+    // The gait file loads and walks 20 steps on the designed orbit under computed torque...
+    let g = Gait::load(&out).unwrap();
+    assert!(g.stats.is_some() && g.source.is_some());
+    let ct = simulate(&["--gait", path, "--controller", "ctpd", "--steps", "20"]);
+    assert!(walked(&ct), "{ct}");
+    let (l, v) = last_step(&ct);
+    assert!(
+        (l - 0.4).abs() < 5e-3 && (v - 0.8).abs() < 1e-2,
+        "{l} m at {v} m/s"
+    );
+    // ...and under the MPC with the zero-dynamics input u* as its inner input (4.3).
+    let mpc = simulate(&[
+        "--gait",
+        path,
+        "--controller",
+        "mpc",
+        "--mpc-inner",
+        "u-star",
+        "--steps",
+        "20",
+    ]);
+    assert!(walked(&mpc), "{mpc}");
+    let (l, v) = last_step(&mpc);
+    assert!(
+        (l - 0.4).abs() < 5e-3 && (v - 0.8).abs() < 1e-2,
+        "{l} m at {v} m/s"
+    );
+    // The thesis' MPC as written predicts with ũ = u = 0 (4.3–4.4). On the thesis gait that
+    // bias is small; this gait uses the friction cone to its limit (max |F_T/F_N| = 0.6), the
+    // prediction's drift shortens the first step to 0.35 m, the torques saturate and a landing
+    // slips in step 3. Pinned, so a change in either is noticed (README).
+    let thesis_mpc = simulate(&["--gait", path, "--controller", "mpc", "--steps", "20"]);
+    assert_eq!(thesis_mpc["fall"]["reason"], "slip", "{thesis_mpc}");
+    assert_eq!(thesis_mpc["fall"]["step"], 3, "{thesis_mpc}");
+}
+
+/// Optimising from the thesis' own Table 3.1 gait returns a gait at least as good: its cost
+/// is below the thesis gait's, and it is the optimum found from the thesis guess.
+#[test]
+fn optimising_from_the_thesis_gait_does_not_raise_the_cost() {
+    let model = Model::rabbit();
+    let design = Design::new(model.clone(), DesignSpec::default()).unwrap();
+    let thesis = Gait::thesis();
+    let thesis_cost = design.statistics(&thesis, 400).unwrap().cost;
+    let settings = SqpSettings::default();
+    let from_thesis = design
+        .solve(&variables_of(&thesis), &settings, &mut |_| {})
+        .unwrap();
+    assert_eq!(from_thesis.status, Status::Converged);
+    assert!(from_thesis.violation <= 1e-6);
+    assert!(
+        from_thesis.orbit.cost <= thesis_cost,
+        "{} > thesis {thesis_cost}",
+        from_thesis.orbit.cost
+    );
+    let from_guess = design
+        .solve(&thesis_guess(&model, 0.4).unwrap(), &settings, &mut |_| {})
+        .unwrap();
+    let rel = (from_guess.orbit.cost - from_thesis.orbit.cost).abs() / from_guess.orbit.cost;
+    assert!(
+        rel < 1e-6,
+        "{} vs {}",
+        from_guess.orbit.cost,
+        from_thesis.orbit.cost
+    );
+    // The rounded thesis gait costs about twice as much (3454 against 1586 (N m)² s/m).
+    assert!(thesis_cost > 2.0 * from_thesis.orbit.cost, "{thesis_cost}");
+}
+
+/// 3 m/s with 0.4 m steps and these torque limits cannot be walked: a clear report, exit 1,
+/// no gait file.
+#[test]
+fn infeasible_requests_are_reported_as_infeasible() {
+    let out = scratch("design-3.json");
+    let _ = std::fs::remove_file(&out);
+    let run = walker(&[
+        "optimize",
+        "--speed",
+        "3",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(run.code, 1, "{}{}", run.stdout, run.stderr);
+    assert!(run.stdout.starts_with("infeasible:"), "{}", run.stdout);
+    assert!(!out.exists());
+    let bad = walker(&["optimize", "--mu=-1"]);
+    assert_eq!(bad.code, 2);
+    assert!(
+        bad.stderr.contains("--mu") && bad.stderr.lines().count() == 1,
+        "{}",
+        bad.stderr
+    );
+    let bad = walker(&["optimize", "--step-length", "long"]);
+    assert!(
+        bad.code == 2 && bad.stderr.contains("--step-length"),
+        "{}",
+        bad.stderr
+    );
+}
+
+/// Every library gait is designed for its speed and walks 20 steps at it, under computed
+/// torque and under the MPC with u* inner input. The first step is the designed one (within
+/// 0.5 %). Then the MPC holds the speed to 0.5 %, while computed torque + PD settles up to 3 %
+/// away: its 1 kHz zero-order hold feeds the zero dynamics a little energy each step (at
+/// 0.5 m/s, +2.8 %: there the orbit passes its potential barrier slowly, so the held torques
+/// act longest), and the MPC's prediction accounts for the hold.
+#[test]
+fn library_gaits_walk_at_their_speeds() {
+    for v in ["0.5", "0.6", "0.7", "0.8", "0.9", "1.0", "1.1", "1.2"] {
+        let path = repo().join(format!("assets/gaits/hzd-{v}.json"));
+        let g = Gait::load(&path).unwrap();
+        let stats = g.stats.as_ref().unwrap();
+        let speed: f64 = v.parse().unwrap();
+        assert!(
+            (stats["speed_m_s"].as_f64().unwrap() - speed).abs() < 2e-3,
+            "{v}: {stats}"
+        );
+        assert!(stats["max_violation"].as_f64().unwrap() <= 1e-6, "{v}");
+        let p = path.to_str().unwrap();
+        for (extra, settled) in [
+            (&["--controller", "ctpd"][..], 0.03),
+            (&["--controller", "mpc", "--mpc-inner", "u-star"], 0.005),
+        ] {
+            let mut args = vec!["--gait", p, "--steps", "20"];
+            args.extend_from_slice(extra);
+            let r = simulate(&args);
+            assert!(walked(&r), "{v} {extra:?}: {}", r["fall"]);
+            let first = r["steps"][0]["speed_mps"].as_f64().unwrap();
+            assert!(
+                (first - speed).abs() < 0.005 * speed,
+                "{v} {extra:?}: {first} m/s"
+            );
+            let (_, last) = last_step(&r);
+            assert!(
+                (last - speed).abs() < settled * speed,
+                "{v} {extra:?}: {last} m/s"
+            );
+        }
+    }
+}
+
+/// A speed change through the transition step of book (7.11)–(7.13): 0.6 → 1.0 m/s and
+/// 1.0 → 0.9 (a larger slow-down in one step, 1.0 → 0.7, lifts the stance foot in step 3: the
+/// walker enters the slow gait with the fast gait's momentum, outside its basin; the book also
+/// stepped its speed by 0.1 m/s), switching at impacts, walking throughout, under the MPC with u* inner input.
+#[test]
+fn speed_changes_go_through_one_transition_step() {
+    let lib = |v: &str| Gait::load(&repo().join(format!("assets/gaits/hzd-{v}.json"))).unwrap();
+    for (from, to) in [("0.6", "1.0"), ("1.0", "0.9")] {
+        let scenario = Scenario {
+            controller: "mpc".into(),
+            gait: Some(repo().join(format!("assets/gaits/hzd-{from}.json"))),
+            steps: 12,
+            ..Scenario::default()
+        };
+        let setup = scenario.build().unwrap();
+        let inner = MpcOptions {
+            inner: Some(InnerInput::FeedbackLinearising),
+            ..MpcOptions::default()
+        };
+        let mut schedule = GaitSchedule::new("mpc", &setup.nominal, &lib(from), &inner).unwrap();
+        schedule.request(lib(to));
+        assert!(matches!(schedule.phase(), Phase::Pending { .. }));
+        struct Watch<'a>(&'a mut GaitSchedule, Vec<Phase>);
+        impl Controller for Watch<'_> {
+            fn control(&mut self, t: f64, x: &walker_physics::State) -> walker_physics::Torques {
+                self.0.control(t, x)
+            }
+            fn on_impact(&mut self, t: f64, post: &walker_physics::State) {
+                self.0.on_impact(t, post);
+                self.1.push(self.0.phase());
+            }
+        }
+        let mut watch = Watch(&mut schedule, Vec::new());
+        let (traj, outcome) = setup.sim.run(&mut watch);
+        assert_eq!(outcome, Outcome::Walked { steps: 12 }, "{from} → {to}");
+        assert!(
+            matches!(watch.1[0], Phase::Transition { .. }),
+            "{:?}",
+            watch.1[0]
+        );
+        assert_eq!(watch.1[1], Phase::Steady(format!("hzd-{to}")));
+        let steps = traj.steps();
+        let last = steps.last().unwrap();
+        let speed: f64 = to.parse().unwrap();
+        assert!(
+            (last.speed_mps - speed).abs() < 0.02 * speed,
+            "{from} → {to}: {}",
+            last.speed_mps
+        );
+    }
+}
