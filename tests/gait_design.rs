@@ -216,54 +216,98 @@ fn library_gaits_walk_at_their_speeds() {
     }
 }
 
-/// A speed change through the transition step of book (7.11)–(7.13): 0.6 → 1.0 m/s and
-/// 1.0 → 0.9 (a larger slow-down in one step, 1.0 → 0.7, lifts the stance foot in step 3: the
-/// walker enters the slow gait with the fast gait's momentum, outside its basin; the book also
-/// stepped its speed by 0.1 m/s), switching at impacts, walking throughout, under the MPC with u* inner input.
+/// Walks `steps` steps under the MPC with u* inner input, starting on library gait `from`
+/// with the library gaits `via` requested in turn; records the schedule's phase after each
+/// impact.
+fn switch(from: &str, via: &[&str], steps: usize) -> (Vec<f64>, Outcome, Vec<Phase>) {
+    let lib = |v: &str| Gait::load(&repo().join(format!("assets/gaits/hzd-{v}.json"))).unwrap();
+    let scenario = Scenario {
+        controller: "mpc".into(),
+        gait: Some(repo().join(format!("assets/gaits/hzd-{from}.json"))),
+        steps,
+        ..Scenario::default()
+    };
+    let setup = scenario.build().unwrap();
+    let inner = MpcOptions {
+        inner: Some(InnerInput::FeedbackLinearising),
+        ..MpcOptions::default()
+    };
+    let mut schedule = GaitSchedule::new("mpc", &setup.nominal, &lib(from), &inner).unwrap();
+    schedule.request_via(via.iter().map(|v| lib(v)).collect());
+    assert!(matches!(schedule.phase(), Phase::Pending { .. }));
+    struct Watch<'a>(&'a mut GaitSchedule, Vec<Phase>);
+    impl Controller for Watch<'_> {
+        fn control(&mut self, t: f64, x: &walker_physics::State) -> walker_physics::Torques {
+            self.0.control(t, x)
+        }
+        fn on_impact(&mut self, t: f64, post: &walker_physics::State) {
+            self.0.on_impact(t, post);
+            self.1.push(self.0.phase());
+        }
+    }
+    let mut watch = Watch(&mut schedule, Vec::new());
+    let (traj, outcome) = setup.sim.run(&mut watch);
+    let speeds = traj.steps().iter().map(|s| s.speed_mps).collect();
+    (speeds, outcome, watch.1)
+}
+
+/// A speed change through the transition step of book (7.11)–(7.13), switching at impacts:
+/// 0.6 → 1.0 and 1.0 → 0.9 m/s in one transition step each, walking on and settling at the
+/// new speed.
 #[test]
 fn speed_changes_go_through_one_transition_step() {
-    let lib = |v: &str| Gait::load(&repo().join(format!("assets/gaits/hzd-{v}.json"))).unwrap();
     for (from, to) in [("0.6", "1.0"), ("1.0", "0.9")] {
-        let scenario = Scenario {
-            controller: "mpc".into(),
-            gait: Some(repo().join(format!("assets/gaits/hzd-{from}.json"))),
-            steps: 12,
-            ..Scenario::default()
-        };
-        let setup = scenario.build().unwrap();
-        let inner = MpcOptions {
-            inner: Some(InnerInput::FeedbackLinearising),
-            ..MpcOptions::default()
-        };
-        let mut schedule = GaitSchedule::new("mpc", &setup.nominal, &lib(from), &inner).unwrap();
-        schedule.request(lib(to));
-        assert!(matches!(schedule.phase(), Phase::Pending { .. }));
-        struct Watch<'a>(&'a mut GaitSchedule, Vec<Phase>);
-        impl Controller for Watch<'_> {
-            fn control(&mut self, t: f64, x: &walker_physics::State) -> walker_physics::Torques {
-                self.0.control(t, x)
-            }
-            fn on_impact(&mut self, t: f64, post: &walker_physics::State) {
-                self.0.on_impact(t, post);
-                self.1.push(self.0.phase());
-            }
-        }
-        let mut watch = Watch(&mut schedule, Vec::new());
-        let (traj, outcome) = setup.sim.run(&mut watch);
+        let (speeds, outcome, phases) = switch(from, &[to], 12);
         assert_eq!(outcome, Outcome::Walked { steps: 12 }, "{from} → {to}");
         assert!(
-            matches!(watch.1[0], Phase::Transition { .. }),
+            matches!(phases[0], Phase::Transition { .. }),
             "{:?}",
-            watch.1[0]
+            phases[0]
         );
-        assert_eq!(watch.1[1], Phase::Steady(format!("hzd-{to}")));
-        let steps = traj.steps();
-        let last = steps.last().unwrap();
+        assert_eq!(phases[1], Phase::Steady(format!("hzd-{to}")));
         let speed: f64 = to.parse().unwrap();
+        let last = speeds.last().unwrap();
         assert!(
-            (last.speed_mps - speed).abs() < 0.02 * speed,
-            "{from} → {to}: {}",
-            last.speed_mps
+            (last - speed).abs() < 0.005 * speed,
+            "{from} → {to}: {last} m/s"
         );
+    }
+}
+
+/// Theorem 7.1 asks for the transition to land in the new gait's basin. Slowing from 1.0 to
+/// 0.7 m/s in one transition does not: the walker reaches the slow gait's manifold with the
+/// fast gait's momentum and the stance foot lifts off in the second step on it. One library
+/// speed per step (the window's selector does this; the book stepped by 0.1 m/s) goes from
+/// 1.0 to 0.5 and from 0.5 to 1.2 m/s without a fall; the speed lags the schedule (it is
+/// still 0.69 m/s when the last transition ends at 0.5) and then converges at the orbit's rate.
+#[test]
+fn large_speed_changes_need_one_library_step_per_step() {
+    let (_, outcome, _) = switch("1.0", &["0.7"], 8);
+    assert!(
+        matches!(
+            outcome,
+            Outcome::Fell {
+                reason: walker_physics::FallReason::StanceLiftoff,
+                ..
+            }
+        ),
+        "{outcome:?}"
+    );
+    for (from, via, to) in [
+        ("1.0", &["0.9", "0.8", "0.7", "0.6", "0.5"][..], 0.5),
+        (
+            "0.5",
+            &["0.6", "0.7", "0.8", "0.9", "1.0", "1.1", "1.2"][..],
+            1.2,
+        ),
+    ] {
+        let (speeds, outcome, phases) = switch(from, via, via.len() + 20);
+        assert!(outcome.walked(), "{from} → {to}: {outcome:?}");
+        for p in &phases[..via.len()] {
+            assert!(matches!(p, Phase::Transition { .. }), "{p:?}");
+        }
+        assert_eq!(phases[via.len()], Phase::Steady(format!("hzd-{to:.1}")));
+        let last = speeds.last().unwrap();
+        assert!((last - to).abs() < 0.005 * to, "{from} → {to}: {last} m/s");
     }
 }

@@ -10,6 +10,7 @@ use crate::bezier::{Alpha, DEGREE};
 use crate::controllers::{self, BoxedController, ControllerError};
 use crate::gait::Gait;
 use crate::mpc::MpcOptions;
+use std::collections::VecDeque;
 use walker_physics::kinematics::Pose;
 use walker_physics::{Controller, Model, State, Torques};
 
@@ -47,8 +48,13 @@ pub enum Phase {
     Steady(String),
     /// A switch is requested; it starts at the next impact.
     Pending { from: String, to: String },
-    /// The transition step `(α→β)` is under way; β takes over at the next impact.
-    Transition { from: String, to: String },
+    /// The transition step `(α→β)` is under way; β takes over at the next impact, and the
+    /// schedule ends on `target`.
+    Transition {
+        from: String,
+        to: String,
+        target: String,
+    },
 }
 
 /// A controller of one kind (`ctpd`, `mpc`, ...) whose gait can be changed while walking:
@@ -59,7 +65,8 @@ pub struct GaitSchedule {
     options: MpcOptions,
     /// The gait the walker is on, or is transitioning to.
     gait: Gait,
-    requested: Option<Gait>,
+    /// Gaits still to come, one transition step each, in order.
+    queue: VecDeque<Gait>,
     in_transition: bool,
     /// The gait the transition started from (for [`GaitSchedule::phase`]).
     from_name: Option<String>,
@@ -79,7 +86,7 @@ impl GaitSchedule {
             model: model.clone(),
             options: options.clone(),
             gait: gait.clone(),
-            requested: None,
+            queue: VecDeque::new(),
             in_transition: false,
             from_name: None,
         })
@@ -87,25 +94,38 @@ impl GaitSchedule {
 
     /// Asks for `gait` from the next impact on (replacing an earlier request).
     pub fn request(&mut self, gait: Gait) {
-        self.requested = Some(gait);
+        self.request_via(vec![gait]);
+    }
+
+    /// Asks for the gaits `via` in turn, one transition step each, from the next impact on:
+    /// a large change of speed in small ones (the book's experiments changed speed by
+    /// 0.1 m/s at a time). The end of a transition step lies on `S ∩ Z_β` (7.12b), so the next
+    /// transition `(β→γ)` can start at once. Replaces an earlier request.
+    pub fn request_via(&mut self, via: Vec<Gait>) {
+        self.queue = via.into();
     }
 
     pub fn phase(&self) -> Phase {
-        match (&self.requested, self.in_transition) {
-            (_, true) => Phase::Transition {
-                from: self.inner_gait_from(),
+        let target = self.target().to_string();
+        if self.in_transition {
+            Phase::Transition {
+                from: self.from_name.clone().unwrap_or_default(),
                 to: self.gait.name.clone(),
-            },
-            (Some(r), false) if *r != self.gait => Phase::Pending {
+                target,
+            }
+        } else if !self.queue.is_empty() && target != self.gait.name {
+            Phase::Pending {
                 from: self.gait.name.clone(),
-                to: r.name.clone(),
-            },
-            _ => Phase::Steady(self.gait.name.clone()),
+                to: target,
+            }
+        } else {
+            Phase::Steady(self.gait.name.clone())
         }
     }
 
-    fn inner_gait_from(&self) -> String {
-        self.from_name.clone().unwrap_or_default()
+    /// The name of the gait the schedule ends on.
+    pub fn target(&self) -> &str {
+        self.queue.back().unwrap_or(&self.gait).name.as_str()
     }
 
     /// The gait the walker ends on (the current one, or the one it is switching to).
@@ -131,18 +151,22 @@ impl Controller for GaitSchedule {
     }
 
     fn on_impact(&mut self, t: f64, post: &State) {
-        if self.in_transition {
-            // The transition step ended on S ∩ Z_β: β from here (7.12b).
-            self.in_transition = false;
-            let target = self.gait.clone();
-            self.rebuild(&target);
-        } else if let Some(to) = self.requested.take().filter(|g| *g != self.gait) {
-            // After an impact on α the state is in Δ(S ∩ Z_α) ⊂ Z_(α→β) (7.12a).
+        while self.queue.front().is_some_and(|g| *g == self.gait) {
+            self.queue.pop_front();
+        }
+        if let Some(to) = self.queue.pop_front() {
+            // After an impact on α (or at the end of a transition onto α) the state is in
+            // Δ(S ∩ Z_α) ⊂ Z_(α→β) (7.12a).
             let step = transition(&self.gait, &to);
             self.from_name = Some(self.gait.name.clone());
             self.rebuild(&step);
             self.gait = to;
             self.in_transition = true;
+        } else if self.in_transition {
+            // The transition step ended on S ∩ Z_β: β from here (7.12b).
+            self.in_transition = false;
+            let target = self.gait.clone();
+            self.rebuild(&target);
         }
         self.inner.on_impact(t, post);
     }

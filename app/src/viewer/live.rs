@@ -274,15 +274,18 @@ impl Live {
         }
     }
 
-    /// Asks for the gait in `path` from the next impact on, through one transition step (book
-    /// 7.11–7.13); a later reset starts on it.
-    pub fn request_gait(&mut self, path: PathBuf) {
-        match Gait::load(&path) {
-            Ok(g) => {
-                self.controller.inner.request(g);
-                self.settings.gait = Some(path);
+    /// Asks for the gaits in `paths` in turn from the next impact on, one transition step
+    /// each (book 7.11–7.13); a later reset starts on the last. A file that cannot be read
+    /// cancels the request and is reported.
+    pub fn request_gaits(&mut self, paths: &[PathBuf]) {
+        let loaded: Result<Vec<Gait>, _> = paths.iter().map(|p| Gait::load(p)).collect();
+        match loaded {
+            Ok(gaits) if !gaits.is_empty() => {
+                self.controller.inner.request_via(gaits);
+                self.settings.gait = paths.last().cloned();
                 self.error = None;
             }
+            Ok(_) => {}
             Err(e) => self.error = Some(e.to_string()),
         }
     }
@@ -587,5 +590,39 @@ mod tests {
         assert_eq!(l.settings.controller, "ctpd-sat");
         l.set_controller("nope");
         assert!(l.error.as_deref().unwrap().contains("unknown controller"));
+    }
+
+    /// The speed selector's path: library gaits requested while walking take over through one
+    /// transition step each, and the walk goes on; a missing file is reported, not a crash.
+    #[test]
+    fn a_requested_speed_switches_through_a_transition_step() {
+        let gait = |v: &str| {
+            PathBuf::from(format!(
+                "{}/../assets/gaits/hzd-{v}.json",
+                env!("CARGO_MANIFEST_DIR")
+            ))
+        };
+        let mut l = Live::new(Scenario {
+            controller: "ctpd".into(),
+            gait: Some(gait("0.7")),
+            steps: 100_000,
+            ..Scenario::default()
+        })
+        .unwrap();
+        l.run_for(1.0);
+        assert_eq!(l.gait_phase(), Phase::Steady("hzd-0.7".into()));
+        l.request_gaits(&[gait("0.8"), gait("0.9")]);
+        assert!(matches!(l.gait_phase(), Phase::Pending { .. }));
+        l.run_for(0.6);
+        assert!(
+            matches!(l.gait_phase(), Phase::Transition { .. }),
+            "{:?}",
+            l.gait_phase()
+        );
+        l.run_for(3.0);
+        assert_eq!(l.gait_phase(), Phase::Steady("hzd-0.9".into()));
+        assert!(l.outcome().is_none() && all_finite(&l));
+        l.request_gaits(&[PathBuf::from("no/such/gait.json")]);
+        assert!(l.error.as_deref().unwrap().contains("no/such/gait.json"));
     }
 }

@@ -107,41 +107,58 @@ fn slider(ui: &mut egui::Ui, value: &mut f64, range: (f64, f64), text: &str) -> 
     .changed()
 }
 
-/// The library's speeds; a choice switches gait at the next impact through a transition step
-/// (book 7.11–7.13), without a restart.
+/// The library's speeds; a choice switches gait at the next impact through transition steps
+/// (book 7.11–7.13), one library speed per step, without a restart.
 fn speed_selector(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles) {
     if gaits.speeds.is_empty() {
         return;
     }
     let target = live.settings.gait.clone();
     let label = |v: f64| format!("{v:.1} m/s");
-    let selected = gaits
+    let current = gaits
         .speeds
         .iter()
-        .find(|(_, p)| Some(p) == target.as_ref())
-        .map_or("—".to_string(), |(v, _)| label(*v));
+        .position(|(_, p)| Some(p) == target.as_ref());
+    let selected = current.map_or("—".to_string(), |i| label(gaits.speeds[i].0));
     let mut pick = None;
     egui::ComboBox::from_label("speed (at next impact)")
         .selected_text(selected)
         .show_ui(ui, |ui| {
-            for (v, p) in &gaits.speeds {
-                if ui
-                    .selectable_label(Some(p) == target.as_ref(), label(*v))
-                    .clicked()
-                {
-                    pick = Some(p.clone());
+            for (i, (v, _)) in gaits.speeds.iter().enumerate() {
+                if ui.selectable_label(current == Some(i), label(*v)).clicked() {
+                    pick = Some(i);
                 }
             }
         });
-    if let Some(p) = pick.filter(|p| Some(p) != target.as_ref()) {
-        live.request_gait(p);
+    if let Some(j) = pick.filter(|j| Some(*j) != current) {
+        live.request_gaits(&speed_steps(&gaits.speeds, current, j));
     }
     let text = match live.gait_phase() {
         Phase::Steady(g) => format!("on {g}"),
-        Phase::Pending { from, to } => format!("{from} → {to} at the next impact"),
-        Phase::Transition { from, to } => format!("transition step {from} → {to}"),
+        Phase::Pending { from, to } => format!("{from} → {to} from the next impact"),
+        Phase::Transition { from, to, target } if to == target => {
+            format!("transition step {from} → {to}")
+        }
+        Phase::Transition { from, to, target } => {
+            format!("transition step {from} → {to} (to {target})")
+        }
     };
     ui.label(egui::RichText::new(text).small());
+}
+
+/// The library gaits from the one after `from` to `to`, in order: a speed change one library
+/// step at a time. From a gait outside the library, straight to `to`.
+pub fn speed_steps(
+    speeds: &[(f64, std::path::PathBuf)],
+    from: Option<usize>,
+    to: usize,
+) -> Vec<std::path::PathBuf> {
+    let path = |i: usize| speeds[i].1.clone();
+    match from {
+        Some(i) if i < to => (i + 1..=to).map(path).collect(),
+        Some(i) if i > to => (to..i).rev().map(path).collect(),
+        _ => vec![path(to)],
+    }
 }
 
 fn controls(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles, headless: bool) {
