@@ -143,6 +143,28 @@ fn optimising_from_the_thesis_gait_does_not_raise_the_cost() {
     assert!(thesis_cost > 2.0 * from_thesis.orbit.cost, "{thesis_cost}");
 }
 
+/// The upright-torso option bounds |q5| along the step, at a price in cost.
+#[test]
+fn the_torso_lean_bound_holds() {
+    let free = walker(&["optimize", "--quiet", "--json"]).json();
+    let run = walker(&["optimize", "--quiet", "--json", "--max-torso-lean", "0.15"]);
+    assert_eq!(run.code, 0, "{}", run.stdout);
+    let (j, s) = (run.json(), &free["statistics"]);
+    let bounded = &j["statistics"];
+    assert!(s["max_torso_lean_rad"].as_f64().unwrap() > 0.2, "{s}");
+    // The statistics are taken on 400 samples; the bound holds exactly at the 41 design
+    // samples and to ~1e-5 rad between them.
+    assert!(
+        bounded["max_torso_lean_rad"].as_f64().unwrap() <= 0.15 + 1e-4,
+        "{bounded}"
+    );
+    assert!(bounded["cost"].as_f64().unwrap() > s["cost"].as_f64().unwrap());
+    assert_eq!(
+        bounded["walk_check_20_steps"]["ctpd"], "walked 20 steps",
+        "{bounded}"
+    );
+}
+
 /// 3 m/s with 0.4 m steps and these torque limits cannot be walked: a clear report, exit 1,
 /// no gait file.
 #[test]

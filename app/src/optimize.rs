@@ -6,9 +6,13 @@ use clap::Args;
 use serde_json::{Value, json};
 use std::io::Write;
 use std::path::PathBuf;
-use walker_control::Gait;
-use walker_control::design::{Design, DesignSpec, Orbit, Outcome, thesis_guess, variables_of};
+use walker_control::design::{
+    Design, DesignOutcome, DesignSpec, Orbit, thesis_guess, variables_of,
+};
+use walker_control::mpc::{InnerInput, MpcOptions};
 use walker_control::nlp::{SqpSettings, Status};
+use walker_control::{Gait, Scenario};
+use walker_physics::Outcome;
 use walker_physics::{Model, Params};
 
 #[derive(Args, Debug, Clone)]
@@ -37,6 +41,10 @@ pub struct OptimizeArgs {
     /// Swing-foot clearance at mid-step, m.
     #[arg(long, default_value_t = 0.04)]
     pub swing_clearance: f64,
+    /// Largest torso lean |q5| along the step, rad (an upright-torso preference; unbounded
+    /// if not given).
+    #[arg(long, allow_hyphen_values = true)]
+    pub max_torso_lean: Option<f64>,
     /// Phase intervals for the sampled constraints and the integrals.
     #[arg(long, default_value_t = 40)]
     pub samples: usize,
@@ -80,6 +88,7 @@ impl OptimizeArgs {
             min_normal_force: self.min_normal_force,
             min_hip_height: self.min_hip_height,
             swing_clearance: self.swing_clearance,
+            max_torso_lean: self.max_torso_lean,
             samples: self.samples,
         };
         spec.validate()?;
@@ -103,6 +112,7 @@ pub fn statistics(orbit: &Orbit) -> Value {
         "max_friction_ratio": orbit.max_friction_ratio,
         "min_normal_force_n": orbit.min_normal_force,
         "min_hip_height_m": orbit.min_hip_height,
+        "max_torso_lean_rad": orbit.max_torso_lean,
     })
 }
 
@@ -185,7 +195,14 @@ pub fn run(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result
         fine.evaluate(&variables_of(&gait))
             .map_or(f64::NAN, |e| e.violation())
     };
+    let walks = walk_check(&gait, &a.params);
     let mut stats = statistics(&orbit);
+    stats["walk_check_20_steps"] = json!(
+        walks
+            .iter()
+            .map(|(c, o)| (c.to_string(), json!(o)))
+            .collect::<serde_json::Map<String, Value>>()
+    );
     stats["max_violation"] = json!(outcome.violation);
     stats["max_violation_400_samples"] = json!(fine_violation);
     stats["iterations"] = json!(outcome.iterations);
@@ -222,6 +239,8 @@ pub fn run(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result
         writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
     } else {
         print_report(out, &outcome, &orbit, worst, seconds, fine_violation)?;
+        let line: Vec<String> = walks.iter().map(|(c, o)| format!("{c}: {o}")).collect();
+        writeln!(out, "  20 steps from x-        {}", line.join("; "))?;
         if let (true, Some(p)) = (converged, &a.out) {
             writeln!(out, "wrote {}", p.display())?;
         }
@@ -229,9 +248,51 @@ pub fn run(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result
     Ok(converged)
 }
 
+/// The controllers a designed gait is tried with, as `--controller` and `--mpc-inner`.
+const WALK_CHECK: [(&str, &str, Option<InnerInput>); 3] = [
+    ("ctpd", "ctpd", None),
+    (
+        "mpc --mpc-inner u-star",
+        "mpc",
+        Some(InnerInput::FeedbackLinearising),
+    ),
+    ("mpc", "mpc", None),
+];
+
+/// Simulates 20 steps of `gait` from its fixed point under each controller of [`WALK_CHECK`]:
+/// `walked` or how it fell. A converged design meets its constraints at the phase samples
+/// only, and a controller is not the zero dynamics, so the check is worth its 0.2 s.
+fn walk_check(gait: &Gait, params: &Option<PathBuf>) -> Vec<(&'static str, String)> {
+    WALK_CHECK
+        .iter()
+        .map(|(label, name, inner)| {
+            let scenario = Scenario {
+                controller: (*name).into(),
+                params: params.clone(),
+                steps: 20,
+                mpc: MpcOptions {
+                    inner: *inner,
+                    ..MpcOptions::default()
+                },
+                ..Scenario::default()
+            };
+            let result = match scenario.build_with_gait(gait.clone()) {
+                Ok(mut setup) => match setup.sim.run(setup.controller.as_mut()).1 {
+                    Outcome::Walked { steps } => format!("walked {steps} steps"),
+                    Outcome::Fell { step, reason, .. } => {
+                        format!("fell in step {step} ({})", reason.as_str())
+                    }
+                },
+                Err(e) => format!("not simulated: {e}"),
+            };
+            (*label, result)
+        })
+        .collect()
+}
+
 fn print_report(
     out: &mut dyn Write,
-    outcome: &Outcome,
+    outcome: &DesignOutcome,
     o: &Orbit,
     worst: Option<&str>,
     seconds: f64,
@@ -297,5 +358,6 @@ fn print_report(
         "  max |F_T/F_N|, min F_N  {:.3}, {:.1} N; min hip height {:.3} m",
         o.max_friction_ratio, o.min_normal_force, o.min_hip_height
     )?;
+    writeln!(out, "  max torso lean |q5|     {:.3} rad", o.max_torso_lean)?;
     Ok(())
 }

@@ -61,6 +61,9 @@ pub struct DesignSpec {
     /// thesis asks only for a positive height (3.57), which the optimum meets by grazing the
     /// ground between the phase samples.
     pub swing_clearance: f64,
+    /// Largest torso lean `|q5|` along the step, rad, if bounded. Not a thesis constraint: a
+    /// preference for an upright, human-like torso, like the hyperextension rows (3.63–3.64).
+    pub max_torso_lean: Option<f64>,
     /// Phase intervals at which the constraints are imposed and the integrals taken.
     pub samples: usize,
 }
@@ -76,6 +79,7 @@ impl Default for DesignSpec {
             min_normal_force: 50.0,
             min_hip_height: 0.6,
             swing_clearance: 0.04,
+            max_torso_lean: None,
             samples: 40,
         }
     }
@@ -142,6 +146,14 @@ impl DesignSpec {
             self.min_hip_height >= 0.0 && self.min_hip_height < 0.8,
             "in [0, 0.8) m",
         )?;
+        if let Some(lean) = self.max_torso_lean {
+            check(
+                "--max-torso-lean",
+                lean,
+                lean > 0.0 && lean < 1.5,
+                "in (0, 1.5) rad",
+            )?;
+        }
         if !(8..=400).contains(&self.samples) {
             return Err(DesignError::Spec {
                 name: "--samples",
@@ -166,6 +178,7 @@ pub enum Constraint {
     TorqueLimit,
     Hyperextension,
     HipHeight,
+    TorsoLean,
     VirtualInertia,
     SwingFootHeight,
     GroundSeparation,
@@ -191,6 +204,7 @@ impl Constraint {
             Constraint::TorqueLimit => "input limits (3.65)",
             Constraint::Hyperextension => "knee hyperextension (3.63-3.64)",
             Constraint::HipHeight => "minimum hip height (book 6.116)",
+            Constraint::TorsoLean => "torso lean |q5| at most --max-torso-lean",
             Constraint::VirtualInertia => "positive virtual inertia, theta monotonic (3.19)",
             Constraint::SwingFootHeight => "swing foot above the ground during the step (3.57)",
             Constraint::GroundSeparation => "ground separation after impact (3.59)",
@@ -242,6 +256,8 @@ pub struct Orbit {
     pub max_friction_ratio: f64,
     pub min_normal_force: f64,
     pub min_hip_height: f64,
+    /// Largest torso lean |q5| along the step, rad.
+    pub max_torso_lean: f64,
 }
 
 fn layout(i: usize, k: usize) -> usize {
@@ -426,6 +442,7 @@ impl Design {
         let mut time_rate = Vec::with_capacity(k + 1);
         let mut peak = [0.0f64; 4];
         let (mut max_ratio, mut min_fn, mut min_hip) = (0.0f64, f64::INFINITY, f64::INFINITY);
+        let mut max_lean = 0.0f64;
         let swing = model.geometry.weights(Point::SwingFoot);
         let hip = model.geometry.weights(Point::Hip);
         for (j, (q, lambda)) in points.iter().enumerate() {
@@ -461,6 +478,9 @@ impl Design {
             ));
             ineq.push((Constraint::Hyperextension, q[2]));
             ineq.push((Constraint::Hyperextension, q[3]));
+            if let Some(lean) = spec.max_torso_lean {
+                ineq.push((Constraint::TorsoLean, q[4].abs() - lean));
+            }
             let pose = Pose::new(q);
             let hip_y = pose.position(&hip).y;
             ineq.push((Constraint::HipHeight, spec.min_hip_height - hip_y));
@@ -473,6 +493,7 @@ impl Design {
                 ));
             }
             max_ratio = max_ratio.max(f.friction_ratio());
+            max_lean = max_lean.max(q[4].abs());
             min_fn = min_fn.min(f.normal);
             min_hip = min_hip.min(hip_y);
             let dt_dtheta = i_theta.max(MIN_INERTIA) / sigma;
@@ -538,6 +559,7 @@ impl Design {
             max_friction_ratio: max_ratio,
             min_normal_force: min_fn,
             min_hip_height: min_hip,
+            max_torso_lean: max_lean,
         };
         Some(Sampled { orbit, eq, ineq })
     }
@@ -577,7 +599,7 @@ impl Problem for Design {
 
 /// How a design ended.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Outcome {
+pub struct DesignOutcome {
     /// The gait at the last iterate, with its fixed point refined on a fine phase grid.
     pub orbit: Orbit,
     pub status: Status,
@@ -588,7 +610,7 @@ pub struct Outcome {
     pub worst: Option<Constraint>,
 }
 
-impl Outcome {
+impl DesignOutcome {
     pub fn converged(&self) -> bool {
         self.status == Status::Converged
     }
@@ -601,7 +623,7 @@ impl Design {
         z0: &DVector<f64>,
         settings: &SqpSettings,
         progress: &mut dyn FnMut(&nlp::Progress),
-    ) -> Result<Outcome, DesignError> {
+    ) -> Result<DesignOutcome, DesignError> {
         if gait_of(&self.model, z0, "start").is_none_or(|g| self.evaluate_gait(&g).is_none()) {
             return Err(DesignError::Start(
                 "its zero dynamics are undefined (no stable impact map or a singular decoupling matrix)"
@@ -621,7 +643,7 @@ impl Design {
         });
         let mut orbit = sampled.orbit;
         orbit.gait = self.refine(&orbit.gait);
-        Ok(Outcome {
+        Ok(DesignOutcome {
             violation: sol.evaluation.violation(),
             worst,
             orbit,
