@@ -94,7 +94,17 @@ pub struct GaitFiles {
     pub files: Vec<PathBuf>,
     /// The library gaits with a designed speed (`stats.speed_m_s`), slowest first: the
     /// speed selector's choices.
-    pub speeds: Vec<(f64, PathBuf)>,
+    pub speeds: Vec<LibraryGait>,
+}
+
+/// A gait of the library, as the speed selector shows it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LibraryGait {
+    pub speed: f64,
+    pub path: PathBuf,
+    /// `stats.walk_check_20_steps` of `walker optimize`: controller -> "walked 20 steps" or
+    /// how it fell.
+    pub walk_check: Option<serde_json::Value>,
 }
 
 impl GaitFiles {
@@ -107,15 +117,19 @@ impl GaitFiles {
             })
             .unwrap_or_default();
         files.sort();
-        let mut speeds: Vec<(f64, PathBuf)> = files
+        let mut speeds: Vec<LibraryGait> = files
             .iter()
             .filter_map(|p| {
-                let g = walker_control::Gait::load(p).ok()?;
-                let v = g.stats?.get("speed_m_s")?.as_f64()?;
-                v.is_finite().then(|| (v, p.clone()))
+                let stats = walker_control::Gait::load(p).ok()?.stats?;
+                let speed = stats.get("speed_m_s")?.as_f64()?;
+                speed.is_finite().then(|| LibraryGait {
+                    speed,
+                    path: p.clone(),
+                    walk_check: stats.get("walk_check_20_steps").cloned(),
+                })
             })
             .collect();
-        speeds.sort_by(|a, b| a.0.total_cmp(&b.0));
+        speeds.sort_by(|a, b| a.speed.total_cmp(&b.speed));
         GaitFiles { files, speeds }
     }
 }

@@ -118,14 +118,17 @@ fn speed_selector(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles) {
     let current = gaits
         .speeds
         .iter()
-        .position(|(_, p)| Some(p) == target.as_ref());
-    let selected = current.map_or("—".to_string(), |i| label(gaits.speeds[i].0));
+        .position(|g| Some(&g.path) == target.as_ref());
+    let selected = current.map_or("—".to_string(), |i| label(gaits.speeds[i].speed));
     let mut pick = None;
     egui::ComboBox::from_label("speed (at next impact)")
         .selected_text(selected)
         .show_ui(ui, |ui| {
-            for (i, (v, _)) in gaits.speeds.iter().enumerate() {
-                if ui.selectable_label(current == Some(i), label(*v)).clicked() {
+            for (i, g) in gaits.speeds.iter().enumerate() {
+                if ui
+                    .selectable_label(current == Some(i), label(g.speed))
+                    .clicked()
+                {
                     pick = Some(i);
                 }
             }
@@ -144,16 +147,38 @@ fn speed_selector(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles) {
         }
     };
     ui.label(egui::RichText::new(text).small());
+    // The gait file's own walk check, for the controller in charge: warn before the fall.
+    let check = current
+        .and_then(|i| gaits.speeds[i].walk_check.as_ref())
+        .zip(walk_check_label(live))
+        .and_then(|(c, name)| Some((name, c.get(name)?.as_str()?.to_string())));
+    if let Some((name, result)) = check.filter(|(_, r)| !r.starts_with("walked")) {
+        ui.colored_label(
+            LIMIT_COLOR,
+            egui::RichText::new(format!("walk check: {name} {result} on this gait")).small(),
+        );
+    }
+}
+
+/// The walk-check entry of `walker optimize` that describes the window's controller.
+fn walk_check_label(live: &Live) -> Option<&'static str> {
+    use walker_control::mpc::InnerInput;
+    match (live.settings.controller.as_str(), live.base.mpc.inner) {
+        ("ctpd", _) => Some("ctpd"),
+        ("mpc", Some(InnerInput::FeedbackLinearising)) => Some("mpc --mpc-inner u-star"),
+        ("mpc", _) => Some("mpc"),
+        _ => None,
+    }
 }
 
 /// The library gaits from the one after `from` to `to`, in order: a speed change one library
 /// step at a time. From a gait outside the library, straight to `to`.
 pub fn speed_steps(
-    speeds: &[(f64, std::path::PathBuf)],
+    speeds: &[super::LibraryGait],
     from: Option<usize>,
     to: usize,
 ) -> Vec<std::path::PathBuf> {
-    let path = |i: usize| speeds[i].1.clone();
+    let path = |i: usize| speeds[i].path.clone();
     match from {
         Some(i) if i < to => (i + 1..=to).map(path).collect(),
         Some(i) if i > to => (to..i).rev().map(path).collect(),
