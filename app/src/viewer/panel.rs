@@ -138,12 +138,12 @@ fn speed_selector(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles) {
     }
     let text = match live.gait_phase() {
         Phase::Steady(g) => format!("on {g}"),
-        Phase::Pending { from, to } => format!("{from} → {to} from the next impact"),
+        Phase::Pending { from, to } => format!("{from} -> {to} from the next impact"),
         Phase::Transition { from, to, target } if to == target => {
-            format!("transition step {from} → {to}")
+            format!("transition step {from} -> {to}")
         }
         Phase::Transition { from, to, target } => {
-            format!("transition step {from} → {to} (to {target})")
+            format!("transition step {from} -> {to} (to {target})")
         }
     };
     ui.label(egui::RichText::new(text).small());
