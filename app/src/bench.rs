@@ -293,12 +293,12 @@ pub fn run(quick: bool, out: &mut dyn Write) -> Result<()> {
     let mut iterations = 0;
     let optimize = median_seconds(slow, 0.0, || {
         let o = design
-            .solve(&guess, &Default::default(), &mut |_| {})
+            .solve_refined(&guess, &Default::default(), &mut |_, _| {})
             .expect("the design runs");
         iterations = o.iterations;
     });
     rows.push((
-        format!("gait design 0.8 m/s, 0.4 m from the thesis guess ({iterations} SQP iterations)"),
+        format!("gait design 0.8 m/s, 0.4 m, thesis guess ({iterations} SQP iterations)"),
         optimize,
         "target < 10 s (book: ~1 min with fmincon)".into(),
     ));

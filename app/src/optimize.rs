@@ -69,6 +69,9 @@ pub struct OptimizeArgs {
     /// No progress lines.
     #[arg(long)]
     pub quiet: bool,
+    /// Stop after the design on `--samples`; by default it is refined on twice as many.
+    #[arg(long)]
+    pub no_refine: bool,
 }
 
 impl OptimizeArgs {
@@ -158,20 +161,30 @@ pub fn run(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result
         )?;
     }
     let started = std::time::Instant::now();
-    let mut report = |p: &walker_control::nlp::Progress| {
-        if !a.quiet {
-            let _ = writeln!(
-                err,
-                "{:5} {:13.4} {:14.3e} {:9.2e} {:9.1e}",
-                p.iteration,
-                p.cost * 1000.0,
-                p.violation,
-                p.step,
-                p.penalty
-            );
+    let mut stage = spec.samples;
+    let mut report = |samples: usize, p: &walker_control::nlp::Progress| {
+        if a.quiet {
+            return;
         }
+        if samples != stage {
+            stage = samples;
+            let _ = writeln!(err, "refining on {samples} phase samples");
+        }
+        let _ = writeln!(
+            err,
+            "{:5} {:13.4} {:14.3e} {:9.2e} {:9.1e}",
+            p.iteration,
+            p.cost * 1000.0,
+            p.violation,
+            p.step,
+            p.penalty
+        );
     };
-    let outcome = design.solve(&z0, &settings, &mut report)?;
+    let outcome = if a.no_refine {
+        design.solve(&z0, &settings, &mut |p| report(spec.samples, p))?
+    } else {
+        design.solve_refined(&z0, &settings, &mut report)?
+    };
     let seconds = started.elapsed().as_secs_f64();
     let converged = outcome.converged();
     let name = a
@@ -206,6 +219,7 @@ pub fn run(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result
     stats["max_violation"] = json!(outcome.violation);
     stats["max_violation_400_samples"] = json!(fine_violation);
     stats["iterations"] = json!(outcome.iterations);
+    stats["samples"] = json!(outcome.samples);
     stats["exponentially_stable"] = json!(orbit.delta_zero_sq > 0.0 && orbit.delta_zero_sq < 1.0);
     gait.stats = Some(stats.clone());
     gait.source = Some(format!(
@@ -302,8 +316,12 @@ fn print_report(
         Status::Converged => writeln!(
             out,
             "converged in {} iterations ({} evaluations, {seconds:.2} s); max violation {:.1e} \
-             ({:.1e} on 400 samples)",
-            outcome.iterations, outcome.evaluations, outcome.violation, fine_violation
+             on {} samples ({:.1e} on 400)",
+            outcome.iterations,
+            outcome.evaluations,
+            outcome.violation,
+            outcome.samples,
+            fine_violation
         )?,
         Status::Infeasible => writeln!(
             out,

@@ -608,6 +608,8 @@ pub struct DesignOutcome {
     /// Largest scaled constraint violation, and the worst constraint's description.
     pub violation: f64,
     pub worst: Option<Constraint>,
+    /// Phase intervals of the final solve (twice the specification's after a refinement).
+    pub samples: usize,
 }
 
 impl DesignOutcome {
@@ -650,6 +652,42 @@ impl Design {
             status: sol.status,
             iterations: sol.iterations,
             evaluations: sol.evaluations,
+            samples: self.spec.samples,
+        })
+    }
+
+    /// [`Design::solve`], then, if it converged, the same problem on twice as many phase
+    /// samples (at most 400) from its solution: a continuation that tightens the constraints
+    /// between the coarse samples for a few more iterations (0.8 m/s: 5 iterations, +0.65 s;
+    /// the violation on 400 samples falls from 1.5e-4 to 3.6e-5). `progress` gets the number
+    /// of samples of the stage. If the refinement does not converge, the coarse design stands.
+    pub fn solve_refined(
+        &self,
+        z0: &DVector<f64>,
+        settings: &SqpSettings,
+        progress: &mut dyn FnMut(usize, &nlp::Progress),
+    ) -> Result<DesignOutcome, DesignError> {
+        let coarse = self.solve(z0, settings, &mut |p| progress(self.spec.samples, p))?;
+        let samples = (2 * self.spec.samples).min(400);
+        if !coarse.converged() || samples == self.spec.samples {
+            return Ok(coarse);
+        }
+        let fine = Design {
+            model: self.model.clone(),
+            spec: DesignSpec {
+                samples,
+                ..self.spec.clone()
+            },
+        };
+        let z = variables_of(&coarse.orbit.gait);
+        let refined = fine.solve(&z, settings, &mut |p| progress(samples, p))?;
+        if !refined.converged() {
+            return Ok(coarse);
+        }
+        Ok(DesignOutcome {
+            iterations: coarse.iterations + refined.iterations,
+            evaluations: coarse.evaluations + refined.evaluations,
+            ..refined
         })
     }
 
