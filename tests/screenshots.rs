@@ -171,6 +171,13 @@ fn rapier_twin_ghost_after_the_forty_newton_push() {
     check_with("twin-push-40", "push-40", 1.5, &["--twin"]);
 }
 
+/// A designed library gait: the speed selector on 1.0 m/s, and the gait file's walk check
+/// warning that the thesis MPC (prediction with u = 0) slips on it, before it does.
+#[test]
+fn library_gait_with_its_walk_check_warning() {
+    check("fast-gait-mpc", "fast-gait-mpc", 0.367);
+}
+
 #[test]
 fn doubled_torso_mass() {
     check("heavy-torso", "heavy-torso", 0.5);

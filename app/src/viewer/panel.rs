@@ -36,6 +36,13 @@ pub fn panels(
     // Lavapipe rasterises on the CPU: egui's anti-aliasing fringe doubles the triangles of
     // every plotted line and costs a third of the frame rate; at plot scale it is not missed.
     ctx.tessellation_options_mut(|t| t.feathering = false);
+    // One bitmap per glyph: with sub-pixel binning egui rasterises a glyph anew for each of
+    // four horizontal offsets, so a digit after a new neighbour (the "3" of "0.300") was a new
+    // atlas entry, uploaded a frame late and missing from that headless frame; the warm-up
+    // below can only cover every glyph if each has one bitmap.
+    if ctx.global_style().visuals.text_options.subpixel_binning {
+        ctx.all_styles_mut(|s| s.visuals.text_options.subpixel_binning = false);
+    }
     let live: &mut Live = &mut live;
     let mut root = egui::Ui::new(
         ctx.clone(),
