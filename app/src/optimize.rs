@@ -7,7 +7,7 @@ use serde_json::{Value, json};
 use std::io::Write;
 use std::path::PathBuf;
 use walker_control::design::{
-    Design, DesignOutcome, DesignSpec, Orbit, thesis_guess, variables_of,
+    COST_UNIT, Design, DesignOutcome, DesignSpec, Orbit, thesis_guess, variables_of,
 };
 use walker_control::mpc::{InnerInput, MpcOptions};
 use walker_control::nlp::{SqpSettings, Status};
@@ -174,7 +174,7 @@ pub fn run(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result
             err,
             "{:5} {:13.4} {:14.3e} {:9.2e} {:9.1e}",
             p.iteration,
-            p.cost * 1000.0,
+            p.cost * COST_UNIT,
             p.violation,
             p.step,
             p.penalty
@@ -195,19 +195,9 @@ pub fn run(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result
     gait.name = name;
     // Statistics on a fine grid (400 phase intervals), and the violation there: between the
     // design's samples the constraints are not imposed.
-    let fine = Design::new(
-        model,
-        DesignSpec {
-            samples: 400,
-            ..spec.clone()
-        },
-    )?;
-    let orbit = fine.statistics(&gait, 400).unwrap_or(outcome.orbit.clone());
-    let fine_violation = {
-        use walker_control::nlp::Problem;
-        fine.evaluate(&variables_of(&gait))
-            .map_or(f64::NAN, |e| e.violation())
-    };
+    let (orbit, fine_violation) = design
+        .assess(&gait, 400)
+        .unwrap_or((outcome.orbit.clone(), f64::NAN));
     let walks = walk_check(&gait, &a.params);
     let mut stats = statistics(&orbit);
     stats["walk_check_20_steps"] = json!(

@@ -228,7 +228,7 @@ const ZETA_UNIT: f64 = 100.0; // (kg m^2/s)^2
 const IMPULSE_UNIT: f64 = 10.0; // N s
 /// The optimiser sees the cost (3.54) in thousands of (N m)² s / m, so that it and the
 /// scaled constraints have multipliers of order one.
-const COST_UNIT: f64 = 1000.0;
+pub const COST_UNIT: f64 = 1000.0;
 
 /// The gait design problem for one model and specification.
 #[derive(Debug, Clone)]
@@ -324,11 +324,7 @@ pub fn gait_of(model: &Model, z: &DVector<f64>, name: &str) -> Option<Gait> {
         alpha[(i, 1)] = post[i] * span / (m * c_post) + alpha[(i, 0)];
     }
     let x_minus = State::new(q_minus, omega * z[21]);
-    let mut gait = Gait::from_fixed_point(name, alpha, x_minus);
-    // from_fixed_point recomputes theta± from x-, identical to the above.
-    gait.theta_plus = theta_plus;
-    gait.theta_minus = theta_minus;
-    Some(gait)
+    Some(Gait::from_fixed_point(name, alpha, x_minus))
 }
 
 /// The thesis' initial guess (3.67)–(3.68) for a step length `l`: knees and torso at -5°,
@@ -413,11 +409,12 @@ impl Design {
         let points: Vec<(Config, Rates)> = (0..=k)
             .map(|j| on_manifold(gait, tp + h * j as f64))
             .collect();
+        let poses: Vec<Pose> = points.iter().map(|(q, _)| Pose::new(q)).collect();
         let mut inertia = Vec::with_capacity(k + 1);
         let mut v = vec![0.0; k + 1];
         for (j, (q, lambda)) in points.iter().enumerate() {
             let i_theta = -(model.mass_matrix(q) * lambda)[4];
-            let x_cm = Pose::new(q).position(model.first_moments()).x / model.total_mass();
+            let x_cm = poses[j].position(model.first_moments()).x / model.total_mass();
             inertia.push((i_theta, mg * x_cm));
             if j > 0 {
                 let (a, b) = (inertia[j - 1], inertia[j]);
@@ -481,7 +478,7 @@ impl Design {
             if let Some(lean) = spec.max_torso_lean {
                 ineq.push((Constraint::TorsoLean, q[4].abs() - lean));
             }
-            let pose = Pose::new(q);
+            let pose = &poses[j];
             let hip_y = pose.position(&hip).y;
             ineq.push((Constraint::HipHeight, spec.min_hip_height - hip_y));
             if j > 0 && j < k {
@@ -502,7 +499,7 @@ impl Design {
         }
         let trapezoid = |f: &[f64]| h * (f.iter().sum::<f64>() - 0.5 * (f[0] + f[k]));
         let step_time = trapezoid(&time_rate);
-        let step = Pose::new(&q_minus).position(&swing);
+        let step = poses[k].position(&swing);
         let cost = trapezoid(&cost_rate) / step.x.max(0.05);
         // The impact on the orbit: θ'- = σ* / I(θ-).
         let sigma_star = (2.0 * zeta_star.max(0.5)).sqrt();
@@ -567,22 +564,6 @@ impl Design {
     fn evaluate_gait(&self, gait: &Gait) -> Option<Sampled> {
         self.sample(gait, self.spec.samples)
     }
-
-    /// Cost, statistics and residuals of the variables `z` (for tests and reports).
-    pub fn orbit(&self, z: &DVector<f64>) -> Option<Orbit> {
-        let gait = gait_of(&self.model, z, "candidate")?;
-        self.evaluate_gait(&gait).map(|s| s.orbit)
-    }
-
-    /// The constraint names of the residual vectors, in order.
-    pub fn constraint_names(&self, z: &DVector<f64>) -> Option<(Vec<Constraint>, Vec<Constraint>)> {
-        let gait = gait_of(&self.model, z, "candidate")?;
-        let s = self.evaluate_gait(&gait)?;
-        Some((
-            s.eq.iter().map(|c| c.0).collect(),
-            s.ineq.iter().map(|c| c.0).collect(),
-        ))
-    }
 }
 
 impl Problem for Design {
@@ -644,7 +625,7 @@ impl Design {
             }
         });
         let mut orbit = sampled.orbit;
-        orbit.gait = self.refine(&orbit.gait);
+        orbit.gait = self.on_fine_orbit(&orbit.gait);
         Ok(DesignOutcome {
             violation: sol.evaluation.violation(),
             worst,
@@ -693,7 +674,7 @@ impl Design {
 
     /// Puts `x-` on the periodic orbit of the finely sampled zero dynamics (2001 phases), so
     /// the fixed point a gait file carries does not depend on the design grid.
-    pub fn refine(&self, gait: &Gait) -> Gait {
+    fn on_fine_orbit(&self, gait: &Gait) -> Gait {
         let zd = ZeroDynamics::new(&self.model, gait, 2001);
         let mut g = gait.clone();
         if zd.zeta_star.is_finite() && zd.zeta_star > 0.0 {
@@ -708,6 +689,15 @@ impl Design {
     /// grid of `samples` phases with this design's limits.
     pub fn statistics(&self, gait: &Gait, samples: usize) -> Option<Orbit> {
         self.sample(gait, samples).map(|s| s.orbit)
+    }
+
+    /// The statistics of `gait` on `samples` phases and its largest scaled constraint
+    /// violation there (e.g. between the samples a design was made on).
+    pub fn assess(&self, gait: &Gait, samples: usize) -> Option<(Orbit, f64)> {
+        let s = self.sample(gait, samples)?;
+        let e = s.eq.iter().map(|c| c.1.abs());
+        let violation = s.ineq.iter().map(|c| c.1).chain(e).fold(0.0, f64::max);
+        Some((s.orbit, violation))
     }
 }
 

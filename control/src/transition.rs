@@ -67,9 +67,8 @@ pub struct GaitSchedule {
     gait: Gait,
     /// Gaits still to come, one transition step each, in order.
     queue: VecDeque<Gait>,
-    in_transition: bool,
-    /// The gait the transition started from (for [`GaitSchedule::phase`]).
-    from_name: Option<String>,
+    /// During a transition step, the name of the gait it started from.
+    transition_from: Option<String>,
     inner: BoxedController,
 }
 
@@ -80,16 +79,28 @@ impl GaitSchedule {
         gait: &Gait,
         options: &MpcOptions,
     ) -> Result<GaitSchedule, ControllerError> {
-        Ok(GaitSchedule {
-            inner: controllers::build_with(name, model, gait, options)?,
+        let inner = controllers::build_with(name, model, gait, options)?;
+        Ok(GaitSchedule::around(inner, name, model, gait, options))
+    }
+
+    /// A schedule around `inner`, already built as `name` on `model` and `gait` with
+    /// `options` (e.g. the controller of a [`crate::Setup`]).
+    pub fn around(
+        inner: BoxedController,
+        name: &str,
+        model: &Model,
+        gait: &Gait,
+        options: &MpcOptions,
+    ) -> GaitSchedule {
+        GaitSchedule {
+            inner,
             name: name.into(),
             model: model.clone(),
             options: options.clone(),
             gait: gait.clone(),
             queue: VecDeque::new(),
-            in_transition: false,
-            from_name: None,
-        })
+            transition_from: None,
+        }
     }
 
     /// Asks for `gait` from the next impact on (replacing an earlier request).
@@ -107,9 +118,9 @@ impl GaitSchedule {
 
     pub fn phase(&self) -> Phase {
         let target = self.target().to_string();
-        if self.in_transition {
+        if let Some(from) = &self.transition_from {
             Phase::Transition {
-                from: self.from_name.clone().unwrap_or_default(),
+                from: from.clone(),
                 to: self.gait.name.clone(),
                 target,
             }
@@ -126,11 +137,6 @@ impl GaitSchedule {
     /// The name of the gait the schedule ends on.
     pub fn target(&self) -> &str {
         self.queue.back().unwrap_or(&self.gait).name.as_str()
-    }
-
-    /// The gait the walker ends on (the current one, or the one it is switching to).
-    pub fn gait(&self) -> &Gait {
-        &self.gait
     }
 
     fn rebuild(&mut self, gait: &Gait) {
@@ -158,13 +164,11 @@ impl Controller for GaitSchedule {
             // After an impact on α (or at the end of a transition onto α) the state is in
             // Δ(S ∩ Z_α) ⊂ Z_(α→β) (7.12a).
             let step = transition(&self.gait, &to);
-            self.from_name = Some(self.gait.name.clone());
+            self.transition_from = Some(self.gait.name.clone());
             self.rebuild(&step);
             self.gait = to;
-            self.in_transition = true;
-        } else if self.in_transition {
+        } else if self.transition_from.take().is_some() {
             // The transition step ended on S ∩ Z_β: β from here (7.12b).
-            self.in_transition = false;
             let target = self.gait.clone();
             self.rebuild(&target);
         }

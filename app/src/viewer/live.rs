@@ -144,12 +144,7 @@ impl Live {
         let settings = Settings::from_scenario(&base);
         let scenario = Self::scenario_for(&base, &settings);
         let setup = scenario.build()?;
-        let schedule = GaitSchedule::new(
-            &scenario.controller,
-            &setup.nominal,
-            &scenario.load_gait()?,
-            &scenario.mpc,
-        )?;
+        let schedule = Self::schedule_of(&scenario, setup.controller, &setup.nominal, &setup.gait);
         Ok(Live {
             nominal_params: setup.nominal.params,
             sim: setup.sim,
@@ -232,6 +227,22 @@ impl Live {
     }
 
     /// The scenario the current settings describe.
+    /// The window's controller: the scenario's, able to change gait at impacts.
+    fn schedule_of(
+        scenario: &Scenario,
+        controller: walker_control::BoxedController,
+        nominal: &Model,
+        gait: &Gait,
+    ) -> GaitSchedule {
+        GaitSchedule::around(
+            controller,
+            &scenario.controller,
+            nominal,
+            gait,
+            &scenario.mpc,
+        )
+    }
+
     fn scenario_for(base: &Scenario, s: &Settings) -> Scenario {
         Scenario {
             controller: s.controller.clone(),
@@ -252,14 +263,13 @@ impl Live {
     /// Restarts from the gait's x- with the current settings; a bad gait keeps the old run
     /// and reports why.
     pub fn reset(&mut self) {
-        match Self::scenario_for(&self.base, &self.settings).build() {
+        let scenario = Self::scenario_for(&self.base, &self.settings);
+        match scenario.build() {
             Ok(setup) => {
                 self.nominal_params = setup.nominal.params;
                 self.sim = setup.sim;
-                let name = self.settings.controller.clone();
-                if let Some(c) = self.build_controller(&name) {
-                    self.controller.inner = c;
-                }
+                self.controller.inner =
+                    Self::schedule_of(&scenario, setup.controller, &setup.nominal, &setup.gait);
                 self.target = 0.0;
                 self.trail.clear();
                 self.drag = Vec2::zeros();

@@ -180,7 +180,7 @@ fn walk_check_label(live: &Live) -> Option<&'static str> {
 
 /// The library gaits from the one after `from` to `to`, in order: a speed change one library
 /// step at a time. From a gait outside the library, straight to `to`.
-pub fn speed_steps(
+fn speed_steps(
     speeds: &[super::LibraryGait],
     from: Option<usize>,
     to: usize,
