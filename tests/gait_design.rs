@@ -1,12 +1,12 @@
 //! Gait design (thesis §3.5, book §6.3) and the gait library: the claims of the design issue.
 
-use walker_control::Gait;
-use walker_control::Scenario;
-use walker_control::design::{Design, DesignSpec, thesis_guess, variables_of};
-use walker_control::mpc::{InnerInput, MpcOptions};
-use walker_control::nlp::{SqpSettings, Status};
-use walker_control::transition::{GaitSchedule, Phase};
-use walker_physics::{Controller, Model, Outcome};
+use walker_sim::control::Gait;
+use walker_sim::control::Scenario;
+use walker_sim::control::controllers::mpc::{InnerInput, MpcOptions};
+use walker_sim::control::controllers::schedule::{GaitSchedule, Phase};
+use walker_sim::control::design::nlp::{SqpSettings, Status};
+use walker_sim::control::design::{Design, DesignSpec, thesis_guess, variables_of};
+use walker_sim::physics::{Controller, Model, Outcome};
 use walker_tests::{repo, scratch, simulate, walker};
 
 fn walked(v: &serde_json::Value) -> bool {
@@ -259,10 +259,14 @@ fn switch(from: &str, via: &[&str], steps: usize) -> (Vec<f64>, Outcome, Vec<Pha
     assert!(matches!(schedule.phase(), Phase::Pending { .. }));
     struct Watch<'a>(&'a mut GaitSchedule, Vec<Phase>);
     impl Controller for Watch<'_> {
-        fn control(&mut self, t: f64, x: &walker_physics::State) -> walker_physics::Torques {
+        fn control(
+            &mut self,
+            t: f64,
+            x: &walker_sim::physics::State,
+        ) -> walker_sim::physics::Torques {
             self.0.control(t, x)
         }
-        fn on_impact(&mut self, t: f64, post: &walker_physics::State) {
+        fn on_impact(&mut self, t: f64, post: &walker_sim::physics::State) {
             self.0.on_impact(t, post);
             self.1.push(self.0.phase());
         }
@@ -309,7 +313,7 @@ fn large_speed_changes_need_one_library_step_per_step() {
         matches!(
             outcome,
             Outcome::Fell {
-                reason: walker_physics::FallReason::StanceLiftoff,
+                reason: walker_sim::physics::FallReason::StanceLiftoff,
                 ..
             }
         ),

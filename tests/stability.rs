@@ -1,10 +1,11 @@
 //! Stability of the thesis gait (thesis 3.4, 3.6.1, ch. 6; book ch. 4–5), held to the seeds'
 //! numbers.
 
-use walker_control::basin::{Basin, BasinSpec};
-use walker_control::poincare::ReturnMap;
-use walker_control::{BoxedController, Gains, Gait, Scenario, ZeroDynamics, controllers, tune};
-use walker_physics::{Disturbances, HybridSim, Model, SimConfig, State};
+use walker_sim::control::stability::basin::{Basin, BasinSpec};
+use walker_sim::control::stability::poincare::ReturnMap;
+use walker_sim::control::stability::tune;
+use walker_sim::control::{BoxedController, Gains, Gait, Scenario, ZeroDynamics, controllers};
+use walker_sim::physics::{Disturbances, HybridSim, Model, SimConfig, State};
 use walker_tests::{scratch, walker};
 
 fn ctpd(model: &Model, gait: &Gait) -> impl Fn() -> BoxedController + Sync {

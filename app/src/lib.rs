@@ -1,11 +1,8 @@
-//! The `walker` command line, the window and the headless renderer.
-//! The binary is a thin wrapper around [`cli::run`], so tests drive exactly what users run.
+//! The `walker` front end: the command line, the window and the headless renderer, over the
+//! `walker-sim` library. The binary is a thin wrapper around [`cli::run`], so tests drive
+//! exactly what users run.
 
-pub mod analysis;
-pub mod atomic;
-pub mod bench;
-pub mod chart;
+mod args;
 pub mod cli;
-pub mod optimize;
-pub mod report;
+mod commands;
 pub mod viewer;

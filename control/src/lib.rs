@@ -1,27 +1,30 @@
-//! Gaits and controllers for the five-link walker: Bézier virtual constraints and HZD gaits
-//! (thesis ch. 3, book ch. 5–6), computed torque with PD (thesis 3.70), adaptive and power-optimal MPC (thesis ch. 4–5),
-//! scenarios.
+//! Gaits, controllers, scenarios, stability analysis and gait design for the five-link walker,
+//! in four layers, each importing only those before it (checked by `tests/architecture.rs`):
+//!
+//! 1. [`gait`]: the representation of an HZD gait: Bézier virtual constraints, the gait file,
+//!    the outputs and their linearisation, transition gaits (thesis ch. 3, book ch. 5–7);
+//! 2. [`controllers`]: computed torque + PD (thesis 3.70), the adaptive and power-optimal MPC
+//!    (thesis ch. 4–5) and its improved variant, the QP solvers, the registry by name, the gait
+//!    schedule, the timing wrapper;
+//! 3. [`scenario`]: one run described (gait, controller, plant error, disturbances) and built
+//!    into a simulator and a controller;
+//! 4. [`stability`]: zero dynamics, Poincaré map, basin, gain search, and their figures
+//!    (thesis ch. 3 and 6);
+//! 5. [`design`]: HZD gait design (thesis 3.66) by SQP.
+//!
+//! The names below are re-exported for users of the crate; inside it, modules import from
+//! the module that defines a name.
 
-pub mod basin;
-pub mod bezier;
 pub mod controllers;
-pub mod ctpd;
 pub mod design;
 pub mod gait;
-pub mod hzd;
-pub mod mpc;
-pub mod nlp;
-pub mod poincare;
-pub mod qp;
 pub mod scenario;
-pub mod transition;
-pub mod tune;
-pub mod zero_dynamics;
+pub mod stability;
 
+pub use controllers::ctpd::{ComputedTorque, Gains, THESIS_LIMITS};
+pub use controllers::mpc::{Mpc, MpcSettings};
 pub use controllers::{BoxedController, CONTROLLERS, ControllerInfo};
-pub use ctpd::{ComputedTorque, Gains, THESIS_LIMITS};
 pub use gait::Gait;
-pub use hzd::OutputDynamics;
-pub use mpc::{Mpc, MpcSettings};
+pub use gait::hzd::OutputDynamics;
 pub use scenario::{Scenario, Setup};
-pub use zero_dynamics::ZeroDynamics;
+pub use stability::zero_dynamics::ZeroDynamics;

@@ -2,9 +2,9 @@
 //! `assets/scenarios/` or from command-line flags. The one place that turns a description of
 //! a run into a simulator and a controller.
 
+use crate::controllers::mpc::MpcOptions;
 use crate::controllers::{self, BoxedController};
 use crate::gait::Gait;
-use crate::mpc::MpcOptions;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use walker_physics::{

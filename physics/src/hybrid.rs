@@ -41,6 +41,25 @@ pub trait Controller {
     }
 }
 
+/// A boxed controller is a controller (the registry hands them out boxed).
+impl<C: Controller + ?Sized> Controller for Box<C> {
+    fn control(&mut self, t: f64, x: &State) -> Torques {
+        (**self).control(t, x)
+    }
+
+    fn control_at(&mut self, t: f64, x: &State, pose: &Pose) -> Torques {
+        (**self).control_at(t, x, pose)
+    }
+
+    fn on_impact(&mut self, t: f64, post: &State) {
+        (**self).on_impact(t, post)
+    }
+
+    fn fell_back(&self) -> bool {
+        (**self).fell_back()
+    }
+}
+
 /// When a run is declared a fall, besides the impact-validity checks.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FallLimits {

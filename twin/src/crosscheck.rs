@@ -4,6 +4,7 @@
 //! tests and the README state the same thing.
 
 use crate::floating::ClosedLoop;
+use crate::metric::Metric;
 use crate::pinned::PinnedTwin;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -11,23 +12,6 @@ use walker_control::{ComputedTorque, Gains, Gait};
 use walker_physics::{
     Config, Disturbances, HybridSim, Model, Rates, SimConfig, State, Torques, Trajectory,
 };
-
-/// One measured discrepancy and the bound it is held to.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Metric {
-    pub name: String,
-    pub value: f64,
-    pub tolerance: f64,
-    pub unit: &'static str,
-    /// Why the tolerance is what it is.
-    pub why: String,
-}
-
-impl Metric {
-    pub fn passed(&self) -> bool {
-        self.value.is_finite() && self.value <= self.tolerance
-    }
-}
 
 /// Instantaneous dynamics: at `n` random states and torques, rapier's accelerations against
 /// the analytic forward dynamics (thesis 2.13). Rapier's multibody step is first order in

@@ -8,7 +8,7 @@
 //! each leg; revolute coordinates are child-minus-parent angles as in [`crate::pinned`].
 
 use crate::body::{self, mass_properties};
-use crate::crosscheck::Metric;
+use crate::metric::Metric;
 use crate::pinned::apply_joint_torques;
 use rapier2d_f64::prelude::*;
 use walker_control::{ComputedTorque, Gains, Gait};

@@ -10,6 +10,7 @@
 pub mod body;
 pub mod crosscheck;
 pub mod floating;
+pub mod metric;
 pub mod pinned;
 
 pub use pinned::PinnedTwin;

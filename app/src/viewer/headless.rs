@@ -1,7 +1,7 @@
 //! Off-screen rendering: the camera and its egui context draw into an `Image`; frames are read
 //! back with `Screenshot::image` and written as PNG (atomically) on a background thread.
 
-use super::{FrameClock, Headless, OffscreenTarget};
+use super::resources::{FrameClock, Headless, OffscreenTarget};
 use bevy::prelude::*;
 use bevy::render::render_resource::{PipelineCache, TextureFormat, TextureUsages};
 use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
@@ -64,11 +64,14 @@ pub fn install(app: &mut App, opts: Headless) -> ReportHandle {
         for (path, w, h, rgba) in rx {
             let result = rgba_to_rgb(&rgba, w, h)
                 .and_then(|rgb| encode_png(&rgb))
-                .and_then(|png| crate::atomic::write(&path, &png));
+                .map_err(|e| format!("cannot encode {}: {e:#}", path.display()))
+                .and_then(|png| {
+                    walker_sim::files::write_atomic("--out", &path, &png).map_err(|e| e.to_string())
+                });
             let mut r = report_thread.0.lock().expect("report lock");
             match result {
                 Ok(()) => r.written.push(path),
-                Err(e) => r.error = Some(format!("cannot write {}: {e:#}", path.display())),
+                Err(e) => r.error = Some(e),
             }
             saved_thread.fetch_add(1, Ordering::SeqCst);
         }

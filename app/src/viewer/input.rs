@@ -31,7 +31,7 @@ pub fn drag_torso(
     let Ok(world) = cam.viewport_to_world_2d(cam_tf, cursor) else {
         return;
     };
-    let world = walker_physics::Vec2::new(world.x as f64, world.y as f64);
+    let world = walker_sim::physics::Vec2::new(world.x as f64, world.y as f64);
     if buttons.just_pressed(MouseButton::Left) && !over_ui && live.outcome().is_none() {
         let s = live.skeleton();
         if distance_to_segment(world, s.hip, s.torso_top) < GRAB_RADIUS {
@@ -43,9 +43,9 @@ pub fn drag_torso(
 }
 
 fn distance_to_segment(
-    p: walker_physics::Vec2,
-    a: walker_physics::Vec2,
-    b: walker_physics::Vec2,
+    p: walker_sim::physics::Vec2,
+    a: walker_sim::physics::Vec2,
+    b: walker_sim::physics::Vec2,
 ) -> f64 {
     let d = b - a;
     let t = ((p - a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);

@@ -4,13 +4,12 @@
 use anyhow::Result;
 use bevy::prelude::Resource;
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
-use walker_control::transition::{GaitSchedule, Phase};
-use walker_control::{Gait, Scenario};
-use walker_physics::kinematics::Skeleton;
-use walker_physics::{
-    Controller, HybridSim, InputNoise, Model, Outcome, Push, PushWindow, State, Torques, Vec2,
-};
+use std::time::Duration;
+use walker_sim::control::controllers::schedule::{GaitSchedule, Phase};
+use walker_sim::control::controllers::timed::Timed;
+use walker_sim::control::{Gait, Scenario};
+use walker_sim::physics::kinematics::Skeleton;
+use walker_sim::physics::{HybridSim, InputNoise, Model, Outcome, Push, PushWindow, Vec2};
 
 /// Seconds of history the plots and the trail show.
 pub const HISTORY_S: f64 = 6.0;
@@ -28,39 +27,6 @@ pub const DRAG_MAX_N: f64 = 2000.0;
 /// Clamps to a range, mapping NaN to the range's low end.
 pub fn clamp(v: f64, (lo, hi): (f64, f64)) -> f64 {
     if v.is_nan() { lo } else { v.clamp(lo, hi) }
-}
-
-/// Times each call of the wrapped controller (window only: wall-clock never reaches a
-/// headless frame).
-struct Timed {
-    inner: GaitSchedule,
-    last: Duration,
-}
-
-impl Controller for Timed {
-    fn control(&mut self, t: f64, x: &State) -> Torques {
-        self.control_at(t, x, &walker_physics::kinematics::Pose::new(&x.q))
-    }
-
-    fn control_at(
-        &mut self,
-        t: f64,
-        x: &State,
-        pose: &walker_physics::kinematics::Pose,
-    ) -> Torques {
-        let start = Instant::now();
-        let u = self.inner.control_at(t, x, pose);
-        self.last = start.elapsed();
-        u
-    }
-
-    fn on_impact(&mut self, t: f64, post: &State) {
-        self.inner.on_impact(t, post);
-    }
-
-    fn fell_back(&self) -> bool {
-        self.inner.fell_back()
-    }
 }
 
 /// What the user has set in the panel.
@@ -107,8 +73,9 @@ pub struct Live {
     pub base: Scenario,
     pub settings: Settings,
     pub sim: HybridSim,
-    controller: Timed,
-    nominal_params: walker_physics::Params,
+    /// Timed for the panel's readout (wall-clock never reaches a headless frame).
+    controller: Timed<GaitSchedule>,
+    nominal_params: walker_sim::physics::Params,
     /// Simulated time the display has asked for.
     target: f64,
     /// The force of the mouse spring (N), zero when not dragging.
@@ -124,7 +91,7 @@ pub struct Live {
     /// Simulated time at which the run ended.
     ended_at: Option<f64>,
     /// The rapier twin driven by its own instance of the controller, when shown.
-    pub ghost: Option<walker_twin::floating::Ghost>,
+    pub ghost: Option<walker_sim::twin::floating::Ghost>,
 }
 
 /// How far the rapier twin has drifted from the analytic walker.
@@ -148,10 +115,7 @@ impl Live {
         Ok(Live {
             nominal_params: setup.nominal.params,
             sim: setup.sim,
-            controller: Timed {
-                inner: schedule,
-                last: Duration::ZERO,
-            },
+            controller: Timed::latest(schedule),
             base,
             settings,
             target: 0.0,
@@ -175,7 +139,7 @@ impl Live {
         }
         let name = self.settings.controller.clone();
         if let Some(c) = self.build_controller(&name) {
-            self.ghost = Some(walker_twin::floating::Ghost::new(
+            self.ghost = Some(walker_sim::twin::floating::Ghost::new(
                 &self.sim.plant,
                 Box::new(c),
                 self.sim.state(),
@@ -230,7 +194,7 @@ impl Live {
     /// The window's controller: the scenario's, able to change gait at impacts.
     fn schedule_of(
         scenario: &Scenario,
-        controller: walker_control::BoxedController,
+        controller: walker_sim::control::controllers::BoxedController,
         nominal: &Model,
         gait: &Gait,
     ) -> GaitSchedule {
@@ -364,8 +328,8 @@ impl Live {
     /// World position and velocity of the torso centre of mass.
     pub fn torso_com(&self) -> (Vec2, Vec2) {
         let g = &self.sim.plant.geometry;
-        let w = g.com[walker_physics::kinematics::Link::Torso as usize];
-        let pose = walker_physics::kinematics::Pose::new(&self.sim.state().q);
+        let w = g.com[walker_sim::physics::kinematics::Link::Torso as usize];
+        let pose = walker_sim::physics::kinematics::Pose::new(&self.sim.state().q);
         let p = pose.position(&w) + Vec2::new(self.sim.stance_foot_x(), 0.0);
         (p, pose.velocity(&w, &self.sim.state().dq))
     }
@@ -411,7 +375,7 @@ impl Live {
             self.update_drag();
             let drag = self.drag;
             self.sim.tick(&mut self.controller, drag);
-            self.compute = self.controller.last;
+            self.compute = self.controller.last();
             self.tick_ghost(self.sim.time());
             let t = self.sim.time();
             if self.trail.last().is_none_or(|(tl, _)| t - tl >= 0.02) {
@@ -460,6 +424,7 @@ impl Live {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use walker_sim::physics::Controller;
 
     fn live(controller: &str) -> Live {
         Live::new(Scenario {
@@ -486,7 +451,7 @@ mod tests {
         assert!(l.sim.trajectory.samples.iter().all(|s| !s.fallback));
         let mut x = *l.sim.state();
         x.dq[2] = f64::NAN;
-        let pose = walker_physics::kinematics::Pose::new(&x.q);
+        let pose = walker_sim::physics::kinematics::Pose::new(&x.q);
         l.controller.control_at(0.0, &x, &pose);
         assert!(l.controller.fell_back());
     }
@@ -556,7 +521,7 @@ mod tests {
             if let Some(Outcome::Fell { reason, .. }) = l.outcome() {
                 assert_ne!(
                     reason,
-                    walker_physics::FallReason::Diverged,
+                    walker_sim::physics::FallReason::Diverged,
                     "mass {mass} noise {noise}"
                 );
             }

@@ -6,6 +6,7 @@ mod headless;
 mod input;
 pub mod live;
 mod panel;
+mod resources;
 mod scene;
 mod stability;
 
@@ -21,135 +22,24 @@ use bevy_egui::{
     EguiGlobalSettings, EguiInput, EguiPlugin, EguiPreUpdateSet, EguiPrimaryContextPass,
 };
 use live::Live;
-use std::path::PathBuf;
+pub use resources::Headless;
+use resources::{FrameClock, GaitFiles, Layout};
+use std::path::Path;
 use std::time::Duration;
-use walker_control::Scenario;
+use walker_sim::control::Scenario;
+use walker_sim::library::GaitLibrary;
 
 /// Width of the right-hand control panel and height of the bottom plot panel (logical px).
 const SIDE_PANEL: f32 = 330.0;
 const BOTTOM_PANEL: f32 = 270.0;
 
-/// What the headless renderer writes.
-#[derive(Debug, Clone, Resource)]
-pub struct Headless {
-    /// Frames to simulate and render; frame i shows simulation time i / fps.
-    pub frames: u32,
-    pub fps: f64,
-    pub width: u32,
-    pub height: u32,
-    pub out: PathBuf,
-    /// Write every k-th frame only (frame_00000.png, frame_0000k.png, ...).
-    pub every: u32,
-    /// Show the rapier twin as a ghost.
-    pub twin: bool,
-}
-
-impl Headless {
-    pub fn validate(&self) -> Result<()> {
-        if self.frames == 0 {
-            bail!("--frames must be at least 1");
-        }
-        if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0) {
-            bail!("--fps must be a number in (0, 1000] (got {})", self.fps);
-        }
-        if !(16..=8192).contains(&self.width) || !(16..=8192).contains(&self.height) {
-            bail!(
-                "--size must be between 16x16 and 8192x8192 (got {}x{})",
-                self.width,
-                self.height
-            );
-        }
-        if self.every == 0 {
-            bail!("--every must be at least 1");
-        }
-        Ok(())
-    }
-}
-
-/// Parses `WxH`.
-pub fn parse_size(s: &str) -> Result<(u32, u32)> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .with_context(|| format!("--size must look like 1280x720 (got `{s}`)"))?;
-    let parse = |v: &str| {
-        v.trim()
-            .parse::<u32>()
-            .with_context(|| format!("--size must look like 1280x720 (got `{s}`)"))
-    };
-    Ok((parse(w)?, parse(h)?))
-}
-
-/// The logical size of the picture and of the panels, for laying out the scene.
-#[derive(Debug, Clone, Copy, Resource)]
-pub struct Layout {
-    pub width: f32,
-    pub height: f32,
-    pub side_panel: f32,
-    pub bottom_panel: f32,
-}
-
-/// The gait files offered in the panel (`assets/gaits/*.json`).
-#[derive(Debug, Clone, Resource)]
-pub struct GaitFiles {
-    pub files: Vec<PathBuf>,
-    /// The library gaits with a designed speed (`stats.speed_m_s`), slowest first: the
-    /// speed selector's choices.
-    pub speeds: Vec<LibraryGait>,
-}
-
-/// A gait of the library, as the speed selector shows it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LibraryGait {
-    pub speed: f64,
-    pub path: PathBuf,
-    /// `stats.walk_check_20_steps` of `walker optimize`: controller -> "walked 20 steps" or
-    /// how it fell.
-    pub walk_check: Option<serde_json::Value>,
-}
-
-impl GaitFiles {
-    fn scan() -> GaitFiles {
-        let mut files: Vec<PathBuf> = std::fs::read_dir("assets/gaits")
-            .map(|d| {
-                d.filter_map(|e| e.ok().map(|e| e.path()))
-                    .filter(|p| p.extension().is_some_and(|x| x == "json"))
-                    .collect()
-            })
-            .unwrap_or_default();
-        files.sort();
-        let mut speeds: Vec<LibraryGait> = files
-            .iter()
-            .filter_map(|p| {
-                let stats = walker_control::Gait::load(p).ok()?.stats?;
-                let speed = stats.get("speed_m_s")?.as_f64()?;
-                speed.is_finite().then(|| LibraryGait {
-                    speed,
-                    path: p.clone(),
-                    walk_check: stats.get("walk_check_20_steps").cloned(),
-                })
-            })
-            .collect();
-        speeds.sort_by(|a, b| a.speed.total_cmp(&b.speed));
-        GaitFiles { files, speeds }
-    }
-}
-
-/// Render target of the headless camera.
-#[derive(Resource)]
-pub struct OffscreenTarget(pub Handle<Image>);
-
-/// Counts frames and holds the simulation during the headless warm-up.
-#[derive(Resource, Default)]
-struct FrameClock {
-    frames: u64,
-    hold: bool,
-}
-
 fn app_with(live: Live, layout: Layout) -> App {
     let mut app = App::new();
     app.insert_resource(live)
         .insert_resource(layout)
-        .insert_resource(GaitFiles::scan())
+        .insert_resource(GaitFiles(GaitLibrary::scan(Path::new(
+            walker_sim::library::DEFAULT_DIR,
+        ))))
         .init_resource::<stability::Stability>()
         .init_resource::<FrameClock>();
     app

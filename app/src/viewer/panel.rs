@@ -2,14 +2,14 @@
 //! banner over the scene.
 
 use super::live::{self, Live};
-use super::{GaitFiles, Headless, Layout};
+use super::resources::{GaitFiles, Headless, Layout};
 use bevy::prelude::*;
 use bevy_egui::{EguiContexts, egui};
 use egui_plot::{HLine, Line, LineStyle, Plot, PlotPoints, Points};
-use walker_control::CONTROLLERS;
-use walker_control::ctpd::THESIS_LIMITS;
-use walker_control::transition::Phase;
-use walker_physics::{Outcome, Sample};
+use walker_sim::control::CONTROLLERS;
+use walker_sim::control::controllers::ctpd::THESIS_LIMITS;
+use walker_sim::control::controllers::schedule::Phase;
+use walker_sim::physics::{Outcome, Sample};
 
 const JOINT_COLORS: [egui::Color32; 5] = [
     egui::Color32::from_rgb(215, 60, 50),
@@ -169,7 +169,7 @@ fn speed_selector(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles) {
 
 /// The walk-check entry of `walker optimize` that describes the window's controller.
 fn walk_check_label(live: &Live) -> Option<&'static str> {
-    use walker_control::mpc::InnerInput;
+    use walker_sim::control::controllers::mpc::InnerInput;
     match (live.settings.controller.as_str(), live.base.mpc.inner) {
         ("ctpd", _) => Some("ctpd"),
         ("mpc", Some(InnerInput::FeedbackLinearising)) => Some("mpc --mpc-inner u-star"),
@@ -181,7 +181,7 @@ fn walk_check_label(live: &Live) -> Option<&'static str> {
 /// The library gaits from the one after `from` to `to`, in order: a speed change one library
 /// step at a time. From a gait outside the library, straight to `to`.
 fn speed_steps(
-    speeds: &[super::LibraryGait],
+    speeds: &[walker_sim::library::LibraryGait],
     from: Option<usize>,
     to: usize,
 ) -> Vec<std::path::PathBuf> {

@@ -3,12 +3,12 @@
 //! trail, the stance ground-reaction arrow, push and drag arrows. The camera follows the hip.
 
 use super::live::Live;
-use super::{Layout, OffscreenTarget};
+use super::resources::{Layout, OffscreenTarget};
 use bevy::camera::RenderTarget;
 use bevy::core_pipeline::tonemapping::Tonemapping;
 use bevy::prelude::*;
 use bevy_egui::PrimaryEguiContext;
-use walker_physics::Leg;
+use walker_sim::physics::Leg;
 
 /// Pixels per metre.
 pub const PX_PER_M: f32 = 210.0;
@@ -178,7 +178,7 @@ fn setup_gizmos(mut store: ResMut<GizmoConfigStore>) {
     cfg.line.joints = GizmoLineJoint::Round(4);
 }
 
-fn v2(p: walker_physics::Vec2) -> Vec2 {
+fn v2(p: walker_sim::physics::Vec2) -> Vec2 {
     // Non-finite points (never expected: the simulator stops first) are drawn at the origin.
     if p.x.is_finite() && p.y.is_finite() {
         Vec2::new(p.x as f32, p.y as f32)

@@ -7,9 +7,9 @@ use bevy::prelude::Resource;
 use bevy_egui::egui;
 use egui_plot::{Line, Plot, PlotPoints, Points};
 use std::sync::{Arc, Mutex};
-use walker_control::Scenario;
-use walker_control::basin::{Basin, BasinSpec};
-use walker_control::poincare::ReturnMap;
+use walker_sim::control::Scenario;
+use walker_sim::control::stability::basin::BasinSpec;
+use walker_sim::poincare::{Method, PoincareRequest};
 
 /// A result that a background thread fills in.
 type Slot<T> = Arc<Mutex<Option<Result<T, String>>>>;
@@ -48,19 +48,22 @@ fn spawn<T: Send + 'static>(work: impl FnOnce() -> Result<T, String> + Send + 's
 }
 
 fn eigenvalues(s: Scenario) -> Result<Eigen, String> {
-    let setup = s.build().map_err(|e| e.to_string())?;
-    let (nominal, gait) = (setup.nominal, setup.gait);
-    let name = s.controller.clone();
-    let factory =
-        || walker_control::controllers::build(&name, &nominal, &gait).expect("built above");
-    let map = ReturnMap::new(setup.sim.plant.clone(), &factory);
-    let fp = map
-        .fixed_point(&gait.x_minus.to_vector())
-        .map_err(|e| e.to_string())?;
-    let (lin, _, _) = map.jacobian_variational(&fp.x).map_err(|e| e.to_string())?;
+    let request = PoincareRequest {
+        controller: s.controller.clone(),
+        torso_mass_scale: s.torso_mass_scale,
+        gait: s.gait.clone(),
+        params: s.params.clone(),
+        method: Method::Variational,
+        mpc: s.mpc.clone(),
+    };
+    let report = walker_sim::poincare::poincare(&request).map_err(|e| e.to_string())?;
     Ok(Eigen {
-        values: lin.eigenvalues.iter().map(|e| (e.re, e.im)).collect(),
-        max_abs: lin.max_abs_eigenvalue(),
+        values: report
+            .eigenvalues
+            .iter()
+            .map(|&[re, im]| (re, im))
+            .collect(),
+        max_abs: report.max_abs_eigenvalue,
         label: format!("{}, torso ×{:.2}", s.controller, s.torso_mass_scale),
     })
 }
@@ -80,7 +83,7 @@ fn basin(s: Scenario) -> Result<BasinView, String> {
         push: Vec::new(),
         ..s
     };
-    let b = Basin::compute(&scenario, &spec, &|| {}).map_err(|e| e.to_string())?;
+    let (b, _) = walker_sim::basin::basin(&scenario, &spec, &|| {}).map_err(|e| e.to_string())?;
     Ok(BasinView {
         steps: b.steps_grid(),
         fraction: b.fraction_walked(),
@@ -96,9 +99,9 @@ fn peek<T: Clone>(slot: &Option<Slot<T>>) -> Option<Option<Result<T, String>>> {
     slot.as_ref().map(|s| s.lock().expect("slot lock").clone())
 }
 
-/// Steps to the same viridis colours as the basin PNG (`chart::viridis`).
+/// Steps to the same viridis colours as the basin PNG (`plot::viridis`).
 fn colour(v: u32, max: u32) -> egui::Color32 {
-    let c = crate::chart::viridis(v as f64 / max.max(1) as f64);
+    let c = walker_sim::control::stability::plot::viridis(v as f64 / max.max(1) as f64);
     egui::Color32::from_rgb(c.0, c.1, c.2)
 }
 

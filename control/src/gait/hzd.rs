@@ -7,10 +7,10 @@
 //! - `LgLfh = H D^-1 B` (the decoupling matrix),
 //! - `Lf²h = H D^-1 (-C q' - G - F q') - hd''(s) s'^2`.
 
-use crate::bezier;
+use crate::gait::bezier;
 use crate::gait::{Gait, phase, phase_rate};
 use nalgebra::{SMatrix, SVector};
-use walker_physics::{Model, State, Torques};
+use walker_physics::{Config, Model, Rates, State, Torques};
 
 /// The outputs at one state: what the virtual constraints say without the dynamics.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -88,6 +88,21 @@ impl OutputDynamics {
     pub fn u_star(&self) -> Torques {
         self.input_for(&SVector::<f64, 4>::zeros())
     }
+}
+
+/// A point of Z at phase θ: the configuration and `λ = dq/dθ`.
+pub fn on_manifold(gait: &Gait, theta: f64) -> (Config, Rates) {
+    let span = gait.theta_minus - gait.theta_plus;
+    let hd = bezier::evaluate(&gait.alpha, (theta - gait.theta_plus) / span);
+    let qb = hd.value;
+    let dqb = hd.d1 / span;
+    // θ = -q1 - q3/2 - q5 (3.2)
+    let q5 = -(theta + qb[0] + 0.5 * qb[2]);
+    let dq5 = -(1.0 + dqb[0] + 0.5 * dqb[2]);
+    (
+        Config::new(qb[0], qb[1], qb[2], qb[3], q5),
+        Rates::new(dqb[0], dqb[1], dqb[2], dqb[3], dq5),
+    )
 }
 
 #[cfg(test)]

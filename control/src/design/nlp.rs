@@ -16,7 +16,7 @@
 //!
 //! The method is deterministic: the parallel columns are independent and collected in order.
 
-use crate::qp::{self, QpError};
+use crate::controllers::qp::{self, QpError};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 

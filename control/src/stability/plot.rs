@@ -1,18 +1,30 @@
-//! PNG charts for the command line: multi-panel line charts and integer heatmaps.
+//! PNG charts: multi-panel line charts and integer heatmaps.
 //!
 //! Everything is rendered in memory with `plotters`' bitmap backend, using the TTF fonts that
-//! egui ships (`epaint_default_fonts`), so no system fonts are needed at run time. The PNG is
-//! encoded with the `image` crate and written atomically (temporary file in the same directory,
-//! then `rename`), so a reader never sees a half-written chart.
+//! egui ships (`epaint_default_fonts`, a font crate without egui itself), so no system fonts
+//! are needed at run time. The PNG is encoded with the `image` crate and returned as bytes;
+//! whoever asked for it writes it (atomically, `walker_sim::files`).
 
-use std::path::Path;
 use std::sync::OnceLock;
 
-use anyhow::{Context, Result, anyhow, bail};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{FontStyle, register_font};
+
+/// Why a chart cannot be drawn, in one line.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct PlotError(pub String);
+
+type Result<T> = std::result::Result<T, PlotError>;
+
+/// Returns a [`PlotError`] with a formatted message.
+macro_rules! bail {
+    ($($arg:tt)*) => {
+        return Err(PlotError(format!($($arg)*)))
+    };
+}
 
 /// One line (optionally with point markers) of a line chart.
 #[derive(Debug, Clone, PartialEq)]
@@ -77,13 +89,13 @@ pub struct Heatmap {
     pub highlight: Option<(f64, f64)>,
 }
 
-/// Renders `panels` side by side into one `width` x `height` PNG at `path`, written atomically.
+/// Renders `panels` side by side into one `width` x `height` PNG.
 ///
 /// Each panel gets its own title, axes, numeric ticks and, when it has more than one named
 /// series, a legend placed in the emptiest corner. Non-finite points are skipped. Errors (no
-/// panels, a panel without finite data, an image too small or too large, an unwritable path)
-/// are returned with a one-line message.
-pub fn line_charts_png(path: &Path, panels: &[Panel], width: u32, height: u32) -> Result<()> {
+/// panels, a panel without finite data, an image too small or too large) are returned with a
+/// one-line message.
+pub fn line_charts_png(panels: &[Panel], width: u32, height: u32) -> Result<Vec<u8>> {
     if panels.is_empty() {
         bail!("line chart: no panels to draw");
     }
@@ -91,11 +103,11 @@ pub fn line_charts_png(path: &Path, panels: &[Panel], width: u32, height: u32) -
     let mut bounds = Vec::with_capacity(panels.len());
     for (i, panel) in panels.iter().enumerate() {
         bounds.push(panel_bounds(panel).ok_or_else(|| {
-            anyhow!(
+            PlotError(format!(
                 "line chart: panel {} ({:?}) has no finite data points",
                 i + 1,
                 panel.title
-            )
+            ))
         })?);
     }
     ensure_fonts()?;
@@ -109,17 +121,16 @@ pub fn line_charts_png(path: &Path, panels: &[Panel], width: u32, height: u32) -
         }
         root.present().map_err(draw_err)?;
     }
-    write_png_atomically(path, &buf, width, height)
+    encode_png(&buf, width, height)
 }
 
-/// Renders `heatmap` into a `width` x `height` PNG at `path`, written atomically.
+/// Renders `heatmap` into a `width` x `height` PNG.
 ///
 /// Cells are filled rectangles centred on the grid points, exactly covering the plotting area,
 /// coloured with a viridis colour map; a discrete colour bar with integer ticks sits on the right.
 /// Errors (empty or ragged grid, non-finite or decreasing ranges, non-finite highlight, max_value
-/// above 10000, an image
-/// too small or too large, an unwritable path) are returned with a one-line message.
-pub fn heatmap_png(path: &Path, heatmap: &Heatmap, width: u32, height: u32) -> Result<()> {
+/// above 10000, an image too small or too large) are returned with a one-line message.
+pub fn heatmap_png(heatmap: &Heatmap, width: u32, height: u32) -> Result<Vec<u8>> {
     check_size(width, height, 320, 200)?;
     let rows = heatmap.cells.len();
     if rows == 0 {
@@ -156,7 +167,7 @@ pub fn heatmap_png(path: &Path, heatmap: &Heatmap, width: u32, height: u32) -> R
         draw_heatmap(&root, heatmap, (x_lo, x_hi, dx), (y_lo, y_hi, dy))?;
         root.present().map_err(draw_err)?;
     }
-    write_png_atomically(path, &buf, width, height)
+    encode_png(&buf, width, height)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -179,8 +190,8 @@ fn ensure_fonts() -> Result<()> {
     }
 }
 
-fn draw_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
-    anyhow!("chart: drawing failed: {e:?}")
+fn draw_err<E: std::fmt::Debug>(e: E) -> PlotError {
+    PlotError(format!("chart: drawing failed: {e:?}"))
 }
 
 fn check_size(width: u32, height: u32, min_w: u32, min_h: u32) -> Result<()> {
@@ -259,15 +270,13 @@ fn nice_step(span: f64, n: usize) -> f64 {
     nice * mag
 }
 
-fn write_png_atomically(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<()> {
+fn encode_png(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>> {
     use image::ImageEncoder;
     let mut png = Vec::new();
     image::codecs::png::PngEncoder::new(&mut png)
         .write_image(rgb, width, height, image::ExtendedColorType::Rgb8)
-        .context("chart: PNG encoding failed")?;
-    crate::atomic::write(path, &png)
-        .with_context(|| format!("chart: cannot write {}", path.display()))?;
-    Ok(())
+        .map_err(|e| PlotError(format!("chart: PNG encoding failed: {e}")))?;
+    Ok(png)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -705,30 +714,14 @@ fn draw_heatmap<DB: DrawingBackend>(
 mod tests {
     use super::*;
 
-    fn temp_dir(tag: &str) -> std::path::PathBuf {
-        let d = std::env::temp_dir().join(format!("chart-test-{}-{tag}", std::process::id()));
-        std::fs::create_dir_all(&d).unwrap();
-        d
-    }
-
-    fn check_png(path: &Path, w: u32, h: u32) {
-        assert!(path.exists(), "{} missing", path.display());
-        let img = image::open(path).unwrap().to_rgb8();
+    fn check_png(png: &[u8], w: u32, h: u32) {
+        let img = image::load_from_memory(png).unwrap().to_rgb8();
         assert_eq!(img.dimensions(), (w, h));
         let first = *img.get_pixel(0, 0);
         assert!(
             img.pixels().any(|p| *p != first),
             "image is a single colour"
         );
-        // No temporary file is left behind.
-        let dir = path.parent().unwrap();
-        for e in std::fs::read_dir(dir).unwrap() {
-            let name = e.unwrap().file_name();
-            assert!(
-                !name.to_string_lossy().ends_with(".tmp"),
-                "{name:?} left behind"
-            );
-        }
     }
 
     fn sample_panels() -> Vec<Panel> {
@@ -809,22 +802,21 @@ mod tests {
 
     #[test]
     fn renders_line_charts() {
-        let dir = temp_dir("lines");
-        let p = dir.join("lines.png");
-        line_charts_png(&p, &sample_panels(), 1200, 450).unwrap();
-        check_png(&p, 1200, 450);
-        // Overwriting an existing file works too.
-        line_charts_png(&p, &sample_panels()[..1], 640, 480).unwrap();
-        check_png(&p, 640, 480);
-        std::fs::remove_dir_all(dir).unwrap();
+        check_png(
+            &line_charts_png(&sample_panels(), 1200, 450).unwrap(),
+            1200,
+            450,
+        );
+        check_png(
+            &line_charts_png(&sample_panels()[..1], 640, 480).unwrap(),
+            640,
+            480,
+        );
     }
 
     #[test]
     fn renders_heatmap() {
-        let dir = temp_dir("heat");
-        let p = dir.join("heat.png");
-        heatmap_png(&p, &sample_heatmap(), 800, 600).unwrap();
-        check_png(&p, 800, 600);
+        check_png(&heatmap_png(&sample_heatmap(), 800, 600).unwrap(), 800, 600);
         // Single cell, degenerate ranges, values above max, zero max, no highlight.
         let one = Heatmap {
             x_range: (0.5, 0.5),
@@ -834,9 +826,7 @@ mod tests {
             highlight: None,
             ..sample_heatmap()
         };
-        heatmap_png(&p, &one, 400, 300).unwrap();
-        check_png(&p, 400, 300);
-        std::fs::remove_dir_all(dir).unwrap();
+        check_png(&heatmap_png(&one, 400, 300).unwrap(), 400, 300);
     }
 
     #[test]
@@ -848,31 +838,20 @@ mod tests {
 
     #[test]
     fn line_chart_errors() {
-        let dir = temp_dir("line-err");
-        let p = dir.join("x.png");
-        let err = |r: Result<()>| r.unwrap_err().to_string();
-        assert!(err(line_charts_png(&p, &[], 800, 600)).contains("no panels"));
+        let err = |r: Result<Vec<u8>>| r.unwrap_err().to_string();
+        assert!(err(line_charts_png(&[], 800, 600)).contains("no panels"));
         let mut empty = sample_panels();
         empty[1].series[0].points = vec![(f64::NAN, 0.0)];
         empty[1].markers.clear();
-        assert!(err(line_charts_png(&p, &empty, 800, 600)).contains("no finite"));
-        assert!(err(line_charts_png(&p, &sample_panels(), 10, 10)).contains("too small"));
-        // A file where a directory should be cannot be written to.
-        let blocker = dir.join("blocker");
-        std::fs::write(&blocker, b"x").unwrap();
-        let bad = blocker.join("x.png");
-        let e = err(line_charts_png(&bad, &sample_panels(), 800, 400));
-        assert!(e.contains("cannot write"), "{e}");
-        assert!(!e.contains('\n'));
-        assert!(!p.exists());
-        std::fs::remove_dir_all(dir).unwrap();
+        assert!(err(line_charts_png(&empty, 800, 600)).contains("no finite"));
+        let e = err(line_charts_png(&sample_panels(), 10, 10));
+        assert!(e.contains("too small") && !e.contains('\n'), "{e}");
+        assert!(err(line_charts_png(&sample_panels(), 20_000, 400)).contains("too large"));
     }
 
     #[test]
     fn heatmap_errors() {
-        let dir = temp_dir("heat-err");
-        let p = dir.join("x.png");
-        let err = |h: &Heatmap| heatmap_png(&p, h, 800, 600).unwrap_err().to_string();
+        let err = |h: &Heatmap| heatmap_png(h, 800, 600).unwrap_err().to_string();
         let base = sample_heatmap();
         assert!(
             err(&Heatmap {
@@ -919,9 +898,6 @@ mod tests {
             })
             .contains("highlight")
         );
-        let blocker = dir.join("blocker");
-        std::fs::write(&blocker, b"x").unwrap();
-        let bad = blocker.join("x.png");
         assert!(
             err(&Heatmap {
                 max_value: u32::MAX,
@@ -929,9 +905,6 @@ mod tests {
             })
             .contains("max_value")
         );
-        assert!(heatmap_png(&bad, &base, 800, 600).is_err());
-        assert!(heatmap_png(Path::new("/"), &base, 800, 600).is_err());
-        assert!(!p.exists());
-        std::fs::remove_dir_all(dir).unwrap();
+        assert!(heatmap_png(&base, 100, 100).is_err());
     }
 }

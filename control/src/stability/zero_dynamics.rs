@@ -11,10 +11,10 @@
 //! row of the dynamics has neither input nor friction, so `σ' = -G_5 ... = m g x_cm`.
 //! δ_zero is `σ+ / σ-` of the full impact map (thesis 2.19–2.23) applied on Z.
 
-use crate::bezier;
 use crate::gait::Gait;
+use crate::gait::hzd::on_manifold;
 use walker_physics::kinematics::Pose;
-use walker_physics::{Config, Model, Rates, State};
+use walker_physics::{Model, State};
 
 /// The zero dynamics of one gait on one model, sampled over a step.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,21 +45,6 @@ pub struct ZeroDynamics {
     pub stable: bool,
     /// Duration of a step on the periodic orbit, ∫ I/σ dθ (s), when it exists.
     pub step_time_s: Option<f64>,
-}
-
-/// A point of Z at phase θ: the configuration and `λ = dq/dθ`.
-pub fn on_manifold(gait: &Gait, theta: f64) -> (Config, Rates) {
-    let span = gait.theta_minus - gait.theta_plus;
-    let hd = bezier::evaluate(&gait.alpha, (theta - gait.theta_plus) / span);
-    let qb = hd.value;
-    let dqb = hd.d1 / span;
-    // θ = -q1 - q3/2 - q5 (3.2)
-    let q5 = -(theta + qb[0] + 0.5 * qb[2]);
-    let dq5 = -(1.0 + dqb[0] + 0.5 * dqb[2]);
-    (
-        Config::new(qb[0], qb[1], qb[2], qb[3], q5),
-        Rates::new(dqb[0], dqb[1], dqb[2], dqb[3], dq5),
-    )
 }
 
 /// σ = -(D q')_5, the momentum conjugate to θ (minus the angular momentum about the stance foot).
@@ -147,7 +132,7 @@ mod tests {
             let (q, l) = on_manifold(&g, th);
             assert!((crate::gait::phase(&q) - th).abs() < 1e-12);
             assert!((crate::gait::phase_rate(&l) - 1.0).abs() < 1e-12);
-            let out = crate::hzd::Outputs::new(&g, &State::new(q, l));
+            let out = crate::gait::hzd::Outputs::new(&g, &State::new(q, l));
             assert!(out.y.norm() < 1e-12 && out.dy.norm() < 1e-12);
         }
     }
@@ -163,7 +148,7 @@ mod tests {
         let (q, l) = on_manifold(&g, zd.theta[k]);
         let x = State::new(q, l * 1.3);
         assert!((conjugate_momentum(&m, &x) - zd.inertia[k] * 1.3).abs() < 1e-10);
-        let u = crate::hzd::OutputDynamics::new(&m, &g, &x).u_star();
+        let u = crate::gait::hzd::OutputDynamics::new(&m, &g, &x).u_star();
         let ddq = m.forward_dynamics(&x, &u, None);
         let sigma_dot = -(m.mass_matrix(&q) * ddq + m.coriolis(&q, &x.dq) * x.dq)[4];
         assert!(

@@ -6,9 +6,9 @@
 //! happens when the joint update is worse than the sweep's start (the moves were each judged
 //! alone); we then take only the best single move, and stop when no move helps.
 
-use crate::ctpd::{ComputedTorque, Gains};
+use crate::controllers::ctpd::{ComputedTorque, Gains};
 use crate::gait::Gait;
-use crate::poincare::ReturnMap;
+use crate::stability::poincare::ReturnMap;
 use rayon::prelude::*;
 use walker_physics::Model;
 
@@ -28,7 +28,7 @@ pub struct Sweep {
 
 /// The search's cost of one gain set: `sum_i (1 + |λ_i|)^2` and the largest |λ|.
 pub fn cost(plant: &Model, nominal: &Model, gait: &Gait, gains: &Gains) -> (f64, f64) {
-    let factory = || -> crate::BoxedController {
+    let factory = || -> crate::controllers::BoxedController {
         Box::new(ComputedTorque::new(
             nominal.clone(),
             gait.clone(),

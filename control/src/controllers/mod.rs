@@ -1,8 +1,17 @@
-//! The controllers a user can pick by name (`--controller`, the window's selector).
+//! The controllers, and the registry of those a user can pick by name (`--controller`, the
+//! window's selector): computed torque + PD ([`ctpd`]), the predictive controllers ([`mpc`],
+//! on the QP solvers of [`qp`]), a gait schedule that changes gait at impacts ([`schedule`]),
+//! and a wrapper that times any of them ([`timed`]).
 
-use crate::ctpd::{ComputedTorque, Gains, THESIS_LIMITS};
+pub mod ctpd;
+pub mod mpc;
+pub mod qp;
+pub mod schedule;
+pub mod timed;
+
+use crate::controllers::ctpd::{ComputedTorque, Gains, THESIS_LIMITS};
+use crate::controllers::mpc::{Mpc, MpcOptions, MpcSettings};
 use crate::gait::Gait;
-use crate::mpc::{Mpc, MpcOptions, MpcSettings};
 use walker_physics::{Controller, Model, Torques};
 
 /// A selectable controller.
@@ -86,67 +95,4 @@ pub fn build_with(
     };
     let settings = options.apply(base).map_err(ControllerError::Options)?;
     Ok(Box::new(Mpc::new(model.clone(), gait.clone(), settings)))
-}
-
-/// Wraps a controller and records the wall-clock time of every command it computes (the
-/// `controller_tick_us` of `walker simulate --json`). Timing never feeds back into the
-/// commands, so the run itself stays deterministic.
-pub struct Timed<'a> {
-    pub inner: &'a mut (dyn Controller + Send + Sync),
-    /// Microseconds per tick, in tick order.
-    pub ticks_us: Vec<f64>,
-}
-
-impl<'a> Timed<'a> {
-    pub fn new(inner: &'a mut (dyn Controller + Send + Sync)) -> Timed<'a> {
-        Timed {
-            inner,
-            ticks_us: Vec::new(),
-        }
-    }
-
-    /// `(median, p99)` of the recorded tick times, µs (`None` before the first tick).
-    pub fn median_p99_us(&self) -> Option<(f64, f64)> {
-        median_p99(&self.ticks_us)
-    }
-}
-
-/// `(median, p99)` of `values` (nearest rank; `None` when empty).
-pub fn median_p99(values: &[f64]) -> Option<(f64, f64)> {
-    let mut v = values.to_vec();
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
-    Some((at(0.5), at(0.99)))
-}
-
-impl Controller for Timed<'_> {
-    fn control(&mut self, t: f64, x: &walker_physics::State) -> Torques {
-        let start = std::time::Instant::now();
-        let u = self.inner.control(t, x);
-        self.ticks_us.push(start.elapsed().as_secs_f64() * 1e6);
-        u
-    }
-
-    fn control_at(
-        &mut self,
-        t: f64,
-        x: &walker_physics::State,
-        pose: &walker_physics::kinematics::Pose,
-    ) -> Torques {
-        let start = std::time::Instant::now();
-        let u = self.inner.control_at(t, x, pose);
-        self.ticks_us.push(start.elapsed().as_secs_f64() * 1e6);
-        u
-    }
-
-    fn on_impact(&mut self, t: f64, post: &walker_physics::State) {
-        self.inner.on_impact(t, post);
-    }
-
-    fn fell_back(&self) -> bool {
-        self.inner.fell_back()
-    }
 }

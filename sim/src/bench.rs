@@ -1,13 +1,44 @@
 //! `walker bench`: the performance table. Each row is the median over repeated batches of the
 //! time per call (the machines are shared: medians, never single runs).
 
-use anyhow::Result;
+use crate::error::{Error, Result};
+use serde::Serialize;
+use std::fmt;
 use std::hint::black_box;
-use std::io::Write;
 use std::time::Instant;
-use walker_control::mpc::{MpcOptions, QpMethod};
-use walker_control::{Gait, Scenario};
+use walker_control::Scenario;
+use walker_control::controllers::mpc::{MpcOptions, QpMethod};
+use walker_control::controllers::timed::{Timed, median_p99};
+use walker_control::gait::Gait;
+use walker_control::stability::basin::{Basin, BasinSpec};
+use walker_control::stability::poincare::ReturnMap;
 use walker_physics::{Model, Rates, State, Torques, Vec2, rnea};
+
+/// One row of the table.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BenchRow {
+    pub name: String,
+    /// Median seconds per call.
+    pub seconds: f64,
+    pub note: String,
+}
+
+/// The performance table (`walker bench`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BenchReport {
+    pub schema_version: u32,
+    pub rows: Vec<BenchRow>,
+}
+
+impl fmt::Display for BenchReport {
+    fn fmt(&self, out: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(out, "{:<58} {:>12}  note", "benchmark", "median")?;
+        for r in &self.rows {
+            writeln!(out, "{:<58} {:>12}  {}", r.name, human(r.seconds), r.note)?;
+        }
+        Ok(())
+    }
+}
 
 /// Median seconds per call of `f`, over `batches` batches sized to take ~`target` s each.
 pub fn median_seconds(batches: usize, target: f64, mut f: impl FnMut()) -> f64 {
@@ -49,7 +80,9 @@ fn human(seconds: f64) -> String {
     }
 }
 
-pub fn run(quick: bool, out: &mut dyn Write) -> Result<()> {
+/// Times the plant, the controllers, the twins, the analyses and the gait design; `quick`
+/// takes fewer repetitions (noisier medians).
+pub fn bench(quick: bool) -> Result<BenchReport> {
     let (batches, target) = if quick { (5, 0.02) } else { (15, 0.1) };
     let model = Model::rabbit();
     let gait = Gait::thesis();
@@ -206,15 +239,14 @@ pub fn run(quick: bool, out: &mut dyn Write) -> Result<()> {
         let mut done = 0;
         let run = median_seconds(if quick { 1 } else { 3 }, 0.0, || {
             let setup = scenario.build().expect("predictive scenario builds");
-            let mut c = setup.controller;
-            let mut timed = walker_control::controllers::Timed::new(c.as_mut());
+            let mut timed = Timed::recording(setup.controller);
             let (traj, outcome) = setup.sim.run(&mut timed);
             sim_time = traj.impacts.last().map_or(0.0, |i| i.t);
             done = traj.impacts.len();
-            ticks = timed.ticks_us.clone();
+            ticks = timed.ticks_us().to_vec();
             black_box(outcome);
         });
-        let stats = walker_control::controllers::median_p99(&ticks).unwrap_or((f64::NAN, f64::NAN));
+        let stats = median_p99(&ticks).unwrap_or((f64::NAN, f64::NAN));
         let label = if scenario.mpc.is_empty() {
             name.to_string()
         } else {
@@ -236,8 +268,10 @@ pub fn run(quick: bool, out: &mut dyn Write) -> Result<()> {
     let slow = if quick { 1 } else { 3 };
     let factory =
         || walker_control::controllers::build("ctpd", &model, &gait).expect("ctpd exists");
-    let map = walker_control::poincare::ReturnMap::new(model.clone(), &factory);
-    let fp = map.fixed_point(&gait.x_minus.to_vector())?;
+    let map = ReturnMap::new(model.clone(), &factory);
+    let fp = map
+        .fixed_point(&gait.x_minus.to_vector())
+        .map_err(|e| Error::Analysis(e.to_string()))?;
     let mut sims = 0;
     let stencil = median_seconds(slow, 0.0, || {
         sims = map.jacobian_stencil(&fp.x).expect("stencil").simulations;
@@ -262,7 +296,7 @@ pub fn run(quick: bool, out: &mut dyn Write) -> Result<()> {
         controller: "ctpd-sat".into(),
         ..Scenario::default()
     };
-    let spec = walker_control::basin::BasinSpec {
+    let spec = BasinSpec {
         q5_range: (-0.2, 0.2),
         dq5dot_range: (-1.5, 1.5),
         nx: 41,
@@ -270,9 +304,7 @@ pub fn run(quick: bool, out: &mut dyn Write) -> Result<()> {
         steps: 6,
     };
     let basin = median_seconds(slow, 0.0, || {
-        black_box(
-            walker_control::basin::Basin::compute(&basin_scenario, &spec, &|| {}).expect("basin"),
-        );
+        black_box(Basin::compute(&basin_scenario, &spec, &|| {}).expect("basin"));
     });
     rows.push((
         format!(
@@ -289,7 +321,7 @@ pub fn run(quick: bool, out: &mut dyn Write) -> Result<()> {
         walker_control::design::DesignSpec::default(),
     )?;
     let guess = walker_control::design::thesis_guess(&model, 0.4)
-        .ok_or_else(|| anyhow::anyhow!("the thesis guess cannot be built"))?;
+        .ok_or_else(|| Error::Analysis("the thesis guess cannot be built".into()))?;
     let mut iterations = 0;
     let optimize = median_seconds(slow, 0.0, || {
         let o = design
@@ -303,9 +335,15 @@ pub fn run(quick: bool, out: &mut dyn Write) -> Result<()> {
         "target < 10 s (book: ~1 min with fmincon)".into(),
     ));
 
-    writeln!(out, "{:<58} {:>12}  note", "benchmark", "median")?;
-    for (name, t, note) in rows {
-        writeln!(out, "{name:<58} {:>12}  {note}", human(t))?;
-    }
-    Ok(())
+    Ok(BenchReport {
+        schema_version: crate::report::SCHEMA_VERSION,
+        rows: rows
+            .into_iter()
+            .map(|(name, seconds, note)| BenchRow {
+                name,
+                seconds,
+                note,
+            })
+            .collect(),
+    })
 }

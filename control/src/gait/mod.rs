@@ -2,7 +2,11 @@
 //! and the pre-impact fixed point `x-` it was designed around (thesis 3.29–3.43, 3.75).
 //! Stored as JSON in `assets/gaits/`.
 
-use crate::bezier::Alpha;
+pub mod bezier;
+pub mod hzd;
+pub mod transition;
+
+use crate::gait::bezier::Alpha;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use walker_physics::state::relabel;
@@ -67,7 +71,7 @@ impl Gait {
     /// `theta+- ` from x- and its relabelling.
     pub fn thesis() -> Gait {
         Gait::from_json(
-            include_str!("../../assets/gaits/thesis.json"),
+            include_str!("../../../assets/gaits/thesis.json"),
             "thesis.json",
         )
         .expect("the shipped thesis gait is valid")

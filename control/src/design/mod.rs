@@ -1,5 +1,5 @@
 //! HZD gait design: the optimisation problem of thesis §3.5 (3.54)–(3.68), book §6.3 and
-//! §6.6.2, solved by the SQP of [`crate::nlp`] instead of fmincon.
+//! §6.6.2, solved by the SQP of [`crate::design::nlp`] instead of fmincon.
 //!
 //! **Variables (22, thesis §3.5.3).** The Bézier coefficients `alpha_2 .. alpha_6` of the four
 //! outputs (20) and the unactuated pre-impact state (2): `q5-` and the phase rate `θ'- = c q'-`.
@@ -13,7 +13,7 @@
 //!   exist by construction.
 //!
 //! **Evaluation on the zero dynamics.** On Z the walker is the one-degree-of-freedom system of
-//! [`crate::zero_dynamics`]. On the periodic orbit `ζ(θ) = δ² ζ* - V_zero(θ)` (3.48–3.50),
+//! [`crate::stability::zero_dynamics`]. On the periodic orbit `ζ(θ) = δ² ζ* - V_zero(θ)` (3.48–3.50),
 //! so at each of `K + 1` phases the state is `(q(θ), λ(θ) θ')` with `θ' = sqrt(2 ζ) / I(θ)`,
 //! and the input is `u*` (3.5); no time integration is needed.
 //!
@@ -28,12 +28,15 @@
 //! validity of the impulse (thesis 2.18); existence (3.61) and stability (3.62) of the
 //! fixed point.
 
-use crate::bezier::{Alpha, DEGREE};
+pub mod nlp;
+
+use crate::gait::bezier::{Alpha, DEGREE};
+use crate::gait::hzd::OutputDynamics;
+use crate::gait::hzd::on_manifold;
 use crate::gait::{Gait, phase};
-use crate::hzd::OutputDynamics;
-use crate::nlp::{self, Evaluation, Problem, SqpSettings, Status};
-use crate::zero_dynamics::{ZeroDynamics, conjugate_momentum, on_manifold};
+use crate::stability::zero_dynamics::{ZeroDynamics, conjugate_momentum};
 use nalgebra::DVector;
+use nlp::{Evaluation, Problem, SqpSettings, Status};
 use walker_physics::kinematics::{Point, Pose};
 use walker_physics::state::relabel;
 use walker_physics::{Config, Model, Rates, State};
@@ -713,7 +716,7 @@ mod tests {
         let z = thesis_guess(&m, 0.4).unwrap();
         let g = gait_of(&m, &z, "guess").unwrap();
         let post = m.impact(&g.x_minus).post;
-        let out = crate::hzd::Outputs::new(&g, &post);
+        let out = crate::gait::hzd::Outputs::new(&g, &post);
         assert!(out.y.norm() < 1e-12, "y+ = {}", out.y);
         assert!(out.dy.norm() < 1e-12, "y'+ = {}", out.dy);
         assert!((out.s).abs() < 1e-12);

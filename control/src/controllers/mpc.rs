@@ -29,11 +29,11 @@
 //! - [`InputWeight::Power`]: the input weight of joint i scaled by its present rate squared,
 //!   floored at 1 (5.1).
 
-use crate::bezier;
-use crate::ctpd::{ComputedTorque, Gains, saturate};
+use crate::controllers::ctpd::{ComputedTorque, Gains, saturate};
+use crate::controllers::qp::{self, Qp, QpError, QpSolution};
+use crate::gait::bezier;
+use crate::gait::hzd::Outputs;
 use crate::gait::{Gait, phase, phase_rate};
-use crate::hzd::Outputs;
-use crate::qp::{self, Qp, QpError, QpSolution};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 use walker_physics::kinematics::Pose;
@@ -124,7 +124,7 @@ impl MpcSettings {
             q: Q,
             qf: Q,
             r: [1.0; 4],
-            limits: Torques::from(crate::ctpd::THESIS_LIMITS),
+            limits: Torques::from(crate::controllers::ctpd::THESIS_LIMITS),
             inner: InnerInput::Zero,
             sensitivity: Sensitivity::Thesis,
             input_weight: InputWeight::Torque,

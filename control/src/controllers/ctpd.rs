@@ -2,7 +2,7 @@
 //! `u = (LgLfh)^-1 (v - Lf²h)`, `v = -Kd y' - Kp y`, optionally clamped to actuator limits.
 
 use crate::gait::Gait;
-use crate::hzd::Outputs;
+use crate::gait::hzd::Outputs;
 use nalgebra::{SMatrix, SVector};
 use walker_physics::kinematics::Pose;
 use walker_physics::{Controller, Model, State, Torques};
@@ -66,7 +66,7 @@ impl ComputedTorque {
     /// `D^-1` or the decoupling matrix: `y'' = v` and the unactuated row of the dynamics fix
     /// `q''` through one 5x5 solve, `[D_5; H] q'' = [-(C q' + G)_5; v + hd'' s'^2]`, and the
     /// actuated rows then give `u = (D q'' + C q' + G + F q')_{1..4}`. Algebraically identical
-    /// to [`crate::hzd::OutputDynamics::input_for`] wherever LgLfh is invertible (tested).
+    /// to [`crate::gait::hzd::OutputDynamics::input_for`] wherever LgLfh is invertible (tested).
     pub fn unclamped(&self, x: &State) -> Torques {
         self.unclamped_at(&Pose::new(&x.q), x)
     }
@@ -121,7 +121,7 @@ impl Controller for ComputedTorque {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hzd::OutputDynamics;
+    use crate::gait::hzd::OutputDynamics;
     use walker_physics::{Config, Rates};
 
     /// The 5x5 saddle-point form equals the textbook `(LgLfh)^-1 (v - Lf²h)` of (3.70).

@@ -1,0 +1,202 @@
+//! The options several commands share: how to describe a run (`RunArgs`, turned into a
+//! [`Scenario`]) and the predictive controllers' options (`MpcFlags`), and the parsers of
+//! the composite values (`a,b`, `NxM`).
+
+use anyhow::{Result, bail};
+use clap::Args;
+use std::path::PathBuf;
+use walker_sim::Scenario;
+use walker_sim::control::controllers::mpc::MpcOptions;
+use walker_sim::control::scenario::PushSpec;
+
+/// The options shared by every command that runs the walker.
+#[derive(Args, Debug, Clone, Default)]
+pub struct RunArgs {
+    /// Scenario file (assets/scenarios/*.toml); the flags below override it.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Gait file (default: the thesis gait, assets/gaits/thesis.json).
+    #[arg(long)]
+    gait: Option<PathBuf>,
+    /// Parameter file (default: RABBIT, assets/params/rabbit.toml).
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus.
+    #[arg(long)]
+    pub controller: Option<String>,
+    /// Steps to walk.
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Multiplies the plant's torso mass (the controller keeps the nominal model).
+    #[arg(long, allow_hyphen_values = true)]
+    torso_mass_scale: Option<f64>,
+    /// Forward force on the torso COM (N) during --push-step.
+    #[arg(long, allow_hyphen_values = true)]
+    push: Option<f64>,
+    /// The step during which --push acts (0 is the first).
+    #[arg(long, default_value_t = 0)]
+    push_step: usize,
+    /// Multiplicative Gaussian torque noise (percent).
+    #[arg(long, allow_hyphen_values = true)]
+    noise: Option<f64>,
+    /// Seed of the noise.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Offset added to q5 of the initial pre-impact state (rad).
+    #[arg(long, allow_hyphen_values = true)]
+    dq5: Option<f64>,
+    /// Offset added to q5' of the initial pre-impact state (rad/s).
+    #[arg(long, allow_hyphen_values = true)]
+    dq5dot: Option<f64>,
+    /// Treat leaving the friction cone (mu = 0.6) as a fall.
+    #[arg(long)]
+    enforce_friction: bool,
+    /// Let the stance foot pull on the ground (a pin): a negative normal force is not a fall.
+    #[arg(long)]
+    pinned_foot: bool,
+    #[command(flatten)]
+    mpc: MpcFlags,
+}
+
+/// The predictive controllers' options (thesis ch. 4 and beyond), shared by every command
+/// that builds a controller.
+#[derive(Args, Debug, Clone, Default)]
+pub struct MpcFlags {
+    /// MPC: number of optimised inputs N (thesis: 5).
+    #[arg(long)]
+    pub mpc_horizon: Option<usize>,
+    /// MPC: predicted steps P >= N; inputs after N are held (thesis: P = N).
+    #[arg(long)]
+    pub mpc_prediction: Option<usize>,
+    /// MPC: inner input of the prediction: zero (thesis) | u-star (feedback linearising, 4.4).
+    #[arg(long)]
+    pub mpc_inner: Option<String>,
+    /// MPC: input sensitivities: thesis (4.7 as printed) | propagated (through the Euler steps).
+    #[arg(long)]
+    pub mpc_sensitivity: Option<String>,
+    /// MPC: continue the prediction through the impact map.
+    #[arg(long)]
+    pub mpc_through_impact: bool,
+    /// MPC: friction-cone and contact rows with this coefficient (0 removes them).
+    #[arg(long, allow_hyphen_values = true)]
+    pub mpc_friction_cone: Option<f64>,
+    /// MPC: QP method: auto (active set, Clarabel when a row binds) | clarabel.
+    #[arg(long)]
+    pub mpc_qp: Option<String>,
+}
+
+impl MpcFlags {
+    /// These flags as scenario overrides (on top of `base`).
+    pub fn options(&self, base: &MpcOptions) -> Result<MpcOptions> {
+        let mut m = base.clone();
+        if let Some(n) = self.mpc_horizon {
+            m.control_horizon = Some(n);
+        }
+        if let Some(p) = self.mpc_prediction {
+            m.prediction_horizon = Some(p);
+        }
+        if let Some(v) = &self.mpc_inner {
+            m.inner = Some(option_value("mpc-inner", "zero | u-star", v)?);
+        }
+        if let Some(v) = &self.mpc_sensitivity {
+            m.sensitivity = Some(option_value("mpc-sensitivity", "thesis | propagated", v)?);
+        }
+        if self.mpc_through_impact {
+            m.through_impact = Some(true);
+        }
+        if let Some(mu) = self.mpc_friction_cone {
+            m.friction_cone = Some(mu);
+        }
+        if let Some(v) = &self.mpc_qp {
+            m.qp = Some(option_value("mpc-qp", "auto | clarabel", v)?);
+        }
+        Ok(m)
+    }
+}
+
+/// Parses a kebab-case option value with serde (the names the scenario file uses).
+fn option_value<T: serde::de::DeserializeOwned>(
+    flag: &str,
+    accepted: &str,
+    value: &str,
+) -> Result<T> {
+    serde_json::from_value(serde_json::Value::String(value.into()))
+        .map_err(|_| anyhow::anyhow!("--{flag}: `{value}` is not one of {accepted}"))
+}
+
+impl RunArgs {
+    /// The scenario file (or the default) with the flags applied.
+    pub fn scenario(&self) -> Result<Scenario> {
+        let mut s = match &self.scenario {
+            Some(path) => Scenario::load(path)?,
+            None => Scenario::default(),
+        };
+        if let Some(g) = &self.gait {
+            s.gait = Some(g.clone());
+        }
+        if let Some(p) = &self.params {
+            s.params = Some(p.clone());
+        }
+        if let Some(c) = &self.controller {
+            s.controller = c.clone();
+        }
+        if let Some(n) = self.steps {
+            s.steps = n;
+        }
+        if let Some(x) = self.torso_mass_scale {
+            s.torso_mass_scale = x;
+        }
+        if let Some(f) = self.push {
+            s.push.push(PushSpec {
+                force: f,
+                vertical: 0.0,
+                step: Some(self.push_step),
+                start: None,
+                end: None,
+            });
+        }
+        if let Some(n) = self.noise {
+            s.noise_percent = n;
+        }
+        if let Some(seed) = self.seed {
+            s.seed = seed;
+        }
+        if let Some(x) = self.dq5 {
+            s.dq5 = x;
+        }
+        if let Some(x) = self.dq5dot {
+            s.dq5dot = x;
+        }
+        if self.pinned_foot {
+            s.pinned_stance_foot = true;
+        }
+        s.mpc = self.mpc.options(&s.mpc)?;
+        s.enforce_friction |= self.enforce_friction;
+        s.validate()?;
+        Ok(s)
+    }
+}
+
+/// Parses `a,b` (two numbers) for option `flag`.
+pub fn parse_pair(s: &str, flag: &str) -> Result<(f64, f64)> {
+    let parts: Vec<&str> = s.split(',').collect();
+    let [a, b] = parts.as_slice() else {
+        bail!("{flag} must be two numbers a,b (got `{s}`)");
+    };
+    let num = |v: &str| {
+        v.trim()
+            .parse::<f64>()
+            .map_err(|_| anyhow::anyhow!("{flag} must be two numbers a,b (got `{s}`)"))
+    };
+    Ok((num(a)?, num(b)?))
+}
+
+/// Parses `NxM` for option `flag`, with `example` in the message.
+pub fn parse_dims<T: std::str::FromStr>(s: &str, flag: &str, example: &str) -> Result<(T, T)> {
+    let err = || anyhow::anyhow!("{flag} must look like {example} (got `{s}`)");
+    let (a, b) = s.split_once(['x', 'X']).ok_or_else(err)?;
+    Ok((
+        a.trim().parse().map_err(|_| err())?,
+        b.trim().parse().map_err(|_| err())?,
+    ))
+}

@@ -1,0 +1,236 @@
+//! The analysis commands: `zero-dynamics`, `poincare`, `basin`, `tune-pd`, `crosscheck`.
+
+use crate::args::{MpcFlags, parse_dims, parse_pair};
+use anyhow::{Result, bail};
+use clap::Args;
+use std::io::Write;
+use std::path::PathBuf;
+use walker_sim::Scenario;
+use walker_sim::control::stability::basin::BasinSpec;
+use walker_sim::files;
+use walker_sim::poincare::PoincareRequest;
+use walker_sim::tune::TuneRequest;
+
+#[derive(Args, Debug, Clone, Default)]
+pub struct CrosscheckArgs {
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// 100 random states instead of 1000 for the instantaneous check.
+    #[arg(long)]
+    pub quick: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct ZeroDynamicsArgs {
+    /// Gait file (default: the thesis gait).
+    #[arg(long)]
+    pub gait: Option<PathBuf>,
+    /// Parameter file (default: RABBIT).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Plot V_zero(θ) and ρ(ζ) with its fixed point to this PNG.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub struct PoincareArgs {
+    /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus.
+    #[arg(long, default_value = "ctpd")]
+    pub controller: String,
+    /// Multiplies the plant's torso mass (the controller keeps the nominal model).
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    pub torso_mass_scale: f64,
+    /// Gait file (default: the thesis gait).
+    #[arg(long)]
+    pub gait: Option<PathBuf>,
+    /// Parameter file (default: RABBIT).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Jacobian method: variational, stencil (thesis 6.2–6.3) or both.
+    #[arg(long, default_value = "both")]
+    pub method: String,
+    #[command(flatten)]
+    pub mpc: MpcFlags,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct BasinArgs {
+    /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus.
+    #[arg(long, default_value = "ctpd-sat")]
+    pub controller: String,
+    /// Gait file (default: the thesis gait).
+    #[arg(long)]
+    pub gait: Option<PathBuf>,
+    /// Parameter file (default: RABBIT).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Multiplies the plant's torso mass.
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    pub torso_mass_scale: f64,
+    /// Grid points along q5 x along q5'.
+    #[arg(long, default_value = "21x21")]
+    pub grid: String,
+    /// q5 offsets swept, rad: a,b.
+    #[arg(long, default_value = "-0.2,0.2", allow_hyphen_values = true)]
+    pub q5_range: String,
+    /// q5' offsets swept, rad/s: a,b.
+    #[arg(long, default_value = "-1.5,1.5", allow_hyphen_values = true)]
+    pub dq5dot_range: String,
+    /// Steps after which a run counts as walking.
+    #[arg(long, default_value_t = 6)]
+    pub steps: usize,
+    /// Heatmap PNG.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// Every cell as CSV.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Let the stance foot pull on the ground (a pin, as the thesis' simulations treat it).
+    #[arg(long)]
+    pub pinned_foot: bool,
+    #[command(flatten)]
+    pub mpc: MpcFlags,
+}
+
+#[derive(Args, Debug)]
+pub struct TunePdArgs {
+    /// Gait file (default: the thesis gait).
+    #[arg(long)]
+    pub gait: Option<PathBuf>,
+    /// Starting gains Kp = Kd = diag(s, s, s, s).
+    #[arg(long, default_value_t = 20.0)]
+    pub start: f64,
+    /// Increment tried on each gain.
+    #[arg(long, default_value_t = 10.0)]
+    pub delta: f64,
+    /// At most this many sweeps.
+    #[arg(long, default_value_t = 30)]
+    pub max_sweeps: usize,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Prints `report` as pretty JSON or as its text.
+fn print<R: serde::Serialize + std::fmt::Display>(
+    report: &R,
+    json: bool,
+    out: &mut dyn Write,
+) -> Result<()> {
+    if json {
+        writeln!(out, "{}", serde_json::to_string_pretty(report)?)?;
+    } else {
+        write!(out, "{report}")?;
+    }
+    Ok(())
+}
+
+/// `walker zero-dynamics`.
+pub fn zero_dynamics(a: &ZeroDynamicsArgs, out: &mut dyn Write) -> Result<()> {
+    let gait = walker_sim::inputs::gait(a.gait.as_deref())?;
+    let model = walker_sim::inputs::model(a.params.as_deref())?;
+    let (zd, report) = walker_sim::zero_dynamics::analyse(&model, &gait);
+    if let Some(path) = &a.png {
+        let png = walker_sim::zero_dynamics::figure_png(&zd, &gait.name)
+            .map_err(|e| anyhow::anyhow!("--png {}: {e}", path.display()))?;
+        files::write_atomic("--png", path, &png)?;
+    }
+    print(&report, a.json, out)
+}
+
+/// `walker poincare`.
+pub fn poincare(a: &PoincareArgs, out: &mut dyn Write) -> Result<()> {
+    let request = PoincareRequest {
+        controller: a.controller.clone(),
+        torso_mass_scale: a.torso_mass_scale,
+        gait: a.gait.clone(),
+        params: a.params.clone(),
+        method: a.method.parse()?,
+        mpc: a.mpc.options(&Default::default())?,
+    };
+    print(&walker_sim::poincare::poincare(&request)?, a.json, out)
+}
+
+/// `walker basin`.
+pub fn basin(a: &BasinArgs, out: &mut dyn Write) -> Result<()> {
+    let (nx, ny) = parse_dims(&a.grid, "--grid", "41x41")?;
+    let spec = BasinSpec {
+        q5_range: parse_pair(&a.q5_range, "--q5-range")?,
+        dq5dot_range: parse_pair(&a.dq5dot_range, "--dq5dot-range")?,
+        nx,
+        ny,
+        steps: a.steps,
+    };
+    let scenario = Scenario {
+        controller: a.controller.clone(),
+        gait: a.gait.clone(),
+        params: a.params.clone(),
+        torso_mass_scale: a.torso_mass_scale,
+        pinned_stance_foot: a.pinned_foot,
+        mpc: a.mpc.options(&Default::default())?,
+        ..Scenario::default()
+    };
+    let bar = indicatif::ProgressBar::new((nx * ny) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "basin {bar:40} {pos}/{len} cells  {elapsed} (eta {eta})",
+        )
+        .expect("valid template"),
+    );
+    let (basin, report) = walker_sim::basin::basin(&scenario, &spec, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    if let Some(path) = &a.csv {
+        files::write_atomic(
+            "--csv",
+            path,
+            walker_sim::basin::cells_csv(&basin).as_bytes(),
+        )?;
+    }
+    if let Some(path) = &a.png {
+        let png = walker_sim::basin::figure_png(&basin, &a.controller)
+            .map_err(|e| anyhow::anyhow!("--png {}: {e}", path.display()))?;
+        files::write_atomic("--png", path, &png)?;
+    }
+    print(&report, a.json, out)
+}
+
+/// `walker tune-pd`: each sweep on stderr as it is found (not with `--json`).
+pub fn tune_pd(a: &TunePdArgs, out: &mut dyn Write) -> Result<()> {
+    let request = TuneRequest {
+        gait: a.gait.clone(),
+        start: a.start,
+        delta: a.delta,
+        max_sweeps: a.max_sweeps,
+    };
+    let report = walker_sim::tune::tune_pd(&request, &mut |s| {
+        if !a.json {
+            eprintln!("{s}");
+        }
+    })?;
+    print(&report, a.json, out)
+}
+
+/// `walker crosscheck`: exit 2 when a metric is outside its tolerance.
+pub fn crosscheck(a: &CrosscheckArgs, out: &mut dyn Write) -> Result<()> {
+    let report = walker_sim::crosscheck::crosscheck(a.quick);
+    print(&report, a.json, out)?;
+    if report.failed > 0 {
+        bail!(
+            "crosscheck: {} of {} metrics outside their tolerance",
+            report.failed,
+            report.metrics.len()
+        );
+    }
+    Ok(())
+}

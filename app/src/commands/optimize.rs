@@ -1,0 +1,141 @@
+//! `walker optimize`: HZD gait design (thesis 3.66) from the command line; progress on
+//! stderr, the design report on stdout.
+
+use anyhow::{Context, Result};
+use clap::Args;
+use std::io::Write;
+use std::path::PathBuf;
+use walker_sim::control::design::{COST_UNIT, DesignSpec};
+use walker_sim::design::DesignRequest;
+
+#[derive(Args, Debug, Clone)]
+pub struct OptimizeArgs {
+    /// Average walking rate (3.58), m/s.
+    #[arg(long, default_value_t = 0.8)]
+    pub speed: f64,
+    /// Step length (3.60), m; `free` leaves it to the optimiser.
+    #[arg(long, default_value = "0.4")]
+    pub step_length: String,
+    /// Friction coefficient of the stance and impact cones (3.55).
+    #[arg(long, default_value_t = 0.6)]
+    pub mu: f64,
+    /// Hip torque limit (3.65), N m.
+    #[arg(long, default_value_t = 75.0)]
+    pub hip_limit: f64,
+    /// Knee torque limit (3.65), N m.
+    #[arg(long, default_value_t = 50.0)]
+    pub knee_limit: f64,
+    /// Least stance normal force along the step (3.56), N.
+    #[arg(long, default_value_t = 50.0)]
+    pub min_normal_force: f64,
+    /// Least hip height (book 6.116), m.
+    #[arg(long, default_value_t = 0.6)]
+    pub min_hip_height: f64,
+    /// Swing-foot clearance at mid-step, m.
+    #[arg(long, default_value_t = 0.04)]
+    pub swing_clearance: f64,
+    /// Largest torso lean |q5| along the step, rad (an upright-torso preference; unbounded
+    /// if not given).
+    #[arg(long, allow_hyphen_values = true)]
+    pub max_torso_lean: Option<f64>,
+    /// Phase intervals for the sampled constraints and the integrals.
+    #[arg(long, default_value_t = 40)]
+    pub samples: usize,
+    /// Start from this gait's coefficients and fixed point instead of thesis (3.67)/(3.68).
+    #[arg(long)]
+    pub from: Option<PathBuf>,
+    /// Parameter file (default: RABBIT).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Write the designed gait here (only when the design converged).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Name of the designed gait.
+    #[arg(long)]
+    pub name: Option<String>,
+    /// SQP iteration limit.
+    #[arg(long, default_value_t = 200)]
+    pub max_iterations: usize,
+    /// Print one JSON object on stdout (progress still goes to stderr).
+    #[arg(long)]
+    pub json: bool,
+    /// No progress lines.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Stop after the design on `--samples`; by default it is refined on twice as many.
+    #[arg(long)]
+    pub no_refine: bool,
+}
+
+impl OptimizeArgs {
+    /// The design these flags ask for.
+    pub fn request(&self) -> Result<DesignRequest> {
+        let step_length = match self.step_length.as_str() {
+            "free" => None,
+            s => Some(s.parse::<f64>().ok().with_context(|| {
+                format!("--step-length must be a number of metres or `free` (got `{s}`)")
+            })?),
+        };
+        let spec = DesignSpec {
+            speed: self.speed,
+            step_length,
+            mu: self.mu,
+            hip_limit: self.hip_limit,
+            knee_limit: self.knee_limit,
+            min_normal_force: self.min_normal_force,
+            min_hip_height: self.min_hip_height,
+            swing_clearance: self.swing_clearance,
+            max_torso_lean: self.max_torso_lean,
+            samples: self.samples,
+        };
+        Ok(DesignRequest {
+            spec,
+            from: self.from.clone(),
+            params: self.params.clone(),
+            out: self.out.clone(),
+            name: self.name.clone(),
+            max_iterations: self.max_iterations,
+            refine: !self.no_refine,
+        })
+    }
+}
+
+/// Runs the design; returns whether it converged (the exit code is 1 otherwise).
+pub fn optimize(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<bool> {
+    let request = a.request()?;
+    // The header comes with the first iteration, after every input has been accepted (a
+    // rejected input is one line on stderr).
+    let mut header = !a.quiet;
+    let mut stage = request.spec.samples;
+    let result = walker_sim::design::optimize(&request, &mut |samples, p| {
+        if a.quiet {
+            return;
+        }
+        if std::mem::take(&mut header) {
+            let _ = writeln!(err, "designing from the {}", request.start());
+            let _ = writeln!(
+                err,
+                " iter          cost  max violation      step   penalty"
+            );
+        }
+        if samples != stage {
+            stage = samples;
+            let _ = writeln!(err, "refining on {samples} phase samples");
+        }
+        let _ = writeln!(
+            err,
+            "{:5} {:13.4} {:14.3e} {:9.2e} {:9.1e}",
+            p.iteration,
+            p.cost * COST_UNIT,
+            p.violation,
+            p.step,
+            p.penalty
+        );
+    })?;
+    if a.json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&result.report)?)?;
+    } else {
+        write!(out, "{}", result.report)?;
+    }
+    Ok(result.report.converged)
+}

@@ -1,0 +1,96 @@
+//! `walker window` (the default) and `walker headless`: the Bevy front end.
+
+use crate::args::{RunArgs, parse_dims};
+use crate::viewer;
+use anyhow::{Result, bail};
+use clap::Args;
+use std::io::Write;
+use std::path::PathBuf;
+
+#[derive(Args, Debug, Default)]
+pub struct WindowArgs {
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Close after this many seconds and print frames/s and simulated/real time.
+    #[arg(long)]
+    pub exit_after: Option<f64>,
+    /// Show the rapier2d twin as a ghost beside the analytic walker.
+    #[arg(long)]
+    pub twin: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct HeadlessArgs {
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Frames to render; frame i shows simulation time i / fps.
+    #[arg(long, default_value_t = 60)]
+    pub frames: u32,
+    /// Frames per simulated second.
+    #[arg(long, default_value_t = 30.0)]
+    pub fps: f64,
+    /// Image size, WxH.
+    #[arg(long, default_value = "1280x720")]
+    pub size: String,
+    /// Output directory (frame_00000.png, ...).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Show the rapier2d twin as a ghost beside the analytic walker.
+    #[arg(long)]
+    pub twin: bool,
+    /// Write every k-th frame only.
+    #[arg(long, default_value_t = 1)]
+    pub every: u32,
+}
+
+pub fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
+    let mut scenario = w.run.scenario()?;
+    // The window opens on the thesis' contribution, the adaptive MPC (ARCHITECTURE).
+    if w.run.controller.is_none() && w.run.scenario.is_none() {
+        scenario.controller = "mpc".into();
+    }
+    // The window walks until the user stops it, unless told otherwise.
+    scenario.steps = w.run.steps.unwrap_or(100_000);
+    if let Some(s) = w.exit_after
+        && !(s.is_finite() && s > 0.0)
+    {
+        bail!("--exit-after must be a positive number of seconds (got {s})");
+    }
+    let stats = viewer::run_window(scenario, w.exit_after, w.twin)?;
+    if w.exit_after.is_some() {
+        writeln!(
+            out,
+            "window: {} frames in {:.1} s ({:.1} frames/s); simulated {:.2} s in {:.2} s of wall time ({:.2}x real time)",
+            stats.frames,
+            stats.wall_s,
+            stats.frames as f64 / stats.wall_s.max(1e-9),
+            stats.simulated_s,
+            stats.wall_s,
+            stats.simulated_s / stats.wall_s.max(1e-9)
+        )?;
+    }
+    Ok(())
+}
+
+pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
+    let scenario = h.run.scenario()?;
+    let (width, height) = parse_dims(&h.size, "--size", "1280x720")?;
+    let opts = viewer::Headless {
+        frames: h.frames,
+        fps: h.fps,
+        width,
+        height,
+        out: h.out.clone(),
+        every: h.every,
+        twin: h.twin,
+    };
+    let report = viewer::run_headless(scenario, opts)?;
+    writeln!(
+        out,
+        "wrote {} frames ({width}x{height}) to {}; rendered {:.1} frames/s",
+        report.written.len(),
+        h.out.display(),
+        report.fps
+    )?;
+    Ok(())
+}

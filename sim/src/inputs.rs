@@ -1,0 +1,24 @@
+//! The inputs most operations share: a gait file and a parameter file, each optional (the
+//! thesis gait and RABBIT by default).
+
+use crate::error::Result;
+use std::path::Path;
+use walker_control::gait::Gait;
+use walker_physics::{Model, Params};
+
+/// The gait at `path`, or the thesis gait (Table 3.1).
+pub fn gait(path: Option<&Path>) -> Result<Gait> {
+    Ok(match path {
+        Some(p) => Gait::load(p)?,
+        None => Gait::thesis(),
+    })
+}
+
+/// The model with the parameters at `path`, or RABBIT (thesis Table 2.1).
+pub fn model(path: Option<&Path>) -> Result<Model> {
+    let params = match path {
+        Some(p) => Params::load(p)?,
+        None => Params::RABBIT,
+    };
+    Ok(Model::new(params)?)
+}

@@ -1,0 +1,218 @@
+//! Running a scenario: the trajectory, the outcome, and the run report `walker simulate`
+//! prints (`--json`), its per-step table and its CSV of samples.
+
+use crate::error::Result;
+use crate::report::SCHEMA_VERSION;
+use serde::Serialize;
+use std::fmt::{self, Write as _};
+use walker_control::Scenario;
+use walker_control::controllers::timed::Timed;
+use walker_physics::{Outcome, StepStats, Trajectory};
+
+/// One finished run.
+#[derive(Debug, Clone)]
+pub struct Run {
+    pub scenario: Scenario,
+    pub trajectory: Trajectory,
+    pub outcome: Outcome,
+    /// `(median, p99)` wall-clock time of the controller per 1 kHz tick, µs: the one
+    /// measurement of a run that is not deterministic.
+    pub controller_tick_us: Option<(f64, f64)>,
+}
+
+/// Builds and runs `scenario` (validated first: a bad value is an error naming it).
+pub fn run(scenario: &Scenario) -> Result<Run> {
+    let setup = scenario.build()?;
+    let mut timed = Timed::recording(setup.controller);
+    let (trajectory, outcome) = setup.sim.run(&mut timed);
+    Ok(Run {
+        scenario: scenario.clone(),
+        trajectory,
+        outcome,
+        controller_tick_us: timed.median_p99_us(),
+    })
+}
+
+impl Run {
+    pub fn report(&self) -> RunReport {
+        RunReport::new(
+            &self.scenario,
+            &self.trajectory,
+            &self.outcome,
+            self.controller_tick_us,
+        )
+    }
+
+    /// Every sample as CSV, one row per control tick.
+    pub fn samples_csv(&self) -> String {
+        samples_csv(&self.trajectory)
+    }
+}
+
+/// How a run fell.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FallReport {
+    pub step: usize,
+    pub time: f64,
+    pub reason: &'static str,
+}
+
+/// Median and 99th percentile of a wall-clock time, µs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TickTimes {
+    pub median: f64,
+    pub p99: f64,
+}
+
+/// One step of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepReport {
+    pub index: usize,
+    pub duration_s: f64,
+    pub length_m: f64,
+    pub speed_mps: f64,
+    pub peak_abs_torque_nm: [f64; 4],
+    pub peak_power_w: [f64; 4],
+}
+
+impl From<&StepStats> for StepReport {
+    fn from(s: &StepStats) -> Self {
+        StepReport {
+            index: s.index,
+            duration_s: s.duration_s,
+            length_m: s.length_m,
+            speed_mps: s.speed_mps,
+            peak_abs_torque_nm: s.peak_abs_torque_nm,
+            peak_power_w: s.peak_power_w,
+        }
+    }
+}
+
+/// The run report (`walker simulate --json`). Its `Display` is the per-step table.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunReport {
+    pub schema_version: u32,
+    /// `walked` or `fell`.
+    pub outcome: &'static str,
+    pub steps_completed: usize,
+    pub fall: Option<FallReport>,
+    pub controller: String,
+    /// Wall-clock time of the controller per 1 kHz tick: the one field that is not
+    /// deterministic.
+    pub controller_tick_us: Option<TickTimes>,
+    /// Ticks on which a predictive controller's QP failed and clamped computed torque stood in.
+    pub fallback_ticks: usize,
+    /// max |u_i q'_i| (W) per joint over the run.
+    pub peak_power_w: [f64; 4],
+    /// max |u_i| (N m) per joint over the run.
+    pub peak_abs_torque_nm: [f64; 4],
+    pub scenario: Scenario,
+    pub steps: Vec<StepReport>,
+    /// The outcome as a sentence (the table's last line).
+    #[serde(skip)]
+    pub summary: String,
+}
+
+impl RunReport {
+    pub fn new(
+        scenario: &Scenario,
+        traj: &Trajectory,
+        outcome: &Outcome,
+        controller_tick_us: Option<(f64, f64)>,
+    ) -> RunReport {
+        RunReport {
+            schema_version: SCHEMA_VERSION,
+            outcome: if outcome.walked() { "walked" } else { "fell" },
+            steps_completed: traj.impacts.len(),
+            fall: match *outcome {
+                Outcome::Walked { .. } => None,
+                Outcome::Fell { step, time, reason } => Some(FallReport {
+                    step,
+                    time,
+                    reason: reason.as_str(),
+                }),
+            },
+            controller: scenario.controller.clone(),
+            controller_tick_us: controller_tick_us.map(|(median, p99)| TickTimes { median, p99 }),
+            fallback_ticks: traj.fallback_ticks(),
+            peak_power_w: traj.peak_power_w(0..usize::MAX),
+            peak_abs_torque_nm: peak_abs_torque(traj),
+            scenario: scenario.clone(),
+            steps: traj.steps().iter().map(StepReport::from).collect(),
+            summary: outcome.to_string(),
+        }
+    }
+}
+
+/// max |u_i| (N m) per joint over the run.
+fn peak_abs_torque(traj: &Trajectory) -> [f64; 4] {
+    let mut peak = [0.0f64; 4];
+    for s in &traj.samples {
+        for (m, u) in peak.iter_mut().zip(s.u.iter()) {
+            *m = m.max(u.abs());
+        }
+    }
+    peak
+}
+
+impl fmt::Display for RunReport {
+    fn fmt(&self, out: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            out,
+            "{:>4} {:>8} {:>8} {:>8} | {:>31} | {:>31}",
+            "step",
+            "time s",
+            "length m",
+            "speed",
+            "peak |u| N·m  (q1 q2 q3 q4)",
+            "peak |power| W (q1 q2 q3 q4)"
+        )?;
+        for s in &self.steps {
+            let u = s.peak_abs_torque_nm;
+            let p = s.peak_power_w;
+            writeln!(
+                out,
+                "{:>4} {:>8.4} {:>8.4} {:>8.4} | {:>7.1} {:>7.1} {:>7.1} {:>7.1} | {:>7.1} {:>7.1} {:>7.1} {:>7.1}",
+                s.index,
+                s.duration_s,
+                s.length_m,
+                s.speed_mps,
+                u[0],
+                u[1],
+                u[2],
+                u[3],
+                p[0],
+                p[1],
+                p[2],
+                p[3]
+            )?;
+        }
+        writeln!(out, "outcome: {}", self.summary)
+    }
+}
+
+/// Every sample as CSV (one row per control tick).
+pub fn samples_csv(traj: &Trajectory) -> String {
+    let mut out = String::from(
+        "t,step,stance_leg,stance_foot_x,q1,q2,q3,q4,q5,dq1,dq2,dq3,dq4,dq5,u1,u2,u3,u4,grf_t,grf_n,push_x,push_y\n",
+    );
+    for s in &traj.samples {
+        let _ = write!(
+            out,
+            "{},{},{},{}",
+            s.t,
+            s.step,
+            s.stance_leg.number(),
+            s.stance_foot_x
+        );
+        for v in s.state.q.iter().chain(s.state.dq.iter()).chain(s.u.iter()) {
+            let _ = write!(out, ",{v}");
+        }
+        let _ = writeln!(
+            out,
+            ",{},{},{},{}",
+            s.grf.tangential, s.grf.normal, s.push.x, s.push.y
+        );
+    }
+    out
+}

@@ -1,0 +1,106 @@
+//! The hybrid zero dynamics of a gait (thesis 3.19–3.53, book 5.4) as a report and a figure
+//! (`walker zero-dynamics`).
+
+use crate::error::Result;
+use crate::report::{SCHEMA_VERSION, range};
+use serde::Serialize;
+use std::fmt;
+use walker_control::gait::Gait;
+use walker_control::stability::figures;
+use walker_control::stability::zero_dynamics::ZeroDynamics;
+use walker_physics::Model;
+
+/// Phase samples of the zero-dynamics integrals.
+pub const SAMPLES: usize = 2001;
+
+/// The zero dynamics of `gait` on `model`, and their report.
+pub fn analyse(model: &Model, gait: &Gait) -> (ZeroDynamics, ZeroDynamicsReport) {
+    let zd = ZeroDynamics::new(model, gait, SAMPLES);
+    let report = ZeroDynamicsReport::new(&gait.name, &zd);
+    (zd, report)
+}
+
+/// V_zero(θ) beside the restricted Poincaré map ρ(ζ) and its fixed point, as PNG bytes.
+pub fn figure_png(zd: &ZeroDynamics, gait_name: &str) -> Result<Vec<u8>> {
+    Ok(figures::zero_dynamics(zd, gait_name, 1400, 560)?)
+}
+
+/// `walker zero-dynamics --json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ZeroDynamicsReport {
+    pub schema_version: u32,
+    pub gait: String,
+    pub theta_plus: f64,
+    pub theta_minus: f64,
+    /// δ_zero² (3.27), the restricted map's slope.
+    pub delta_zero_sq: f64,
+    pub v_zero_minus: f64,
+    pub v_zero_max: f64,
+    /// ζ* (3.50), the fixed point of ρ.
+    pub zeta_star: f64,
+    /// ζ* > V_max / δ² (3.53).
+    pub exists: bool,
+    /// 0 < δ² < 1 (3.51).
+    pub stable: bool,
+    pub step_time_s: Option<f64>,
+    /// Smallest and largest virtual inertia I(θ) (3.19), kg m².
+    pub inertia_range: [f64; 2],
+}
+
+impl ZeroDynamicsReport {
+    pub fn new(gait_name: &str, zd: &ZeroDynamics) -> ZeroDynamicsReport {
+        ZeroDynamicsReport {
+            schema_version: SCHEMA_VERSION,
+            gait: gait_name.into(),
+            theta_plus: zd.theta_plus,
+            theta_minus: zd.theta_minus,
+            delta_zero_sq: zd.delta_zero_sq,
+            v_zero_minus: zd.v_zero_minus,
+            v_zero_max: zd.v_zero_max,
+            zeta_star: zd.zeta_star,
+            exists: zd.exists,
+            stable: zd.stable,
+            step_time_s: zd.step_time_s,
+            inertia_range: range(&zd.inertia),
+        }
+    }
+}
+
+impl fmt::Display for ZeroDynamicsReport {
+    fn fmt(&self, out: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(out, "hybrid zero dynamics of gait `{}`", self.gait)?;
+        writeln!(
+            out,
+            "  theta+ .. theta-        {:.4} .. {:.4} rad",
+            self.theta_plus, self.theta_minus
+        )?;
+        writeln!(
+            out,
+            "  I(theta)                {:.3} .. {:.3} kg m²",
+            self.inertia_range[0], self.inertia_range[1]
+        )?;
+        writeln!(
+            out,
+            "  delta_zero²             {:.4}   (stable if 0 < δ² < 1, thesis 3.51)",
+            self.delta_zero_sq
+        )?;
+        writeln!(out, "  V_zero(theta-)          {:.2}", self.v_zero_minus)?;
+        writeln!(out, "  V_zero max              {:.2}", self.v_zero_max)?;
+        writeln!(
+            out,
+            "  zeta*                   {:.2}   (ρ(ζ*) = ζ*, thesis 3.50)",
+            self.zeta_star
+        )?;
+        writeln!(
+            out,
+            "  exists (3.53)           {}   (ζ* > V_max/δ² = {:.2})",
+            self.exists,
+            self.v_zero_max / self.delta_zero_sq
+        )?;
+        writeln!(out, "  stable (3.51)           {}", self.stable)?;
+        match self.step_time_s {
+            Some(t) => writeln!(out, "  step time on the orbit  {t:.4} s"),
+            None => writeln!(out, "  step time on the orbit  — (no periodic orbit)"),
+        }
+    }
+}
