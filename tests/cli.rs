@@ -172,3 +172,141 @@ fn crosscheck_reports_every_metric_within_its_tolerance() {
     assert_eq!(text.code, 0);
     assert_eq!(text.stdout.matches("ok   ").count(), 8, "{}", text.stdout);
 }
+
+/// The top-level fields of an object, sorted.
+fn keys(v: &serde_json::Value) -> Vec<String> {
+    let mut k: Vec<String> = v.as_object().expect("an object").keys().cloned().collect();
+    k.sort();
+    k
+}
+
+/// The `--json` output of every command is a report type of walker-sim: the fields of the
+/// public contract (`docs/cli.md`), unchanged by the move into the library, plus
+/// `schema_version` = 1. A field that disappears or is renamed fails here.
+#[test]
+fn json_reports_keep_their_fields_and_carry_a_schema_version() {
+    let contract: [(&[&str], &[&str]); 7] = [
+        (
+            &["simulate", "--json", "--steps", "1"],
+            &[
+                "controller",
+                "controller_tick_us",
+                "fall",
+                "fallback_ticks",
+                "outcome",
+                "peak_abs_torque_nm",
+                "peak_power_w",
+                "scenario",
+                "steps",
+                "steps_completed",
+            ],
+        ),
+        (
+            &["zero-dynamics", "--json"],
+            &[
+                "delta_zero_sq",
+                "exists",
+                "gait",
+                "inertia_range",
+                "stable",
+                "step_time_s",
+                "theta_minus",
+                "theta_plus",
+                "v_zero_max",
+                "v_zero_minus",
+                "zeta_star",
+            ],
+        ),
+        (
+            &["poincare", "--json"],
+            &[
+                "controller",
+                "eigenvalues",
+                "fixed_point",
+                "fixed_point_residual",
+                "jacobian_max_abs_difference",
+                "max_abs_eigenvalue",
+                "method",
+                "newton_iterations",
+                "stencil",
+                "step_time_s",
+                "torso_mass_scale",
+                "variational",
+            ],
+        ),
+        (
+            &["basin", "--json", "--grid", "3x2"],
+            &[
+                "cells",
+                "controller",
+                "dq5dot_range",
+                "fraction_walked",
+                "grid",
+                "q5_range",
+                "seconds",
+                "steps",
+            ],
+        ),
+        (
+            &["tune-pd", "--json", "--max-sweeps", "1"],
+            &["cost", "kd", "kp", "max_abs_eigenvalue", "path"],
+        ),
+        (&["crosscheck", "--json", "--quick"], &["failed", "metrics"]),
+        (
+            &["optimize", "--json", "--quiet", "--max-iterations", "1"],
+            &[
+                "alpha",
+                "converged",
+                "evaluations",
+                "iterations",
+                "max_violation",
+                "out",
+                "seconds",
+                "statistics",
+                "status",
+                "theta_minus",
+                "theta_plus",
+                "worst_constraint",
+                "x_minus",
+            ],
+        ),
+    ];
+    for (args, fields) in contract {
+        let run = walker(args);
+        let v = run.json();
+        let mut expected: Vec<String> = fields.iter().map(|f| f.to_string()).collect();
+        expected.push("schema_version".into());
+        expected.sort();
+        assert_eq!(keys(&v), expected, "walker {args:?}");
+        assert_eq!(v["schema_version"], 1, "walker {args:?}");
+    }
+    // Nested objects keep theirs too.
+    let sim = walker(&["simulate", "--json", "--steps", "1"]).json();
+    assert_eq!(
+        keys(&sim["steps"][0]),
+        [
+            "duration_s",
+            "index",
+            "length_m",
+            "peak_abs_torque_nm",
+            "peak_power_w",
+            "speed_mps"
+        ]
+    );
+    assert_eq!(keys(&sim["controller_tick_us"]), ["median", "p99"]);
+    let fell = walker(&[
+        "simulate",
+        "--json",
+        "--controller",
+        "ctpd-sat",
+        "--dq5dot",
+        "-0.4",
+    ])
+    .json();
+    assert_eq!(keys(&fell["fall"]), ["reason", "step", "time"]);
+    let tune = walker(&["tune-pd", "--json", "--max-sweeps", "1"]).json();
+    assert_eq!(
+        keys(&tune["path"][0]),
+        ["cost", "kd", "kp", "max_abs_eigenvalue"]
+    );
+}

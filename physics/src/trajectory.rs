@@ -133,8 +133,8 @@ impl fmt::Display for Outcome {
     }
 }
 
-/// Per-step statistics.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Per-step statistics (the `steps` of the run report).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct StepStats {
     pub index: usize,
     pub duration_s: f64,

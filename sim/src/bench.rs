@@ -296,13 +296,7 @@ pub fn bench(quick: bool) -> Result<BenchReport> {
         controller: "ctpd-sat".into(),
         ..Scenario::default()
     };
-    let spec = BasinSpec {
-        q5_range: (-0.2, 0.2),
-        dq5dot_range: (-1.5, 1.5),
-        nx: 41,
-        ny: 41,
-        steps: 6,
-    };
+    let spec = BasinSpec::thesis(41, 41);
     let basin = median_seconds(slow, 0.0, || {
         black_box(Basin::compute(&basin_scenario, &spec, &|| {}).expect("basin"));
     });

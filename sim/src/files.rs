@@ -29,3 +29,56 @@ pub fn write_atomic(what: &str, path: &Path, contents: &[u8]) -> Result<()> {
         .map_err(|e| fail(format!("cannot write {}: {e}", tmp.display())))?;
     std::fs::rename(&tmp, path).map_err(|e| fail(format!("cannot write {}: {e}", path.display())))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(tag: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("walker-sim-files-{}-{tag}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn temporaries(dir: &Path) -> usize {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .file_name()
+                    .to_string_lossy()
+                    .ends_with(".tmp")
+            })
+            .count()
+    }
+
+    #[test]
+    fn writes_and_replaces_without_leaving_a_temporary_file() {
+        let dir = scratch("ok");
+        let path = dir.join("sub/out.csv");
+        write_atomic("--csv", &path, b"a,b\n").unwrap();
+        write_atomic("--csv", &path, b"c,d\n").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"c,d\n");
+        assert_eq!(temporaries(path.parent().unwrap()), 0);
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn an_impossible_path_is_one_line_naming_the_option_and_the_path() {
+        let dir = scratch("bad");
+        let blocker = dir.join("blocker");
+        std::fs::write(&blocker, b"x").unwrap();
+        let e = write_atomic("--png", &blocker.join("x.png"), b"png")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("--png ") && e.contains("blocker/x.png"),
+            "{e}"
+        );
+        assert!(!e.contains('\n'), "{e}");
+        assert_eq!(temporaries(&dir), 0);
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}

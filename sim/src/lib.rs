@@ -17,6 +17,19 @@
 //! | the gait library | [`library::GaitLibrary::scan`] | |
 //! | the performance table | [`bench::bench`] | [`bench::BenchReport`] |
 //!
+//! ```
+//! use walker_sim::Scenario;
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let run = walker_sim::run::run(&Scenario { controller: "mpc-plus".into(), steps: 5, ..Scenario::default() })?;
+//! println!("{}", run.report());                                  // the per-step table
+//! println!("{}", serde_json::to_string(&run.report())?);         // `walker simulate --json`
+//! let (zd, report) = walker_sim::zero_dynamics::analyse(&walker_sim::physics::Model::rabbit(), &run.scenario.load_gait()?);
+//! assert_eq!(run.report().outcome, "walked");
+//! assert!(report.stable && zd.delta_zero_sq < 1.0);
+//! # Ok(())
+//! # }
+//! ```
+//!
 //! The layers below are re-exported whole ([`physics`], [`control`], [`twin`]), so a front
 //! end depends on this crate alone.
 

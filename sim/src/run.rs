@@ -64,30 +64,6 @@ pub struct TickTimes {
     pub p99: f64,
 }
 
-/// One step of a run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct StepReport {
-    pub index: usize,
-    pub duration_s: f64,
-    pub length_m: f64,
-    pub speed_mps: f64,
-    pub peak_abs_torque_nm: [f64; 4],
-    pub peak_power_w: [f64; 4],
-}
-
-impl From<&StepStats> for StepReport {
-    fn from(s: &StepStats) -> Self {
-        StepReport {
-            index: s.index,
-            duration_s: s.duration_s,
-            length_m: s.length_m,
-            speed_mps: s.speed_mps,
-            peak_abs_torque_nm: s.peak_abs_torque_nm,
-            peak_power_w: s.peak_power_w,
-        }
-    }
-}
-
 /// The run report (`walker simulate --json`). Its `Display` is the per-step table.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunReport {
@@ -107,7 +83,7 @@ pub struct RunReport {
     /// max |u_i| (N m) per joint over the run.
     pub peak_abs_torque_nm: [f64; 4],
     pub scenario: Scenario,
-    pub steps: Vec<StepReport>,
+    pub steps: Vec<StepStats>,
     /// The outcome as a sentence (the table's last line).
     #[serde(skip)]
     pub summary: String,
@@ -138,7 +114,7 @@ impl RunReport {
             peak_power_w: traj.peak_power_w(0..usize::MAX),
             peak_abs_torque_nm: peak_abs_torque(traj),
             scenario: scenario.clone(),
-            steps: traj.steps().iter().map(StepReport::from).collect(),
+            steps: traj.steps(),
             summary: outcome.to_string(),
         }
     }
@@ -215,4 +191,69 @@ pub fn samples_csv(traj: &Trajectory) -> String {
         );
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The library runs what `walker simulate` runs: the default scenario walks its steps,
+    /// and the report says so in every form.
+    #[test]
+    fn a_run_reports_its_steps_in_json_and_as_a_table() {
+        let scenario = Scenario {
+            steps: 2,
+            ..Scenario::default()
+        };
+        let run = run(&scenario).unwrap();
+        let report = run.report();
+        assert_eq!(report.schema_version, SCHEMA_VERSION);
+        assert_eq!((report.outcome, report.steps_completed), ("walked", 2));
+        assert!(report.fall.is_none());
+        assert_eq!(report.steps.len(), 2);
+        // Thesis gait under ctpd: 0.4 m steps of about half a second (Fig. 3.2).
+        assert!(
+            (report.steps[1].length_m - 0.404).abs() < 0.01,
+            "{:?}",
+            report.steps[1]
+        );
+        let json = serde_json::to_value(&report).unwrap();
+        assert_eq!(json["steps"][1]["index"], 1);
+        assert_eq!(json["scenario"]["steps"], 2);
+        assert!(
+            json.get("summary").is_none(),
+            "text-only fields stay out of the JSON"
+        );
+        let table = report.to_string();
+        assert_eq!(table.lines().count(), 1 + 2 + 1, "{table}");
+        assert!(table.ends_with("outcome: walked 2 steps\n"), "{table}");
+        let csv = run.samples_csv();
+        assert_eq!(csv.lines().count(), 1 + run.trajectory.samples.len());
+    }
+
+    /// Thesis §3.7: saturated ctpd cannot finish the first step after a −0.4 rad/s torso-rate
+    /// error; the report names the fall.
+    #[test]
+    fn a_fall_is_reported_with_its_step_time_and_reason() {
+        let scenario = Scenario {
+            controller: "ctpd-sat".into(),
+            dq5dot: -0.4,
+            ..Scenario::default()
+        };
+        let report = run(&scenario).unwrap().report();
+        assert_eq!(report.outcome, "fell");
+        let fall = report.fall.unwrap();
+        assert_eq!((fall.step, fall.reason), (0, "scuff"));
+        assert!((fall.time - 0.131).abs() < 0.002, "{fall:?}");
+    }
+
+    #[test]
+    fn a_bad_scenario_is_an_error_naming_the_field() {
+        let scenario = Scenario {
+            noise_percent: f64::NAN,
+            ..Scenario::default()
+        };
+        let e = run(&scenario).unwrap_err().to_string();
+        assert!(e.contains("noise_percent"), "{e}");
+    }
 }

@@ -4,7 +4,7 @@ use crate::args::{MpcFlags, parse_dims, parse_pair};
 use anyhow::{Result, bail};
 use clap::Args;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use walker_sim::Scenario;
 use walker_sim::control::stability::basin::BasinSpec;
 use walker_sim::files;
@@ -136,15 +136,19 @@ fn print<R: serde::Serialize + std::fmt::Display>(
     Ok(())
 }
 
+/// Writes a figure for `--png`.
+fn write_png(path: &Path, png: walker_sim::Result<Vec<u8>>) -> Result<()> {
+    let png = png.map_err(|e| anyhow::anyhow!("--png {}: {e}", path.display()))?;
+    Ok(files::write_atomic("--png", path, &png)?)
+}
+
 /// `walker zero-dynamics`.
 pub fn zero_dynamics(a: &ZeroDynamicsArgs, out: &mut dyn Write) -> Result<()> {
     let gait = walker_sim::inputs::gait(a.gait.as_deref())?;
     let model = walker_sim::inputs::model(a.params.as_deref())?;
     let (zd, report) = walker_sim::zero_dynamics::analyse(&model, &gait);
     if let Some(path) = &a.png {
-        let png = walker_sim::zero_dynamics::figure_png(&zd, &gait.name)
-            .map_err(|e| anyhow::anyhow!("--png {}: {e}", path.display()))?;
-        files::write_atomic("--png", path, &png)?;
+        write_png(path, walker_sim::zero_dynamics::figure_png(&zd, &gait.name))?;
     }
     print(&report, a.json, out)
 }
@@ -198,9 +202,7 @@ pub fn basin(a: &BasinArgs, out: &mut dyn Write) -> Result<()> {
         )?;
     }
     if let Some(path) = &a.png {
-        let png = walker_sim::basin::figure_png(&basin, &a.controller)
-            .map_err(|e| anyhow::anyhow!("--png {}: {e}", path.display()))?;
-        files::write_atomic("--png", path, &png)?;
+        write_png(path, walker_sim::basin::figure_png(&basin, &a.controller))?;
     }
     print(&report, a.json, out)
 }

@@ -69,13 +69,7 @@ fn eigenvalues(s: Scenario) -> Result<Eigen, String> {
 }
 
 fn basin(s: Scenario) -> Result<BasinView, String> {
-    let spec = BasinSpec {
-        q5_range: (-0.2, 0.2),
-        dq5dot_range: (-1.5, 1.5),
-        nx: 25,
-        ny: 25,
-        steps: 6,
-    };
+    let spec = BasinSpec::thesis(25, 25);
     let scenario = Scenario {
         dq5: 0.0,
         dq5dot: 0.0,

@@ -35,6 +35,18 @@ pub struct Basin {
 }
 
 impl BasinSpec {
+    /// The thesis' sweep (§6.1, Fig. 6.1): q5 offsets in [−0.2, 0.2] rad, q5' offsets in
+    /// [−1.5, 1.5] rad/s, six steps, on an `nx x ny` grid.
+    pub fn thesis(nx: usize, ny: usize) -> BasinSpec {
+        BasinSpec {
+            q5_range: (-0.2, 0.2),
+            dq5dot_range: (-1.5, 1.5),
+            nx,
+            ny,
+            steps: 6,
+        }
+    }
+
     pub fn validate(&self) -> Result<(), String> {
         for (name, (a, b)) in [
             ("--q5-range", self.q5_range),
