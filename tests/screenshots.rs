@@ -207,3 +207,36 @@ fn extreme_push_renders_a_fall() {
     let img = render("push-2000", 15, &[]);
     assert_eq!(img.dimensions(), (1280, 720));
 }
+
+/// A render into a folder that holds a longer, earlier render removes the frames it did not
+/// write, and says so; without `XDG_RUNTIME_DIR` (a cron job, a bare container) a successful
+/// run prints nothing on stderr.
+#[test]
+fn stale_frames_are_removed_and_a_clean_environment_stays_quiet() {
+    let out = std::env::temp_dir().join(format!("walker-shots-{}-stale", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).unwrap();
+    for stale in ["frame_00001.png", "frame_00007.png"] {
+        std::fs::write(out.join(stale), b"old").unwrap();
+    }
+    std::fs::write(out.join("notes.txt"), b"keep").unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_walker"))
+        .current_dir(repo())
+        .env_remove("XDG_RUNTIME_DIR")
+        .args(["headless", "--frames", "2", "--size", "320x200", "--out"])
+        .arg(&out)
+        .output()
+        .expect("walker runs");
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert!(stderr.is_empty(), "stderr: {stderr}");
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(stdout.contains("removed 1 stale frames"), "{stdout}");
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["frame_00000.png", "frame_00001.png", "notes.txt"]);
+    let _ = std::fs::remove_dir_all(&out);
+}

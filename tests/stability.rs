@@ -263,6 +263,11 @@ fn a_gait_without_a_periodic_orbit_is_reported_not_a_crash() {
     for a in v["alpha"][0].as_array_mut().unwrap() {
         *a = serde_json::json!(a.as_f64().unwrap() - 0.3);
     }
+    // x- moves with it (q1 − 0.3, q5 + 0.3 keeps its phase θ- = −q1 − q3/2 − q5), so the file
+    // still ends its step where its constraints do.
+    let x = v["x_minus"].as_array_mut().unwrap();
+    x[0] = serde_json::json!(x[0].as_f64().unwrap() - 0.3);
+    x[4] = serde_json::json!(x[4].as_f64().unwrap() + 0.3);
     let path = scratch("bad-gait.json");
     std::fs::write(&path, v.to_string()).unwrap();
     let z = walker(&["zero-dynamics", "--json", "--gait", path.to_str().unwrap()]);

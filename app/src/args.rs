@@ -24,28 +24,32 @@ pub struct RunArgs {
     /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus.
     #[arg(long)]
     pub controller: Option<String>,
-    /// Steps to walk.
-    #[arg(long)]
+    /// Steps to walk, 1..=100000.
+    #[arg(long, allow_hyphen_values = true)]
     pub steps: Option<usize>,
-    /// Multiplies the plant's torso mass (the controller keeps the nominal model).
+    /// Multiplies the plant's torso mass (the controller keeps the nominal model), in
+    /// (0, 50]; the window and headless take [0.5, 3], their slider's range.
     #[arg(long, allow_hyphen_values = true)]
     torso_mass_scale: Option<f64>,
-    /// Forward force on the torso COM (N) during --push-step.
+    /// Forward force on the torso COM (N, finite) during --push-step.
     #[arg(long, allow_hyphen_values = true)]
     push: Option<f64>,
     /// The step during which --push acts (0 is the first).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0)]
     push_step: usize,
-    /// Multiplicative Gaussian torque noise (percent).
+    /// Multiplicative Gaussian torque noise (percent, >= 0; the window and headless take
+    /// at most 100).
     #[arg(long, allow_hyphen_values = true)]
     noise: Option<f64>,
-    /// Seed of the noise.
-    #[arg(long)]
+    /// Seed of the noise, 0..=2^64-1.
+    #[arg(long, allow_hyphen_values = true)]
     seed: Option<u64>,
-    /// Offset added to q5 of the initial pre-impact state (rad).
+    /// Offset added to q5 of the initial pre-impact state (rad, finite; the window and
+    /// headless take [-0.3, 0.3]).
     #[arg(long, allow_hyphen_values = true)]
     dq5: Option<f64>,
-    /// Offset added to q5' of the initial pre-impact state (rad/s).
+    /// Offset added to q5' of the initial pre-impact state (rad/s, finite; the window and
+    /// headless take [-2, 2]).
     #[arg(long, allow_hyphen_values = true)]
     dq5dot: Option<f64>,
     /// Treat leaving the friction cone (mu = 0.6) as a fall.
@@ -62,11 +66,11 @@ pub struct RunArgs {
 /// that builds a controller.
 #[derive(Args, Debug, Clone, Default)]
 pub struct MpcFlags {
-    /// MPC: number of optimised inputs N (thesis: 5).
-    #[arg(long)]
+    /// MPC: number of optimised inputs N, 1..=50 (thesis: 5).
+    #[arg(long, allow_hyphen_values = true)]
     pub mpc_horizon: Option<usize>,
-    /// MPC: predicted steps P >= N; inputs after N are held (thesis: P = N).
-    #[arg(long)]
+    /// MPC: predicted steps P, N..=1000; inputs after N are held (thesis: P = N).
+    #[arg(long, allow_hyphen_values = true)]
     pub mpc_prediction: Option<usize>,
     /// MPC: inner input of the prediction: zero (thesis) | u-star (feedback linearising, 4.4).
     #[arg(long)]
@@ -77,7 +81,7 @@ pub struct MpcFlags {
     /// MPC: continue the prediction through the impact map.
     #[arg(long)]
     pub mpc_through_impact: bool,
-    /// MPC: friction-cone and contact rows with this coefficient (0 removes them).
+    /// MPC: friction-cone and contact rows with this coefficient, >= 0 (0 removes them).
     #[arg(long, allow_hyphen_values = true)]
     pub mpc_friction_cone: Option<f64>,
     /// MPC: QP method: auto (active set, Clarabel when a row binds) | clarabel.

@@ -71,23 +71,43 @@ where
             let _ = if code == 0 {
                 write!(out, "{text}")
             } else {
-                // One line: clap's first line names the problem.
-                writeln!(
-                    err,
-                    "{}",
-                    text.lines().next().unwrap_or("invalid arguments")
-                )
+                writeln!(err, "{}", clap_one_line(&text))
             };
             return code;
         }
     };
     match dispatch(cli, out, err) {
         Ok(code) => code,
+        // A closed stdout (`walker simulate | head -1`) is the reader's choice, not bad input.
+        Err(e) if is_broken_pipe(&e) => 0,
         Err(e) => {
             let _ = writeln!(err, "error: {}", one_line(&e));
             2
         }
     }
+}
+
+/// clap's message up to its usage line, as one line: the problem and what it names (a
+/// missing argument is on the line after "the following required arguments were not
+/// provided:").
+fn clap_one_line(text: &str) -> String {
+    let named: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.is_empty() && !l.starts_with("Usage:"))
+        .collect();
+    if named.is_empty() {
+        "error: invalid arguments".into()
+    } else {
+        named.join(" ")
+    }
+}
+
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }
 
 fn one_line(e: &anyhow::Error) -> String {
@@ -97,7 +117,7 @@ fn one_line(e: &anyhow::Error) -> String {
 
 fn dispatch(cli: Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32> {
     match cli.command {
-        Some(Command::Simulate(a)) => simulate::simulate(&a, out),
+        Some(Command::Simulate(a)) => simulate::simulate(&a, out, err),
         Some(Command::Bench(b)) => {
             write!(out, "{}", walker_sim::bench::bench(b.quick)?).map_err(Into::into)
         }

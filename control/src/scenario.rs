@@ -11,6 +11,9 @@ use walker_physics::{
     Disturbances, HybridSim, InputNoise, Model, Params, Push, PushWindow, SimConfig, Vec2,
 };
 
+/// The largest torso-mass error a scenario may ask for (a 600 kg torso on RABBIT).
+pub const MAX_TORSO_MASS_SCALE: f64 = 50.0;
+
 /// A push in a scenario file: a forward (and optional upward) force on the torso COM during
 /// one step or a time window.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -116,10 +119,11 @@ pub struct Setup {
 
 impl Scenario {
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Read {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text =
+            walker_physics::text::read_text(path).map_err(|message| ScenarioError::Read {
+                path: path.display().to_string(),
+                message,
+            })?;
         toml::from_str(&text).map_err(|e| ScenarioError::Parse {
             path: path.display().to_string(),
             message: e.message().to_string(),
@@ -136,10 +140,10 @@ impl Scenario {
                 value: value.to_string(),
             })
         };
-        if !(self.torso_mass_scale.is_finite() && self.torso_mass_scale > 0.0) {
+        if !(self.torso_mass_scale > 0.0 && self.torso_mass_scale <= MAX_TORSO_MASS_SCALE) {
             return bad(
                 "torso_mass_scale (--torso-mass-scale)",
-                "a finite number above 0",
+                "a number in (0, 50]",
                 self.torso_mass_scale,
             );
         }
@@ -164,8 +168,11 @@ impl Scenario {
             return bad("steps (--steps)", "between 1 and 100000", self.steps as f64);
         }
         for p in &self.push {
-            if !(p.force.is_finite() && p.vertical.is_finite()) {
+            if !p.force.is_finite() {
                 return bad("push.force (--push)", "finite (N)", p.force);
+            }
+            if !p.vertical.is_finite() {
+                return bad("push.vertical", "finite (N)", p.vertical);
             }
             match (p.step, p.start, p.end) {
                 (Some(_), None, None) => {}

@@ -16,6 +16,7 @@ pub mod kinematics;
 pub mod params;
 pub mod rnea;
 pub mod state;
+pub mod text;
 pub mod trajectory;
 pub mod trig;
 
@@ -27,4 +28,4 @@ pub use impact::Impact;
 pub use integrate::Integrator;
 pub use params::{Params, ParamsError};
 pub use state::{Config, Mat5, Rates, State, Torques, Vec2};
-pub use trajectory::{FallReason, Leg, Outcome, Sample, StepStats, Trajectory};
+pub use trajectory::{FallReason, Leg, Outcome, Sample, StepStats, Summary, Trajectory};

@@ -58,6 +58,12 @@ pub enum ParamsError {
         value: f64,
         length: f64,
     },
+    #[error("parameter `{field}` = {value} is beyond a walker's scale (at most {max})")]
+    TooLarge {
+        field: &'static str,
+        value: f64,
+        max: f64,
+    },
     #[error("cannot read parameter file {path}: {message}")]
     File { path: String, message: String },
 }
@@ -116,19 +122,28 @@ impl Params {
                 Err(ParamsError::NotPositive { field, value })
             }
         };
-        let (t, f, b) = (&self.torso, &self.femur, &self.tibia);
-        for (field, value) in [
-            ("torso.mass", t.mass),
-            ("torso.length", t.length),
-            ("torso.inertia", t.inertia),
-            ("femur.mass", f.mass),
-            ("femur.length", f.length),
-            ("femur.inertia", f.inertia),
-            ("tibia.mass", b.mass),
-            ("tibia.length", b.length),
-            ("tibia.inertia", b.inertia),
-        ] {
+        // Bounds of reason: a walker of up to a tonne per link, ten metres, 1000 kg m², so a
+        // typo like 1e308 is an error, not an overflow in the dynamics.
+        let within = |field, value: f64, max: f64| {
             positive(field, value)?;
+            if value > max {
+                return Err(ParamsError::TooLarge { field, value, max });
+            }
+            Ok(())
+        };
+        let (t, f, b) = (&self.torso, &self.femur, &self.tibia);
+        for (field, value, max) in [
+            ("torso.mass", t.mass, 1e3),
+            ("torso.length", t.length, 10.0),
+            ("torso.inertia", t.inertia, 1e3),
+            ("femur.mass", f.mass, 1e3),
+            ("femur.length", f.length, 10.0),
+            ("femur.inertia", f.inertia, 1e3),
+            ("tibia.mass", b.mass, 1e3),
+            ("tibia.length", b.length, 10.0),
+            ("tibia.inertia", b.inertia, 1e3),
+        ] {
+            within(field, value, max)?;
         }
         for (field, link) in [("torso.com", t), ("femur.com", f), ("tibia.com", b)] {
             if !(link.com.is_finite() && link.com >= 0.0) {
@@ -152,8 +167,15 @@ impl Params {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(ParamsError::Negative { field, value });
             }
+            if value > 1e3 {
+                return Err(ParamsError::TooLarge {
+                    field,
+                    value,
+                    max: 1e3,
+                });
+            }
         }
-        positive("gravity", self.gravity)
+        within("gravity", self.gravity, 100.0)
     }
 
     /// Parses and validates a TOML parameter set.
@@ -168,9 +190,9 @@ impl Params {
 
     /// Loads `assets/params/*.toml`-style files; the error names the file or the field.
     pub fn load(path: &Path) -> Result<Params, ParamsError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ParamsError::File {
+        let text = crate::text::read_text(path).map_err(|message| ParamsError::File {
             path: path.display().to_string(),
-            message: e.to_string(),
+            message,
         })?;
         Params::from_toml(&text).map_err(|e| match e {
             ParamsError::File { message, .. } => ParamsError::File {

@@ -187,30 +187,77 @@ impl Trajectory {
 
     /// Statistics of every completed step (those that ended in an impact).
     pub fn steps(&self) -> Vec<StepStats> {
-        let mut start = self.samples.first().map_or(0.0, |s| s.t);
-        self.impacts
-            .iter()
-            .map(|imp| {
-                let mut peak_u = [0.0f64; 4];
-                let mut peak_p = [0.0f64; 4];
-                for s in self.samples.iter().filter(|s| s.step == imp.step) {
-                    let p = s.power();
-                    for i in 0..4 {
-                        peak_u[i] = peak_u[i].max(s.u[i].abs());
-                        peak_p[i] = peak_p[i].max(p[i].abs());
-                    }
-                }
-                let duration = imp.t - start;
-                start = imp.t;
-                StepStats {
-                    index: imp.step,
-                    duration_s: duration,
-                    length_m: imp.step_vector.x,
-                    speed_mps: imp.step_vector.x / duration,
-                    peak_abs_torque_nm: peak_u,
-                    peak_power_w: peak_p,
-                }
-            })
-            .collect()
+        self.summary().steps
+    }
+
+    /// The run's [`Summary`], as if accumulated while it ran.
+    pub fn summary(&self) -> Summary {
+        let mut summary = Summary::default();
+        let mut impacts = self.impacts.iter().peekable();
+        for s in &self.samples {
+            while let Some(imp) = impacts.next_if(|imp| imp.step < s.step) {
+                summary.impact(imp);
+            }
+            summary.sample(s);
+        }
+        impacts.for_each(|imp| summary.impact(imp));
+        summary
+    }
+}
+
+/// What a run's report needs, accumulated sample by sample and impact by impact, so that a
+/// long run need not keep its samples (`walker simulate --steps 100000` streams them to
+/// `--csv` and keeps this, a few hundred bytes a step).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Summary {
+    /// Every completed step.
+    pub steps: Vec<StepStats>,
+    /// Control ticks seen.
+    pub samples: usize,
+    /// Ticks on which the controller's fallback law supplied the input.
+    pub fallback_ticks: usize,
+    /// max |u_i q_i'| (W) per joint over the run.
+    pub peak_power_w: [f64; 4],
+    /// max |u_i| (N m) per joint over the run.
+    pub peak_abs_torque_nm: [f64; 4],
+    /// The step in progress: when it began, its peaks.
+    step_start: Option<f64>,
+    step_peak_torque: [f64; 4],
+    step_peak_power: [f64; 4],
+}
+
+impl Summary {
+    /// One control tick, in order.
+    pub fn sample(&mut self, s: &Sample) {
+        self.step_start.get_or_insert(s.t);
+        self.samples += 1;
+        self.fallback_ticks += usize::from(s.fallback);
+        let torque: [f64; 4] = std::array::from_fn(|i| s.u[i].abs());
+        let power = s.power().map(f64::abs);
+        for (peak, v) in [
+            (&mut self.step_peak_torque, torque),
+            (&mut self.peak_abs_torque_nm, torque),
+            (&mut self.step_peak_power, power),
+            (&mut self.peak_power_w, power),
+        ] {
+            for (m, x) in peak.iter_mut().zip(v) {
+                *m = m.max(x);
+            }
+        }
+    }
+
+    /// The impact that ends the step whose samples came since the last one.
+    pub fn impact(&mut self, imp: &ImpactEvent) {
+        let start = self.step_start.unwrap_or(0.0);
+        let duration = imp.t - start;
+        self.steps.push(StepStats {
+            index: imp.step,
+            duration_s: duration,
+            length_m: imp.step_vector.x,
+            speed_mps: imp.step_vector.x / duration,
+            peak_abs_torque_nm: std::mem::take(&mut self.step_peak_torque),
+            peak_power_w: std::mem::take(&mut self.step_peak_power),
+        });
+        self.step_start = Some(imp.t);
     }
 }

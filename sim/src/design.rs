@@ -79,8 +79,11 @@ pub fn optimize(
 ) -> Result<DesignResult> {
     r.spec.validate()?;
     let model = inputs::model(r.params.as_deref())?;
-    if r.max_iterations == 0 {
-        input_error!("--max-iterations must be at least 1");
+    if !(1..=10_000).contains(&r.max_iterations) {
+        input_error!(
+            "--max-iterations must be between 1 and 10000 (got {})",
+            r.max_iterations
+        );
     }
     let spec = &r.spec;
     let design = Design::new(model.clone(), spec.clone())?;

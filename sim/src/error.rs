@@ -29,6 +29,9 @@ pub enum Error {
         path: String,
         message: String,
     },
+    /// A sample that could not be written to its stream (a closed pipe, a full disk).
+    #[error("writing the samples")]
+    Sink(#[source] std::io::Error),
     /// An analysis that found no answer (no fixed point, a singular Jacobian, ...).
     #[error("{0}")]
     Analysis(String),

@@ -23,7 +23,7 @@
 //! let run = walker_sim::run::run(&Scenario { controller: "mpc-plus".into(), steps: 5, ..Scenario::default() })?;
 //! println!("{}", run.report());                                  // the per-step table
 //! println!("{}", serde_json::to_string(&run.report())?);         // `walker simulate --json`
-//! let (zd, report) = walker_sim::zero_dynamics::analyse(&walker_sim::physics::Model::rabbit(), &run.scenario.load_gait()?);
+//! let (zd, report) = walker_sim::zero_dynamics::analyse(&walker_sim::physics::Model::rabbit(), &run.scenario.load_gait()?)?;
 //! assert_eq!(run.report().outcome, "walked");
 //! assert!(report.stable && zd.delta_zero_sq < 1.0);
 //! # Ok(())

@@ -9,6 +9,7 @@ use serde::Serialize;
 use std::fmt;
 use std::path::PathBuf;
 use walker_control::controllers::{self, mpc::MpcOptions};
+use walker_control::scenario::MAX_TORSO_MASS_SCALE;
 use walker_control::stability::poincare::{Linearization, ReturnMap};
 use walker_physics::Model;
 
@@ -62,9 +63,9 @@ impl Default for PoincareRequest {
 
 /// Finds the fixed point from the gait's x- and linearises the map there.
 pub fn poincare(r: &PoincareRequest) -> Result<PoincareReport> {
-    if !(r.torso_mass_scale.is_finite() && r.torso_mass_scale > 0.0) {
+    if !(r.torso_mass_scale > 0.0 && r.torso_mass_scale <= MAX_TORSO_MASS_SCALE) {
         input_error!(
-            "--torso-mass-scale must be a finite number above 0 (got {})",
+            "--torso-mass-scale must be a number in (0, {MAX_TORSO_MASS_SCALE}] (got {})",
             r.torso_mass_scale
         );
     }

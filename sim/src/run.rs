@@ -1,33 +1,79 @@
 //! Running a scenario: the trajectory, the outcome, and the run report `walker simulate`
 //! prints (`--json`), its per-step table and its CSV of samples.
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::report::SCHEMA_VERSION;
 use serde::Serialize;
 use std::fmt::{self, Write as _};
 use walker_control::Scenario;
 use walker_control::controllers::timed::Timed;
-use walker_physics::{Outcome, StepStats, Trajectory};
+use walker_physics::{Outcome, Sample, StepStats, Summary, Trajectory, Vec2};
 
 /// One finished run.
 #[derive(Debug, Clone)]
 pub struct Run {
     pub scenario: Scenario,
+    /// Every sample and impact ([`run`]); without the samples when they were streamed
+    /// ([`run_streaming`]).
     pub trajectory: Trajectory,
+    /// What the report is made of.
+    pub summary: Summary,
     pub outcome: Outcome,
     /// `(median, p99)` wall-clock time of the controller per 1 kHz tick, µs: the one
     /// measurement of a run that is not deterministic.
     pub controller_tick_us: Option<(f64, f64)>,
 }
 
-/// Builds and runs `scenario` (validated first: a bad value is an error naming it).
+/// Builds and runs `scenario` (validated first: a bad value is an error naming it), keeping
+/// every sample.
 pub fn run(scenario: &Scenario) -> Result<Run> {
+    run_with(scenario, true, &mut |_| Ok(()))
+}
+
+/// [`run`] in memory bounded by the number of steps, not of samples: each sample goes to
+/// `sink` (a CSV writer, say) as it is made and is then dropped. A sink error ends the run
+/// with that error.
+pub fn run_streaming(
+    scenario: &Scenario,
+    sink: &mut dyn FnMut(&Sample) -> std::io::Result<()>,
+) -> Result<Run> {
+    run_with(scenario, false, sink)
+}
+
+fn run_with(
+    scenario: &Scenario,
+    keep_samples: bool,
+    sink: &mut dyn FnMut(&Sample) -> std::io::Result<()>,
+) -> Result<Run> {
     let setup = scenario.build()?;
+    let mut sim = setup.sim;
     let mut timed = Timed::recording(setup.controller);
-    let (trajectory, outcome) = setup.sim.run(&mut timed);
+    let mut summary = Summary::default();
+    let (mut seen, mut impacts) = (0, 0);
+    let outcome = loop {
+        let ended = sim.tick(&mut timed, Vec2::zeros());
+        let trajectory = &mut sim.trajectory;
+        for s in &trajectory.samples[seen..] {
+            summary.sample(s);
+            sink(s).map_err(Error::Sink)?;
+        }
+        for imp in &trajectory.impacts[impacts..] {
+            summary.impact(imp);
+        }
+        impacts = trajectory.impacts.len();
+        if keep_samples {
+            seen = trajectory.samples.len();
+        } else {
+            trajectory.samples.clear();
+        }
+        if let Some(outcome) = ended {
+            break outcome;
+        }
+    };
     Ok(Run {
         scenario: scenario.clone(),
-        trajectory,
+        trajectory: sim.trajectory,
+        summary,
         outcome,
         controller_tick_us: timed.median_p99_us(),
     })
@@ -37,15 +83,20 @@ impl Run {
     pub fn report(&self) -> RunReport {
         RunReport::new(
             &self.scenario,
-            &self.trajectory,
+            &self.summary,
             &self.outcome,
             self.controller_tick_us,
         )
     }
 
-    /// Every sample as CSV, one row per control tick.
+    /// Every sample as CSV, one row per control tick (empty but for the header when the
+    /// samples were streamed).
     pub fn samples_csv(&self) -> String {
-        samples_csv(&self.trajectory)
+        let mut out = String::from(CSV_HEADER);
+        for s in &self.trajectory.samples {
+            csv_row(s, &mut out);
+        }
+        out
     }
 }
 
@@ -92,14 +143,14 @@ pub struct RunReport {
 impl RunReport {
     pub fn new(
         scenario: &Scenario,
-        traj: &Trajectory,
+        summary: &Summary,
         outcome: &Outcome,
         controller_tick_us: Option<(f64, f64)>,
     ) -> RunReport {
         RunReport {
             schema_version: SCHEMA_VERSION,
             outcome: if outcome.walked() { "walked" } else { "fell" },
-            steps_completed: traj.impacts.len(),
+            steps_completed: summary.steps.len(),
             fall: match *outcome {
                 Outcome::Walked { .. } => None,
                 Outcome::Fell { step, time, reason } => Some(FallReport {
@@ -110,25 +161,14 @@ impl RunReport {
             },
             controller: scenario.controller.clone(),
             controller_tick_us: controller_tick_us.map(|(median, p99)| TickTimes { median, p99 }),
-            fallback_ticks: traj.fallback_ticks(),
-            peak_power_w: traj.peak_power_w(0..usize::MAX),
-            peak_abs_torque_nm: peak_abs_torque(traj),
+            fallback_ticks: summary.fallback_ticks,
+            peak_power_w: summary.peak_power_w,
+            peak_abs_torque_nm: summary.peak_abs_torque_nm,
             scenario: scenario.clone(),
-            steps: traj.steps(),
+            steps: summary.steps.clone(),
             summary: outcome.to_string(),
         }
     }
-}
-
-/// max |u_i| (N m) per joint over the run.
-fn peak_abs_torque(traj: &Trajectory) -> [f64; 4] {
-    let mut peak = [0.0f64; 4];
-    for s in &traj.samples {
-        for (m, u) in peak.iter_mut().zip(s.u.iter()) {
-            *m = m.max(u.abs());
-        }
-    }
-    peak
 }
 
 impl fmt::Display for RunReport {
@@ -167,30 +207,27 @@ impl fmt::Display for RunReport {
     }
 }
 
-/// Every sample as CSV (one row per control tick).
-pub fn samples_csv(traj: &Trajectory) -> String {
-    let mut out = String::from(
-        "t,step,stance_leg,stance_foot_x,q1,q2,q3,q4,q5,dq1,dq2,dq3,dq4,dq5,u1,u2,u3,u4,grf_t,grf_n,push_x,push_y\n",
+/// The columns of the samples' CSV (`--csv`).
+pub const CSV_HEADER: &str = "t,step,stance_leg,stance_foot_x,q1,q2,q3,q4,q5,dq1,dq2,dq3,dq4,dq5,u1,u2,u3,u4,grf_t,grf_n,push_x,push_y\n";
+
+/// Appends one sample's CSV row to `out`.
+pub fn csv_row(s: &Sample, out: &mut String) {
+    let _ = write!(
+        out,
+        "{},{},{},{}",
+        s.t,
+        s.step,
+        s.stance_leg.number(),
+        s.stance_foot_x
     );
-    for s in &traj.samples {
-        let _ = write!(
-            out,
-            "{},{},{},{}",
-            s.t,
-            s.step,
-            s.stance_leg.number(),
-            s.stance_foot_x
-        );
-        for v in s.state.q.iter().chain(s.state.dq.iter()).chain(s.u.iter()) {
-            let _ = write!(out, ",{v}");
-        }
-        let _ = writeln!(
-            out,
-            ",{},{},{},{}",
-            s.grf.tangential, s.grf.normal, s.push.x, s.push.y
-        );
+    for v in s.state.q.iter().chain(s.state.dq.iter()).chain(s.u.iter()) {
+        let _ = write!(out, ",{v}");
     }
-    out
+    let _ = writeln!(
+        out,
+        ",{},{},{},{}",
+        s.grf.tangential, s.grf.normal, s.push.x, s.push.y
+    );
 }
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! The thesis' PD gain search (§3.6.1) on the Poincaré eigenvalues, as a report
 //! (`walker tune-pd`).
 
-use crate::error::{Result, input_error};
+use crate::error::{Error, Result, input_error};
 use crate::inputs;
 use crate::report::SCHEMA_VERSION;
 use serde::Serialize;
@@ -35,11 +35,17 @@ impl Default for TuneRequest {
 
 /// Runs the search; `on_sweep` sees each sweep's result as it is found.
 pub fn tune_pd(r: &TuneRequest, on_sweep: &mut dyn FnMut(&TuneStep)) -> Result<TuneReport> {
-    if !(r.start.is_finite() && r.start > 0.0 && r.delta.is_finite() && r.delta > 0.0) {
+    if !(r.start > 0.0 && r.start <= 1e4 && r.delta > 0.0 && r.delta <= 1e4) {
         input_error!(
-            "--start and --delta must be positive numbers (got {} and {})",
+            "--start and --delta must be numbers in (0, 10000] (got {} and {})",
             r.start,
             r.delta
+        );
+    }
+    if !(1..=1000).contains(&r.max_sweeps) {
+        input_error!(
+            "--max-sweeps must be between 1 and 1000 (got {})",
+            r.max_sweeps
         );
     }
     let gait = inputs::gait(r.gait.as_deref())?;
@@ -67,6 +73,13 @@ pub fn tune_pd(r: &TuneRequest, on_sweep: &mut dyn FnMut(&TuneStep)) -> Result<T
         .min_by(|x, y| x.cost.total_cmp(&y.cost))
         .expect("the path holds the start")
         .clone();
+    if !(best.cost.is_finite() && best.max_abs_eigenvalue.is_finite()) {
+        return Err(Error::Analysis(format!(
+            "the gain search found no gains with a fixed point of the stride map (best cost \
+             {}, max |lambda| {}): start from other gains (--start) or another gait",
+            best.cost, best.max_abs_eigenvalue
+        )));
+    }
     let thesis = Gains::thesis();
     let (cost, max_abs_eigenvalue) = tune::cost(&model, &model, &gait, &thesis);
     Ok(TuneReport {

@@ -1,7 +1,7 @@
 //! The hybrid zero dynamics of a gait (thesis 3.19–3.53, book 5.4) as a report and a figure
 //! (`walker zero-dynamics`).
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::report::{SCHEMA_VERSION, range};
 use serde::Serialize;
 use std::fmt;
@@ -13,11 +13,28 @@ use walker_physics::Model;
 /// Phase samples of the zero-dynamics integrals.
 pub const SAMPLES: usize = 2001;
 
-/// The zero dynamics of `gait` on `model`, and their report.
-pub fn analyse(model: &Model, gait: &Gait) -> (ZeroDynamics, ZeroDynamicsReport) {
+/// The zero dynamics of `gait` on `model`, and their report. Quantities that are not finite
+/// (a gait whose constraints leave the walker's reach, an inertia through zero) are an error
+/// naming the gait, never a report that calls them stable.
+pub fn analyse(model: &Model, gait: &Gait) -> Result<(ZeroDynamics, ZeroDynamicsReport)> {
     let zd = ZeroDynamics::new(model, gait, SAMPLES);
     let report = ZeroDynamicsReport::new(&gait.name, &zd);
-    (zd, report)
+    let scalars = [
+        ("delta_zero_sq", report.delta_zero_sq),
+        ("v_zero_minus", report.v_zero_minus),
+        ("v_zero_max", report.v_zero_max),
+        ("zeta_star", report.zeta_star),
+        ("inertia", report.inertia_range[0]),
+        ("inertia", report.inertia_range[1]),
+    ];
+    if let Some((name, v)) = scalars.iter().find(|(_, v)| !v.is_finite()) {
+        return Err(Error::Analysis(format!(
+            "the zero dynamics of gait `{}` are not finite ({name} = {v}): its virtual \
+             constraints do not define a walking motion of this model",
+            gait.name
+        )));
+    }
+    Ok((zd, report))
 }
 
 /// V_zero(θ) beside the restricted Poincaré map ρ(ζ) and its fixed point, as PNG bytes.

@@ -75,8 +75,8 @@ pub struct BasinArgs {
     /// Multiplies the plant's torso mass.
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub torso_mass_scale: f64,
-    /// Grid points along q5 x along q5'.
-    #[arg(long, default_value = "21x21")]
+    /// Grid points along q5 x along q5', from 2x2 to 1000x1000.
+    #[arg(long, default_value = "21x21", allow_hyphen_values = true)]
     pub grid: String,
     /// q5 offsets swept, rad: a,b.
     #[arg(long, default_value = "-0.2,0.2", allow_hyphen_values = true)]
@@ -84,8 +84,8 @@ pub struct BasinArgs {
     /// q5' offsets swept, rad/s: a,b.
     #[arg(long, default_value = "-1.5,1.5", allow_hyphen_values = true)]
     pub dq5dot_range: String,
-    /// Steps after which a run counts as walking.
-    #[arg(long, default_value_t = 6)]
+    /// Steps after which a run counts as walking, 1..=1000.
+    #[arg(long, allow_hyphen_values = true, default_value_t = 6)]
     pub steps: usize,
     /// Heatmap PNG.
     #[arg(long)]
@@ -108,14 +108,14 @@ pub struct TunePdArgs {
     /// Gait file (default: the thesis gait).
     #[arg(long)]
     pub gait: Option<PathBuf>,
-    /// Starting gains Kp = Kd = diag(s, s, s, s).
-    #[arg(long, default_value_t = 20.0)]
+    /// Starting gains Kp = Kd = diag(s, s, s, s), s > 0.
+    #[arg(long, allow_hyphen_values = true, default_value_t = 20.0)]
     pub start: f64,
-    /// Increment tried on each gain.
-    #[arg(long, default_value_t = 10.0)]
+    /// Increment tried on each gain, > 0.
+    #[arg(long, allow_hyphen_values = true, default_value_t = 10.0)]
     pub delta: f64,
-    /// At most this many sweeps.
-    #[arg(long, default_value_t = 30)]
+    /// At most this many sweeps, 1..=1000.
+    #[arg(long, allow_hyphen_values = true, default_value_t = 30)]
     pub max_sweeps: usize,
     /// Print one JSON object.
     #[arg(long)]
@@ -146,7 +146,10 @@ fn write_png(path: &Path, png: walker_sim::Result<Vec<u8>>) -> Result<()> {
 pub fn zero_dynamics(a: &ZeroDynamicsArgs, out: &mut dyn Write) -> Result<()> {
     let gait = walker_sim::inputs::gait(a.gait.as_deref())?;
     let model = walker_sim::inputs::model(a.params.as_deref())?;
-    let (zd, report) = walker_sim::zero_dynamics::analyse(&model, &gait);
+    if let Some(path) = &a.png {
+        files::check_writable("--png", path)?;
+    }
+    let (zd, report) = walker_sim::zero_dynamics::analyse(&model, &gait)?;
     if let Some(path) = &a.png {
         write_png(path, walker_sim::zero_dynamics::figure_png(&zd, &gait.name))?;
     }
@@ -185,6 +188,13 @@ pub fn basin(a: &BasinArgs, out: &mut dyn Write) -> Result<()> {
         mpc: a.mpc.options(&Default::default())?,
         ..Scenario::default()
     };
+    spec.validate().map_err(anyhow::Error::msg)?;
+    scenario.validate()?;
+    for (what, path) in [("--csv", &a.csv), ("--png", &a.png)] {
+        if let Some(path) = path {
+            files::check_writable(what, path)?;
+        }
+    }
     let bar = indicatif::ProgressBar::new((nx * ny) as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(

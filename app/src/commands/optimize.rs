@@ -10,36 +10,36 @@ use walker_sim::design::DesignRequest;
 
 #[derive(Args, Debug, Clone)]
 pub struct OptimizeArgs {
-    /// Average walking rate (3.58), m/s.
-    #[arg(long, default_value_t = 0.8)]
+    /// Average walking rate (3.58), m/s, in (0, 5].
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0.8)]
     pub speed: f64,
-    /// Step length (3.60), m; `free` leaves it to the optimiser.
-    #[arg(long, default_value = "0.4")]
+    /// Step length (3.60), m, in (0.05, 1.2); `free` leaves it to the optimiser.
+    #[arg(long, default_value = "0.4", allow_hyphen_values = true)]
     pub step_length: String,
-    /// Friction coefficient of the stance and impact cones (3.55).
-    #[arg(long, default_value_t = 0.6)]
+    /// Friction coefficient of the stance and impact cones (3.55), in (0, 5].
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0.6)]
     pub mu: f64,
-    /// Hip torque limit (3.65), N m.
-    #[arg(long, default_value_t = 75.0)]
+    /// Hip torque limit (3.65), N m, in (0, 10000].
+    #[arg(long, allow_hyphen_values = true, default_value_t = 75.0)]
     pub hip_limit: f64,
-    /// Knee torque limit (3.65), N m.
-    #[arg(long, default_value_t = 50.0)]
+    /// Knee torque limit (3.65), N m, in (0, 10000].
+    #[arg(long, allow_hyphen_values = true, default_value_t = 50.0)]
     pub knee_limit: f64,
-    /// Least stance normal force along the step (3.56), N.
-    #[arg(long, default_value_t = 50.0)]
+    /// Least stance normal force along the step (3.56), N, in [0, 10000].
+    #[arg(long, allow_hyphen_values = true, default_value_t = 50.0)]
     pub min_normal_force: f64,
-    /// Least hip height (book 6.116), m.
-    #[arg(long, default_value_t = 0.6)]
+    /// Least hip height (book 6.116), m, in [0, 0.8).
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0.6)]
     pub min_hip_height: f64,
-    /// Swing-foot clearance at mid-step, m.
-    #[arg(long, default_value_t = 0.04)]
+    /// Swing-foot clearance at mid-step, m, in [0, 0.3).
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0.04)]
     pub swing_clearance: f64,
-    /// Largest torso lean |q5| along the step, rad (an upright-torso preference; unbounded
-    /// if not given).
+    /// Largest torso lean |q5| along the step, rad, in (0, 1.5) (an upright-torso
+    /// preference; unbounded if not given).
     #[arg(long, allow_hyphen_values = true)]
     pub max_torso_lean: Option<f64>,
-    /// Phase intervals for the sampled constraints and the integrals.
-    #[arg(long, default_value_t = 40)]
+    /// Phase intervals for the sampled constraints and the integrals, 8..=400.
+    #[arg(long, allow_hyphen_values = true, default_value_t = 40)]
     pub samples: usize,
     /// Start from this gait's coefficients and fixed point instead of thesis (3.67)/(3.68).
     #[arg(long)]
@@ -53,8 +53,8 @@ pub struct OptimizeArgs {
     /// Name of the designed gait.
     #[arg(long)]
     pub name: Option<String>,
-    /// SQP iteration limit.
-    #[arg(long, default_value_t = 200)]
+    /// SQP iteration limit, 1..=10000.
+    #[arg(long, allow_hyphen_values = true, default_value_t = 200)]
     pub max_iterations: usize,
     /// Print one JSON object on stdout (progress still goes to stderr).
     #[arg(long)]
@@ -103,6 +103,10 @@ impl OptimizeArgs {
 /// Runs the design; returns whether it converged (the exit code is 1 otherwise).
 pub fn optimize(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<bool> {
     let request = a.request()?;
+    request.spec.validate()?;
+    if let Some(path) = &request.out {
+        walker_sim::files::check_writable("--out", path)?;
+    }
     // The header comes with the first iteration, after every input has been accepted (a
     // rejected input is one line on stderr).
     let mut header = !a.quiet;

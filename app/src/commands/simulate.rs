@@ -1,11 +1,13 @@
-//! `walker simulate`: the per-step table, `--json` (the run report), `--csv` (every sample).
+//! `walker simulate`: the per-step table, `--json` (the run report), `--csv` (every sample,
+//! streamed: memory does not grow with the run; `-` is stdout).
 
 use crate::args::RunArgs;
 use anyhow::{Result, bail};
 use clap::Args;
 use std::io::Write;
 use std::path::PathBuf;
-use walker_sim::files;
+use walker_sim::files::{self, Output};
+use walker_sim::run::{CSV_HEADER, csv_row};
 
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
@@ -14,24 +16,58 @@ pub struct SimulateArgs {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
-    /// Write every sample (1 kHz) to this CSV file.
+    /// Write every sample (1 kHz) to this CSV file, or to stdout with `-` (the table then
+    /// goes to stderr). The file is replaced only when the run has ended.
     #[arg(long)]
     pub csv: Option<PathBuf>,
 }
 
-pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
-    let run = walker_sim::run::run(&a.run.scenario()?)?;
-    if let Some(path) = &a.csv {
-        files::write_atomic("--csv", path, run.samples_csv().as_bytes())?;
+pub fn simulate(a: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
+    let scenario = a.run.scenario()?;
+    let to_stdout = a.csv.as_deref().is_some_and(|p| p.as_os_str() == "-");
+    if to_stdout && a.json {
+        bail!("--csv - and --json would both write to stdout; give --csv a file name");
+    }
+    let mut file = match &a.csv {
+        Some(path) if !to_stdout => {
+            files::check_writable("--csv", path)?;
+            Some(Output::create("--csv", path)?)
+        }
+        _ => None,
+    };
+    let mut csv: Option<&mut dyn Write> = match (&mut file, to_stdout) {
+        (Some(f), _) => Some(f),
+        (None, true) => Some(&mut *out),
+        (None, false) => None,
+    };
+    if let Some(w) = csv.as_mut() {
+        w.write_all(CSV_HEADER.as_bytes())?;
+    }
+    let mut row = String::new();
+    let run = walker_sim::run::run_streaming(&scenario, &mut |s| match csv.as_mut() {
+        Some(w) => {
+            row.clear();
+            csv_row(s, &mut row);
+            w.write_all(row.as_bytes())
+        }
+        None => Ok(()),
+    })?;
+    if run.summary.samples == 0 {
+        bail!(
+            "the run diverged before its first tick: the post-impact state of the gait's x_minus \
+             is not finite with these parameters (nothing written)"
+        );
+    }
+    if let Some(f) = file {
+        f.commit()?;
     }
     let report = run.report();
     if a.json {
         writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
+    } else if to_stdout {
+        write!(err, "{report}")?;
     } else {
         write!(out, "{report}")?;
-    }
-    if run.trajectory.samples.is_empty() {
-        bail!("the simulation produced no samples");
     }
     Ok(())
 }

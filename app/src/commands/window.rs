@@ -11,8 +11,8 @@ use std::path::PathBuf;
 pub struct WindowArgs {
     #[command(flatten)]
     pub run: RunArgs,
-    /// Close after this many seconds and print frames/s and simulated/real time.
-    #[arg(long)]
+    /// Close after this many seconds (> 0) and print frames/s and simulated/real time.
+    #[arg(long, allow_hyphen_values = true)]
     pub exit_after: Option<f64>,
     /// Show the rapier2d twin as a ghost beside the analytic walker.
     #[arg(long)]
@@ -23,14 +23,14 @@ pub struct WindowArgs {
 pub struct HeadlessArgs {
     #[command(flatten)]
     pub run: RunArgs,
-    /// Frames to render; frame i shows simulation time i / fps.
-    #[arg(long, default_value_t = 60)]
+    /// Frames to render, 1..=100000; frame i shows simulation time i / fps.
+    #[arg(long, allow_hyphen_values = true, default_value_t = 60)]
     pub frames: u32,
-    /// Frames per simulated second.
-    #[arg(long, default_value_t = 30.0)]
+    /// Frames per simulated second, in [10, 1000] (a frame advances at most 0.1 s).
+    #[arg(long, allow_hyphen_values = true, default_value_t = 30.0)]
     pub fps: f64,
-    /// Image size, WxH.
-    #[arg(long, default_value = "1280x720")]
+    /// Image size, WxH, from 16x16 to 8192x8192.
+    #[arg(long, default_value = "1280x720", allow_hyphen_values = true)]
     pub size: String,
     /// Output directory (frame_00000.png, ...).
     #[arg(long)]
@@ -38,8 +38,8 @@ pub struct HeadlessArgs {
     /// Show the rapier2d twin as a ghost beside the analytic walker.
     #[arg(long)]
     pub twin: bool,
-    /// Write every k-th frame only.
-    #[arg(long, default_value_t = 1)]
+    /// Write every k-th frame only, 1..=frames.
+    #[arg(long, allow_hyphen_values = true, default_value_t = 1)]
     pub every: u32,
 }
 
@@ -87,10 +87,14 @@ pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
     let report = viewer::run_headless(scenario, opts)?;
     writeln!(
         out,
-        "wrote {} frames ({width}x{height}) to {}; rendered {:.1} frames/s",
+        "wrote {} frames ({width}x{height}) to {}; rendered {:.1} frames/s{}",
         report.written.len(),
         h.out.display(),
-        report.fps
+        report.fps,
+        match report.removed_stale {
+            0 => String::new(),
+            n => format!("; removed {n} stale frames of an earlier render"),
+        }
     )?;
     Ok(())
 }

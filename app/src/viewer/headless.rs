@@ -18,6 +18,8 @@ const WARMUP_FRAMES: u32 = 30;
 #[derive(Debug, Clone, Default)]
 pub struct Report {
     pub written: Vec<PathBuf>,
+    /// Frames of an earlier, longer render in the same folder, removed.
+    pub removed_stale: usize,
     /// Frames rendered per second of wall-clock time after the warm-up.
     pub fps: f64,
     pub error: Option<String>,
@@ -39,8 +41,12 @@ struct PipelinesSettled(Arc<AtomicU32>);
 #[derive(Resource, Clone, Default)]
 struct Saved(Arc<AtomicU32>);
 
+/// Frames queued for the PNG thread; a bounded queue, so a renderer faster than the encoder
+/// waits instead of holding every frame in memory.
+const QUEUED_FRAMES: usize = 4;
+
 #[derive(Resource)]
-struct PngWriter(mpsc::Sender<(PathBuf, u32, u32, Vec<u8>)>);
+struct PngWriter(mpsc::SyncSender<(PathBuf, u32, u32, Vec<u8>)>);
 
 #[derive(Resource, Default)]
 struct Capture {
@@ -58,7 +64,7 @@ pub fn install(app: &mut App, opts: Headless) -> ReportHandle {
     let report = ReportHandle::default();
     let settled = PipelinesSettled::default();
     let saved = Saved::default();
-    let (tx, rx) = mpsc::channel::<(PathBuf, u32, u32, Vec<u8>)>();
+    let (tx, rx) = mpsc::sync_channel::<(PathBuf, u32, u32, Vec<u8>)>(QUEUED_FRAMES);
     let (saved_thread, report_thread) = (saved.0.clone(), report.clone());
     std::thread::spawn(move || {
         for (path, w, h, rgba) in rx {

@@ -29,6 +29,26 @@ pub fn clamp(v: f64, (lo, hi): (f64, f64)) -> f64 {
     if v.is_nan() { lo } else { v.clamp(lo, hi) }
 }
 
+/// The window and the headless renderer show the scenario on the panel's sliders, so its
+/// values must lie within their ranges: outside, the picture would disagree with
+/// `walker simulate` (which accepts any valid value). One line naming the option.
+pub fn check_ranges(s: &Scenario) -> Result<()> {
+    for (what, v, (lo, hi)) in [
+        ("--torso-mass-scale", s.torso_mass_scale, MASS_SCALE_RANGE),
+        ("--noise", s.noise_percent, NOISE_RANGE),
+        ("--dq5", s.dq5, OFFSET_Q5_RANGE),
+        ("--dq5dot", s.dq5dot, OFFSET_DQ5_RANGE),
+    ] {
+        if !(v >= lo && v <= hi) {
+            anyhow::bail!(
+                "{what} must be within [{lo}, {hi}] in the window and headless, the range of its \
+                 slider (got {v}); `walker simulate` takes any valid value"
+            );
+        }
+    }
+    Ok(())
+}
+
 /// What the user has set in the panel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {

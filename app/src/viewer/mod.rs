@@ -24,7 +24,7 @@ use bevy_egui::{
 use live::Live;
 pub use resources::Headless;
 use resources::{FrameClock, GaitFiles, Layout};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 use walker_sim::control::Scenario;
 use walker_sim::library::GaitLibrary;
@@ -107,6 +107,10 @@ fn count_window_frames(
 /// Opens the window (1280x720) on `scenario`; with `exit_after` it closes itself after that
 /// many seconds (for measurements and smoke tests). Returns frame and time counts.
 pub fn run_window(scenario: Scenario, exit_after: Option<f64>, twin: bool) -> Result<WindowStats> {
+    // Bad inputs first, then the display.
+    live::check_ranges(&scenario)?;
+    let mut live = Live::new(scenario)?;
+    live.set_twin(twin);
     // winit panics without a display server; say so instead.
     if cfg!(target_os = "linux")
         && ["DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"]
@@ -118,8 +122,6 @@ pub fn run_window(scenario: Scenario, exit_after: Option<f64>, twin: bool) -> Re
              or use `walker headless` to render frames or `walker simulate` for numbers"
         );
     }
-    let mut live = Live::new(scenario)?;
-    live.set_twin(twin);
     let stats = std::sync::Arc::new(std::sync::Mutex::new(WindowStats::default()));
     let shared = stats.clone();
     let result = guarded(move || {
@@ -164,12 +166,20 @@ pub fn run_window(scenario: Scenario, exit_after: Option<f64>, twin: bool) -> Re
 }
 
 /// Renders `scenario` off-screen to numbered PNGs.
+/// Every input is checked before anything is created; after the render, frames of an earlier,
+/// longer render in the same folder are removed (the folder then holds this render only).
 pub fn run_headless(scenario: Scenario, opts: Headless) -> Result<headless::Report> {
     opts.validate()?;
-    std::fs::create_dir_all(&opts.out)
-        .with_context(|| format!("--out {}: cannot create the directory", opts.out.display()))?;
+    live::check_ranges(&scenario)?;
     let mut live = Live::new(scenario)?;
     live.set_twin(opts.twin);
+    if opts.out.exists() && !opts.out.is_dir() {
+        bail!("--out {}: is not a directory", opts.out.display());
+    }
+    walker_sim::files::check_writable("--out", &opts.out.join("frame_00000.png"))?;
+    std::fs::create_dir_all(&opts.out)
+        .with_context(|| format!("--out {}: cannot create the directory", opts.out.display()))?;
+    let out_dir = opts.out.clone();
     let (exit, report) = guarded(move || {
         let mut app = app_with(
             live,
@@ -210,12 +220,37 @@ pub fn run_headless(scenario: Scenario, opts: Headless) -> Result<headless::Repo
         (app.run(), report)
     })?;
     match exit {
-        AppExit::Success => Ok(report.take()),
+        AppExit::Success => {
+            let mut report = report.take();
+            report.removed_stale = remove_stale_frames(&out_dir, &report.written)?;
+            Ok(report)
+        }
         AppExit::Error(_) => bail!(
             "headless rendering failed: {}",
             report.take().error.unwrap_or_default()
         ),
     }
+}
+
+/// Removes the `frame_NNNNN.png` files in `dir` that this render did not write.
+fn remove_stale_frames(dir: &Path, written: &[PathBuf]) -> Result<usize> {
+    let mut removed = 0;
+    for entry in std::fs::read_dir(dir).with_context(|| format!("--out {}", dir.display()))? {
+        let path = entry?.path();
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+        let is_frame = name.as_deref().is_some_and(|n| {
+            n.len() == "frame_00000.png".len()
+                && n.starts_with("frame_")
+                && n.ends_with(".png")
+                && n[6..11].bytes().all(|b| b.is_ascii_digit())
+        });
+        if is_frame && !written.contains(&path) {
+            std::fs::remove_file(&path)
+                .with_context(|| format!("--out: cannot remove the stale {}", path.display()))?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
 }
 
 /// Runs a Bevy app, turning a panic inside the engine (no GPU or Vulkan driver, a display
@@ -236,10 +271,23 @@ fn guarded<T>(f: impl FnOnce() -> T) -> Result<T> {
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
     std::panic::set_hook(previous);
     result.map_err(|_| {
-        let m = message.lock().expect("panic message lock").replace('\n', " ");
-        anyhow::anyhow!(
-            "the renderer stopped: {m} (headless rendering needs a Vulkan driver: apt-get install mesa-vulkan-drivers libvulkan1)"
-        )
+        let m = message
+            .lock()
+            .expect("panic message lock")
+            .replace('\n', " ");
+        if m.contains("event loop") || m.contains("XOpenDisplay") || m.contains("NoWaylandLib") {
+            // winit could not reach the display server; its message carries a source path.
+            let display = std::env::var("DISPLAY").unwrap_or_default();
+            anyhow::anyhow!(
+                "cannot open the display `{display}` (DISPLAY): no X server answers there; run \
+                 the window under X11 or Xvfb, or use `walker headless`"
+            )
+        } else {
+            anyhow::anyhow!(
+                "the renderer stopped: {m} (headless rendering needs a Vulkan driver: apt-get \
+                 install mesa-vulkan-drivers libvulkan1)"
+            )
+        }
     })
 }
 

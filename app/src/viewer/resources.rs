@@ -22,22 +22,42 @@ pub struct Headless {
 }
 
 impl Headless {
+    /// Each frame advances the simulation by 1/fps, and the simulation advances at most
+    /// 0.1 s at a time (`Live::advance`), so that frame i shows time i/fps.
+    pub const FPS_RANGE: (f64, f64) = (10.0, 1000.0);
+    pub const MAX_FRAMES: u32 = 100_000;
+    pub const SIZE_RANGE: (u32, u32) = (16, 8192);
+
     pub fn validate(&self) -> Result<()> {
-        if self.frames == 0 {
-            bail!("--frames must be at least 1");
-        }
-        if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0) {
-            bail!("--fps must be a number in (0, 1000] (got {})", self.fps);
-        }
-        if !(16..=8192).contains(&self.width) || !(16..=8192).contains(&self.height) {
+        if !(1..=Self::MAX_FRAMES).contains(&self.frames) {
             bail!(
-                "--size must be between 16x16 and 8192x8192 (got {}x{})",
+                "--frames must be between 1 and {} (got {})",
+                Self::MAX_FRAMES,
+                self.frames
+            );
+        }
+        let (lo, hi) = Self::FPS_RANGE;
+        if !(self.fps.is_finite() && self.fps >= lo && self.fps <= hi) {
+            bail!(
+                "--fps must be a number in [{lo}, {hi}] (a frame advances the simulation by \
+                 1/fps, at most 0.1 s) (got {})",
+                self.fps
+            );
+        }
+        let (a, b) = Self::SIZE_RANGE;
+        if !(a..=b).contains(&self.width) || !(a..=b).contains(&self.height) {
+            bail!(
+                "--size must be between {a}x{a} and {b}x{b} (got {}x{})",
                 self.width,
                 self.height
             );
         }
-        if self.every == 0 {
-            bail!("--every must be at least 1");
+        if !(1..=self.frames).contains(&self.every) {
+            bail!(
+                "--every must be between 1 and --frames ({}) (got {})",
+                self.frames,
+                self.every
+            );
         }
         Ok(())
     }

@@ -6,12 +6,20 @@ use std::time::{Duration, Instant};
 use walker_physics::kinematics::Pose;
 use walker_physics::{Controller, State, Torques};
 
+/// At most this many tick times are kept (8 MiB). Beyond, every other one is dropped and only
+/// every `stride`-th tick is recorded from then on: a uniform subsample, so the median and
+/// p99 of a 100 000-step run stay estimates of the whole run's, in bounded memory.
+pub const MAX_RECORDED: usize = 1 << 20;
+
 /// `inner`, timed.
 pub struct Timed<C> {
     pub inner: C,
     last: Duration,
-    /// Microseconds per tick, in tick order (only when recording).
+    /// Microseconds per recorded tick, in tick order (only when recording).
     ticks_us: Option<Vec<f64>>,
+    /// Ticks seen, and every how many one is recorded.
+    count: usize,
+    stride: usize,
 }
 
 impl<C: Controller> Timed<C> {
@@ -21,6 +29,8 @@ impl<C: Controller> Timed<C> {
             inner,
             last: Duration::ZERO,
             ticks_us: Some(Vec::new()),
+            count: 0,
+            stride: 1,
         }
     }
 
@@ -30,6 +40,8 @@ impl<C: Controller> Timed<C> {
             inner,
             last: Duration::ZERO,
             ticks_us: None,
+            count: 0,
+            stride: 1,
         }
     }
 
@@ -38,7 +50,8 @@ impl<C: Controller> Timed<C> {
         self.last
     }
 
-    /// Every recorded tick's time, µs (empty unless [`Timed::recording`]).
+    /// The recorded ticks' times, µs (empty unless [`Timed::recording`]; every tick's up to
+    /// [`MAX_RECORDED`] ticks, a uniform subsample beyond).
     pub fn ticks_us(&self) -> &[f64] {
         self.ticks_us.as_deref().unwrap_or(&[])
     }
@@ -52,8 +65,19 @@ impl<C: Controller> Timed<C> {
         let start = Instant::now();
         let u = f(&mut self.inner);
         self.last = start.elapsed();
-        if let Some(ticks) = &mut self.ticks_us {
+        self.count += 1;
+        if let Some(ticks) = &mut self.ticks_us
+            && self.count.is_multiple_of(self.stride)
+        {
             ticks.push(self.last.as_secs_f64() * 1e6);
+            if ticks.len() == MAX_RECORDED {
+                let mut i = 0usize;
+                ticks.retain(|_| {
+                    i += 1;
+                    i.is_multiple_of(2)
+                });
+                self.stride *= 2;
+            }
         }
         u
     }
@@ -113,6 +137,22 @@ mod tests {
         let mut latest = Timed::latest(Constant(1.0));
         latest.control(0.0, &x);
         assert!(latest.ticks_us().is_empty() && latest.median_p99_us().is_none());
+    }
+
+    /// A run of 100 000 steps (5·10⁷ ticks) keeps at most 2^20 tick times: a uniform
+    /// subsample, every `stride`-th tick.
+    #[test]
+    fn a_long_run_keeps_a_bounded_uniform_subsample() {
+        let x = State::new(Default::default(), Default::default());
+        let mut t = Timed::recording(Constant(0.0));
+        let ticks = 3 * MAX_RECORDED + 5;
+        for _ in 0..ticks {
+            t.control(0.0, &x);
+        }
+        let kept = t.ticks_us().len();
+        assert_eq!(t.stride, 4);
+        assert_eq!(kept, ticks / 4);
+        assert!(kept < MAX_RECORDED, "{kept}");
     }
 
     #[test]

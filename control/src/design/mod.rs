@@ -114,28 +114,38 @@ impl DesignSpec {
                 })
             }
         };
-        check("--speed", self.speed, self.speed > 0.0, "positive, m/s")?;
+        check(
+            "--speed",
+            self.speed,
+            self.speed > 0.0 && self.speed <= 5.0,
+            "in (0, 5] m/s",
+        )?;
         if let Some(l) = self.step_length {
             check("--step-length", l, l > 0.05 && l < 1.2, "in (0.05, 1.2) m")?;
         }
-        check("--mu", self.mu, self.mu > 0.0, "positive")?;
+        check(
+            "--mu",
+            self.mu,
+            self.mu > 0.0 && self.mu <= 5.0,
+            "in (0, 5]",
+        )?;
         check(
             "--hip-limit",
             self.hip_limit,
-            self.hip_limit > 0.0,
-            "positive, N m",
+            self.hip_limit > 0.0 && self.hip_limit <= 1e4,
+            "in (0, 10000] N m",
         )?;
         check(
             "--knee-limit",
             self.knee_limit,
-            self.knee_limit > 0.0,
-            "positive, N m",
+            self.knee_limit > 0.0 && self.knee_limit <= 1e4,
+            "in (0, 10000] N m",
         )?;
         check(
             "--min-normal-force",
             self.min_normal_force,
-            self.min_normal_force >= 0.0,
-            "non-negative, N",
+            (0.0..=1e4).contains(&self.min_normal_force),
+            "in [0, 10000] N",
         )?;
         check(
             "--swing-clearance",

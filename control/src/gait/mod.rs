@@ -6,7 +6,7 @@ pub mod bezier;
 pub mod hzd;
 pub mod transition;
 
-use crate::gait::bezier::Alpha;
+use crate::gait::bezier::{Alpha, DEGREE};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use walker_physics::state::relabel;
@@ -54,6 +54,12 @@ struct GaitFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     stats: Option<serde_json::Value>,
 }
+
+/// Bounds of a gait file's numbers: angles (rad), rates (rad/s), and how far x- may lie from
+/// the gait's own end of step.
+const MAX_ANGLE: f64 = std::f64::consts::TAU;
+const MAX_RATE: f64 = 50.0;
+const SURFACE_TOLERANCE: f64 = 0.05;
 
 /// A gait file that cannot be used, with the reason.
 #[derive(Debug, thiserror::Error)]
@@ -126,30 +132,76 @@ impl Gait {
         if !finite || !file.theta_plus.is_finite() || !file.theta_minus.is_finite() {
             return Err(invalid("every number must be finite".into()));
         }
-        if (file.theta_minus - file.theta_plus).abs() < 1e-6 {
+        // The phase increases along a step (thesis 3.29: s runs from 0 at θ+ to 1 at θ-).
+        if file.theta_minus - file.theta_plus < 1e-6 {
             return Err(invalid(format!(
-                "`theta_minus` ({}) must differ from `theta_plus` ({})",
+                "`theta_minus` ({}) must be greater than `theta_plus` ({}): the phase θ grows \
+                 along a step (thesis 3.29)",
                 file.theta_minus, file.theta_plus
+            )));
+        }
+        if let Some((i, k, v)) = (0..4)
+            .flat_map(|i| (0..7).map(move |k| (i, k)))
+            .map(|(i, k)| (i, k, file.alpha[i][k]))
+            .find(|(_, _, v)| v.abs() > MAX_ANGLE)
+        {
+            return Err(invalid(format!(
+                "`alpha[{i}][{k}]` = {v} is not a joint angle (|alpha| <= 2π rad)"
             )));
         }
         let alpha = Alpha::from_fn(|i, k| file.alpha[i][k]);
         let mut x = [0.0; 10];
         x.copy_from_slice(&file.x_minus);
+        let x_minus = State::from_array(x);
+        if let Some(i) = (0..5).find(|&i| x_minus.q[i].abs() > MAX_ANGLE) {
+            return Err(invalid(format!(
+                "`x_minus[{i}]` = {} is not a joint angle (|q| <= 2π rad)",
+                x_minus.q[i]
+            )));
+        }
+        if let Some(i) = (0..5).find(|&i| x_minus.dq[i].abs() > MAX_RATE) {
+            return Err(invalid(format!(
+                "`x_minus[{}]` = {} is not a joint rate of a walker (|q'| <= {MAX_RATE} rad/s)",
+                i + 5,
+                x_minus.dq[i]
+            )));
+        }
+        // x- lies on the gait's own surface: its phase is θ- and its body coordinates are the
+        // constraints' end values α_6 (hd(1) = α_M, thesis 3.30), up to the rounding of
+        // published coefficients (the thesis gait misses by 0.004 rad).
+        let theta = phase(&x_minus.q);
+        if (theta - file.theta_minus).abs() > SURFACE_TOLERANCE {
+            return Err(invalid(format!(
+                "`x_minus` has phase c q- = {theta:.4}, not `theta_minus` = {} (within \
+                 {SURFACE_TOLERANCE} rad): x- is not the end of this gait's step",
+                file.theta_minus
+            )));
+        }
+        if let Some(i) =
+            (0..4).find(|&i| (x_minus.q[i] - alpha[(i, DEGREE)]).abs() > SURFACE_TOLERANCE)
+        {
+            return Err(invalid(format!(
+                "`x_minus[{i}]` = {} is off the gait's constraint at θ-, `alpha[{i}][{DEGREE}]` = {} \
+                 (within {SURFACE_TOLERANCE} rad)",
+                x_minus.q[i],
+                alpha[(i, DEGREE)]
+            )));
+        }
         Ok(Gait {
             name: file.name,
             alpha,
             theta_plus: file.theta_plus,
             theta_minus: file.theta_minus,
-            x_minus: State::from_array(x),
+            x_minus,
             source: file.source,
             stats: file.stats,
         })
     }
 
     pub fn load(path: &Path) -> Result<Gait, GaitError> {
-        let text = std::fs::read_to_string(path).map_err(|e| GaitError::Read {
+        let text = walker_physics::text::read_text(path).map_err(|message| GaitError::Read {
             path: path.display().to_string(),
-            message: e.to_string(),
+            message,
         })?;
         Gait::from_json(&text, &path.display().to_string())
     }

@@ -1,0 +1,36 @@
+//! Reading the text files a user names (parameters, gaits, scenarios) without trusting them:
+//! at most a bounded number of bytes, so `/dev/zero` or a 10 GB file is an error, not a hang
+//! or an exhausted memory; a folder, a binary file or UTF-16 are errors too.
+
+use std::io::Read;
+use std::path::Path;
+
+/// The largest input file read (parameter, gait and scenario files are a few kB).
+pub const MAX_INPUT_BYTES: u64 = 16 << 20;
+
+/// The UTF-8 text of `path`, of at most [`MAX_INPUT_BYTES`]; the error is one line.
+pub fn read_text(path: &Path) -> Result<String, String> {
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    if file.metadata().is_ok_and(|m| m.is_dir()) {
+        return Err("is a directory".into());
+    }
+    let mut bytes = Vec::new();
+    file.take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(format!(
+            "larger than {} MiB: not a parameter, gait or scenario file",
+            MAX_INPUT_BYTES >> 20
+        ));
+    }
+    if bytes.starts_with(&[0xFF, 0xFE]) || bytes.starts_with(&[0xFE, 0xFF]) {
+        return Err("is UTF-16 text; save it as UTF-8".into());
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "is not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        )
+    })
+}

@@ -1,0 +1,876 @@
+//! Hostile input, as a careless or malicious user would give it, across every subcommand and
+//! file format: each case must exit 2 with one line on stderr that names the input (never a
+//! panic, a hang or a partial file), and leave the file system as it was. The classes and
+//! their counts are in `docs/hostile-input.md`; each test prints its count.
+//!
+//! Cases run in-process (the binary is a thin wrapper around the same function); those that
+//! need the real executable (a closed pipe, the window without a display, the renderer's
+//! environment) are in `app/tests/binary.rs` and `tests/screenshots.rs`.
+
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+use walker_tests::{CliRun, repo, walker};
+
+/// A scratch folder of its own for one test.
+fn folder(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("walker-hostile-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs `args`; it must be refused: exit 2, one line on stderr containing `needle`, no
+/// panic, nothing on stdout.
+fn refused(args: &[&str], needle: &str) -> CliRun {
+    let run = walker(args);
+    let err = run.stderr.trim_end();
+    assert_eq!(
+        run.code, 2,
+        "walker {args:?} should be refused (exit 2); stderr: {err}"
+    );
+    assert_eq!(
+        err.lines().count(),
+        1,
+        "walker {args:?}: not one line: {err:?}"
+    );
+    assert!(
+        err.contains(needle),
+        "walker {args:?}: {err:?} should name {needle:?}"
+    );
+    assert!(!err.contains("panicked"), "walker {args:?}: {err}");
+    assert!(
+        run.stdout.is_empty(),
+        "walker {args:?} printed {:?}",
+        run.stdout
+    );
+    run
+}
+
+/// Every file below `dir`, with its bytes (to compare before and after).
+fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            let m = std::fs::symlink_metadata(&p).unwrap();
+            if m.is_dir() {
+                stack.push(p.clone());
+                out.push((p, Vec::new()));
+            } else if m.is_file() {
+                out.push((p.clone(), std::fs::read(&p).unwrap()));
+            } else {
+                out.push((p, b"(special)".to_vec()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// `args` with every `{}` replaced by `value`.
+fn fill<'a>(args: &[&'a str], value: &'a str) -> Vec<&'a str> {
+    args.iter()
+        .map(|a| if *a == "{}" { value } else { a })
+        .collect()
+}
+
+/// Option values no command may accept: (command line with `{}` for the value, the values,
+/// what the message must name).
+const BAD_VALUES: &[(&[&str], &[&str], &str)] = &[
+    // simulate: the run options, in every form.
+    (
+        &["simulate", "--steps", "{}"],
+        &["0", "-1", "x", "100001", "1e3", ""],
+        "steps",
+    ),
+    (
+        &["simulate", "--torso-mass-scale", "{}"],
+        &["NaN", "-2", "0", "inf", "51", "x"],
+        "torso",
+    ),
+    (
+        &["simulate", "--noise", "{}"],
+        &["NaN", "-1", "inf", "x"],
+        "noise",
+    ),
+    (&["simulate", "--dq5", "{}"], &["NaN", "inf", "x"], "dq5"),
+    (
+        &["simulate", "--dq5dot", "{}"],
+        &["NaN", "-inf", "x"],
+        "dq5dot",
+    ),
+    (&["simulate", "--seed", "{}"], &["-1", "x", "1.5"], "--seed"),
+    (&["simulate", "--push", "{}"], &["NaN", "inf", "x"], "push"),
+    (
+        &["simulate", "--push", "10", "--push-step", "{}"],
+        &["-1", "x"],
+        "--push-step",
+    ),
+    (
+        &["simulate", "--controller", "{}"],
+        &["pid", "", "MPC"],
+        "controller",
+    ),
+    (
+        &["simulate", "--controller", "mpc", "--mpc-horizon", "{}"],
+        &["0", "51"],
+        "horizon",
+    ),
+    (
+        &["simulate", "--controller", "mpc", "--mpc-horizon", "{}"],
+        &["-1", "x"],
+        "--mpc-horizon",
+    ),
+    (
+        &["simulate", "--controller", "mpc", "--mpc-prediction", "{}"],
+        &["1001", "2"],
+        "prediction",
+    ),
+    (
+        &["simulate", "--controller", "mpc", "--mpc-inner", "{}"],
+        &["foo", ""],
+        "--mpc-inner",
+    ),
+    (
+        &["simulate", "--controller", "mpc", "--mpc-sensitivity", "{}"],
+        &["foo"],
+        "--mpc-sensitivity",
+    ),
+    (
+        &["simulate", "--controller", "mpc", "--mpc-qp", "{}"],
+        &["osqp"],
+        "--mpc-qp",
+    ),
+    (
+        &[
+            "simulate",
+            "--controller",
+            "mpc",
+            "--mpc-friction-cone",
+            "{}",
+        ],
+        &["NaN", "-1"],
+        "friction cone",
+    ),
+    (
+        &["simulate", "--mpc-horizon", "{}"],
+        &["3"],
+        "not predictive",
+    ),
+    (
+        &["simulate", "--gait", "{}"],
+        &["/nonexistent/gait.json", "/"],
+        "gait file",
+    ),
+    (
+        &["simulate", "--params", "{}"],
+        &["/nonexistent/p.toml", "/"],
+        "parameter file",
+    ),
+    (
+        &["simulate", "--scenario", "{}"],
+        &["/nonexistent/s.toml", "/"],
+        "scenario file",
+    ),
+    // The window and the headless renderer: the slider ranges, their own options.
+    (
+        &[
+            "headless",
+            "--out",
+            "/tmp/walker-never",
+            "--torso-mass-scale",
+            "{}",
+        ],
+        &["0.25", "3.5", "1e6"],
+        "torso-mass-scale",
+    ),
+    (
+        &["headless", "--out", "/tmp/walker-never", "--noise", "{}"],
+        &["100.5", "1e6"],
+        "noise",
+    ),
+    (
+        &["headless", "--out", "/tmp/walker-never", "--dq5", "{}"],
+        &["0.31", "-1"],
+        "dq5",
+    ),
+    (
+        &["headless", "--out", "/tmp/walker-never", "--dq5dot", "{}"],
+        &["2.5", "-3"],
+        "dq5dot",
+    ),
+    (
+        &["headless", "--out", "/tmp/walker-never", "--fps", "{}"],
+        &["1", "9.9", "0", "NaN", "1001", "x"],
+        "--fps",
+    ),
+    (
+        &["headless", "--out", "/tmp/walker-never", "--frames", "{}"],
+        &["0", "-1", "100001", "x"],
+        "--frames",
+    ),
+    (
+        &["headless", "--out", "/tmp/walker-never", "--size", "{}"],
+        &["x", "10x10", "9000x100", "axb", "1280"],
+        "--size",
+    ),
+    (
+        &["headless", "--out", "/tmp/walker-never", "--every", "{}"],
+        &["0", "-1", "61"],
+        "--every",
+    ),
+    (
+        &["window", "--torso-mass-scale", "{}"],
+        &["0.25", "3.5"],
+        "torso-mass-scale",
+    ),
+    (&["window", "--noise", "{}"], &["101"], "noise"),
+    (
+        &["window", "--exit-after", "{}"],
+        &["0", "-1", "NaN", "x"],
+        "--exit-after",
+    ),
+    // The analyses.
+    (&["poincare", "--method", "{}"], &["x", ""], "--method"),
+    (
+        &["poincare", "--torso-mass-scale", "{}"],
+        &["NaN", "-1", "0", "51"],
+        "--torso-mass-scale",
+    ),
+    (
+        &["poincare", "--controller", "{}"],
+        &["x"],
+        "unknown controller",
+    ),
+    (
+        &["poincare", "--gait", "{}"],
+        &["/nonexistent.json"],
+        "gait file",
+    ),
+    (
+        &["poincare", "--params", "{}"],
+        &["/nonexistent.toml"],
+        "parameter file",
+    ),
+    (
+        &["basin", "--grid", "{}"],
+        &["0x5", "3", "axb", "1001x2", "-1x3", "2x1001"],
+        "--grid",
+    ),
+    (
+        &["basin", "--q5-range", "{}"],
+        &["0.2,-0.2", "a,b", "NaN,1", "1", "1,2,3"],
+        "--q5-range",
+    ),
+    (
+        &["basin", "--dq5dot-range", "{}"],
+        &["1,-1", "x", "inf,2"],
+        "--dq5dot-range",
+    ),
+    (
+        &["basin", "--grid", "2x2", "--steps", "{}"],
+        &["0", "1001", "-1"],
+        "--steps",
+    ),
+    (
+        &["basin", "--grid", "2x2", "--torso-mass-scale", "{}"],
+        &["NaN", "-1", "60"],
+        "torso",
+    ),
+    (
+        &["basin", "--grid", "2x2", "--controller", "{}"],
+        &["x"],
+        "unknown controller",
+    ),
+    (
+        &["tune-pd", "--start", "{}"],
+        &["-1", "0", "NaN", "1e5"],
+        "--start",
+    ),
+    (
+        &["tune-pd", "--delta", "{}"],
+        &["0", "-1", "inf"],
+        "--delta",
+    ),
+    (
+        &["tune-pd", "--max-sweeps", "{}"],
+        &["-1", "0", "1001", "x"],
+        "--max-sweeps",
+    ),
+    (
+        &["tune-pd", "--gait", "{}"],
+        &["/nonexistent.json"],
+        "gait file",
+    ),
+    (
+        &["zero-dynamics", "--gait", "{}"],
+        &["/nonexistent.json", "/"],
+        "gait file",
+    ),
+    (
+        &["zero-dynamics", "--params", "{}"],
+        &["/nonexistent.toml"],
+        "parameter file",
+    ),
+    // Gait design.
+    (
+        &["optimize", "--speed", "{}"],
+        &["NaN", "-1", "0", "6"],
+        "--speed",
+    ),
+    (
+        &["optimize", "--step-length", "{}"],
+        &["x", "NaN", "-1", "2"],
+        "--step-length",
+    ),
+    (
+        &["optimize", "--mu", "{}"],
+        &["NaN", "-1", "0", "10"],
+        "--mu",
+    ),
+    (
+        &["optimize", "--hip-limit", "{}"],
+        &["0", "-1", "NaN", "1e5"],
+        "--hip-limit",
+    ),
+    (
+        &["optimize", "--knee-limit", "{}"],
+        &["0", "NaN"],
+        "--knee-limit",
+    ),
+    (
+        &["optimize", "--min-normal-force", "{}"],
+        &["-1", "NaN"],
+        "--min-normal-force",
+    ),
+    (
+        &["optimize", "--min-hip-height", "{}"],
+        &["-0.1", "0.9"],
+        "--min-hip-height",
+    ),
+    (
+        &["optimize", "--swing-clearance", "{}"],
+        &["-0.1", "0.5"],
+        "--swing-clearance",
+    ),
+    (
+        &["optimize", "--max-torso-lean", "{}"],
+        &["0", "2", "NaN"],
+        "--max-torso-lean",
+    ),
+    (
+        &["optimize", "--samples", "{}"],
+        &["0", "7", "401", "-1"],
+        "--samples",
+    ),
+    (
+        &["optimize", "--max-iterations", "{}"],
+        &["0", "-1", "10001"],
+        "--max-iterations",
+    ),
+    (
+        &["optimize", "--from", "{}"],
+        &["/nonexistent.json"],
+        "gait file",
+    ),
+    (
+        &["optimize", "--params", "{}"],
+        &["/nonexistent.toml"],
+        "parameter file",
+    ),
+    // Anything else.
+    (&["crosscheck", "{}"], &["--quick=yes", "--bogus"], "--"),
+    (&["{}"], &["walk", "--bogus"], "walk"),
+];
+
+#[test]
+fn bad_option_values_are_refused_naming_the_option() {
+    let mut n = 0;
+    for (args, values, needle) in BAD_VALUES {
+        for v in *values {
+            let args = fill(args, v);
+            // An unknown top-level argument is named by what it is.
+            let needle = if args == ["--bogus"] {
+                "--bogus"
+            } else {
+                needle
+            };
+            refused(&args, needle);
+            n += 1;
+        }
+    }
+    assert!(
+        !Path::new("/tmp/walker-never").exists(),
+        "a refused headless created --out"
+    );
+    println!("bad option values: {n} cases");
+    assert!(n >= 150, "{n}");
+}
+
+#[test]
+fn missing_and_conflicting_arguments_are_named() {
+    let cases: &[(&[&str], &str)] = &[
+        (&["headless"], "--out"),
+        (&["simulate", "--csv", "-", "--json"], "--csv -"),
+        (&["simulate", "--steps"], "--steps"),
+        (&["basin", "--grid"], "--grid"),
+    ];
+    for (args, needle) in cases {
+        refused(args, needle);
+    }
+    println!("missing or conflicting arguments: {} cases", cases.len());
+}
+
+/// The thesis gait as JSON, changed by `f`, written to `dir/name`.
+fn gait_file(dir: &Path, name: &str, f: impl FnOnce(&mut Value)) -> String {
+    let text = std::fs::read_to_string(repo().join("assets/gaits/thesis.json")).unwrap();
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    f(&mut v);
+    let path = dir.join(name);
+    std::fs::write(&path, v.to_string()).unwrap();
+    path.display().to_string()
+}
+
+fn raw_file(dir: &Path, name: &str, bytes: &[u8]) -> String {
+    let path = dir.join(name);
+    std::fs::write(&path, bytes).unwrap();
+    path.display().to_string()
+}
+
+fn utf16(text: &str) -> Vec<u8> {
+    let mut b = vec![0xFF, 0xFE];
+    b.extend(text.encode_utf16().flat_map(|u| u.to_le_bytes()));
+    b
+}
+
+#[test]
+fn bad_gait_files_are_refused_naming_the_field() {
+    let dir = folder("gaits");
+    let thesis = std::fs::read_to_string(repo().join("assets/gaits/thesis.json")).unwrap();
+    let cases: Vec<(String, &str)> = vec![
+        (
+            raw_file(&dir, "truncated.json", b"{ \"name\": \"x\", \"alpha\": ["),
+            "not valid gait JSON",
+        ),
+        (raw_file(&dir, "empty.json", b""), "not valid gait JSON"),
+        (
+            raw_file(&dir, "binary.json", &[0x00, 0x9f, 0x92, 0x96, 0xff, 0x00]),
+            "not UTF-8",
+        ),
+        (raw_file(&dir, "utf16.json", &utf16(&thesis)), "UTF-16"),
+        (
+            raw_file(
+                &dir,
+                "huge-number.json",
+                thesis.replacen("3.73", "1e999", 1).as_bytes(),
+            ),
+            "not valid gait JSON",
+        ),
+        (
+            gait_file(&dir, "string-alpha.json", |v| v["alpha"] = json!("x")),
+            "not valid gait JSON",
+        ),
+        (
+            gait_file(&dir, "no-alpha.json", |v| {
+                v.as_object_mut().unwrap().remove("alpha");
+            }),
+            "alpha",
+        ),
+        (
+            gait_file(&dir, "extra-field.json", |v| v["speed"] = json!(1)),
+            "speed",
+        ),
+        (
+            gait_file(&dir, "three-rows.json", |v| {
+                v["alpha"].as_array_mut().unwrap().pop();
+            }),
+            "4 rows of 7",
+        ),
+        (
+            gait_file(&dir, "short-row.json", |v| {
+                v["alpha"][1].as_array_mut().unwrap().pop();
+            }),
+            "4 rows of 7",
+        ),
+        (
+            gait_file(&dir, "short-x.json", |v| {
+                v["x_minus"].as_array_mut().unwrap().pop();
+            }),
+            "10 entries",
+        ),
+        (
+            gait_file(&dir, "big-alpha.json", |v| v["alpha"][0][3] = json!(1e308)),
+            "alpha[0][3]",
+        ),
+        (
+            gait_file(&dir, "swapped.json", |v| {
+                let (a, b) = (v["theta_plus"].clone(), v["theta_minus"].clone());
+                v["theta_plus"] = b;
+                v["theta_minus"] = a;
+            }),
+            "theta_minus",
+        ),
+        (
+            gait_file(&dir, "equal.json", |v| {
+                v["theta_minus"] = v["theta_plus"].clone()
+            }),
+            "theta_minus",
+        ),
+        (
+            gait_file(&dir, "off-surface.json", |v| {
+                v["x_minus"][1] = json!(v["x_minus"][1].as_f64().unwrap() + 0.2)
+            }),
+            "x_minus[1]",
+        ),
+        (
+            gait_file(&dir, "off-phase.json", |v| {
+                v["x_minus"][4] = json!(v["x_minus"][4].as_f64().unwrap() + 0.2)
+            }),
+            "phase",
+        ),
+        (
+            gait_file(&dir, "fast.json", |v| v["x_minus"][7] = json!(1e6)),
+            "x_minus[7]",
+        ),
+        (
+            gait_file(&dir, "big-angle.json", |v| v["x_minus"][2] = json!(40.0)),
+            "x_minus[2]",
+        ),
+        ("/dev/zero".into(), "larger than"),
+        (dir.display().to_string(), "is a directory"),
+    ];
+    let before = snapshot(&dir);
+    for (path, needle) in &cases {
+        for cmd in [
+            &["simulate", "--gait", path.as_str()][..],
+            &["zero-dynamics", "--gait", path.as_str()][..],
+        ] {
+            refused(cmd, needle);
+        }
+    }
+    assert_eq!(snapshot(&dir), before);
+    println!("bad gait files: {} cases", 2 * cases.len());
+}
+
+#[test]
+fn bad_parameter_files_are_refused_naming_the_field() {
+    let dir = folder("params");
+    let rabbit = std::fs::read_to_string(repo().join("assets/params/rabbit.toml")).unwrap();
+    let edit = |name: &str, from: &str, to: &str| {
+        assert!(rabbit.contains(from), "{from}");
+        raw_file(&dir, name, rabbit.replacen(from, to, 1).as_bytes())
+    };
+    let cases: Vec<(String, &str)> = vec![
+        (
+            raw_file(
+                &dir,
+                "truncated.toml",
+                &rabbit.as_bytes()[..rabbit.len() / 2],
+            ),
+            "parameter file",
+        ),
+        (
+            edit("negative.toml", "mass = 6.8", "mass = -6.8"),
+            "femur.mass",
+        ),
+        (edit("nan.toml", "mass = 6.8", "mass = nan"), "femur.mass"),
+        (edit("inf.toml", "mass = 6.8", "mass = inf"), "femur.mass"),
+        (
+            edit("huge.toml", "mass = 6.8", "mass = 1e308"),
+            "femur.mass",
+        ),
+        (
+            edit("string.toml", "mass = 6.8", "mass = \"heavy\""),
+            "parameter file",
+        ),
+        (
+            edit("unknown.toml", "mass = 6.8", "mass = 6.8\ncolour = 1"),
+            "colour",
+        ),
+        (edit("missing.toml", "mass = 6.8", ""), "mass"),
+        (
+            raw_file(&dir, "binary.toml", &[0xde, 0xad, 0xbe, 0xef, 0x00]),
+            "not UTF-8",
+        ),
+        (raw_file(&dir, "utf16.toml", &utf16(&rabbit)), "UTF-16"),
+        (raw_file(&dir, "empty.toml", b""), "parameter file"),
+        ("/dev/zero".into(), "larger than"),
+    ];
+    for (path, needle) in &cases {
+        refused(&["simulate", "--params", path], needle);
+    }
+    println!("bad parameter files: {} cases", cases.len());
+}
+
+#[test]
+fn bad_scenario_files_are_refused_naming_the_field() {
+    let dir = folder("scenarios");
+    let toml = |name: &str, text: &str| raw_file(&dir, name, text.as_bytes());
+    let cases: Vec<(String, &str)> = vec![
+        (toml("unknown.toml", "colour = 1\n"), "colour"),
+        (toml("type.toml", "steps = \"x\"\n"), "scenario file"),
+        (toml("zero-steps.toml", "steps = 0\n"), "steps"),
+        (toml("negative-steps.toml", "steps = -1\n"), "scenario file"),
+        (toml("too-many-steps.toml", "steps = 1000000000\n"), "steps"),
+        (
+            toml("nan-mass.toml", "torso_mass_scale = nan\n"),
+            "torso_mass_scale",
+        ),
+        (
+            toml("inf-noise.toml", "noise_percent = inf\n"),
+            "noise_percent",
+        ),
+        (toml("no-window.toml", "[[push]]\nforce = 40.0\n"), "push"),
+        (
+            toml(
+                "reversed.toml",
+                "[[push]]\nforce = 40.0\nstart = 0.5\nend = 0.2\n",
+            ),
+            "push",
+        ),
+        (
+            toml(
+                "vertical.toml",
+                "[[push]]\nforce = 40.0\nvertical = inf\nstep = 0\n",
+            ),
+            "push.vertical",
+        ),
+        (
+            toml("controller.toml", "controller = \"pid\"\n"),
+            "unknown controller",
+        ),
+        (
+            toml("mpc-key.toml", "controller = \"mpc\"\n[mpc]\nhorizon = 3\n"),
+            "horizon",
+        ),
+        (
+            toml("gait.toml", "gait = \"/nonexistent/gait.json\"\n"),
+            "gait file",
+        ),
+        (toml("truncated.toml", "steps = [1, 2\n"), "scenario file"),
+        (
+            raw_file(&dir, "binary.toml", &[0xff, 0xfe, 0x00, 0x01]),
+            "UTF-16",
+        ),
+        (
+            raw_file(&dir, "latin1.toml", b"name = \"caf\xe9\"\n"),
+            "not UTF-8",
+        ),
+        ("/dev/zero".into(), "larger than"),
+    ];
+    for (path, needle) in &cases {
+        refused(&["simulate", "--scenario", path], needle);
+    }
+    println!("bad scenario files: {} cases", cases.len());
+}
+
+/// `dir/name` with old contents, for checking that a failure leaves it alone.
+fn existing(dir: &Path, name: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, b"old contents\n").unwrap();
+    p
+}
+
+#[test]
+fn failing_targets_leave_nothing_behind_and_clobber_nothing() {
+    let dir = folder("targets");
+    let blocker = existing(&dir, "blocker");
+    let old_csv = existing(&dir, "old.csv");
+    let under = blocker.join("x.csv");
+    let under = under.to_str().unwrap();
+    let d = dir.to_str().unwrap();
+    let old = old_csv.to_str().unwrap();
+    let frames = dir.join("frames");
+    let frames = frames.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["simulate", "--steps", "1", "--csv", d],
+            "is a directory",
+        ),
+        (
+            vec!["simulate", "--steps", "1", "--csv", under],
+            "not a directory",
+        ),
+        // A rejected run does not touch the old output.
+        (vec!["simulate", "--steps", "0", "--csv", old], "steps"),
+        (vec!["simulate", "--dq5", "NaN", "--csv", old], "dq5"),
+        (
+            vec!["optimize", "--quiet", "--out", under],
+            "not a directory",
+        ),
+        (vec!["optimize", "--out", d], "is a directory"),
+        (
+            vec!["basin", "--grid", "2x2", "--csv", under],
+            "not a directory",
+        ),
+        (vec!["basin", "--grid", "2x2", "--png", d], "is a directory"),
+        (vec!["zero-dynamics", "--png", under], "not a directory"),
+        (vec!["zero-dynamics", "--png", d], "is a directory"),
+        (
+            vec![
+                "headless",
+                "--frames",
+                "1",
+                "--out",
+                blocker.to_str().unwrap(),
+            ],
+            "not a directory",
+        ),
+        (vec!["headless", "--fps", "1", "--out", frames], "--fps"),
+        (
+            vec!["simulate", "--steps", "1", "--csv", "/dev/full"],
+            "No space left",
+        ),
+    ];
+    let before = snapshot(&dir);
+    for (args, needle) in &cases {
+        let started = std::time::Instant::now();
+        let run = refused(args, needle);
+        // Output paths are checked before the work starts: optimize prints no progress.
+        assert!(
+            !run.stderr.contains("designing"),
+            "{args:?}: {}",
+            run.stderr
+        );
+        assert!(
+            started.elapsed().as_secs_f64() < 30.0,
+            "{args:?} ran the work first"
+        );
+    }
+    assert_eq!(snapshot(&dir), before, "the failures changed the folder");
+    let full = full_disk_cases(&dir);
+    println!(
+        "failing targets: {} cases (+{full} on a full file system)",
+        cases.len()
+    );
+}
+
+/// A 64 KiB tmpfs (when this process may mount one): a CSV that does not fit fails, leaves
+/// the old file and no temporary file. Returns the cases run.
+fn full_disk_cases(dir: &Path) -> usize {
+    let mount = dir.join("tmpfs");
+    std::fs::create_dir_all(&mount).unwrap();
+    let mounted = std::process::Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=64k", "tmpfs"])
+        .arg(&mount)
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !mounted {
+        println!("(no tmpfs: not root; /dev/full stands in for a full disk)");
+        return 0;
+    }
+    struct Unmount(PathBuf);
+    impl Drop for Unmount {
+        fn drop(&mut self) {
+            let _ = std::process::Command::new("umount").arg(&self.0).status();
+        }
+    }
+    let _guard = Unmount(mount.clone());
+    let old = existing(&mount, "run.csv");
+    let before = snapshot(&mount);
+    refused(
+        &["simulate", "--steps", "2", "--csv", old.to_str().unwrap()],
+        "No space left",
+    );
+    assert_eq!(
+        snapshot(&mount),
+        before,
+        "the full disk kept a partial file"
+    );
+    1
+}
+
+#[test]
+fn special_targets_work_as_users_expect() {
+    let dir = folder("special");
+    // Through a symlink: the file it points to is replaced, the link stays.
+    let real = existing(&dir, "real.csv");
+    let link = dir.join("link.csv");
+    std::os::unix::fs::symlink("real.csv", &link).unwrap();
+    let run = walker(&["simulate", "--steps", "1", "--csv", link.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert!(
+        std::fs::read_to_string(&real)
+            .unwrap()
+            .starts_with("t,step")
+    );
+    // A 250-byte file name.
+    let long = dir.join(format!("{}.csv", "n".repeat(246)));
+    let run = walker(&["simulate", "--steps", "1", "--csv", long.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(long.exists());
+    // `-` is stdout: the CSV there, the table on stderr.
+    let run = walker(&["simulate", "--steps", "1", "--csv", "-"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(
+        run.stdout.starts_with("t,step,stance_leg"),
+        "{}",
+        &run.stdout[..80]
+    );
+    assert!(
+        run.stderr.contains("outcome: walked 1 steps"),
+        "{}",
+        run.stderr
+    );
+    // A FIFO is a stream.
+    let fifo = dir.join("fifo");
+    assert!(
+        std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+    };
+    let run = walker(&["simulate", "--steps", "1", "--csv", fifo.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let streamed = reader.join().unwrap();
+    assert!(streamed.starts_with("t,step") && streamed.lines().count() > 400);
+    // No temporary file anywhere.
+    assert!(
+        snapshot(&dir)
+            .iter()
+            .all(|(p, _)| !p.to_string_lossy().ends_with(".tmp"))
+    );
+    println!("special targets: 4 cases");
+}
+
+#[test]
+fn non_finite_results_are_failures_not_reports() {
+    let dir = folder("nonfinite");
+    // Constraints the walker cannot follow: the zero dynamics' inertia goes through zero.
+    let bent = gait_file(&dir, "bent.json", |v| {
+        for (k, a) in v["alpha"][2].as_array_mut().unwrap().iter_mut().enumerate() {
+            if (1..6).contains(&k) {
+                *a = json!(a.as_f64().unwrap() - 3.0);
+            }
+        }
+    });
+    let zd = walker(&["zero-dynamics", "--json", "--gait", &bent]);
+    if zd.code == 0 {
+        // Finite after all: then it must say so honestly, every number finite.
+        let v = zd.json();
+        for k in ["delta_zero_sq", "v_zero_max", "v_zero_minus", "zeta_star"] {
+            assert!(v[k].as_f64().is_some_and(f64::is_finite), "{k}: {v}");
+        }
+    } else {
+        assert_eq!(zd.code, 2);
+        assert!(
+            zd.stderr.contains("bent") || zd.stderr.contains("gait"),
+            "{}",
+            zd.stderr
+        );
+        assert_eq!(zd.stderr.trim_end().lines().count(), 1);
+    }
+    println!("non-finite results: 1 case");
+}
