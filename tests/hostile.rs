@@ -550,6 +550,7 @@ fn bad_gait_files_are_refused_naming_the_field() {
         }
     }
     assert_eq!(snapshot(&dir), before);
+    std::fs::remove_dir_all(&dir).unwrap();
     println!("bad gait files: {} cases", 2 * cases.len());
 }
 
@@ -600,6 +601,7 @@ fn bad_parameter_files_are_refused_naming_the_field() {
     for (path, needle) in &cases {
         refused(&["simulate", "--params", path], needle);
     }
+    std::fs::remove_dir_all(&dir).unwrap();
     println!("bad parameter files: {} cases", cases.len());
 }
 
@@ -662,6 +664,7 @@ fn bad_scenario_files_are_refused_naming_the_field() {
     for (path, needle) in &cases {
         refused(&["simulate", "--scenario", path], needle);
     }
+    std::fs::remove_dir_all(&dir).unwrap();
     println!("bad scenario files: {} cases", cases.len());
 }
 
@@ -740,6 +743,7 @@ fn failing_targets_leave_nothing_behind_and_clobber_nothing() {
     }
     assert_eq!(snapshot(&dir), before, "the failures changed the folder");
     let full = full_disk_cases(&dir);
+    std::fs::remove_dir_all(&dir).unwrap();
     println!(
         "failing targets: {} cases (+{full} on a full file system)",
         cases.len()
@@ -757,8 +761,25 @@ fn full_disk_cases(dir: &Path) -> usize {
         .output()
         .is_ok_and(|o| o.status.success());
     if !mounted {
-        println!("(no tmpfs: not root; /dev/full stands in for a full disk)");
-        return 0;
+        // Not root: a read-only folder stands in (root writes through permission bits).
+        use std::os::unix::fs::PermissionsExt;
+        let ro = dir.join("read-only");
+        std::fs::create_dir_all(&ro).unwrap();
+        std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+        let target = ro.join("run.csv");
+        refused(
+            &[
+                "simulate",
+                "--steps",
+                "1",
+                "--csv",
+                target.to_str().unwrap(),
+            ],
+            "cannot write",
+        );
+        assert!(std::fs::read_dir(&ro).unwrap().next().is_none());
+        std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
+        return 1;
     }
     struct Unmount(PathBuf);
     impl Drop for Unmount {
@@ -842,13 +863,16 @@ fn special_targets_work_as_users_expect() {
             .iter()
             .all(|(p, _)| !p.to_string_lossy().ends_with(".tmp"))
     );
+    std::fs::remove_dir_all(&dir).unwrap();
     println!("special targets: 4 cases");
 }
 
+/// A gait whose constraints bend the stance knee through the step: its virtual inertia I(θ)
+/// changes sign. The zero dynamics say so honestly (no orbit exists, not stable, every number
+/// finite), and the analyses that need a fixed point fail instead of reporting one.
 #[test]
-fn non_finite_results_are_failures_not_reports() {
+fn results_without_an_answer_are_failures_not_reports() {
     let dir = folder("nonfinite");
-    // Constraints the walker cannot follow: the zero dynamics' inertia goes through zero.
     let bent = gait_file(&dir, "bent.json", |v| {
         for (k, a) in v["alpha"][2].as_array_mut().unwrap().iter_mut().enumerate() {
             if (1..6).contains(&k) {
@@ -857,20 +881,27 @@ fn non_finite_results_are_failures_not_reports() {
         }
     });
     let zd = walker(&["zero-dynamics", "--json", "--gait", &bent]);
-    if zd.code == 0 {
-        // Finite after all: then it must say so honestly, every number finite.
-        let v = zd.json();
-        for k in ["delta_zero_sq", "v_zero_max", "v_zero_minus", "zeta_star"] {
-            assert!(v[k].as_f64().is_some_and(f64::is_finite), "{k}: {v}");
-        }
-    } else {
-        assert_eq!(zd.code, 2);
-        assert!(
-            zd.stderr.contains("bent") || zd.stderr.contains("gait"),
-            "{}",
-            zd.stderr
-        );
-        assert_eq!(zd.stderr.trim_end().lines().count(), 1);
+    assert_eq!(zd.code, 0, "{}", zd.stderr);
+    let v = zd.json();
+    assert_eq!(
+        (v["exists"].as_bool(), v["stable"].as_bool()),
+        (Some(false), Some(false))
+    );
+    assert!(v["inertia_range"][0].as_f64().unwrap() < 0.0, "{v}");
+    for k in ["delta_zero_sq", "v_zero_max", "v_zero_minus", "zeta_star"] {
+        assert!(v[k].as_f64().is_some_and(f64::is_finite), "{k}: {v}");
     }
-    println!("non-finite results: 1 case");
+    refused(&["poincare", "--gait", &bent], "does not complete a step");
+    // The gain search: every gain set falls, the search fails (its progress line precedes).
+    let tune = walker(&["tune-pd", "--gait", &bent, "--max-sweeps", "1"]);
+    assert_eq!(tune.code, 2);
+    let last = tune.stderr.trim_end().lines().last().unwrap();
+    assert!(
+        last.contains("found no gains with a fixed point"),
+        "{}",
+        tune.stderr
+    );
+    assert!(tune.stdout.is_empty());
+    std::fs::remove_dir_all(dir).unwrap();
+    println!("results without an answer: 3 cases");
 }

@@ -19,6 +19,12 @@ pub const SAMPLES: usize = 2001;
 pub fn analyse(model: &Model, gait: &Gait) -> Result<(ZeroDynamics, ZeroDynamicsReport)> {
     let zd = ZeroDynamics::new(model, gait, SAMPLES);
     let report = ZeroDynamicsReport::new(&gait.name, &zd);
+    finite(&report)?;
+    Ok((zd, report))
+}
+
+/// The error for a report with a quantity that is not finite.
+fn finite(report: &ZeroDynamicsReport) -> Result<()> {
     let scalars = [
         ("delta_zero_sq", report.delta_zero_sq),
         ("v_zero_minus", report.v_zero_minus),
@@ -27,14 +33,14 @@ pub fn analyse(model: &Model, gait: &Gait) -> Result<(ZeroDynamics, ZeroDynamics
         ("inertia", report.inertia_range[0]),
         ("inertia", report.inertia_range[1]),
     ];
-    if let Some((name, v)) = scalars.iter().find(|(_, v)| !v.is_finite()) {
-        return Err(Error::Analysis(format!(
+    match scalars.iter().find(|(_, v)| !v.is_finite()) {
+        Some((name, v)) => Err(Error::Analysis(format!(
             "the zero dynamics of gait `{}` are not finite ({name} = {v}): its virtual \
              constraints do not define a walking motion of this model",
-            gait.name
-        )));
+            report.gait
+        ))),
+        None => Ok(()),
     }
-    Ok((zd, report))
 }
 
 /// V_zero(θ) beside the restricted Poincaré map ρ(ζ) and its fixed point, as PNG bytes.
@@ -118,6 +124,43 @@ impl fmt::Display for ZeroDynamicsReport {
         match self.step_time_s {
             Some(t) => writeln!(out, "  step time on the orbit  {t:.4} s"),
             None => writeln!(out, "  step time on the orbit  — (no periodic orbit)"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Thesis gait: δ² = 0.7448 (3.27), and every quantity finite.
+    #[test]
+    fn the_thesis_gait_reports_finite_stable_zero_dynamics() {
+        let (_, report) = analyse(&Model::rabbit(), &Gait::thesis()).unwrap();
+        assert!((report.delta_zero_sq - 0.7448).abs() < 5e-4, "{report:?}");
+        assert!(report.exists && report.stable);
+    }
+
+    /// A report with a quantity that is not finite is an error naming the gait and the
+    /// quantity, never `stable: true` beside a null.
+    #[test]
+    fn a_non_finite_quantity_is_an_error_naming_the_gait() {
+        let (_, good) = analyse(&Model::rabbit(), &Gait::thesis()).unwrap();
+        for bad in [
+            ZeroDynamicsReport {
+                zeta_star: f64::NAN,
+                ..good.clone()
+            },
+            ZeroDynamicsReport {
+                delta_zero_sq: f64::INFINITY,
+                ..good.clone()
+            },
+            ZeroDynamicsReport {
+                inertia_range: [f64::NEG_INFINITY, 1.0],
+                ..good.clone()
+            },
+        ] {
+            let e = finite(&bad).unwrap_err().to_string();
+            assert!(e.contains("`thesis`") && e.contains("not finite"), "{e}");
         }
     }
 }
