@@ -438,6 +438,14 @@ fn raw_file(dir: &Path, name: &str, bytes: &[u8]) -> String {
     path.display().to_string()
 }
 
+/// A named pipe nobody writes to (opening it to read would wait forever).
+fn fifo(dir: &Path, name: &str) -> String {
+    let path = dir.join(name);
+    let made = std::process::Command::new("mkfifo").arg(&path).status();
+    assert!(made.is_ok_and(|s| s.success()), "mkfifo");
+    path.display().to_string()
+}
+
 fn utf16(text: &str) -> Vec<u8> {
     let mut b = vec![0xFF, 0xFE];
     b.extend(text.encode_utf16().flat_map(|u| u.to_le_bytes()));
@@ -539,6 +547,7 @@ fn bad_gait_files_are_refused_naming_the_field() {
         ),
         ("/dev/zero".into(), "larger than"),
         (dir.display().to_string(), "is a directory"),
+        (fifo(&dir, "fifo.json"), "pipe"),
     ];
     let before = snapshot(&dir);
     for (path, needle) in &cases {
@@ -597,6 +606,7 @@ fn bad_parameter_files_are_refused_naming_the_field() {
         (raw_file(&dir, "utf16.toml", &utf16(&rabbit)), "UTF-16"),
         (raw_file(&dir, "empty.toml", b""), "parameter file"),
         ("/dev/zero".into(), "larger than"),
+        (fifo(&dir, "fifo.toml"), "pipe"),
     ];
     for (path, needle) in &cases {
         refused(&["simulate", "--params", path], needle);

@@ -10,10 +10,18 @@ pub const MAX_INPUT_BYTES: u64 = 16 << 20;
 
 /// The UTF-8 text of `path`, of at most [`MAX_INPUT_BYTES`]; the error is one line.
 pub fn read_text(path: &Path) -> Result<String, String> {
-    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
-    if file.metadata().is_ok_and(|m| m.is_dir()) {
+    use std::os::unix::fs::FileTypeExt;
+    // A FIFO without a writer would block the open forever: refused before opening.
+    let kind = std::fs::metadata(path)
+        .map_err(|e| e.to_string())?
+        .file_type();
+    if kind.is_dir() {
         return Err("is a directory".into());
     }
+    if kind.is_fifo() || kind.is_socket() {
+        return Err("is a pipe or a socket, not a file (reading it could wait forever)".into());
+    }
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
     let mut bytes = Vec::new();
     file.take(MAX_INPUT_BYTES + 1)
         .read_to_end(&mut bytes)

@@ -42,7 +42,7 @@ pub struct PoincareArgs {
     /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus.
     #[arg(long, default_value = "ctpd")]
     pub controller: String,
-    /// Multiplies the plant's torso mass (the controller keeps the nominal model).
+    /// Multiplies the plant's torso mass, in (0, 50] (the controller keeps the nominal model).
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub torso_mass_scale: f64,
     /// Gait file (default: the thesis gait).
@@ -72,16 +72,16 @@ pub struct BasinArgs {
     /// Parameter file (default: RABBIT).
     #[arg(long)]
     pub params: Option<PathBuf>,
-    /// Multiplies the plant's torso mass.
+    /// Multiplies the plant's torso mass, in (0, 50].
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub torso_mass_scale: f64,
     /// Grid points along q5 x along q5', from 2x2 to 1000x1000.
     #[arg(long, default_value = "21x21", allow_hyphen_values = true)]
     pub grid: String,
-    /// q5 offsets swept, rad: a,b.
+    /// q5 offsets swept, rad: a,b (finite, a < b).
     #[arg(long, default_value = "-0.2,0.2", allow_hyphen_values = true)]
     pub q5_range: String,
-    /// q5' offsets swept, rad/s: a,b.
+    /// q5' offsets swept, rad/s: a,b (finite, a < b).
     #[arg(long, default_value = "-1.5,1.5", allow_hyphen_values = true)]
     pub dq5dot_range: String,
     /// Steps after which a run counts as walking, 1..=1000.
