@@ -1,26 +1,6 @@
 //! The command line as a user meets it: outputs, files, and one-line errors with exit code 2.
 
-use walker_tests::{repo, scratch, walker};
-
-fn assert_one_line_error(args: &[&str], needle: &str) {
-    let run = walker(args);
-    assert_eq!(
-        run.code, 2,
-        "walker {args:?} should fail with exit code 2; stdout: {}",
-        run.stdout
-    );
-    let err = run.stderr.trim_end();
-    assert_eq!(
-        err.lines().count(),
-        1,
-        "walker {args:?}: not one line: {err:?}"
-    );
-    assert!(
-        err.contains(needle),
-        "walker {args:?}: {err:?} should mention {needle:?}"
-    );
-    assert!(!err.contains("panicked"), "{err}");
-}
+use walker_tests::{refused as assert_one_line_error, repo, scratch, walker};
 
 #[test]
 fn unknown_controller_is_named_with_the_alternatives() {

@@ -9,7 +9,7 @@
 
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
-use walker_tests::{CliRun, repo, walker};
+use walker_tests::{refused, repo, walker};
 
 /// A scratch folder of its own for one test.
 fn folder(tag: &str) -> PathBuf {
@@ -17,33 +17,6 @@ fn folder(tag: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-/// Runs `args`; it must be refused: exit 2, one line on stderr containing `needle`, no
-/// panic, nothing on stdout.
-fn refused(args: &[&str], needle: &str) -> CliRun {
-    let run = walker(args);
-    let err = run.stderr.trim_end();
-    assert_eq!(
-        run.code, 2,
-        "walker {args:?} should be refused (exit 2); stderr: {err}"
-    );
-    assert_eq!(
-        err.lines().count(),
-        1,
-        "walker {args:?}: not one line: {err:?}"
-    );
-    assert!(
-        err.contains(needle),
-        "walker {args:?}: {err:?} should name {needle:?}"
-    );
-    assert!(!err.contains("panicked"), "walker {args:?}: {err}");
-    assert!(
-        run.stdout.is_empty(),
-        "walker {args:?} printed {:?}",
-        run.stdout
-    );
-    run
 }
 
 /// Every file below `dir`, with its bytes (to compare before and after).

@@ -29,6 +29,33 @@ pub fn walker(args: &[&str]) -> CliRun {
     }
 }
 
+/// Runs `args`; it must be refused: exit 2, one line on stderr containing `needle`, no
+/// panic, nothing on stdout.
+pub fn refused(args: &[&str], needle: &str) -> CliRun {
+    let run = walker(args);
+    let err = run.stderr.trim_end();
+    assert_eq!(
+        run.code, 2,
+        "walker {args:?} should be refused (exit 2); stderr: {err}"
+    );
+    assert_eq!(
+        err.lines().count(),
+        1,
+        "walker {args:?}: not one line: {err:?}"
+    );
+    assert!(
+        err.contains(needle),
+        "walker {args:?}: {err:?} should name {needle:?}"
+    );
+    assert!(!err.contains("panicked"), "walker {args:?}: {err}");
+    assert!(
+        run.stdout.is_empty(),
+        "walker {args:?} printed {:?}",
+        run.stdout
+    );
+    run
+}
+
 /// `walker simulate --json <args>`, which must succeed, as JSON.
 pub fn simulate(args: &[&str]) -> serde_json::Value {
     let mut all = vec!["simulate", "--json"];
