@@ -180,9 +180,10 @@ const WALK_CHECK: [(&str, &str, Option<InnerInput>); 3] = [
     ("mpc", "mpc", None),
 ];
 
-/// Simulates 20 steps of `gait` from its fixed point under each controller of [`WALK_CHECK`]:
-/// `walked` or how it fell. A converged design meets its constraints at the phase samples
-/// only, and a controller is not the zero dynamics, so the check is worth its 0.2 s.
+/// Simulates 20 steps of `gait` from its fixed point under each controller of the walk check
+/// (ctpd, mpc with u*, mpc): `walked` or how it fell. A converged design meets its
+/// constraints at the phase samples only, and a controller is not the zero dynamics, so the
+/// check is worth its 0.2 s.
 pub fn walk_check(gait: &Gait, params: &Option<PathBuf>) -> Vec<(String, String)> {
     WALK_CHECK
         .iter()

@@ -2,7 +2,7 @@
 //! `min f(z)` subject to `c_E(z) = 0` and `c_I(z) <= 0` (the gait design of thesis 3.66).
 //!
 //! Line-search SQP with an exact ℓ∞ penalty merit function (Nocedal & Wright, *Numerical
-//! Optimization*, 2nd ed., Alg. 18.3 with the Sℓ∞QP subproblem of §18.5 [Fletcher]):
+//! Optimization*, 2nd ed., Alg. 18.3 with the Sℓ∞QP subproblem of §18.5 \[Fletcher\]):
 //! - each iteration solves, with Clarabel, the QP
 //!   `min 1/2 dᵀ B d + ∇fᵀ d + ν t` s.t. `|c_E + J_E d| <= t`, `c_I + J_I d <= t`, `t >= 0`,
 //!   `|d_i| <= Δ`: it is always feasible, and `t = 0` whenever the linearised constraints can

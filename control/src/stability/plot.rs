@@ -66,7 +66,7 @@ pub struct Panel {
 }
 
 /// A heatmap of small non-negative integers (e.g. steps walked before falling, 0..=max) over a grid.
-/// cells[row][col]: row index runs along y (row 0 = y_range.0, bottom), col index along x (col 0 = x_range.0).
+/// `cells[row][col]`: row index runs along y (row 0 = y_range.0, bottom), col index along x (col 0 = x_range.0).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Heatmap {
     /// Chart title, drawn above everything.
