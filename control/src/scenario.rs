@@ -190,17 +190,11 @@ impl Scenario {
     }
 
     pub fn load_gait(&self) -> Result<Gait, ScenarioError> {
-        Ok(match &self.gait {
-            Some(path) => Gait::load(path)?,
-            None => Gait::thesis(),
-        })
+        Ok(Gait::load_or_thesis(self.gait.as_deref())?)
     }
 
     pub fn load_params(&self) -> Result<Params, ScenarioError> {
-        Ok(match &self.params {
-            Some(path) => Params::load(path)?,
-            None => Params::RABBIT,
-        })
+        Ok(Params::load_or_rabbit(self.params.as_deref())?)
     }
 
     /// The disturbances of this scenario (pushes, noise).

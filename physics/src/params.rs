@@ -188,6 +188,11 @@ impl Params {
         Ok(params)
     }
 
+    /// The parameters at `path`, or RABBIT when there is none.
+    pub fn load_or_rabbit(path: Option<&Path>) -> Result<Params, ParamsError> {
+        path.map_or(Ok(Params::RABBIT), Params::load)
+    }
+
     /// Loads `assets/params/*.toml`-style files; the error names the file or the field.
     pub fn load(path: &Path) -> Result<Params, ParamsError> {
         let text = crate::text::read_text(path).map_err(|message| ParamsError::File {

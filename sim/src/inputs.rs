@@ -8,17 +8,10 @@ use walker_physics::{Model, Params};
 
 /// The gait at `path`, or the thesis gait (Table 3.1).
 pub fn gait(path: Option<&Path>) -> Result<Gait> {
-    Ok(match path {
-        Some(p) => Gait::load(p)?,
-        None => Gait::thesis(),
-    })
+    Ok(Gait::load_or_thesis(path)?)
 }
 
 /// The model with the parameters at `path`, or RABBIT (thesis Table 2.1).
 pub fn model(path: Option<&Path>) -> Result<Model> {
-    let params = match path {
-        Some(p) => Params::load(p)?,
-        None => Params::RABBIT,
-    };
-    Ok(Model::new(params)?)
+    Ok(Model::new(Params::load_or_rabbit(path)?)?)
 }

@@ -188,8 +188,6 @@ pub fn basin(a: &BasinArgs, out: &mut dyn Write) -> Result<()> {
         mpc: a.mpc.options(&Default::default())?,
         ..Scenario::default()
     };
-    spec.validate().map_err(anyhow::Error::msg)?;
-    scenario.validate()?;
     for (what, path) in [("--csv", &a.csv), ("--png", &a.png)] {
         if let Some(path) = path {
             files::check_writable(what, path)?;

@@ -103,13 +103,12 @@ impl OptimizeArgs {
 /// Runs the design; returns whether it converged (the exit code is 1 otherwise).
 pub fn optimize(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<bool> {
     let request = a.request()?;
-    request.spec.validate()?;
     if let Some(path) = &request.out {
         walker_sim::files::check_writable("--out", path)?;
     }
     // The header comes with the first iteration, after every input has been accepted (a
     // rejected input is one line on stderr).
-    let mut header = !a.quiet;
+    let mut header = true;
     let mut stage = request.spec.samples;
     let result = walker_sim::design::optimize(&request, &mut |samples, p| {
         if a.quiet {

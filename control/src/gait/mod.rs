@@ -198,6 +198,11 @@ impl Gait {
         })
     }
 
+    /// The gait at `path`, or the thesis gait when there is none.
+    pub fn load_or_thesis(path: Option<&Path>) -> Result<Gait, GaitError> {
+        path.map_or_else(|| Ok(Gait::thesis()), Gait::load)
+    }
+
     pub fn load(path: &Path) -> Result<Gait, GaitError> {
         let text = walker_physics::text::read_text(path).map_err(|message| GaitError::Read {
             path: path.display().to_string(),
