@@ -6,8 +6,8 @@
 //! 2. [`controllers`]: computed torque + PD (thesis 3.70), the adaptive and power-optimal MPC
 //!    (thesis ch. 4–5) and its improved variant, the QP solvers, the registry by name, the gait
 //!    schedule, the timing wrapper;
-//! 3. [`scenario`]: one run described (gait, controller, plant error, disturbances) and built
-//!    into a simulator and a controller;
+//! 3. [`scenario`]: one run described (gait, controller, plant error, disturbances, timed
+//!    events) and built into a simulator and a controller, and run as a [`Session`];
 //! 4. [`stability`]: zero dynamics, Poincaré map, basin, gain search, and their figures
 //!    (thesis ch. 3 and 6);
 //! 5. [`design`]: HZD gait design (thesis 3.66) by SQP.
@@ -26,5 +26,5 @@ pub use controllers::mpc::{Mpc, MpcSettings};
 pub use controllers::{BoxedController, CONTROLLERS, ControllerInfo};
 pub use gait::Gait;
 pub use gait::hzd::OutputDynamics;
-pub use scenario::{Scenario, Setup};
+pub use scenario::{Change, Event, Scenario, Session, Setup, Timing};
 pub use stability::zero_dynamics::ZeroDynamics;

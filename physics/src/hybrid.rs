@@ -209,6 +209,35 @@ impl HybridSim {
         self.outcome
     }
 
+    /// A copy without the recorded samples and impacts (a snapshot to resume from).
+    pub fn clone_without_record(&self) -> HybridSim {
+        HybridSim {
+            plant: self.plant.clone(),
+            config: self.config,
+            disturbances: self.disturbances.clone(),
+            trajectory: Trajectory::default(),
+            state: self.state,
+            t: self.t,
+            step: self.step,
+            stance_leg: self.stance_leg,
+            stance_foot_x: self.stance_foot_x,
+            step_start: self.step_start,
+            hip_x_max: self.hip_x_max,
+            h_hint: self.h_hint,
+            swing_height: self.swing_height,
+            pose: self.pose,
+            outcome: self.outcome,
+        }
+    }
+
+    /// Ends the run here as walked, with the steps completed so far (a run limited by time,
+    /// such as a recording that stops where it was saved). No effect on an ended run.
+    pub fn end(&mut self) -> Outcome {
+        *self
+            .outcome
+            .get_or_insert(Outcome::Walked { steps: self.step })
+    }
+
     fn fall(&mut self, reason: FallReason) -> Option<Outcome> {
         self.outcome = Some(Outcome::Fell {
             step: self.step,

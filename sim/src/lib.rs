@@ -40,7 +40,7 @@ pub mod design;
 pub mod error;
 pub mod files;
 pub mod inputs;
-pub mod library;
+pub use walker_control::gait::library;
 pub mod poincare;
 pub mod report;
 pub mod run;

@@ -5,9 +5,8 @@ use crate::error::{Error, Result};
 use crate::report::SCHEMA_VERSION;
 use serde::Serialize;
 use std::fmt::{self, Write as _};
-use walker_control::Scenario;
-use walker_control::controllers::timed::Timed;
-use walker_physics::{Outcome, Sample, StepStats, Summary, Trajectory, Vec2};
+use walker_control::{Scenario, Session, Timing};
+use walker_physics::{Outcome, Sample, StepStats, Summary, Trajectory};
 
 /// One finished run.
 #[derive(Debug, Clone)]
@@ -45,14 +44,12 @@ fn run_with(
     keep_samples: bool,
     sink: &mut dyn FnMut(&Sample) -> std::io::Result<()>,
 ) -> Result<Run> {
-    let setup = scenario.build()?;
-    let mut sim = setup.sim;
-    let mut timed = Timed::recording(setup.controller);
+    let mut session = Session::new(scenario, Timing::EveryTick)?;
     let mut summary = Summary::default();
     let (mut seen, mut impacts) = (0, 0);
     let outcome = loop {
-        let ended = sim.tick(&mut timed, Vec2::zeros());
-        let trajectory = &mut sim.trajectory;
+        let ended = session.tick();
+        let trajectory = &mut session.sim.trajectory;
         for s in &trajectory.samples[seen..] {
             summary.sample(s);
             sink(s).map_err(Error::Sink)?;
@@ -72,10 +69,10 @@ fn run_with(
     };
     Ok(Run {
         scenario: scenario.clone(),
-        trajectory: sim.trajectory,
+        controller_tick_us: session.controller.median_p99_us(),
+        trajectory: session.sim.trajectory,
         summary,
         outcome,
-        controller_tick_us: timed.median_p99_us(),
     })
 }
 

@@ -17,6 +17,10 @@ pub struct WindowArgs {
     /// Show the rapier2d twin as a ghost beside the analytic walker.
     #[arg(long)]
     pub twin: bool,
+    /// Write the run as a scenario that replays it bit for bit, when the window closes (and
+    /// on **save run**; without this flag that writes walker-run.toml).
+    #[arg(long)]
+    pub record: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -56,7 +60,9 @@ pub fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
     {
         bail!("--exit-after must be a positive number of seconds (got {s})");
     }
-    let stats = viewer::run_window(scenario, w.exit_after, w.twin)?;
+    // A recording opened in the window plays on past its end.
+    scenario.duration = None;
+    let stats = viewer::run_window(scenario, w.exit_after, w.twin, w.record.clone())?;
     if w.exit_after.is_some() {
         writeln!(
             out,

@@ -3,13 +3,14 @@
 
 use anyhow::Result;
 use bevy::prelude::Resource;
+use std::collections::VecDeque;
+use std::path::Path;
 use std::path::PathBuf;
 use std::time::Duration;
-use walker_sim::control::controllers::schedule::{GaitSchedule, Phase};
-use walker_sim::control::controllers::timed::Timed;
-use walker_sim::control::{Gait, Scenario};
+use walker_sim::control::controllers::schedule::Phase;
+use walker_sim::control::{Change, Scenario, Session, Timing};
 use walker_sim::physics::kinematics::Skeleton;
-use walker_sim::physics::{HybridSim, InputNoise, Model, Outcome, Push, PushWindow, Vec2};
+use walker_sim::physics::{HybridSim, Leg, Outcome, Sample, Vec2};
 
 /// Seconds of history the plots and the trail show.
 pub const HISTORY_S: f64 = 6.0;
@@ -86,32 +87,49 @@ impl Settings {
     }
 }
 
+/// Seconds of simulated time the timeline keeps (the window can rewind this far).
+pub const TIMELINE_S: f64 = 30.0;
+/// Simulated seconds between the timeline's snapshots: a rewind re-simulates at most this
+/// much from the snapshot before it.
+pub const SNAPSHOT_EVERY_S: f64 = 1.0;
+
 /// The simulation the window shows.
 #[derive(Resource)]
 pub struct Live {
-    /// The scenario the window was opened with (pushes, seed, params, steps).
+    /// The scenario the window was opened with (pushes, seed, params, steps, events).
     pub base: Scenario,
     pub settings: Settings,
-    pub sim: HybridSim,
-    /// Timed for the panel's readout (wall-clock never reaches a headless frame).
-    controller: Timed<GaitSchedule>,
-    nominal_params: walker_sim::physics::Params,
+    /// The run: simulator, controller and events; every input of the window that changes the
+    /// run goes through [`Session::apply`], so [`Live::recording`] replays it bit for bit.
+    pub session: Session,
     /// Simulated time the display has asked for.
     target: f64,
     /// The force of the mouse spring (N), zero when not dragging.
     pub drag: Vec2,
     /// Where the spring pulls the torso centre of mass to (world), when dragging.
     pub drag_anchor: Option<Vec2>,
+    /// The panel's push button: force (N) and the simulated time it ends.
+    button_push: Option<(Vec2, f64)>,
+    /// The user's force (spring + button) last added to the run's events.
+    user_force: Vec2,
     /// Hip positions (world) every 20 ms of simulated time, for the trail.
     pub trail: Vec<(f64, Vec2)>,
     /// Wall-clock time of the last controller call.
     pub compute: Duration,
-    /// Why the last reset failed (a bad gait file), shown in the panel.
+    /// Why the last reset or switch failed (a bad gait file), shown in the panel.
     pub error: Option<String>,
+    /// What the last save did, shown in the panel.
+    pub notice: Option<String>,
+    /// Where **save run** writes (`--record`, else `walker-run.toml` in the current folder).
+    pub record_path: PathBuf,
     /// Simulated time at which the run ended.
     ended_at: Option<f64>,
     /// The rapier twin driven by its own instance of the controller, when shown.
     pub ghost: Option<walker_sim::twin::floating::Ghost>,
+    /// Snapshots of the session every [`SNAPSHOT_EVERY_S`] over the last [`TIMELINE_S`].
+    snapshots: VecDeque<Session>,
+    /// While paused, the simulated time shown (a recorded tick's); `None` is the present.
+    view: Option<f64>,
 }
 
 /// How far the rapier twin has drifted from the analytic walker.
@@ -129,24 +147,33 @@ pub struct Divergence {
 impl Live {
     pub fn new(base: Scenario) -> Result<Live> {
         let settings = Settings::from_scenario(&base);
-        let scenario = Self::scenario_for(&base, &settings);
-        let setup = scenario.build()?;
-        let schedule = Self::schedule_of(&scenario, setup.controller, &setup.nominal, &setup.gait);
-        Ok(Live {
-            nominal_params: setup.nominal.params,
-            sim: setup.sim,
-            controller: Timed::latest(schedule),
+        let session = Session::new(&Self::scenario_for(&base, &settings), Timing::Latest)?;
+        let mut live = Live {
+            session,
             base,
             settings,
             target: 0.0,
             drag: Vec2::zeros(),
             drag_anchor: None,
+            button_push: None,
+            user_force: Vec2::zeros(),
             trail: Vec::new(),
             compute: Duration::ZERO,
             error: None,
+            notice: None,
+            record_path: PathBuf::from("walker-run.toml"),
             ended_at: None,
             ghost: None,
-        })
+            snapshots: VecDeque::new(),
+            view: None,
+        };
+        live.snapshots.push_back(live.session.snapshot());
+        Ok(live)
+    }
+
+    /// The simulator of the run.
+    pub fn sim(&self) -> &HybridSim {
+        &self.session.sim
     }
 
     /// Shows (or hides) the rapier twin: a free-floating multibody with foot contacts,
@@ -157,34 +184,16 @@ impl Live {
         if !on {
             return;
         }
-        let name = self.settings.controller.clone();
-        if let Some(c) = self.build_controller(&name) {
+        let mut c = self.session.controller.inner.clone();
+        // The twin's own controller starts afresh on the gait being followed.
+        if c.switch_controller(&self.settings.controller).is_ok() {
             self.ghost = Some(walker_sim::twin::floating::Ghost::new(
-                &self.sim.plant,
+                &self.sim().plant,
                 Box::new(c),
-                self.sim.state(),
-                self.sim.stance_foot_x(),
-                self.sim.time(),
+                self.sim().state(),
+                self.sim().stance_foot_x(),
+                self.sim().time(),
             ));
-        }
-    }
-
-    /// A new controller `name` on the nominal model and the current gait; a failure (bad gait
-    /// file, unknown name) is reported in the panel.
-    fn build_controller(&mut self, name: &str) -> Option<GaitSchedule> {
-        let model = Model::new(self.nominal_params).expect("validated at build");
-        let built = Self::scenario_for(&self.base, &self.settings)
-            .load_gait()
-            .map_err(|e| e.to_string())
-            .and_then(|gait| {
-                GaitSchedule::new(name, &model, &gait, &self.base.mpc).map_err(|e| e.to_string())
-            });
-        match built {
-            Ok(c) => Some(c),
-            Err(e) => {
-                self.error = Some(e);
-                None
-            }
         }
     }
 
@@ -193,40 +202,24 @@ impl Live {
         let g = self.ghost.as_ref()?;
         let x = g.twin.state();
         x.is_finite()
-            .then(|| Skeleton::new(&self.sim.plant.geometry, &x.q).translated(g.stance_foot()))
+            .then(|| Skeleton::new(&self.sim().plant.geometry, &x.q).translated(g.stance_foot()))
     }
 
     /// The twin against the analytic walker, when shown.
     pub fn divergence(&self) -> Option<Divergence> {
         let g = self.ghost.as_ref()?;
-        let same_step = g.steps == self.sim.step();
-        let dq = (g.twin.state().q - self.sim.state().q).amax();
+        let same_step = g.steps == self.sim().step();
+        let dq = (g.twin.state().q - self.sim().state().q).amax();
         Some(Divergence {
             joint_angles: (same_step && dq.is_finite()).then_some(dq),
             hip_x: g.twin.hip().x - self.skeleton().hip.x,
-            analytic_steps: self.sim.step(),
+            analytic_steps: self.sim().step(),
             twin_steps: g.steps,
             twin_fell: g.fell.clone(),
         })
     }
 
-    /// The scenario the current settings describe.
-    /// The window's controller: the scenario's, able to change gait at impacts.
-    fn schedule_of(
-        scenario: &Scenario,
-        controller: walker_sim::control::controllers::BoxedController,
-        nominal: &Model,
-        gait: &Gait,
-    ) -> GaitSchedule {
-        GaitSchedule::around(
-            controller,
-            &scenario.controller,
-            nominal,
-            gait,
-            &scenario.mpc,
-        )
-    }
-
+    /// The scenario the current settings describe, with the opening scenario's events.
     fn scenario_for(base: &Scenario, s: &Settings) -> Scenario {
         Scenario {
             controller: s.controller.clone(),
@@ -241,25 +234,45 @@ impl Live {
 
     /// The scenario the panel's settings describe now (for the background analyses).
     pub fn current_scenario(&self) -> Scenario {
-        Self::scenario_for(&self.base, &self.settings)
+        Scenario {
+            events: Vec::new(),
+            ..Self::scenario_for(&self.base, &self.settings)
+        }
     }
 
-    /// Restarts from the gait's x- with the current settings; a bad gait keeps the old run
-    /// and reports why.
+    /// Restarts from the gait's x- with the current settings, without the opening scenario's
+    /// events: a new run, and a new recording. A bad gait keeps the old run and says why.
     pub fn reset(&mut self) {
-        let scenario = Self::scenario_for(&self.base, &self.settings);
-        match scenario.build() {
-            Ok(setup) => {
-                self.nominal_params = setup.nominal.params;
-                self.sim = setup.sim;
-                self.controller.inner =
-                    Self::schedule_of(&scenario, setup.controller, &setup.nominal, &setup.gait);
+        self.start(self.current_scenario());
+    }
+
+    /// Restarts the scenario the window was opened with, its events included (a recording
+    /// plays again).
+    pub fn restart(&mut self) {
+        self.settings = Settings {
+            paused: self.settings.paused,
+            auto_reset: self.settings.auto_reset,
+            speed: self.settings.speed,
+            ..Settings::from_scenario(&self.base)
+        };
+        self.start(self.base.clone());
+    }
+
+    fn start(&mut self, scenario: Scenario) {
+        match Session::new(&scenario, Timing::Latest) {
+            Ok(session) => {
+                self.session = session;
                 self.target = 0.0;
                 self.trail.clear();
                 self.drag = Vec2::zeros();
                 self.drag_anchor = None;
+                self.button_push = None;
+                self.user_force = Vec2::zeros();
                 self.ended_at = None;
                 self.error = None;
+                self.view = None;
+                self.snapshots.clear();
+                self.snapshots.push_back(self.session.snapshot());
                 if self.ghost.is_some() {
                     self.set_twin(true);
                 }
@@ -268,33 +281,50 @@ impl Live {
         }
     }
 
-    /// Asks for the gaits in `paths` in turn from the next impact on, one transition step
-    /// each (book 7.11–7.13); a later reset starts on the last. A file that cannot be read
-    /// cancels the request and is reported.
-    pub fn request_gaits(&mut self, paths: &[PathBuf]) {
-        let loaded: Result<Vec<Gait>, _> = paths.iter().map(|p| Gait::load(p)).collect();
-        match loaded {
-            Ok(gaits) if !gaits.is_empty() => {
-                self.controller.inner.request_via(gaits);
-                self.settings.gait = paths.last().cloned();
+    /// Applies a change of the run now and adds it to its events; a failure (an unreadable
+    /// gait file) is shown in the panel.
+    fn change(&mut self, change: Change) -> bool {
+        self.go_live();
+        match self.session.apply(change) {
+            Ok(()) => {
                 self.error = None;
+                true
             }
-            Ok(_) => {}
-            Err(e) => self.error = Some(e.to_string()),
+            Err(e) => {
+                self.error = Some(e);
+                false
+            }
+        }
+    }
+
+    /// Asks for the library gait of `speed` (m/s) from the next impact on, one library speed
+    /// per transition step (book 7.11–7.13).
+    pub fn request_speed(&mut self, speed: f64) {
+        if self.change(Change::Speed(speed)) {
+            self.settings.gait = self.session.gait_path().map(Path::to_path_buf);
+        }
+    }
+
+    /// Asks for the gait file `path` from the next impact on, through one transition step.
+    pub fn request_gait(&mut self, path: &Path) {
+        if self.change(Change::Gait(path.to_path_buf())) {
+            self.settings.gait = Some(path.to_path_buf());
         }
     }
 
     /// Which gait the controller follows, and whether a switch is under way.
     pub fn gait_phase(&self) -> Phase {
-        self.controller.inner.phase()
+        self.session.controller.inner.phase()
     }
 
-    /// Switches the controller now, keeping the state (the new controller takes over at the
-    /// next tick).
+    /// Switches the controller now, keeping the state and the gait (the new controller takes
+    /// over at the next tick).
     pub fn set_controller(&mut self, name: &str) {
-        if let Some(c) = self.build_controller(name) {
-            self.controller.inner = c;
+        if self.change(Change::Controller(name.into())) {
             self.settings.controller = name.into();
+            if self.ghost.is_some() {
+                self.set_twin(true);
+            }
         }
     }
 
@@ -302,60 +332,249 @@ impl Live {
     pub fn apply_plant_settings(&mut self) {
         self.settings.torso_mass_scale = clamp(self.settings.torso_mass_scale, MASS_SCALE_RANGE);
         self.settings.noise_percent = clamp(self.settings.noise_percent, NOISE_RANGE);
-        let params = self
-            .nominal_params
-            .with_torso_mass_scale(self.settings.torso_mass_scale);
-        if params != self.sim.plant.params {
-            self.sim.plant = Model::new(params).expect("scale within range keeps params valid");
+        let (mass, noise) = (self.settings.torso_mass_scale, self.settings.noise_percent);
+        if mass != self.session.torso_mass_scale() && self.change(Change::TorsoMassScale(mass)) {
             // The twin is rebuilt with the new plant, from the analytic walker's present state.
             if self.ghost.is_some() {
                 self.set_twin(true);
             }
         }
-        let noise_now = self
-            .sim
-            .disturbances
-            .noise
-            .as_ref()
-            .map_or(0.0, |n| n.percent());
-        if (noise_now - self.settings.noise_percent).abs() > 1e-12 {
-            self.sim.disturbances.noise = (self.settings.noise_percent > 0.0)
-                .then(|| InputNoise::new(self.settings.noise_percent, self.base.seed));
+        if noise != self.session.noise_percent() {
+            self.change(Change::NoisePercent(noise));
         }
     }
 
-    /// The panel's push button: a push of the chosen force, direction and duration, now.
+    /// The panel's push button: a push of the chosen force, direction and duration, from the
+    /// next tick.
     pub fn push_now(&mut self) {
+        self.go_live();
         let f = clamp(self.settings.push_force, (0.0, DRAG_MAX_N));
         let a = self.settings.push_direction_deg.to_radians();
-        let t = self.sim.time();
         let d = clamp(self.settings.push_duration, (0.01, 2.0));
-        self.sim.disturbances.pushes.push(Push {
-            force: Vec2::new(f * a.cos(), f * a.sin()),
-            window: PushWindow::Time {
-                start: t,
-                end: t + d,
-            },
-        });
+        self.button_push = Some((Vec2::new(f * a.cos(), f * a.sin()), self.sim().time() + d));
     }
 
-    /// The skeleton in world coordinates (stance foot at its place on the ground).
+    /// The run so far as a scenario that replays it bit for bit (`walker simulate`,
+    /// `walker headless`).
+    pub fn recording(&self) -> Scenario {
+        let mut s = self.session.recording();
+        let events = s.events.len();
+        s.description = format!(
+            "Recorded in `walker window` from scenario `{}`: {events} events over {:.3} s.",
+            self.base.name,
+            s.duration.unwrap_or(0.0)
+        );
+        s.name = "recorded".into();
+        s
+    }
+
+    /// Writes [`Live::recording`] to `path` (atomically) and says so in the panel.
+    pub fn save(&mut self, path: &Path) -> Result<()> {
+        let scenario = self.recording();
+        let text = scenario.to_toml().map_err(anyhow::Error::msg)?;
+        walker_sim::files::write_atomic("--record", path, text.as_bytes())?;
+        self.notice = Some(format!(
+            "saved {} ({} events, {:.3} s)",
+            path.display(),
+            scenario.events.len(),
+            scenario.duration.unwrap_or(0.0)
+        ));
+        Ok(())
+    }
+
+    /// The recorded tick shown, while the timeline looks back.
+    pub fn viewed(&self) -> Option<&Sample> {
+        let t = self.view?;
+        let samples = &self.sim().trajectory.samples;
+        samples.get(samples.partition_point(|s| s.t < t))
+    }
+
+    /// Simulated time of the picture: the viewed tick's or the present.
+    pub fn view_time(&self) -> f64 {
+        self.viewed().map_or(self.sim().time(), |s| s.t)
+    }
+
+    /// The timeline's range: the oldest tick it can show, and the present.
+    pub fn timeline(&self) -> (f64, f64) {
+        let oldest_snapshot = self.snapshots.front().map_or(0.0, |s| s.sim.time());
+        let first_sample = self
+            .sim()
+            .trajectory
+            .samples
+            .first()
+            .map_or(self.sim().time(), |s| s.t);
+        (oldest_snapshot.max(first_sample), self.sim().time())
+    }
+
+    /// Shows the recorded tick at (or just after) simulated time `t`; at or beyond the last
+    /// recorded tick, the present. Pauses.
+    pub fn seek(&mut self, t: f64) {
+        self.settings.paused = true;
+        let (oldest, now) = self.timeline();
+        let samples = &self.sim().trajectory.samples;
+        let t = t.clamp(oldest, now);
+        self.view = match samples.get(samples.partition_point(|s| s.t < t)) {
+            Some(s) if s.t < now => Some(s.t),
+            _ => None,
+        };
+    }
+
+    /// Moves the view by `ticks` recorded ticks (negative: back). Forward from the present
+    /// simulates one tick per step.
+    pub fn step_ticks(&mut self, ticks: i64) {
+        self.settings.paused = true;
+        let samples = &self.sim().trajectory.samples;
+        let i = self
+            .viewed()
+            .map_or(samples.len(), |s| samples.partition_point(|x| x.t < s.t))
+            as i64;
+        let (j, len) = (i + ticks, samples.len() as i64);
+        if j < len {
+            let oldest = self.timeline().0;
+            let samples = &self.sim().trajectory.samples;
+            let j = j.max(samples.partition_point(|s| s.t < oldest) as i64) as usize;
+            self.view = Some(samples[j].t);
+        } else {
+            self.view = None;
+            self.run_ticks((j - len) as usize);
+            self.target = self.target.max(self.sim().time());
+        }
+    }
+
+    /// Moves the view by `seconds` of simulated time (negative: back); forward from the
+    /// present simulates.
+    pub fn step_seconds(&mut self, seconds: f64) {
+        match self.view {
+            None if seconds > 0.0 => {
+                self.settings.paused = true;
+                self.run_for(seconds);
+            }
+            _ => {
+                let t = self.view_time() + seconds;
+                self.seek(t);
+            }
+        }
+    }
+
+    /// Leaves the timeline for the present: when it was looking back, the run branches there
+    /// (the future and its events are discarded, the session re-simulated from the snapshot
+    /// before it).
+    pub fn go_live(&mut self) {
+        let Some(at) = self.view.take() else {
+            return;
+        };
+        let Some(snapshot) = self.snapshots.iter().rev().find(|s| s.sim.time() <= at) else {
+            return;
+        };
+        let mut branch = self.session.resume(snapshot, at);
+        let mut record = std::mem::take(&mut self.session.sim.trajectory);
+        record
+            .samples
+            .truncate(record.samples.partition_point(|s| s.t < at));
+        record
+            .impacts
+            .truncate(record.impacts.partition_point(|i| i.t <= at));
+        branch.sim.trajectory = record;
+        self.session = branch;
+        self.snapshots.retain(|s| s.sim.time() <= at);
+        self.trail.retain(|(t, _)| *t <= at);
+        self.target = at;
+        self.ended_at = None;
+        self.drag = Vec2::zeros();
+        self.drag_anchor = None;
+        self.button_push = None;
+        self.user_force = self.session.held_push();
+        self.sync_settings();
+        if self.ghost.is_some() {
+            self.set_twin(true);
+        }
+    }
+
+    /// Pauses or runs; running from a past tick branches there ([`Live::go_live`]).
+    pub fn set_paused(&mut self, paused: bool) {
+        if !paused {
+            self.go_live();
+        }
+        self.settings.paused = paused;
+    }
+
+    /// The panel shows what the run's events set (a recording changes the mass, say).
+    fn sync_settings(&mut self) {
+        self.settings.controller = self.session.controller.inner.name().to_string();
+        self.settings.torso_mass_scale = self.session.torso_mass_scale();
+        self.settings.noise_percent = self.session.noise_percent();
+        self.settings.gait = self.session.gait_path().map(Path::to_path_buf);
+    }
+
+    /// The skeleton in world coordinates (stance foot at its place on the ground), at the
+    /// tick shown.
     pub fn skeleton(&self) -> Skeleton {
-        Skeleton::new(&self.sim.plant.geometry, &self.sim.state().q)
-            .translated(Vec2::new(self.sim.stance_foot_x(), 0.0))
+        let (x, foot) = match self.viewed() {
+            Some(s) => (s.state, s.stance_foot_x),
+            None => (*self.sim().state(), self.sim().stance_foot_x()),
+        };
+        Skeleton::new(&self.sim().plant.geometry, &x.q).translated(Vec2::new(foot, 0.0))
     }
 
-    /// World position and velocity of the torso centre of mass.
+    /// The trail's points over the [`HISTORY_S`] before the tick shown.
+    pub fn trail_shown(&self) -> &[(f64, Vec2)] {
+        let t = self.view_time();
+        let from = self.trail.partition_point(|(tp, _)| *tp < t - HISTORY_S);
+        let to = self.trail.partition_point(|(tp, _)| *tp <= t);
+        &self.trail[from..to.max(from)]
+    }
+
+    /// The samples over the [`HISTORY_S`] before the tick shown (the plots).
+    pub fn history_shown(&self) -> &[Sample] {
+        let samples = &self.sim().trajectory.samples;
+        let t = self.view_time();
+        let from = samples.partition_point(|s| s.t < t - HISTORY_S);
+        let to = match self.viewed() {
+            Some(_) => samples.partition_point(|s| s.t <= t),
+            None => samples.len(),
+        };
+        &samples[from..to.max(from)]
+    }
+
+    /// The stance leg at the tick shown.
+    pub fn stance_leg(&self) -> Leg {
+        self.viewed()
+            .map_or(self.sim().stance_leg(), |s| s.stance_leg)
+    }
+
+    /// The force on the torso at the tick shown, less the mouse spring's (drawn as a spring):
+    /// the scenario's pushes, the panel's button and recorded pushes.
+    pub fn push_shown(&self) -> Vec2 {
+        match self.viewed() {
+            Some(s) => s.push,
+            None => {
+                self.sim()
+                    .disturbances
+                    .push_at(self.sim().time(), self.sim().step())
+                    + self.session.held_push()
+                    - self.drag
+            }
+        }
+    }
+
+    /// World position and velocity of the torso centre of mass, at the tick shown.
     pub fn torso_com(&self) -> (Vec2, Vec2) {
-        let g = &self.sim.plant.geometry;
+        let g = &self.sim().plant.geometry;
         let w = g.com[walker_sim::physics::kinematics::Link::Torso as usize];
-        let pose = walker_sim::physics::kinematics::Pose::new(&self.sim.state().q);
-        let p = pose.position(&w) + Vec2::new(self.sim.stance_foot_x(), 0.0);
-        (p, pose.velocity(&w, &self.sim.state().dq))
+        let (x, foot) = match self.viewed() {
+            Some(s) => (s.state, s.stance_foot_x),
+            None => (*self.sim().state(), self.sim().stance_foot_x()),
+        };
+        let pose = walker_sim::physics::kinematics::Pose::new(&x.q);
+        let p = pose.position(&w) + Vec2::new(foot, 0.0);
+        (p, pose.velocity(&w, &x.dq))
     }
 
     /// Sets the mouse spring's anchor (world), or releases it.
     pub fn set_drag(&mut self, anchor: Option<Vec2>) {
+        if anchor.is_some() {
+            self.go_live();
+        }
         self.drag_anchor = anchor;
         self.update_drag();
     }
@@ -390,24 +609,16 @@ impl Live {
 
     /// Runs `seconds` of simulated time (also the paused "step" button).
     pub fn run_for(&mut self, seconds: f64) {
+        self.go_live();
         self.target += seconds;
-        while self.sim.outcome().is_none() && self.sim.time() + 1e-9 < self.target {
-            self.update_drag();
-            let drag = self.drag;
-            self.sim.tick(&mut self.controller, drag);
-            self.compute = self.controller.last();
-            self.tick_ghost(self.sim.time());
-            let t = self.sim.time();
-            if self.trail.last().is_none_or(|(tl, _)| t - tl >= 0.02) {
-                let hip = self.skeleton().hip;
-                self.trail.push((t, hip));
-            }
+        while self.sim().outcome().is_none() && self.sim().time() + 1e-9 < self.target {
+            self.run_ticks(1);
         }
         // After the analytic walker's run ends, the ghost carries on.
         self.tick_ghost(self.target);
         if let Some(end) = self
             .ended_at
-            .or_else(|| self.sim.outcome().map(|_| self.sim.time()))
+            .or_else(|| self.sim().outcome().map(|_| self.sim().time()))
         {
             self.ended_at = Some(end);
             // Auto-reset 1.5 s of display time after a fall.
@@ -415,29 +626,75 @@ impl Live {
                 self.reset();
             }
         }
-        let horizon = self.sim.time() - HISTORY_S;
-        self.trail.retain(|(t, _)| *t >= horizon);
-        self.sim.trajectory.forget_before(horizon - 1.0);
+        let now = self.sim().time();
+        self.trail
+            .retain(|(t, _)| *t >= now - TIMELINE_S - HISTORY_S);
+        while self.snapshots.len() > 1 && self.snapshots[1].sim.time() <= now - TIMELINE_S {
+            self.snapshots.pop_front();
+        }
+        let oldest = self.timeline().0;
+        self.session
+            .sim
+            .trajectory
+            .forget_before(oldest.min(now - TIMELINE_S) - HISTORY_S);
+    }
+
+    /// `n` control ticks: the user's force (spring and button) enters the run's events when it
+    /// changes, then the session ticks.
+    fn run_ticks(&mut self, n: usize) {
+        for _ in 0..n {
+            if self.sim().outcome().is_some() {
+                return;
+            }
+            let t = self.sim().time();
+            if self
+                .snapshots
+                .back()
+                .is_none_or(|s| t - s.sim.time() >= SNAPSHOT_EVERY_S)
+            {
+                self.snapshots.push_back(self.session.snapshot());
+            }
+            self.update_drag();
+            let button = match self.button_push {
+                Some((f, end)) if t < end => f,
+                _ => Vec2::zeros(),
+            };
+            let user = self.drag + button;
+            if user != self.user_force {
+                self.user_force = user;
+                let _ = self.session.apply(Change::Push(user));
+            }
+            self.session.tick();
+            self.compute = self.session.controller.last();
+            self.tick_ghost(self.sim().time());
+            let t = self.sim().time();
+            if self.trail.last().is_none_or(|(tl, _)| t - tl >= 0.02) {
+                let hip = self.skeleton().hip;
+                self.trail.push((t, hip));
+            }
+        }
+        self.sync_settings();
     }
 
     /// Ticks the ghost up to simulated time `until`, pushed by the same forces as the analytic
-    /// walker: the scheduled pushes (by the twin's own step count) and the mouse spring.
+    /// walker: the scheduled pushes (by the twin's own step count) and the events' (the mouse
+    /// spring and the button among them).
     fn tick_ghost(&mut self, until: f64) {
-        let drag = self.drag;
+        let held = self.session.held_push();
         if let Some(g) = self.ghost.as_mut() {
             while g.fell.is_none() && g.time() + 1e-9 < until {
-                let push = self.sim.disturbances.push_at(g.time(), g.steps) + drag;
+                let push = self.session.sim.disturbances.push_at(g.time(), g.steps) + held;
                 g.tick(push);
             }
         }
     }
 
     pub fn outcome(&self) -> Option<Outcome> {
-        self.sim.outcome()
+        self.sim().outcome()
     }
 
     fn walked(&self) -> bool {
-        self.sim.outcome().is_some_and(|o| o.walked())
+        self.sim().outcome().is_some_and(|o| o.walked())
     }
 }
 
@@ -456,8 +713,8 @@ mod tests {
     }
 
     fn all_finite(l: &Live) -> bool {
-        l.sim.state().is_finite()
-            && l.sim.trajectory.samples.iter().all(|s| {
+        l.sim().state().is_finite()
+            && l.sim().trajectory.samples.iter().all(|s| {
                 s.state.is_finite() && s.u.iter().all(|v| v.is_finite()) && s.grf.normal.is_finite()
             })
     }
@@ -468,12 +725,12 @@ mod tests {
     fn fallback_ticks_reach_the_window_trajectory() {
         let mut l = live("mpc");
         l.run_for(0.01);
-        assert!(l.sim.trajectory.samples.iter().all(|s| !s.fallback));
-        let mut x = *l.sim.state();
+        assert!(l.sim().trajectory.samples.iter().all(|s| !s.fallback));
+        let mut x = *l.sim().state();
         x.dq[2] = f64::NAN;
         let pose = walker_sim::physics::kinematics::Pose::new(&x.q);
-        l.controller.control_at(0.0, &x, &pose);
-        assert!(l.controller.fell_back());
+        l.session.controller.control_at(0.0, &x, &pose);
+        assert!(l.session.controller.fell_back());
     }
 
     /// The ghost follows the analytic walker (same controller, same pushes): undisturbed it
@@ -570,7 +827,7 @@ mod tests {
         assert!(l.outcome().is_some(), "falls within the first step");
         l.run_for(2.0);
         assert!(
-            l.outcome().is_none() || l.sim.time() < 0.5,
+            l.outcome().is_none() || l.sim().time() < 0.5,
             "auto-reset restarted the run"
         );
     }
@@ -587,8 +844,8 @@ mod tests {
         assert!(l.error.as_deref().unwrap().contains("unknown controller"));
     }
 
-    /// The speed selector's path: library gaits requested while walking take over through one
-    /// transition step each, and the walk goes on; a missing file is reported, not a crash.
+    /// A gait requested while walking takes over through one transition step, and the walk
+    /// goes on; a missing file is reported, not a crash.
     #[test]
     fn a_requested_speed_switches_through_a_transition_step() {
         let gait = |v: &str| {
@@ -606,7 +863,7 @@ mod tests {
         .unwrap();
         l.run_for(1.0);
         assert_eq!(l.gait_phase(), Phase::Steady("hzd-0.7".into()));
-        l.request_gaits(&[gait("0.8"), gait("0.9")]);
+        l.request_gait(&gait("0.8"));
         assert!(matches!(l.gait_phase(), Phase::Pending { .. }));
         l.run_for(0.6);
         assert!(
@@ -615,9 +872,91 @@ mod tests {
             l.gait_phase()
         );
         l.run_for(3.0);
-        assert_eq!(l.gait_phase(), Phase::Steady("hzd-0.9".into()));
+        assert_eq!(l.gait_phase(), Phase::Steady("hzd-0.8".into()));
         assert!(l.outcome().is_none() && all_finite(&l));
-        l.request_gaits(&[PathBuf::from("no/such/gait.json")]);
+        l.request_gait(Path::new("no/such/gait.json"));
         assert!(l.error.as_deref().unwrap().contains("no/such/gait.json"));
+        assert_eq!(l.settings.gait, Some(gait("0.8")));
+    }
+
+    /// The timeline: looking back at tick k shows the state recorded at tick k; running again
+    /// from there re-simulates to exactly that state, and with no new input reproduces the
+    /// original run bit for bit.
+    #[test]
+    fn rewinding_shows_a_recorded_tick_and_resuming_reproduces_the_run() {
+        let mut l = live("ctpd");
+        l.settings.push_force = 60.0;
+        l.run_for(0.7);
+        l.push_now();
+        l.run_for(2.8);
+        let original = l.sim().trajectory.samples.clone();
+        let impacts = l.sim().trajectory.impacts.len();
+        assert!(impacts >= 5 && l.outcome().is_none());
+        l.set_paused(true);
+        let k = original.iter().position(|s| s.t >= 1.2345).unwrap();
+        l.seek(original[k].t);
+        assert_eq!(l.viewed().unwrap(), &original[k]);
+        let expected = Skeleton::new(&l.sim().plant.geometry, &original[k].state.q)
+            .translated(Vec2::new(original[k].stance_foot_x, 0.0));
+        assert_eq!(l.skeleton(), expected);
+        assert_eq!(l.history_shown().last().unwrap(), &original[k]);
+        // One tick back and forward with the arrow keys' calls, then run.
+        l.step_ticks(-1);
+        assert_eq!(l.viewed().unwrap(), &original[k - 1]);
+        l.step_ticks(1);
+        assert_eq!(l.viewed().unwrap(), &original[k]);
+        l.set_paused(false);
+        assert_eq!(l.sim().time(), original[k].t);
+        assert_eq!(l.sim().state(), &original[k].state);
+        assert_eq!(l.sim().trajectory.samples, original[..k]);
+        l.run_for(3.5 - original[k].t);
+        let again = &l.sim().trajectory.samples;
+        assert_eq!(again.len(), original.len());
+        assert!(
+            again == &original,
+            "the resumed run differs from the original"
+        );
+        assert_eq!(l.sim().trajectory.impacts.len(), impacts);
+    }
+
+    /// A branch: a push after a rewind changes the future, and the recording holds the events
+    /// before the branch point and the new push, not the discarded ones.
+    #[test]
+    fn resuming_from_an_earlier_tick_discards_the_future_events() {
+        let mut l = live("ctpd");
+        l.settings.push_force = 80.0;
+        l.run_for(1.0);
+        l.push_now();
+        l.run_for(1.0);
+        assert_eq!(l.recording().events.len(), 2, "push on and off");
+        l.seek(0.5);
+        l.set_paused(false);
+        assert!(l.recording().events.is_empty());
+        l.settings.push_force = 30.0;
+        l.push_now();
+        l.run_for(0.5);
+        let events = l.recording().events;
+        assert_eq!(events.len(), 2);
+        assert_eq!(events[0].push, Some([30.0, 0.0]));
+        assert!(events[0].t >= 0.5 && events[0].t < 0.502, "{:?}", events[0]);
+    }
+
+    /// Memory stays bounded over a long session: samples, trail and snapshots cover the last
+    /// 30 s (and the plots' 6 s before them), however long the walk.
+    #[test]
+    fn the_timeline_keeps_a_bounded_history() {
+        let mut l = live("ctpd");
+        for _ in 0..90 {
+            l.run_for(1.0);
+        }
+        assert!(l.outcome().is_none());
+        let (oldest, now) = l.timeline();
+        assert!(now - oldest >= TIMELINE_S - 1e-9, "{oldest} .. {now}");
+        assert!(now - oldest <= TIMELINE_S + SNAPSHOT_EVERY_S + 1e-9);
+        assert!(l.snapshots.len() <= 32, "{}", l.snapshots.len());
+        let samples = l.sim().trajectory.samples.len();
+        assert!(samples < 38_000, "{samples}");
+        l.seek(0.0);
+        assert!((l.view_time() - oldest).abs() < 2e-3);
     }
 }

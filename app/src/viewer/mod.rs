@@ -21,6 +21,7 @@ use bevy::winit::WinitPlugin;
 use bevy_egui::{
     EguiGlobalSettings, EguiInput, EguiPlugin, EguiPreUpdateSet, EguiPrimaryContextPass,
 };
+pub use input::Pointer;
 use live::Live;
 pub use resources::Headless;
 use resources::{FrameClock, GaitFiles, Layout};
@@ -63,6 +64,18 @@ fn quiet_log() -> LogPlugin {
     }
 }
 
+/// The window's input systems and its clock, without a display or a renderer: a script moves
+/// the [`Pointer`] and sends mouse and key messages, and every frame advances the simulation
+/// by `1 / fps` (tests drive the window's own inputs so).
+pub fn input_app(live: Live, fps: f64) -> App {
+    let mut app = App::new();
+    app.add_plugins((MinimalPlugins, bevy::input::InputPlugin))
+        .insert_resource(live);
+    input::add_input_systems(&mut app);
+    app.add_systems(Last, move |mut live: ResMut<Live>| live.advance(1.0 / fps));
+    app
+}
+
 /// Frame and simulation-time counts of a window session.
 #[derive(Debug, Clone, Default)]
 pub struct WindowStats {
@@ -81,6 +94,20 @@ struct WindowRun {
     sim_start: Option<f64>,
 }
 
+/// With `--record`, the run is saved when the window closes.
+#[derive(Resource)]
+struct SaveAtExit(bool);
+
+fn save_on_exit(mut exits: MessageReader<AppExit>, save: Res<SaveAtExit>, mut live: ResMut<Live>) {
+    if exits.read().next().is_some() && save.0 {
+        let path = live.record_path.clone();
+        match live.save(&path) {
+            Ok(()) => eprintln!("{}", live.notice.as_deref().unwrap_or_default()),
+            Err(e) => eprintln!("error: {e:#}"),
+        }
+    }
+}
+
 fn count_window_frames(
     mut run: ResMut<WindowRun>,
     live: Res<Live>,
@@ -91,7 +118,7 @@ fn count_window_frames(
         .get_or_insert_with(std::time::Instant::now)
         .elapsed()
         .as_secs_f64();
-    let t = live.sim.time();
+    let t = live.sim().time();
     let start = *run.sim_start.get_or_insert(t);
     {
         let mut s = run.stats.lock().expect("stats lock");
@@ -106,11 +133,23 @@ fn count_window_frames(
 
 /// Opens the window (1280x720) on `scenario`; with `exit_after` it closes itself after that
 /// many seconds (for measurements and smoke tests). Returns frame and time counts.
-pub fn run_window(scenario: Scenario, exit_after: Option<f64>, twin: bool) -> Result<WindowStats> {
+pub fn run_window(
+    scenario: Scenario,
+    exit_after: Option<f64>,
+    twin: bool,
+    record: Option<PathBuf>,
+) -> Result<WindowStats> {
     // Bad inputs first, then the display.
     live::check_ranges(&scenario)?;
+    if let Some(path) = &record {
+        walker_sim::files::check_writable("--record", path)?;
+    }
     let mut live = Live::new(scenario)?;
     live.set_twin(twin);
+    if let Some(path) = &record {
+        live.record_path = path.clone();
+    }
+    let save_at_exit = SaveAtExit(record.is_some());
     // winit panics without a display server; say so instead.
     if cfg!(target_os = "linux")
         && ["DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"]
@@ -147,15 +186,20 @@ pub fn run_window(scenario: Scenario, exit_after: Option<f64>, twin: bool) -> Re
                 .set(quiet_log()),
         );
         add_common(&mut app);
-        app.insert_resource(WindowRun {
-            started: None,
-            exit_after,
-            stats: shared,
-            sim_start: None,
-        })
-        .add_systems(PreUpdate, window_layout)
-        .add_systems(Update, input::drag_torso)
-        .add_systems(Last, (advance_by_wall_clock, count_window_frames).chain());
+        app.insert_resource(save_at_exit)
+            .insert_resource(WindowRun {
+                started: None,
+                exit_after,
+                stats: shared,
+                sim_start: None,
+            })
+            .add_systems(PreUpdate, window_layout)
+            .add_systems(Update, input::read_pointer.before(input::drag_torso))
+            .add_systems(
+                Last,
+                (advance_by_wall_clock, count_window_frames, save_on_exit).chain(),
+            );
+        input::add_input_systems(&mut app);
         app.run()
     })?;
     let stats = stats.lock().expect("stats lock").clone();

@@ -64,21 +64,17 @@ pub fn panels(
         .exact_size(layout.bottom_panel)
         .resizable(false)
         .show(&mut root, |ui| plots(ui, live));
-    if let Some(outcome) = live.outcome() {
+    if let Some(outcome) = live.outcome().filter(|_| live.viewed().is_none()) {
         banner(ctx, live, outcome);
     }
     Ok(())
 }
 
 fn status(ui: &mut egui::Ui, live: &Live, headless: bool) {
-    let sim = &live.sim;
-    let last_speed = sim
-        .trajectory
-        .impacts
-        .iter()
-        .rev()
-        .take(2)
-        .collect::<Vec<_>>();
+    let t = live.view_time();
+    let impacts = &live.sim().trajectory.impacts;
+    let impacts = &impacts[..impacts.partition_point(|i| i.t <= t)];
+    let last_speed = impacts.iter().rev().take(2).collect::<Vec<_>>();
     let speed = match last_speed.as_slice() {
         [b, a] => format!("{:.3} m/s", b.step_vector.x / (b.t - a.t)),
         [b] => format!("{:.3} m/s", b.step_vector.x / b.t),
@@ -91,10 +87,10 @@ fn status(ui: &mut egui::Ui, live: &Live, headless: bool) {
     };
     egui::Grid::new("status").num_columns(2).show(ui, |ui| {
         ui.label("time");
-        ui.monospace(format!("{:.3} s", sim.time()));
+        ui.monospace(format!("{t:.3} s"));
         ui.end_row();
         ui.label("steps");
-        ui.monospace(format!("{}", sim.trajectory.impacts.len()));
+        ui.monospace(format!("{}", impacts.len()));
         ui.end_row();
         ui.label("speed (last step)");
         ui.monospace(speed);
@@ -141,7 +137,7 @@ fn speed_selector(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles) {
             }
         });
     if let Some(j) = pick.filter(|j| Some(*j) != current) {
-        live.request_gaits(&speed_steps(&gaits.speeds, current, j));
+        live.request_speed(gaits.speeds[j].speed);
     }
     let text = match live.gait_phase() {
         Phase::Steady(g) => format!("on {g}"),
@@ -178,19 +174,30 @@ fn walk_check_label(live: &Live) -> Option<&'static str> {
     }
 }
 
-/// The library gaits from the one after `from` to `to`, in order: a speed change one library
-/// step at a time. From a gait outside the library, straight to `to`.
-fn speed_steps(
-    speeds: &[walker_sim::library::LibraryGait],
-    from: Option<usize>,
-    to: usize,
-) -> Vec<std::path::PathBuf> {
-    let path = |i: usize| speeds[i].path.clone();
-    match from {
-        Some(i) if i < to => (i + 1..=to).map(path).collect(),
-        Some(i) if i > to => (to..i).rev().map(path).collect(),
-        _ => vec![path(to)],
+/// While paused: a slider over the recorded ticks of the last 30 s. Running again from an
+/// earlier tick branches the run there.
+fn timeline(ui: &mut egui::Ui, live: &mut Live) {
+    if !live.settings.paused {
+        return;
     }
+    let (oldest, now) = live.timeline();
+    let mut t = live.view_time();
+    let response = ui.add(
+        egui::Slider::new(&mut t, oldest..=now.max(oldest + 1e-3))
+            .clamping(egui::SliderClamping::Always)
+            .fixed_decimals(3)
+            .suffix(" s")
+            .text("timeline"),
+    );
+    if response.changed() {
+        live.seek(t);
+    }
+    let hint = if live.viewed().is_some() {
+        "looking back: ▶ run branches here (later events are discarded)"
+    } else {
+        "←/→ tick, shift 10 ms, Home/End, space run"
+    };
+    ui.label(egui::RichText::new(hint).small());
 }
 
 fn controls(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles, headless: bool) {
@@ -273,7 +280,7 @@ fn controls(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles, headless: boo
             "⏸ pause"
         };
         if ui.button(label).clicked() {
-            live.settings.paused = !live.settings.paused;
+            live.set_paused(!live.settings.paused);
         }
         if ui
             .add_enabled(live.settings.paused, egui::Button::new("step 10 ms"))
@@ -285,6 +292,30 @@ fn controls(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles, headless: boo
             live.reset();
         }
     });
+    timeline(ui, live);
+    ui.horizontal(|ui| {
+        if ui
+            .button("💾 save run")
+            .on_hover_text("write the run so far as a scenario that replays it bit for bit")
+            .clicked()
+        {
+            let path = live.record_path.clone();
+            if let Err(e) = live.save(&path) {
+                live.error = Some(format!("{e:#}"));
+            }
+        }
+        if !live.base.events.is_empty()
+            && ui
+                .button("⏮ restart scenario")
+                .on_hover_text("play the opened scenario again, its events included")
+                .clicked()
+        {
+            live.restart();
+        }
+    });
+    if let Some(n) = &live.notice {
+        ui.label(egui::RichText::new(n).small());
+    }
     ui.checkbox(
         &mut live.settings.auto_reset,
         "reset automatically after a fall",
@@ -352,11 +383,9 @@ fn warm_glyphs(ui: &mut egui::Ui) {
 
 /// The samples of the history window, thinned to about [`PLOT_POINTS`].
 fn recent(live: &Live) -> impl Iterator<Item = &Sample> {
-    let samples = &live.sim.trajectory.samples;
-    let t0 = live.sim.time() - live::HISTORY_S;
-    let from = samples.partition_point(|s| s.t < t0);
-    let stride = ((samples.len() - from) / PLOT_POINTS).max(1);
-    samples[from..].iter().step_by(stride)
+    let samples = live.history_shown();
+    let stride = (samples.len() / PLOT_POINTS).max(1);
+    samples.iter().step_by(stride)
 }
 
 fn finite(points: impl Iterator<Item = [f64; 2]>) -> PlotPoints<'static> {
@@ -460,7 +489,7 @@ fn plots(ui: &mut egui::Ui, live: &Live) {
                         .map(|s| [s.t, s.grf.friction_ratio().min(2.0)]),
                 );
                 p.line(Line::new("|F_T/F_N|", pts).color(c[3]));
-                let mu = live.sim.config.mu;
+                let mu = live.sim().config.mu;
                 p.hline(
                     HLine::new("mu", mu)
                         .color(LIMIT_COLOR)
@@ -486,7 +515,7 @@ fn plots(ui: &mut egui::Ui, live: &Live) {
         small_plot(ui, "phase", "torso (q5, q5'):", &series, size, |p| {
             let pts = finite(samples.iter().map(|s| [s.state.q[4], s.state.dq[4]]));
             p.line(Line::new("orbit", pts).color(c[4]));
-            let x = live.sim.state();
+            let x = live.viewed().map_or(*live.sim().state(), |s| s.state);
             let now = finite(std::iter::once([x.q[4], x.dq[4]]));
             p.points(Points::new("now", now).radius(3.5).color(c[0]));
         });
@@ -497,11 +526,13 @@ fn plots(ui: &mut egui::Ui, live: &Live) {
         ];
         small_plot(ui, "steps", "per step:", &series, size, |p| {
             let mut prev = 0.0;
+            let shown = live.view_time();
             let rows: Vec<[f64; 4]> = live
-                .sim
+                .sim()
                 .trajectory
                 .impacts
                 .iter()
+                .take_while(|imp| imp.t <= shown)
                 .map(|imp| {
                     let d = imp.t - prev;
                     prev = imp.t;

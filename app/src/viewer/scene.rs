@@ -103,7 +103,7 @@ fn setup_scene(
     mut materials: ResMut<Assets<ColorMaterial>>,
     live: Res<Live>,
 ) {
-    let p = &live.sim.plant.params;
+    let p = &live.sim().plant.params;
     let leg1 = materials.add(LEG1_COLOR);
     let leg2 = materials.add(LEG2_COLOR);
     let torso = materials.add(TORSO_COLOR);
@@ -202,7 +202,7 @@ fn place_walker(
     mut joints: Query<(&Joint, &mut Transform), Without<Segment>>,
 ) {
     let s = live.skeleton();
-    let stance = live.sim.stance_leg();
+    let stance = live.stance_leg();
     let (hip, top) = (v2(s.hip), v2(s.torso_top));
     // Which physical leg is which role this step.
     let knee = |leg: Leg| {
@@ -319,8 +319,9 @@ fn draw_gizmos(
     }
 
     // Fading hip trail.
-    let n = live.trail.len();
-    for (i, (_, p)) in live.trail.iter().enumerate() {
+    let trail = live.trail_shown();
+    let n = trail.len();
+    for (i, (_, p)) in trail.iter().enumerate() {
         let alpha = 0.8 * (i + 1) as f32 / n as f32;
         gizmos
             .circle_2d(
@@ -357,7 +358,7 @@ fn draw_gizmos(
     }
 
     let s = live.skeleton();
-    let stance_color = match live.sim.stance_leg() {
+    let stance_color = match live.stance_leg() {
         Leg::One => LEG1_COLOR,
         Leg::Two => LEG2_COLOR,
     };
@@ -374,17 +375,17 @@ fn draw_gizmos(
     gizmos.line_2d(foot + Vec2::new(-0.04, -0.07), foot, stance_color);
     gizmos.line_2d(foot + Vec2::new(0.04, -0.07), foot, stance_color);
 
-    if let Some(sample) = live.sim.trajectory.samples.last()
-        && live.sim.outcome().is_none()
+    if let Some(sample) = live
+        .viewed()
+        .or(live.sim().trajectory.samples.last())
+        .filter(|_| live.viewed().is_some() || live.outcome().is_none())
     {
         let grf = Vec2::new(sample.grf.tangential as f32, sample.grf.normal as f32);
         arrow(&mut thick, foot, grf, GRF_SCALE, GRF_COLOR);
     }
-    // Scheduled pushes (scenario, panel button) acting now; the mouse spring is drawn below.
-    let push = live
-        .sim
-        .disturbances
-        .push_at(live.sim.time(), live.sim.step());
+    // Pushes acting now (scenario, panel button, recorded ones); the mouse spring is drawn
+    // below.
+    let push = live.push_shown();
     let (com, _) = live.torso_com();
     arrow(
         &mut thick,

@@ -57,8 +57,29 @@ pub enum ControllerError {
     NotPredictive(String),
 }
 
-/// A boxed controller that can live in the window's resources and move to background tasks.
-pub type BoxedController = Box<dyn Controller + Send + Sync>;
+/// A controller that can be copied behind a box: the window's timeline keeps snapshots of a
+/// run (controller state included: an MPC's warm start, a schedule's queue) and resumes from
+/// them bit for bit.
+pub trait CloneController: Controller + Send + Sync {
+    fn clone_boxed(&self) -> BoxedController;
+}
+
+impl<C: Controller + Clone + Send + Sync + 'static> CloneController for C {
+    fn clone_boxed(&self) -> BoxedController {
+        Box::new(self.clone())
+    }
+}
+
+/// A boxed controller that can live in the window's resources, move to background tasks and
+/// be copied.
+pub type BoxedController = Box<dyn CloneController>;
+
+impl Clone for BoxedController {
+    fn clone(&self) -> Self {
+        // The boxed value's own clone (`self.clone_boxed()` would box the box).
+        (**self).clone_boxed()
+    }
+}
 
 /// Builds the controller `name` around the controller's own (nominal) `model` and `gait`.
 pub fn build(name: &str, model: &Model, gait: &Gait) -> Result<BoxedController, ControllerError> {

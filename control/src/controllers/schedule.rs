@@ -28,12 +28,15 @@ pub enum Phase {
 
 /// A controller of one kind (`ctpd`, `mpc`, ...) whose gait can be changed while walking:
 /// a requested gait takes effect through one transition step, switching at impacts.
+#[derive(Clone)]
 pub struct GaitSchedule {
     name: String,
     model: Model,
     options: MpcOptions,
     /// The gait the walker is on, or is transitioning to.
     gait: Gait,
+    /// The gait `inner` follows: `gait`, or during a transition step the transition gait.
+    following: Gait,
     /// Gaits still to come, one transition step each, in order.
     queue: VecDeque<Gait>,
     /// During a transition step, the name of the gait it started from.
@@ -67,6 +70,7 @@ impl GaitSchedule {
             model: model.clone(),
             options: options.clone(),
             gait: gait.clone(),
+            following: gait.clone(),
             queue: VecDeque::new(),
             transition_from: None,
         }
@@ -108,10 +112,24 @@ impl GaitSchedule {
         self.queue.back().unwrap_or(&self.gait).name.as_str()
     }
 
+    /// The controller's name (`ctpd`, `mpc`, ...).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Switches to the controller `name` now, on the gait being followed (during a transition
+    /// step, the transition gait), keeping the schedule.
+    pub fn switch_controller(&mut self, name: &str) -> Result<(), ControllerError> {
+        self.inner = controllers::build_with(name, &self.model, &self.following, &self.options)?;
+        self.name = name.into();
+        Ok(())
+    }
+
     fn rebuild(&mut self, gait: &Gait) {
         // The names and options were validated when the schedule was built.
         if let Ok(c) = controllers::build_with(&self.name, &self.model, gait, &self.options) {
             self.inner = c;
+            self.following = gait.clone();
         }
     }
 }

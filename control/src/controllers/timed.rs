@@ -12,6 +12,7 @@ use walker_physics::{Controller, State, Torques};
 pub const MAX_RECORDED: usize = 1 << 20;
 
 /// `inner`, timed.
+#[derive(Clone)]
 pub struct Timed<C> {
     pub inner: C,
     last: Duration,

@@ -4,6 +4,7 @@
 
 pub mod bezier;
 pub mod hzd;
+pub mod library;
 pub mod transition;
 
 use crate::gait::bezier::{Alpha, DEGREE};

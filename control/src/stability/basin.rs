@@ -3,7 +3,7 @@
 //! completes the step cap (6 in the thesis: the "six-step failure analysis"). Cells run in
 //! parallel.
 
-use crate::scenario::{Scenario, ScenarioError};
+use crate::scenario::{Scenario, ScenarioError, Session, Timing};
 use rayon::prelude::*;
 use walker_physics::{FallReason, Outcome};
 
@@ -92,7 +92,7 @@ impl Basin {
             value: m,
         })?;
         // Fail early on a bad scenario (unknown controller, unreadable gait).
-        base.build()?;
+        Session::new(base, Timing::Latest)?;
         let gait = base.load_gait()?;
         let cells: Vec<Cell> = (0..spec.nx * spec.ny)
             .into_par_iter()
@@ -106,10 +106,9 @@ impl Basin {
                     steps: spec.steps,
                     ..base.clone()
                 };
-                let cell = match scenario.build_with_gait(gait.clone()) {
-                    Ok(setup) => {
-                        let mut c = setup.controller;
-                        let (traj, outcome) = setup.sim.run(c.as_mut());
+                let cell = match Session::with_gait(&scenario, gait.clone(), Timing::Latest) {
+                    Ok(session) => {
+                        let (traj, outcome) = session.run();
                         Cell {
                             dq5,
                             dq5dot,

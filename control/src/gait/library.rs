@@ -2,8 +2,8 @@
 //! ones with their speed (`stats.speed_m_s` of `walker optimize`), slowest first: the choices
 //! of the window's speed selector. `scripts/gait-library` regenerates them.
 
+use crate::gait::Gait;
 use std::path::{Path, PathBuf};
-use walker_control::gait::Gait;
 
 /// The folder the window and the scripts use.
 pub const DEFAULT_DIR: &str = "assets/gaits";
@@ -52,5 +52,49 @@ impl GaitLibrary {
             .collect();
         speeds.sort_by(|a, b| a.speed.total_cmp(&b.speed));
         GaitLibrary { files, speeds }
+    }
+}
+
+impl GaitLibrary {
+    /// The library gait whose speed is `speed` to within 0.05 m/s (the window's selector
+    /// shows speeds to 0.1 m/s), as its index in [`GaitLibrary::speeds`].
+    pub fn at_speed(&self, speed: f64) -> Option<usize> {
+        self.speeds
+            .iter()
+            .enumerate()
+            .map(|(i, g)| (i, (g.speed - speed).abs()))
+            .filter(|(_, d)| *d < 0.05)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
+    }
+
+    /// The position of the gait file `path` among the speeds, if it is one of them.
+    pub fn position(&self, path: Option<&Path>) -> Option<usize> {
+        self.speeds
+            .iter()
+            .position(|g| Some(g.path.as_path()) == path)
+    }
+
+    /// The library gaits from the one after `from` to `to`, in order: a speed change one
+    /// library step at a time. From a gait outside the library, straight to `to`.
+    pub fn steps_between(&self, from: Option<usize>, to: usize) -> Vec<PathBuf> {
+        let path = |i: usize| self.speeds[i].path.clone();
+        match from {
+            Some(i) if i < to => (i + 1..=to).map(path).collect(),
+            Some(i) if i > to => (to..i).rev().map(path).collect(),
+            _ => vec![path(to)],
+        }
+    }
+
+    /// The speeds, for an error message.
+    pub fn speed_list(&self) -> String {
+        if self.speeds.is_empty() {
+            return "none".into();
+        }
+        self.speeds
+            .iter()
+            .map(|g| format!("{}", (g.speed * 100.0).round() / 100.0))
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 }

@@ -2,10 +2,15 @@
 //! `assets/scenarios/` or from command-line flags. The one place that turns a description of
 //! a run into a simulator and a controller.
 
+pub mod event;
+pub mod session;
+
 use crate::controllers::mpc::MpcOptions;
 use crate::controllers::{self, BoxedController};
 use crate::gait::Gait;
+pub use event::{Change, Event, EventError};
 use serde::{Deserialize, Serialize};
+pub use session::{Session, Timing};
 use std::path::{Path, PathBuf};
 use walker_physics::{
     Disturbances, HybridSim, InputNoise, Model, Params, Push, PushWindow, SimConfig, Vec2,
@@ -59,10 +64,22 @@ pub struct Scenario {
     pub enforce_friction: bool,
     /// Let the stance foot pull on the ground (a pin, as the thesis' simulations treat it).
     pub pinned_stance_foot: bool,
+    /// End the run at this simulated time (s), walked if it has not fallen: a recording ends
+    /// where it was saved.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
     pub push: Vec<PushSpec>,
     /// Overrides for the predictive controllers (`[mpc]` table).
     #[serde(skip_serializing_if = "MpcOptions::is_empty")]
     pub mpc: MpcOptions,
+    /// Timed events (`[[event]]` tables, [`event`]), in time order. Read by
+    /// [`Scenario::load`], which names the event of a bad key.
+    #[serde(
+        rename = "event",
+        skip_deserializing,
+        skip_serializing_if = "Vec::is_empty"
+    )]
+    pub events: Vec<Event>,
 }
 
 impl Default for Scenario {
@@ -81,8 +98,10 @@ impl Default for Scenario {
             dq5dot: 0.0,
             enforce_friction: false,
             pinned_stance_foot: false,
+            duration: None,
             push: Vec::new(),
             mpc: MpcOptions::default(),
+            events: Vec::new(),
         }
     }
 }
@@ -100,6 +119,8 @@ pub enum ScenarioError {
         expected: &'static str,
         value: String,
     },
+    #[error(transparent)]
+    Event(#[from] EventError),
     #[error(transparent)]
     Gait(#[from] crate::gait::GaitError),
     #[error(transparent)]
@@ -124,10 +145,41 @@ impl Scenario {
                 path: path.display().to_string(),
                 message,
             })?;
-        toml::from_str(&text).map_err(|e| ScenarioError::Parse {
+        Scenario::parse(&text).map_err(|message| ScenarioError::Parse {
             path: path.display().to_string(),
-            message: e.message().to_string(),
+            message,
         })
+    }
+
+    /// Reads a scenario from TOML text; the message of an error names the key (and, in an
+    /// `[[event]]`, the event's index).
+    pub fn parse(text: &str) -> Result<Scenario, String> {
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| e.message().to_string())?;
+        let events = table.remove("event");
+        let mut scenario: Scenario = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| e.message().to_string())?;
+        match events {
+            None => {}
+            Some(toml::Value::Array(items)) => {
+                scenario.events = items
+                    .into_iter()
+                    .enumerate()
+                    .map(|(i, v)| Event::from_toml(i, v))
+                    .collect::<Result<_, _>>()
+                    .map_err(|e| e.to_string())?;
+            }
+            Some(_) => {
+                return Err("`event` must be a list of `[[event]]` tables".into());
+            }
+        }
+        Ok(scenario)
+    }
+
+    /// The scenario as TOML (a recording saved by the window); [`Scenario::parse`] reads it
+    /// back to the same bits (floats are written in shortest round-trip form).
+    pub fn to_toml(&self) -> Result<String, String> {
+        toml::to_string(self).map_err(|e| format!("cannot write the scenario as TOML: {e}"))
     }
 
     /// Rejects values no run can use: NaN or infinite numbers, a non-positive mass scale,
@@ -164,6 +216,12 @@ impl Scenario {
                 self.dq5dot,
             );
         }
+        if let Some(d) = self.duration
+            && !(d.is_finite() && d > 0.0)
+        {
+            return bad("duration", "a positive time (s)", d);
+        }
+        event::validate(&self.events)?;
         if self.steps == 0 || self.steps > 100_000 {
             return bad("steps (--steps)", "between 1 and 100000", self.steps as f64);
         }

@@ -1,0 +1,344 @@
+//! A run in progress: the simulator, the controller, and the scenario's timed events applied at
+//! their ticks. `walker simulate`, the headless renderer, the window and the basin all run
+//! scenarios through a [`Session`], so a run recorded in the window (its inputs logged as
+//! events with their ticks, [`Session::apply`]) replays bit for bit anywhere.
+
+use super::event::{Change, Event};
+use super::{Scenario, ScenarioError};
+use crate::controllers::schedule::GaitSchedule;
+use crate::controllers::timed::Timed;
+use crate::controllers::{self};
+use crate::gait::Gait;
+use crate::gait::library::{self, GaitLibrary};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use walker_physics::{HybridSim, InputNoise, Model, Outcome, Trajectory, Vec2};
+
+/// At most this many events are logged in one run (64 MiB; half an hour of continuous mouse
+/// dragging, one event per tick). Beyond, changes still apply but the recording ends at the
+/// first one that was not logged.
+pub const MAX_LOGGED: usize = 1 << 21;
+
+/// Whether the controller's wall-clock time is kept for every tick (a finite run's statistics)
+/// or only the latest (a window that runs indefinitely).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Timing {
+    EveryTick,
+    Latest,
+}
+
+/// A scenario being run, tick by tick.
+#[derive(Clone)]
+pub struct Session {
+    pub sim: HybridSim,
+    pub controller: Timed<GaitSchedule>,
+    /// The scenario as it was started, without its events.
+    scenario: Scenario,
+    /// The events of the run: the scenario's, with the window's inputs inserted as they
+    /// happen ([`Session::apply`]).
+    events: Vec<Event>,
+    nominal: Model,
+    /// The next scheduled event to apply.
+    next: usize,
+    /// Simulated time of the first change that did not fit in the event list.
+    log_full_at: Option<f64>,
+    /// The push held by the last push event.
+    held: Vec2,
+    /// The plant's torso-mass scale and the input noise (percent) in force.
+    torso_mass_scale: f64,
+    noise_percent: f64,
+    /// The gait file the controller's schedule ends on (`None`: the built-in thesis gait).
+    gait_path: Option<PathBuf>,
+    gaits: HashMap<PathBuf, Gait>,
+    library: Option<GaitLibrary>,
+}
+
+impl Session {
+    /// Builds `scenario` (validated, its events included: an unreadable gait or a speed the
+    /// library lacks is an error naming the event) and stands at t = 0.
+    pub fn new(scenario: &Scenario, timing: Timing) -> Result<Session, ScenarioError> {
+        Session::with_gait(scenario, scenario.load_gait()?, timing)
+    }
+
+    /// [`Session::new`] with the gait already loaded (sweeps load it once).
+    pub fn with_gait(
+        scenario: &Scenario,
+        gait: Gait,
+        timing: Timing,
+    ) -> Result<Session, ScenarioError> {
+        let setup = scenario.build_with_gait(gait)?;
+        let schedule = GaitSchedule::around(
+            setup.controller,
+            &scenario.controller,
+            &setup.nominal,
+            &setup.gait,
+            &scenario.mpc,
+        );
+        let controller = match timing {
+            Timing::EveryTick => Timed::recording(schedule),
+            Timing::Latest => Timed::latest(schedule),
+        };
+        let mut session = Session {
+            sim: setup.sim,
+            controller,
+            scenario: Scenario {
+                events: Vec::new(),
+                ..scenario.clone()
+            },
+            events: scenario.events.clone(),
+            nominal: setup.nominal,
+            next: 0,
+            log_full_at: None,
+            held: Vec2::zeros(),
+            torso_mass_scale: scenario.torso_mass_scale,
+            noise_percent: scenario.noise_percent,
+            gait_path: scenario.gait.clone(),
+            gaits: HashMap::new(),
+            library: None,
+        };
+        session.check_events(&setup.gait)?;
+        Ok(session)
+    }
+
+    /// Resolves every event that needs the disk or a model (gait files, library speeds,
+    /// controllers with the scenario's `[mpc]` options) before the run starts.
+    fn check_events(&mut self, gait: &Gait) -> Result<(), ScenarioError> {
+        let mut path = self.gait_path.clone();
+        for (index, e) in self.events.clone().iter().enumerate() {
+            let err = |field, message: String| {
+                ScenarioError::Event(super::event::EventError {
+                    index,
+                    field: Some(field),
+                    message,
+                })
+            };
+            for change in e.changes() {
+                match &change {
+                    Change::Gait(_) | Change::Speed(_) => {
+                        let field = if matches!(change, Change::Gait(_)) {
+                            "gait"
+                        } else {
+                            "speed"
+                        };
+                        let paths = self
+                            .requested_paths(&change, path.as_deref())
+                            .map_err(|m| err(field, m))?;
+                        path = paths.last().cloned();
+                    }
+                    Change::Controller(name) => {
+                        controllers::build_with(name, &self.nominal, gait, &self.scenario.mpc)
+                            .map_err(|e| err("controller", e.to_string()))?;
+                    }
+                    _ => {}
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The gait files a gait or speed change asks for, in order, from the gait file `from`;
+    /// each is loaded (and kept).
+    fn requested_paths(
+        &mut self,
+        change: &Change,
+        from: Option<&Path>,
+    ) -> Result<Vec<PathBuf>, String> {
+        let paths = match change {
+            Change::Gait(p) => vec![p.clone()],
+            Change::Speed(v) => {
+                let lib = self
+                    .library
+                    .get_or_insert_with(|| GaitLibrary::scan(Path::new(library::DEFAULT_DIR)));
+                let to = lib.at_speed(*v).ok_or_else(|| {
+                    format!(
+                        "no gait of {v} m/s in the library {}/ (speeds: {})",
+                        library::DEFAULT_DIR,
+                        lib.speed_list()
+                    )
+                })?;
+                lib.steps_between(lib.position(from), to)
+            }
+            _ => Vec::new(),
+        };
+        for p in &paths {
+            if !self.gaits.contains_key(p) {
+                let gait = Gait::load(p).map_err(|e| e.to_string())?;
+                self.gaits.insert(p.clone(), gait);
+            }
+        }
+        Ok(paths)
+    }
+
+    /// The scenario the session runs, without its events ([`Session::events`]).
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The push (N) the last push event holds.
+    pub fn held_push(&self) -> Vec2 {
+        self.held
+    }
+
+    /// The gait file the controller ends on (`None`: the thesis gait).
+    pub fn gait_path(&self) -> Option<&Path> {
+        self.gait_path.as_deref()
+    }
+
+    /// The plant's torso-mass scale in force.
+    pub fn torso_mass_scale(&self) -> f64 {
+        self.torso_mass_scale
+    }
+
+    /// The input noise in force, percent.
+    pub fn noise_percent(&self) -> f64 {
+        self.noise_percent
+    }
+
+    /// The nominal model the controllers use.
+    pub fn nominal(&self) -> &Model {
+        &self.nominal
+    }
+
+    /// The events of the run: those applied so far (scheduled ones at their scheduled time,
+    /// [`Session::apply`]'s at their tick) and those still to come.
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+
+    /// One control period: the events due at this tick (those at or before the simulation
+    /// time, in order), then the simulator's tick. Returns the outcome once the run has ended
+    /// (by a fall, its steps, or its `duration`).
+    pub fn tick(&mut self) -> Option<Outcome> {
+        if let Some(o) = self.sim.outcome() {
+            return Some(o);
+        }
+        if self.scenario.duration.is_some_and(|d| self.sim.time() >= d) {
+            return Some(self.sim.end());
+        }
+        self.apply_due();
+        self.sim.tick(&mut self.controller, self.held)
+    }
+
+    /// Runs to the end.
+    pub fn run(mut self) -> (Trajectory, Outcome) {
+        loop {
+            if let Some(outcome) = self.tick() {
+                return (self.sim.trajectory, outcome);
+            }
+        }
+    }
+
+    /// Applies the scheduled events due at this tick (at or before the simulation time), in
+    /// order.
+    fn apply_due(&mut self) {
+        while let Some(e) = self.events.get(self.next)
+            && e.t <= self.sim.time()
+        {
+            self.next += 1;
+            for change in e.clone().changes() {
+                // Checked when the session was built: a failure cannot happen here.
+                let _ = self.change(&change);
+            }
+        }
+    }
+
+    /// Applies `change` now (before the next tick, after the scheduled events due at it) and
+    /// adds it to the run's events at the tick's time: the window's inputs. An unreadable gait
+    /// or a missing library speed is an error and changes nothing.
+    pub fn apply(&mut self, change: Change) -> Result<(), String> {
+        self.apply_due();
+        self.change(&change)?;
+        let now = self.sim.time();
+        if self.events.len() < MAX_LOGGED && self.log_full_at.is_none() {
+            self.events.insert(self.next, Event::at(now, change));
+            self.next += 1;
+        } else {
+            self.log_full_at.get_or_insert(now);
+        }
+        Ok(())
+    }
+
+    fn change(&mut self, change: &Change) -> Result<(), String> {
+        match change {
+            Change::Push(f) => self.held = *f,
+            Change::TorsoMassScale(v) => {
+                let params = self.nominal.params.with_torso_mass_scale(*v);
+                self.sim.plant = Model::new(params).map_err(|e| e.to_string())?;
+                self.torso_mass_scale = *v;
+            }
+            Change::NoisePercent(v) => {
+                self.sim.disturbances.noise =
+                    (*v > 0.0).then(|| InputNoise::new(*v, self.scenario.seed));
+                self.noise_percent = *v;
+            }
+            Change::Controller(name) => self
+                .controller
+                .inner
+                .switch_controller(name)
+                .map_err(|e| e.to_string())?,
+            Change::Gait(_) | Change::Speed(_) => {
+                let from = self.gait_path.clone();
+                let paths = self.requested_paths(change, from.as_deref())?;
+                let gaits = paths.iter().map(|p| self.gaits[p].clone()).collect();
+                self.controller.inner.request_via(gaits);
+                self.gait_path = paths.last().cloned();
+            }
+        }
+        Ok(())
+    }
+
+    /// The run so far as a scenario that replays it bit for bit: the starting scenario with
+    /// its events (those applied, the window's inputs among them, and those to come) and a
+    /// `duration` that ends it here, or where the event list filled up ([`MAX_LOGGED`]).
+    pub fn recording(&self) -> Scenario {
+        let until = self.log_full_at.unwrap_or(self.sim.time());
+        Scenario {
+            events: self.events.clone(),
+            duration: Some(until),
+            ..self.scenario.clone()
+        }
+    }
+
+    /// A copy of the session without its samples and its events (the timeline keeps one every
+    /// second; [`Session::resume`] gives the events back).
+    pub fn snapshot(&self) -> Session {
+        Session {
+            sim: self.sim.clone_without_record(),
+            controller: self.controller.clone(),
+            scenario: self.scenario.clone(),
+            events: Vec::new(),
+            nominal: self.nominal.clone(),
+            next: self.next,
+            log_full_at: self.log_full_at,
+            held: self.held,
+            torso_mass_scale: self.torso_mass_scale,
+            noise_percent: self.noise_percent,
+            gait_path: self.gait_path.clone(),
+            gaits: self.gaits.clone(),
+            library: self.library.clone(),
+        }
+    }
+
+    /// Branches the run at simulation time `at` from `snapshot` (taken at or before it, from
+    /// this run): the events before `at` are kept, every later one is discarded, and the
+    /// session is re-simulated from the snapshot up to the first tick at or after `at`.
+    /// Deterministic, so the state there is the one the run had.
+    pub fn resume(&self, snapshot: &Session, at: f64) -> Session {
+        let mut branch = snapshot.clone();
+        branch.events = self
+            .scenario
+            .events
+            .iter()
+            .take_while(|e| e.t < at)
+            .cloned()
+            .collect();
+        branch.log_full_at = self.log_full_at.filter(|t| *t < at);
+        while branch.sim.outcome().is_none() && branch.sim.time() < at {
+            if branch.tick().is_some() {
+                break;
+            }
+        }
+        branch.sim.trajectory = Trajectory::default();
+        branch
+    }
+}
