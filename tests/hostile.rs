@@ -651,6 +651,76 @@ fn bad_scenario_files_are_refused_naming_the_field() {
     println!("bad scenario files: {} cases", cases.len());
 }
 
+/// Bad `[[event]]` lists: each refused in one line naming the event's index and key, by
+/// `simulate` (with `--csv` and `--json` targets, which stay unwritten) and by `headless`
+/// (which creates no folder).
+#[test]
+fn bad_event_lists_are_refused_naming_the_event_and_field() {
+    let dir = folder("events");
+    let ev = |body: &str| format!("controller = \"ctpd\"\nsteps = 2\n{body}");
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "unsorted",
+            ev("[[event]]\nt = 0.5\npush = [1.0, 0.0]\n[[event]]\nt = 0.2\npush = [0.0, 0.0]\n"),
+            "event[1].t",
+        ),
+        ("negative", ev("[[event]]\nt = -0.1\nnoise_percent = 5.0\n"), "event[0].t"),
+        ("nan-time", ev("[[event]]\nt = nan\nnoise_percent = 5.0\n"), "event[0].t"),
+        ("no-time", ev("[[event]]\npush = [1.0, 0.0]\n"), "event[0].t"),
+        ("text-time", ev("[[event]]\nt = \"soon\"\npush = [1.0, 0.0]\n"), "event[0].t"),
+        ("no-change", ev("[[event]]\nt = 0.1\n"), "event[0]: changes nothing"),
+        ("unknown-key", ev("[[event]]\nt = 0.1\nshove = [1.0, 0.0]\n"), "unknown key `shove`"),
+        ("nan-push", ev("[[event]]\nt = 0.1\npush = [nan, 0.0]\n"), "event[0].push"),
+        ("short-push", ev("[[event]]\nt = 0.1\npush = [40.0]\n"), "event[0].push"),
+        ("text-push", ev("[[event]]\nt = 0.1\npush = \"hard\"\n"), "event[0].push"),
+        (
+            "mass",
+            ev("[[event]]\nt = 0.1\npush = [0.0, 0.0]\n[[event]]\nt = 0.2\ntorso_mass_scale = 0.0\n"),
+            "event[1].torso_mass_scale",
+        ),
+        ("inf-noise", ev("[[event]]\nt = 0.1\nnoise_percent = inf\n"), "event[0].noise_percent"),
+        ("controller", ev("[[event]]\nt = 0.1\ncontroller = \"pid\"\n"), "event[0].controller"),
+        (
+            "ctpd-with-mpc-options",
+            "controller = \"mpc\"\nsteps = 2\n[mpc]\ncontrol_horizon = 3\n[[event]]\nt = 0.1\ncontroller = \"ctpd\"\n".into(),
+            "event[0].controller",
+        ),
+        (
+            "gait",
+            ev("[[event]]\nt = 0.1\ngait = \"/nonexistent/gait.json\"\n"),
+            "event[0].gait",
+        ),
+        ("speed", ev("[[event]]\nt = 0.1\nspeed = 9.5\n"), "event[0].speed"),
+        ("negative-speed", ev("[[event]]\nt = 0.1\nspeed = -1.0\n"), "event[0].speed"),
+        ("not-a-table", ev("event = [1, 2]\n"), "event"),
+        ("duration", ev("duration = -1.0\n"), "duration"),
+    ];
+    for (name, text, needle) in &cases {
+        let path = raw_file(&dir, &format!("{name}.toml"), text.as_bytes());
+        let before = snapshot(&dir);
+        let csv = dir.join(format!("{name}.csv"));
+        let csv = csv.to_str().unwrap();
+        refused(&["simulate", "--scenario", &path, "--csv", csv], needle);
+        let frames = dir.join(format!("{name}-frames"));
+        let frames = frames.to_str().unwrap();
+        refused(
+            &[
+                "headless",
+                "--scenario",
+                &path,
+                "--frames",
+                "1",
+                "--out",
+                frames,
+            ],
+            needle,
+        );
+        assert_eq!(snapshot(&dir), before, "{name}: something was written");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+    println!("bad event lists: {} cases", cases.len());
+}
+
 /// `dir/name` with old contents, for checking that a failure leaves it alone.
 fn existing(dir: &Path, name: &str) -> PathBuf {
     let p = dir.join(name);

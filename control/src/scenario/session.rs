@@ -289,12 +289,19 @@ impl Session {
 
     /// The run so far as a scenario that replays it bit for bit: the starting scenario with
     /// its events (those applied, the window's inputs among them, and those to come) and a
-    /// `duration` that ends it here, or where the event list filled up ([`MAX_LOGGED`]).
+    /// `duration` that ends it here (unless it has ended by itself), or where the event list
+    /// filled up ([`MAX_LOGGED`]).
     pub fn recording(&self) -> Scenario {
-        let until = self.log_full_at.unwrap_or(self.sim.time());
+        // A run that has ended ends by itself in the replay too (the tick that falls leaves
+        // the clock where it was, so a duration would stop the replay a tick early).
+        let until = match (self.log_full_at, self.sim.outcome()) {
+            (Some(t), _) => Some(t),
+            (None, Some(_)) => self.scenario.duration,
+            (None, None) => Some(self.sim.time()),
+        };
         Scenario {
             events: self.events.clone(),
-            duration: Some(until),
+            duration: until,
             ..self.scenario.clone()
         }
     }
@@ -340,5 +347,124 @@ impl Session {
         }
         branch.sim.trajectory = Trajectory::default();
         branch
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::PushSpec;
+
+    fn samples(scenario: &Scenario) -> (Trajectory, Outcome) {
+        Session::new(scenario, Timing::Latest).unwrap().run()
+    }
+
+    /// A `[[push]]` window and the pair of push events that opens and closes it act at the
+    /// same ticks with the same force: the same trajectory, bit for bit.
+    #[test]
+    fn a_push_window_and_its_pair_of_events_give_the_same_bits() {
+        let base = Scenario {
+            steps: 4,
+            ..Scenario::default()
+        };
+        let window = Scenario {
+            push: vec![PushSpec {
+                force: 35.0,
+                vertical: -5.0,
+                step: None,
+                start: Some(0.25),
+                end: Some(0.45),
+            }],
+            ..base.clone()
+        };
+        let events = Scenario {
+            events: vec![
+                Event::at(0.25, Change::Push(Vec2::new(35.0, -5.0))),
+                Event::at(0.45, Change::Push(Vec2::zeros())),
+            ],
+            ..base.clone()
+        };
+        let (a, oa) = samples(&window);
+        let (b, ob) = samples(&events);
+        assert_eq!(oa, ob);
+        assert!(a.samples.iter().any(|s| s.push.x == 35.0));
+        assert_eq!(a.samples.len(), b.samples.len());
+        assert!(a.samples == b.samples, "trajectories differ");
+        assert!(a.impacts == b.impacts);
+        // And the push did something: the undisturbed run differs.
+        let (c, _) = samples(&base);
+        assert!(c.samples != a.samples);
+    }
+
+    /// An event applies at the first tick at or after its time, and only from then on.
+    #[test]
+    fn events_apply_at_the_first_tick_at_or_after_their_time() {
+        let scenario = Scenario {
+            steps: 2,
+            events: vec![
+                Event::at(0.1004, Change::TorsoMassScale(2.0)),
+                Event::at(0.2, Change::NoisePercent(10.0)),
+                Event::at(0.3, Change::Controller("ctpd-sat".into())),
+            ],
+            ..Scenario::default()
+        };
+        let mut s = Session::new(&scenario, Timing::Latest).unwrap();
+        while s.sim.time() < 0.1004 {
+            s.tick();
+        }
+        assert_eq!(
+            s.torso_mass_scale(),
+            1.0,
+            "not before the tick at or after t"
+        );
+        s.tick();
+        assert_eq!(s.torso_mass_scale(), 2.0);
+        assert_eq!(
+            s.sim.plant.params.torso.mass,
+            2.0 * s.nominal().params.torso.mass
+        );
+        while s.sim.time() < 0.35 {
+            s.tick();
+        }
+        assert_eq!(s.noise_percent(), 10.0);
+        assert_eq!(s.controller.inner.name(), "ctpd-sat");
+    }
+
+    /// The recording of a run replays it: the window's inputs (here, applied by hand between
+    /// ticks) and the scheduled events, written as TOML and read back.
+    #[test]
+    fn a_recording_written_as_toml_replays_bit_for_bit() {
+        let scenario = Scenario {
+            steps: 100,
+            noise_percent: 3.0,
+            seed: 9,
+            events: vec![Event::at(0.3, Change::NoisePercent(8.0))],
+            ..Scenario::default()
+        };
+        let mut s = Session::new(&scenario, Timing::Latest).unwrap();
+        for k in 0..1500 {
+            if (200..400).contains(&k) {
+                s.apply(Change::Push(Vec2::new(0.1 * k as f64 / 7.0, -1.0 / 3.0)))
+                    .unwrap();
+            }
+            if k == 400 {
+                s.apply(Change::Push(Vec2::zeros())).unwrap();
+                s.apply(Change::TorsoMassScale(1.25)).unwrap();
+            }
+            s.tick();
+        }
+        let recording = s.recording();
+        assert_eq!(recording.events.len(), 200 + 2 + 1);
+        let text = recording.to_toml().unwrap();
+        let back = Scenario::parse(&text).unwrap();
+        assert_eq!(back, recording);
+        let (replay, outcome) = samples(&back);
+        assert_eq!(
+            outcome,
+            Outcome::Walked {
+                steps: s.sim.step()
+            }
+        );
+        assert!(replay.samples == s.sim.trajectory.samples, "replay differs");
     }
 }

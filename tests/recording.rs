@@ -1,0 +1,231 @@
+//! A run made in the window replays bit for bit from the command line: a scripted mouse drives
+//! the window's own input systems (the pointer, mouse-button messages, the panel's calls) in
+//! an app without a display, **save run** writes the scenario, and `walker simulate` replays
+//! it: the same samples at every tick (compared as CSV text, whose floats round-trip), the
+//! same outcome and fall at the same tick.
+//!
+//! (A test target of `walker-app`, like `screenshots.rs`, so that it can drive the viewer's
+//! systems and spawn the real `walker` binary.)
+
+use bevy::input::ButtonState;
+use bevy::input::mouse::MouseButtonInput;
+use bevy::prelude::*;
+use std::path::PathBuf;
+use std::process::Command;
+use walker_app::viewer::live::Live;
+use walker_app::viewer::{Pointer, input_app};
+use walker_sim::control::Scenario;
+use walker_sim::physics::{Outcome, Vec2 as V2};
+use walker_sim::run::{CSV_HEADER, csv_row};
+
+const FPS: f64 = 50.0;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("walker-recording-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// One frame of the script: where the pointer is, and a button press or release.
+fn frame(app: &mut App, pointer: Option<V2>, button: Option<ButtonState>) {
+    app.world_mut().resource_mut::<Pointer>().world = pointer;
+    if let Some(state) = button {
+        app.world_mut().write_message(MouseButtonInput {
+            button: MouseButton::Left,
+            state,
+            window: Entity::PLACEHOLDER,
+        });
+    }
+    app.update();
+}
+
+fn live(app: &mut App) -> Mut<'_, Live> {
+    app.world_mut().resource_mut::<Live>()
+}
+
+/// The window's session: walk, change the plant and the noise from the panel, grab the torso
+/// and drag it by `pull` (m, relative to where it was grabbed) over half a second, let go, and
+/// walk on to `seconds`. Returns the window's samples as CSV, its outcome, and the saved file.
+fn record(name: &str, pull: V2, seconds: f64) -> (String, Outcome, PathBuf) {
+    let scenario = Scenario {
+        controller: "ctpd".into(),
+        steps: 100_000,
+        ..Scenario::default()
+    };
+    let mut app = input_app(Live::new(scenario).unwrap(), FPS);
+    for _ in 0..10 {
+        frame(&mut app, None, None);
+    }
+    {
+        let mut l = live(&mut app);
+        l.settings.torso_mass_scale = 1.2;
+        l.settings.noise_percent = 5.0;
+        l.apply_plant_settings();
+    }
+    for _ in 0..15 {
+        frame(&mut app, None, None);
+    }
+    let s = live(&mut app).skeleton();
+    let grab = (s.hip + s.torso_top) / 2.0;
+    frame(&mut app, Some(grab), Some(ButtonState::Pressed));
+    assert!(
+        live(&mut app).drag_anchor.is_some(),
+        "the press grabbed the torso"
+    );
+    let frames = (0.5 * FPS) as usize;
+    for k in 1..=frames {
+        let at = grab + pull * (k as f64 / frames as f64);
+        frame(&mut app, Some(at), None);
+    }
+    frame(&mut app, None, Some(ButtonState::Released));
+    assert!(live(&mut app).drag_anchor.is_none());
+    while live(&mut app).sim().time() < seconds && live(&mut app).outcome().is_none() {
+        frame(&mut app, None, None);
+    }
+    let l = live(&mut app);
+    let mut csv = String::from(CSV_HEADER);
+    for s in &l.sim().trajectory.samples {
+        csv_row(s, &mut csv);
+    }
+    let outcome = l.sim().outcome().unwrap_or(Outcome::Walked {
+        steps: l.sim().step(),
+    });
+    let path = scratch(name).join("run.toml");
+    let mut l = l;
+    l.save(&path).unwrap();
+    (csv, outcome, path)
+}
+
+fn simulate(scenario: &PathBuf, csv: &PathBuf) -> serde_json::Value {
+    let out = Command::new(env!("CARGO_BIN_EXE_walker"))
+        .current_dir(repo())
+        .args(["simulate", "--json", "--scenario"])
+        .arg(scenario)
+        .arg("--csv")
+        .arg(csv)
+        .output()
+        .expect("walker runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("json report")
+}
+
+fn check_replay(name: &str, pull: V2, seconds: f64) -> Outcome {
+    let (window_csv, outcome, path) = record(name, pull, seconds);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains("[[event]]"), "{text}");
+    let dragged = text.matches("push = [").count();
+    assert!(
+        dragged > 20,
+        "one push event per tick of the drag: {dragged}"
+    );
+    let csv_path = path.with_file_name("replay.csv");
+    let report = simulate(&path, &csv_path);
+    let replay_csv = std::fs::read_to_string(&csv_path).unwrap();
+    let (w, r): (Vec<_>, Vec<_>) = (window_csv.lines().collect(), replay_csv.lines().collect());
+    if let Some(i) = w.iter().zip(&r).position(|(a, b)| a != b) {
+        panic!("tick {i} differs:\n window {}\n replay {}", w[i], r[i]);
+    }
+    assert_eq!(
+        w.len(),
+        r.len(),
+        "the replay has as many ticks as the window's run"
+    );
+    match outcome {
+        Outcome::Fell { step, time, reason } => {
+            assert_eq!(report["outcome"], "fell");
+            assert_eq!(report["fall"]["step"], step);
+            assert_eq!(report["fall"]["time"].as_f64(), Some(time));
+            assert_eq!(report["fall"]["reason"], reason.as_str());
+        }
+        Outcome::Walked { steps } => {
+            assert_eq!(report["outcome"], "walked");
+            assert_eq!(report["steps_completed"], steps);
+        }
+    }
+    let _ = std::fs::remove_dir_all(path.parent().unwrap());
+    outcome
+}
+
+/// A backward pull of the torso that the controller cannot take: the replay falls for the same
+/// reason at the same tick, every tick before it equal.
+#[test]
+fn a_pull_that_fells_the_walker_replays_to_the_same_fall() {
+    let outcome = check_replay("pull", V2::new(-0.6, -0.1), 6.0);
+    assert!(matches!(outcome, Outcome::Fell { .. }), "{outcome:?}");
+}
+
+/// A short forward shove it recovers from: the replay walks the same steps to the saved time.
+#[test]
+fn a_recovered_shove_replays_step_for_step() {
+    let outcome = check_replay("shove", V2::new(0.3, 0.0), 3.0);
+    assert!(
+        matches!(outcome, Outcome::Walked { steps } if steps >= 4),
+        "{outcome:?}"
+    );
+}
+
+/// The shipped scenario with every kind of event (push on and off, torso mass, noise, a
+/// controller switch, a library speed change) runs twice to the same report, timing aside;
+/// the push acts from the first tick at or after 0.25 s to the last before 0.45 s.
+#[test]
+fn every_kind_of_event_runs_and_reruns_to_the_same_bits() {
+    let dir = scratch("events");
+    let scenario = repo().join("assets/scenarios/events.toml");
+    let mut reports = Vec::new();
+    let mut csvs = Vec::new();
+    for k in 0..2 {
+        let csv = dir.join(format!("run{k}.csv"));
+        let mut report = simulate(&scenario, &csv);
+        report.as_object_mut().unwrap().remove("controller_tick_us");
+        reports.push(report);
+        csvs.push(std::fs::read_to_string(&csv).unwrap());
+    }
+    assert_eq!(reports[0], reports[1]);
+    assert!(csvs[0] == csvs[1], "the samples differ between runs");
+    assert_eq!(reports[0]["scenario"]["event"].as_array().unwrap().len(), 6);
+    assert_eq!(reports[0]["outcome"], "walked");
+    let pushed: Vec<f64> = csvs[0]
+        .lines()
+        .skip(1)
+        .filter(|l| l.ends_with(",35,0"))
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert!(
+        pushed.len() >= 199 && pushed.len() <= 201,
+        "{}",
+        pushed.len()
+    );
+    assert!(pushed[0] >= 0.25 && pushed[0] < 0.251, "{}", pushed[0]);
+    assert!(*pushed.last().unwrap() < 0.45);
+    // The library speed change (0.5 -> 0.7 m/s, one library step per transition) shows in the
+    // last steps: faster than the same run without it.
+    let text = std::fs::read_to_string(&scenario).unwrap();
+    let without = dir.join("without-speed.toml");
+    std::fs::write(
+        &without,
+        text.replace("[[event]]\nt = 4.0\nspeed = 0.7\n", ""),
+    )
+    .unwrap();
+    let slower = simulate(&without, &dir.join("without.csv"));
+    assert_eq!(slower["scenario"]["event"].as_array().unwrap().len(), 5);
+    let mean_speed = |r: &serde_json::Value| {
+        let steps = r["steps"].as_array().unwrap();
+        steps[10..]
+            .iter()
+            .map(|s| s["speed_mps"].as_f64().unwrap())
+            .sum::<f64>()
+            / 4.0
+    };
+    let (with, without) = (mean_speed(&reports[0]), mean_speed(&slower));
+    assert!(with > without + 0.05, "{with} vs {without} m/s");
+    let _ = std::fs::remove_dir_all(&dir);
+}
