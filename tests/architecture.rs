@@ -5,7 +5,8 @@
 //! - no source file imports another that imports it back, directly or through others;
 //! - inside `walker-control` the layers only import downward
 //!   (gait ← controllers ← scenario ← stability ← design);
-//! - every screenshot golden is listed in `screenshots/README.md` and rendered by a test.
+//! - every screenshot golden is registered in `screenshots/goldens.toml` (which
+//!   `tests/screenshots.rs` renders) and listed in `screenshots/README.md`.
 //!
 //! The import graph is read from the sources with a small scanner (paths after `crate::`,
 //! `super::`, `self::` and a file's own child modules, `use` groups expanded) rather than by
@@ -123,29 +124,38 @@ fn control_layers_import_only_downward() {
     assert!(layer("control/src/design/problem.rs") == Some(4));
 }
 
+/// The goldens' registry is the one list: every PNG in `screenshots/` is registered (so
+/// `tests/screenshots.rs` renders it), every entry has its PNG and its scenario, and the
+/// README's table is the one the registry generates.
 #[test]
-fn every_screenshot_golden_is_listed_and_rendered_by_a_test() {
+fn every_screenshot_golden_is_registered_listed_and_has_its_scenario() {
     let dir = repo().join("screenshots");
-    let readme = std::fs::read_to_string(dir.join("README.md")).expect("screenshots/README.md");
-    let tests = std::fs::read_to_string(repo().join("tests/screenshots.rs")).expect("tests");
-    let mut goldens = Vec::new();
+    let registry = walker_app::goldens::Registry::load(&repo()).expect("goldens.toml");
+    let mut pngs = Vec::new();
     for entry in std::fs::read_dir(&dir).expect("screenshots/") {
         let path = entry.expect("entry").path();
         if path.extension().is_some_and(|e| e == "png") {
-            goldens.push(path.file_stem().unwrap().to_string_lossy().into_owned());
+            pngs.push(path.file_stem().unwrap().to_string_lossy().into_owned());
         }
     }
-    assert!(goldens.len() >= 8, "goldens: {goldens:?}");
-    for g in &goldens {
+    pngs.sort();
+    let mut registered: Vec<String> = registry.golden.iter().map(|g| g.name.clone()).collect();
+    registered.sort();
+    assert_eq!(pngs, registered, "screenshots/*.png against goldens.toml");
+    for g in &registry.golden {
         assert!(
-            readme.contains(&format!("`{g}.png`")),
-            "screenshots/README.md does not list `{g}.png`"
-        );
-        assert!(
-            tests.contains(&format!("(\"{g}\"")),
-            "tests/screenshots.rs renders no golden named `{g}`"
+            repo().join(&g.scenario).is_file(),
+            "golden `{}`: no scenario {}",
+            g.name,
+            g.scenario.display()
         );
     }
+    let readme = std::fs::read_to_string(dir.join("README.md")).expect("screenshots/README.md");
+    assert_eq!(
+        registry.with_table(&readme).unwrap(),
+        readme,
+        "screenshots/README.md's table is not the registry's"
+    );
 }
 
 /// Files (relative to the repository) and the files each imports.

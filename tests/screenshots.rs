@@ -1,5 +1,6 @@
-//! Screenshot regression: scenarios rendered headless (Mesa's CPU Vulkan driver) at fixed
-//! simulation times and compared with the goldens in `screenshots/`.
+//! Screenshot regression: the goldens registered in `screenshots/goldens.toml` (by
+//! `walker golden add`), each a scenario rendered headless (Mesa's CPU Vulkan driver) at one
+//! simulation time, compared with `screenshots/<name>.png`; and the animations.
 //!
 //! Tolerance: a pixel differs when any channel differs by more than 24/255; a frame matches
 //! when at most 0.3 % of its pixels differ and the mean absolute channel difference is at
@@ -8,7 +9,8 @@
 //! moved link (thousands of pixels) or a changed number in the panel fails.
 //!
 //! On a mismatch the new frame and an amplified difference image are written to
-//! `screenshots/failures/` and named in the failure. Regenerate the goldens with
+//! `screenshots/failures/` and named in the failure (every mismatch, not just the first).
+//! Regenerate the goldens with
 //! `UPDATE_SCREENSHOTS=1 cargo test --release -p walker-app --test screenshots`.
 //!
 //! (This file lives in `tests/` with the other cross-crate tests but is a test target of
@@ -16,6 +18,7 @@
 
 use std::path::PathBuf;
 use std::process::Command;
+use walker_app::goldens::{Golden, Registry};
 
 const FPS: u32 = 30;
 const PIXEL_THRESHOLD: u8 = 24;
@@ -94,48 +97,78 @@ fn diff(a: &image::RgbImage, b: &image::RgbImage) -> Diff {
     }
 }
 
-fn check(name: &str, scenario: &str, seconds: f64) {
-    check_with(name, scenario, seconds, &[]);
+/// Renders one registered golden's frame (as its registry entry says, through the binary).
+fn render_golden(g: &Golden) -> image::RgbImage {
+    let out = std::env::temp_dir().join(format!("walker-golden-{}-{}", std::process::id(), g.name));
+    let _ = std::fs::remove_dir_all(&out);
+    let run = Command::new(env!("CARGO_BIN_EXE_walker"))
+        .current_dir(repo())
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .args(g.headless_args(&repo(), &out))
+        .output()
+        .expect("walker runs");
+    assert!(
+        run.status.success(),
+        "walker headless for golden {} failed: {}",
+        g.name,
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let path = out.join("frame_00000.png");
+    let img = image::open(&path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgb8();
+    let _ = std::fs::remove_dir_all(&out);
+    img
 }
 
-fn check_with(name: &str, scenario: &str, seconds: f64, extra: &[&str]) {
-    let frame = (seconds * FPS as f64).round() as u32;
-    let got = render(scenario, frame, extra);
-    let golden_path = repo().join(format!("screenshots/{name}.png"));
+/// Compares a render with its golden; on a mismatch writes the new frame and the difference
+/// and returns why.
+fn compare(g: &Golden, got: &image::RgbImage) -> Result<(), String> {
+    let golden_path = repo().join(format!("screenshots/{}.png", g.name));
     if std::env::var_os("UPDATE_SCREENSHOTS").is_some() {
         got.save(&golden_path).expect("write golden");
-        return;
+        return Ok(());
     }
     let failures = repo().join("screenshots/failures");
-    let fail = |why: String, diff_image: Option<&image::RgbImage>| -> ! {
+    let fail = |why: String, diff_image: Option<&image::RgbImage>| -> String {
         std::fs::create_dir_all(&failures).expect("failures dir");
-        let new = failures.join(format!("{name}.new.png"));
+        let new = failures.join(format!("{}.new.png", g.name));
         got.save(&new).expect("write new frame");
         let mut names = new.display().to_string();
         if let Some(d) = diff_image {
-            let p = failures.join(format!("{name}.diff.png"));
+            let p = failures.join(format!("{}.diff.png", g.name));
             d.save(&p).expect("write diff");
             names = format!("{names} and {}", p.display());
         }
-        panic!("screenshot `{name}` ({scenario} at t = {seconds} s): {why}; wrote {names}");
+        format!(
+            "screenshot `{}` ({} at t = {} s): {why}; wrote {names}",
+            g.name,
+            g.scenario.display(),
+            g.at
+        )
     };
     let golden = match image::open(&golden_path) {
-        Ok(g) => g.to_rgb8(),
-        Err(e) => fail(format!("no golden {} ({e})", golden_path.display()), None),
+        Ok(i) => i.to_rgb8(),
+        Err(e) => {
+            return Err(fail(
+                format!("no golden {} ({e})", golden_path.display()),
+                None,
+            ));
+        }
     };
     if golden.dimensions() != got.dimensions() {
-        fail(
+        return Err(fail(
             format!(
                 "size {:?} vs golden {:?}",
                 got.dimensions(),
                 golden.dimensions()
             ),
             None,
-        );
+        ));
     }
-    let d = diff(&got, &golden);
+    let d = diff(got, &golden);
     if d.differing > MAX_DIFFERING || d.mean > MAX_MEAN {
-        fail(
+        return Err(fail(
             format!(
                 "{:.3} % of pixels differ (max {:.1} %), mean difference {:.3} (max {MAX_MEAN})",
                 d.differing * 100.0,
@@ -143,54 +176,132 @@ fn check_with(name: &str, scenario: &str, seconds: f64, extra: &[&str]) {
                 d.mean
             ),
             Some(&d.image),
-        );
+        ));
     }
+    Ok(())
 }
 
+/// Every golden of `screenshots/goldens.toml` (`walker golden add` appends to it) rendered
+/// and compared, two at a time; every mismatch is reported.
 #[test]
-fn nominal_walking_at_one_second() {
-    check("nominal", "nominal", 1.0);
+fn every_registered_golden_matches_its_render() {
+    let registry = Registry::load(&repo()).expect("screenshots/goldens.toml");
+    assert!(registry.golden.len() >= 8, "{registry:?}");
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let failures = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                    let Some(g) = registry.golden.get(i) else {
+                        break;
+                    };
+                    if let Err(e) = compare(g, &render_golden(g)) {
+                        failures.lock().unwrap().push(e);
+                    }
+                }
+            });
+        }
+    });
+    let failures = failures.into_inner().unwrap();
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// `--gif` and `--apng`: valid files with the requested frame count and a frame delay of
+/// 1/fps (4 cs at 25 fps), and the GIF's last frame, composited, matches the PNG frame within
+/// the goldens' tolerance (no visible banding: 255 colours per frame, spent on what changed).
 #[test]
-fn forty_newton_push_during_the_first_step() {
-    check("push-40", "push-40", 0.2);
-}
-
-/// The improved MPC mid-recovery from the 40 N push: torques pinned at the limits, the
-/// controller's tick shown as headless.
-#[test]
-fn mpc_plus_recovering_from_the_forty_newton_push() {
-    check("mpc-plus-push-40", "mpc-plus-push-40", 1.2);
-}
-
-/// The rapier twin as a ghost over the analytic walker after the 40 N push (ctpd), with the
-/// divergence readout in the panel. Rapier is deterministic too, so the frame is fixed.
-#[test]
-fn rapier_twin_ghost_after_the_forty_newton_push() {
-    check_with("twin-push-40", "push-40", 1.5, &["--twin"]);
-}
-
-/// A designed library gait: the speed selector on 1.0 m/s, and the gait file's walk check
-/// warning that the thesis MPC (prediction with u = 0) slips on it, before it does.
-#[test]
-fn library_gait_with_its_walk_check_warning() {
-    check("fast-gait-mpc", "fast-gait-mpc", 0.367);
-}
-
-#[test]
-fn doubled_torso_mass() {
-    check("heavy-torso", "heavy-torso", 0.5);
-}
-
-#[test]
-fn thirty_percent_input_noise() {
-    check("noise-30", "noise-30", 1.5);
-}
-
-#[test]
-fn a_fall_shows_its_reason() {
-    check("fall", "fall", 0.5);
+fn animations_have_their_frames_and_delays_and_match_the_png_frames() {
+    let dir = std::env::temp_dir().join(format!("walker-anim-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let frames = 30u32;
+    let run = Command::new(env!("CARGO_BIN_EXE_walker"))
+        .current_dir(repo())
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .args([
+            "headless",
+            "--scenario",
+            "assets/scenarios/push-40.toml",
+            "--fps",
+            "25",
+        ])
+        .args([
+            "--frames",
+            &frames.to_string(),
+            "--size",
+            "640x360",
+            "--every",
+            "1",
+        ])
+        .arg("--out")
+        .arg(dir.join("png"))
+        .arg("--gif")
+        .arg(dir.join("a.gif"))
+        .arg("--apng")
+        .arg(dir.join("a.png"))
+        .output()
+        .expect("walker runs");
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(
+        stdout.contains("wrote GIF") && stdout.contains("encoded"),
+        "{stdout}"
+    );
+    // GIF: frames, delays, and the picture.
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut d = options
+        .read_info(std::fs::File::open(dir.join("a.gif")).unwrap())
+        .unwrap();
+    let (w, h) = (d.width() as u32, d.height() as u32);
+    assert_eq!((w, h), (640, 360));
+    let mut canvas = image::RgbImage::new(w, h);
+    let mut count = 0;
+    while let Some(f) = d.read_next_frame().unwrap() {
+        assert_eq!(f.delay, 4, "frame {count}: delay {} cs", f.delay);
+        for y in 0..f.height as u32 {
+            for x in 0..f.width as u32 {
+                let s = ((y * f.width as u32 + x) * 4) as usize;
+                if f.buffer[s + 3] != 0 {
+                    let p = image::Rgb([f.buffer[s], f.buffer[s + 1], f.buffer[s + 2]]);
+                    canvas.put_pixel(x + f.left as u32, y + f.top as u32, p);
+                }
+            }
+        }
+        count += 1;
+    }
+    assert_eq!(count, frames);
+    let last = image::open(dir.join(format!("png/frame_{:05}.png", frames - 1)))
+        .unwrap()
+        .to_rgb8();
+    let diff = diff(&canvas, &last);
+    assert!(
+        diff.differing <= MAX_DIFFERING && diff.mean <= MAX_MEAN,
+        "GIF vs PNG: {:.3} % differ, mean {:.3}",
+        diff.differing * 100.0,
+        diff.mean
+    );
+    // APNG: the animation control chunk and each frame's delay.
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(dir.join("a.png")).unwrap(),
+    ));
+    let mut reader = decoder.read_info().unwrap();
+    let actl = reader.info().animation_control.expect("an APNG");
+    assert_eq!(actl.num_frames, frames);
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let mut seen = 0;
+    while reader.next_frame(&mut buf).is_ok() {
+        let fc = reader.info().frame_control.expect("fcTL");
+        assert_eq!((fc.delay_num, fc.delay_den), (1, 25));
+        seen += 1;
+    }
+    assert_eq!(seen, frames);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Same scenario, same frame, same bytes (simulation time drives everything).

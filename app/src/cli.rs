@@ -5,10 +5,11 @@
 use crate::commands::analyses::{
     BasinArgs, CrosscheckArgs, PoincareArgs, TunePdArgs, ZeroDynamicsArgs,
 };
+use crate::commands::golden::GoldenArgs;
 use crate::commands::optimize::OptimizeArgs;
 use crate::commands::simulate::SimulateArgs;
 use crate::commands::window::{HeadlessArgs, WindowArgs};
-use crate::commands::{analyses, optimize, simulate, window};
+use crate::commands::{analyses, golden, optimize, simulate, window};
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 use std::ffi::OsString;
@@ -41,8 +42,11 @@ enum Command {
     TunePd(TunePdArgs),
     /// Open the window (the default without a subcommand).
     Window(Box<WindowArgs>),
-    /// Render a scenario off-screen to numbered PNGs (the window's frames, deterministic).
+    /// Render a scenario off-screen to numbered PNGs, a GIF or an APNG (the window's frames,
+    /// deterministic).
     Headless(Box<HeadlessArgs>),
+    /// Screenshot goldens: `golden add NAME --scenario FILE --at SECONDS` registers a new one.
+    Golden(GoldenArgs),
     /// The analytic plant against its rapier2d multibody twins, each metric with its tolerance.
     Crosscheck(CrosscheckArgs),
     /// HZD gait design (thesis 3.66): SQP over the Bézier coefficients; --out gait.json.
@@ -119,7 +123,9 @@ fn dispatch(cli: Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32> {
     match cli.command {
         Some(Command::Simulate(a)) => simulate::simulate(&a, out, err),
         Some(Command::Bench(b)) => {
-            write!(out, "{}", walker_sim::bench::bench(b.quick)?).map_err(Into::into)
+            let mut report = walker_sim::bench::bench(b.quick)?;
+            report.rows.extend(crate::viewer::bench_animation(b.quick)?);
+            write!(out, "{report}").map_err(Into::into)
         }
         Some(Command::ZeroDynamics(z)) => analyses::zero_dynamics(&z, out),
         Some(Command::Poincare(p)) => analyses::poincare(&p, out),
@@ -127,6 +133,7 @@ fn dispatch(cli: Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32> {
         Some(Command::TunePd(t)) => analyses::tune_pd(&t, out),
         Some(Command::Window(w)) => window::window(&w, out),
         Some(Command::Headless(h)) => window::headless(&h, out),
+        Some(Command::Golden(g)) => golden::golden(&g, out),
         Some(Command::Crosscheck(c)) => analyses::crosscheck(&c, out),
         Some(Command::Optimize(o)) => {
             return Ok(if optimize::optimize(&o, out, err)? {

@@ -5,4 +5,5 @@
 mod args;
 pub mod cli;
 mod commands;
+pub mod goldens;
 pub mod viewer;

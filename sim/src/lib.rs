@@ -33,6 +33,7 @@
 //! The layers below are re-exported whole ([`physics`], [`control`], [`twin`]), so a front
 //! end depends on this crate alone.
 
+pub mod animation;
 pub mod basin;
 pub mod bench;
 pub mod crosscheck;

@@ -2,6 +2,7 @@
 //! report. The work itself is `walker_sim`'s.
 
 pub mod analyses;
+pub mod golden;
 pub mod optimize;
 pub mod simulate;
 pub mod window;

@@ -36,9 +36,19 @@ pub struct HeadlessArgs {
     /// Image size, WxH, from 16x16 to 8192x8192.
     #[arg(long, default_value = "1280x720", allow_hyphen_values = true)]
     pub size: String,
-    /// Output directory (frame_00000.png, ...).
+    /// Output directory for PNG frames (frame_00000.png, ...).
     #[arg(long)]
-    pub out: PathBuf,
+    pub out: Option<PathBuf>,
+    /// Write the frames as an animated GIF (a palette of 255 colours per frame, unchanged
+    /// pixels transparent), each shown for every/fps.
+    #[arg(long)]
+    pub gif: Option<PathBuf>,
+    /// Write the frames as an animated PNG (every colour exact; larger).
+    #[arg(long)]
+    pub apng: Option<PathBuf>,
+    /// Simulated time of frame 0, in [0, 3600] s (the run is simulated to it first).
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0.0)]
+    pub from: f64,
     /// Show the rapier2d twin as a ghost beside the analytic walker.
     #[arg(long)]
     pub twin: bool,
@@ -87,20 +97,37 @@ pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
         width,
         height,
         out: h.out.clone(),
+        gif: h.gif.clone(),
+        apng: h.apng.clone(),
+        from: h.from,
         every: h.every,
         twin: h.twin,
+        progress: std::io::IsTerminal::is_terminal(&std::io::stderr())
+            && h.frames as f64 / h.fps > 1.0,
     };
     let report = viewer::run_headless(scenario, opts)?;
-    writeln!(
-        out,
-        "wrote {} frames ({width}x{height}) to {}; rendered {:.1} frames/s{}",
-        report.written.len(),
-        h.out.display(),
-        report.fps,
-        match report.removed_stale {
-            0 => String::new(),
-            n => format!("; removed {n} stale frames of an earlier render"),
-        }
-    )?;
+    if let Some(dir) = &h.out {
+        writeln!(
+            out,
+            "wrote {} frames ({width}x{height}) to {}; rendered {:.1} frames/s{}",
+            report.written.len(),
+            dir.display(),
+            report.fps,
+            match report.removed_stale {
+                0 => String::new(),
+                n => format!("; removed {n} stale frames of an earlier render"),
+            }
+        )?;
+    }
+    for ((path, format, frames), (_, encode)) in report.animations.iter().zip(&report.encode_fps) {
+        writeln!(
+            out,
+            "wrote {} {} ({frames} frames, {width}x{height}, {} fps); rendered {:.1} frames/s, encoded {encode:.1} frames/s",
+            format.name(),
+            path.display(),
+            h.fps / h.every as f64,
+            report.fps,
+        )?;
+    }
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! Off-screen rendering: the camera and its egui context draw into an `Image`; frames are read
-//! back with `Screenshot::image` and written as PNG (atomically) on a background thread.
+//! back with `Screenshot::image` and, on a background thread, written as PNG (atomically) and
+//! encoded into the GIF or APNG animation.
 
 use super::resources::{FrameClock, Headless, OffscreenTarget};
 use bevy::prelude::*;
@@ -10,6 +11,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::{Arc, Mutex, mpsc};
 use std::time::Instant;
+use walker_sim::animation::{Animation, Format};
 
 /// Warm-up frames before the first capture (shaders compile during the first ~10).
 const WARMUP_FRAMES: u32 = 30;
@@ -17,21 +19,38 @@ const WARMUP_FRAMES: u32 = 30;
 /// What a headless run did, for the command line.
 #[derive(Debug, Clone, Default)]
 pub struct Report {
+    /// PNG frames written.
     pub written: Vec<PathBuf>,
+    /// Animations written, with their format and frame count.
+    pub animations: Vec<(PathBuf, Format, u32)>,
     /// Frames of an earlier, longer render in the same folder, removed.
     pub removed_stale: usize,
     /// Frames rendered per second of wall-clock time after the warm-up.
     pub fps: f64,
+    /// Frames each animation encoded per second of its encoder's time.
+    pub encode_fps: Vec<(Format, f64)>,
     pub error: Option<String>,
 }
 
 /// Shared with the app so the caller can read the report after `run`.
 #[derive(Clone, Default)]
-pub struct ReportHandle(Arc<Mutex<Report>>);
+pub struct ReportHandle {
+    report: Arc<Mutex<Report>>,
+    writer: Arc<Mutex<Option<std::thread::JoinHandle<()>>>>,
+}
 
 impl ReportHandle {
+    /// Waits for the frame writer to finish (the app, and with it the frame queue, must be
+    /// gone) and returns the report.
     pub fn take(&self) -> Report {
-        std::mem::take(&mut *self.0.lock().expect("report lock"))
+        if let Some(h) = self.writer.lock().expect("writer lock").take() {
+            let _ = h.join();
+        }
+        std::mem::take(&mut *self.report.lock().expect("report lock"))
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Report> {
+        self.report.lock().expect("report lock")
     }
 }
 
@@ -45,8 +64,14 @@ struct Saved(Arc<AtomicU32>);
 /// waits instead of holding every frame in memory.
 const QUEUED_FRAMES: usize = 4;
 
+/// A frame for the writer: where its PNG goes (if anywhere), its size and RGBA bytes.
+type Frame = (Option<PathBuf>, u32, u32, Vec<u8>);
+
 #[derive(Resource)]
-struct PngWriter(mpsc::SyncSender<(PathBuf, u32, u32, Vec<u8>)>);
+struct FrameWriter(mpsc::SyncSender<Frame>);
+
+#[derive(Resource)]
+struct Progress(indicatif::ProgressBar);
 
 #[derive(Resource, Default)]
 struct Capture {
@@ -64,28 +89,29 @@ pub fn install(app: &mut App, opts: Headless) -> ReportHandle {
     let report = ReportHandle::default();
     let settled = PipelinesSettled::default();
     let saved = Saved::default();
-    let (tx, rx) = mpsc::sync_channel::<(PathBuf, u32, u32, Vec<u8>)>(QUEUED_FRAMES);
-    let (saved_thread, report_thread) = (saved.0.clone(), report.clone());
-    std::thread::spawn(move || {
-        for (path, w, h, rgba) in rx {
-            let result = rgba_to_rgb(&rgba, w, h)
-                .and_then(|rgb| encode_png(&rgb))
-                .map_err(|e| format!("cannot encode {}: {e:#}", path.display()))
-                .and_then(|png| {
-                    walker_sim::files::write_atomic("--out", &path, &png).map_err(|e| e.to_string())
-                });
-            let mut r = report_thread.0.lock().expect("report lock");
-            match result {
-                Ok(()) => r.written.push(path),
-                Err(e) => r.error = Some(e),
-            }
-            saved_thread.fetch_add(1, Ordering::SeqCst);
-        }
-    });
+    let (tx, rx) = mpsc::sync_channel::<Frame>(QUEUED_FRAMES);
+    let (saved_thread, report_thread, opts_thread) =
+        (saved.0.clone(), report.clone(), opts.clone());
+    let handle =
+        std::thread::spawn(move || write_frames(rx, &opts_thread, &saved_thread, &report_thread));
+    *report.writer.lock().expect("writer lock") = Some(handle);
+    let bar = if opts.progress {
+        let bar = indicatif::ProgressBar::new(opts.frames as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "rendering {bar:40} {pos}/{len} frames, {per_sec}, {eta} left",
+            )
+            .expect("progress template"),
+        );
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
     app.insert_resource(opts)
         .insert_resource(settled.clone())
         .insert_resource(saved)
-        .insert_resource(PngWriter(tx))
+        .insert_resource(FrameWriter(tx))
+        .insert_resource(Progress(bar))
         .insert_resource(Shared(report.clone()))
         .init_resource::<Capture>()
         .add_systems(PreStartup, create_target)
@@ -94,6 +120,80 @@ pub fn install(app: &mut App, opts: Headless) -> ReportHandle {
         .insert_resource(settled)
         .add_systems(Render, watch_pipelines.after(RenderSystems::Render));
     report
+}
+
+/// The writer thread: each frame to its PNG and into the animations; the animations are
+/// finished (moved into place) when the queue closes with the app. The first error stops
+/// further writing and is reported.
+fn write_frames(
+    rx: mpsc::Receiver<Frame>,
+    opts: &Headless,
+    saved: &AtomicU32,
+    report: &ReportHandle,
+) {
+    let captured = opts.frames.div_ceil(opts.every);
+    let animation_fps = opts.fps / opts.every as f64;
+    let mut animations = Vec::new();
+    for (what, path, format) in [
+        ("--gif", &opts.gif, Format::Gif),
+        ("--apng", &opts.apng, Format::Apng),
+    ] {
+        if let Some(path) = path {
+            match Animation::create(
+                what,
+                path,
+                format,
+                (opts.width, opts.height),
+                animation_fps,
+                captured,
+            ) {
+                Ok(a) => animations.push((path.clone(), format, a)),
+                Err(e) => report.lock().error = Some(e.to_string()),
+            }
+        }
+    }
+    for (png, w, h, rgba) in rx {
+        if report.lock().error.is_none() {
+            let result = match &png {
+                Some(path) => rgba_to_rgb(&rgba, w, h)
+                    .and_then(|rgb| encode_png(&rgb))
+                    .map_err(|e| format!("cannot encode {}: {e:#}", path.display()))
+                    .and_then(|bytes| {
+                        walker_sim::files::write_atomic("--out", path, &bytes)
+                            .map_err(|e| e.to_string())
+                    }),
+                None => Ok(()),
+            };
+            let result = result.and_then(|()| {
+                animations.iter_mut().try_for_each(|(path, _, a)| {
+                    a.push(&rgba)
+                        .map_err(|e| format!("cannot encode {}: {e}", path.display()))
+                })
+            });
+            let mut r = report.lock();
+            match (result, png) {
+                (Ok(()), Some(path)) => r.written.push(path),
+                (Ok(()), None) => {}
+                (Err(e), _) => r.error = Some(e),
+            }
+        }
+        saved.fetch_add(1, Ordering::SeqCst);
+    }
+    if report.lock().error.is_some() {
+        return;
+    }
+    for (path, format, a) in animations {
+        let (frames, fps) = (a.frames(), a.encode_fps());
+        let result = a.finish();
+        let mut r = report.lock();
+        match result {
+            Ok(()) => {
+                r.animations.push((path, format, frames));
+                r.encode_fps.push((format, fps));
+            }
+            Err(e) => r.error = Some(e.to_string()),
+        }
+    }
 }
 
 /// Drops the (opaque) alpha channel of a frame read back from the GPU.
@@ -154,6 +254,7 @@ fn drive_capture(
     shared: Res<Shared>,
     mut state: ResMut<Capture>,
     mut clock: ResMut<FrameClock>,
+    progress: Res<Progress>,
     mut exit: MessageWriter<AppExit>,
 ) {
     if clock.hold {
@@ -164,8 +265,7 @@ fn drive_capture(
         }
         if state.warm < WARMUP_FRAMES || settled.0.load(Ordering::SeqCst) < 10 {
             if state.warm > 5000 {
-                shared.0.0.lock().expect("report lock").error =
-                    Some("shaders never finished compiling".into());
+                shared.0.lock().error = Some("shaders never finished compiling".into());
                 exit.write(AppExit::error());
             }
             return;
@@ -176,12 +276,16 @@ fn drive_capture(
     if state.next < opts.frames {
         let i = state.next;
         state.next += 1;
+        progress.0.set_position(state.next as u64);
         if i.is_multiple_of(opts.every) {
             state.requested += 1;
-            let path = opts.out.join(format!("frame_{i:05}.png"));
+            let path = opts
+                .out
+                .as_ref()
+                .map(|d| d.join(format!("frame_{i:05}.png")));
             commands.spawn(Screenshot::image(target.0.clone())).observe(
                 move |captured: On<ScreenshotCaptured>,
-                      writer: Res<PngWriter>,
+                      writer: Res<FrameWriter>,
                       saved: Res<Saved>| {
                     let img = &captured.image;
                     match &img.data {
@@ -205,7 +309,8 @@ fn drive_capture(
     state.waiting += 1;
     if saved.0.load(Ordering::SeqCst) >= state.requested {
         let secs = state.first.map_or(0.0, |t| t.elapsed().as_secs_f64());
-        let mut r = shared.0.0.lock().expect("report lock");
+        progress.0.finish_and_clear();
+        let mut r = shared.0.lock();
         r.fps = opts.frames as f64 / secs.max(1e-9);
         r.written.sort();
         let failed = r.error.is_some();
@@ -216,8 +321,7 @@ fn drive_capture(
             AppExit::Success
         });
     } else if state.waiting > 5000 {
-        shared.0.0.lock().expect("report lock").error =
-            Some("frames never arrived from the GPU".into());
+        shared.0.lock().error = Some("frames never arrived from the GPU".into());
         exit.write(AppExit::error());
     }
 }

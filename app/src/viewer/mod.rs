@@ -209,20 +209,31 @@ pub fn run_window(
     }
 }
 
-/// Renders `scenario` off-screen to numbered PNGs.
+/// Renders `scenario` off-screen to numbered PNGs and animations.
 /// Every input is checked before anything is created; after the render, frames of an earlier,
 /// longer render in the same folder are removed (the folder then holds this render only).
 pub fn run_headless(scenario: Scenario, opts: Headless) -> Result<headless::Report> {
     opts.validate()?;
     live::check_ranges(&scenario)?;
     let mut live = Live::new(scenario)?;
-    live.set_twin(opts.twin);
-    if opts.out.exists() && !opts.out.is_dir() {
-        bail!("--out {}: is not a directory", opts.out.display());
+    for (what, path) in [("--gif", &opts.gif), ("--apng", &opts.apng)] {
+        if let Some(p) = path {
+            walker_sim::files::check_writable(what, p)?;
+        }
     }
-    walker_sim::files::check_writable("--out", &opts.out.join("frame_00000.png"))?;
-    std::fs::create_dir_all(&opts.out)
-        .with_context(|| format!("--out {}: cannot create the directory", opts.out.display()))?;
+    if let Some(out) = &opts.out {
+        if out.exists() && !out.is_dir() {
+            bail!("--out {}: is not a directory", out.display());
+        }
+        walker_sim::files::check_writable("--out", &out.join("frame_00000.png"))?;
+    }
+    // Frame 0 shows `--from`; the twin walks along from the start.
+    live.set_twin(opts.twin);
+    live.run_for(opts.from);
+    if let Some(out) = &opts.out {
+        std::fs::create_dir_all(out)
+            .with_context(|| format!("--out {}: cannot create the directory", out.display()))?;
+    }
     let out_dir = opts.out.clone();
     let (exit, report) = guarded(move || {
         let mut app = app_with(
@@ -266,7 +277,12 @@ pub fn run_headless(scenario: Scenario, opts: Headless) -> Result<headless::Repo
     match exit {
         AppExit::Success => {
             let mut report = report.take();
-            report.removed_stale = remove_stale_frames(&out_dir, &report.written)?;
+            if let Some(e) = report.error.take() {
+                bail!("headless rendering failed: {e}");
+            }
+            if let Some(dir) = &out_dir {
+                report.removed_stale = remove_stale_frames(dir, &report.written)?;
+            }
             Ok(report)
         }
         AppExit::Error(_) => bail!(
@@ -274,6 +290,76 @@ pub fn run_headless(scenario: Scenario, opts: Headless) -> Result<headless::Repo
             report.take().error.unwrap_or_default()
         ),
     }
+}
+
+/// The bench's rows for animations: a 10 s run (2 s with `quick`) rendered headless at
+/// 1280x720 and 25 fps, then its frames encoded as GIF and APNG, each on its own (so neither
+/// slows the other on a small machine). Seconds per frame: the render's mean, the encoders'
+/// median.
+pub fn bench_animation(quick: bool) -> Result<Vec<walker_sim::bench::BenchRow>> {
+    use walker_sim::animation::{Animation, Format};
+    use walker_sim::bench::BenchRow;
+    let seconds = if quick { 2.0 } else { 10.0 };
+    let (fps, frames) = (25.0, (seconds * 25.0) as u32);
+    let dir = std::env::temp_dir().join(format!("walker-bench-frames-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let scenario = Scenario {
+        controller: "mpc".into(),
+        steps: 100_000,
+        ..Scenario::default()
+    };
+    let report = run_headless(
+        scenario,
+        Headless {
+            frames,
+            fps,
+            width: 1280,
+            height: 720,
+            out: Some(dir.clone()),
+            gif: None,
+            apng: None,
+            from: 0.0,
+            every: 1,
+            twin: false,
+            progress: false,
+        },
+    )?;
+    let rgba: Vec<Vec<u8>> = report
+        .written
+        .iter()
+        .map(|p| Ok(image::open(p)?.to_rgba8().into_raw()))
+        .collect::<Result<_>>()?;
+    let render = 1.0 / report.fps.max(1e-9);
+    let mut rows = vec![BenchRow {
+        name: format!("headless render 1280x720, {frames} frames of mpc (lavapipe)"),
+        seconds: render,
+        note: "per frame, after the warm-up".into(),
+    }];
+    for format in [Format::Gif, Format::Apng] {
+        let path = dir.join("bench.anim");
+        let mut a = Animation::create("bench", &path, format, (1280, 720), fps, frames)?;
+        let mut times = Vec::new();
+        for f in &rgba {
+            let t = std::time::Instant::now();
+            a.push(f).map_err(anyhow::Error::msg)?;
+            times.push(t.elapsed().as_secs_f64());
+        }
+        a.finish()?;
+        let size = std::fs::metadata(&path).map_or(0, |m| m.len());
+        times.sort_by(f64::total_cmp);
+        let median = times[times.len() / 2];
+        rows.push(BenchRow {
+            name: format!("{} encode 1280x720 frame (same frames)", format.name()),
+            seconds: median,
+            note: format!(
+                "{:.1}x faster than the render; {:.1} MB for {seconds} s",
+                render / median.max(1e-12),
+                size as f64 / 1e6
+            ),
+        });
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(rows)
 }
 
 /// Removes the `frame_NNNNN.png` files in `dir` that this render did not write.
@@ -335,15 +421,20 @@ fn guarded<T>(f: impl FnOnce() -> T) -> Result<T> {
     })
 }
 
-/// bevy_egui feeds egui wall-clock time; headless frames must not see it.
+/// bevy_egui feeds egui wall-clock time; headless frames must not see it. egui's clock runs
+/// 0.1 s per warm-up frame (at least 30 of them), then 1/fps per frame, so a banner shown from
+/// frame 0 (`--from`) has finished fading in by the first capture.
 fn deterministic_egui_time(
+    mut time: Local<f64>,
     clock: Res<FrameClock>,
     h: Res<Headless>,
     mut inputs: Query<&mut EguiInput>,
 ) {
+    let dt = if clock.hold { 0.1 } else { 1.0 / h.fps };
+    *time += dt;
     for mut input in &mut inputs {
-        input.0.time = Some(clock.frames as f64 / h.fps);
-        input.0.predicted_dt = (1.0 / h.fps) as f32;
+        input.0.time = Some(*time);
+        input.0.predicted_dt = dt as f32;
     }
 }
 

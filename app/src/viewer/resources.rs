@@ -14,11 +14,20 @@ pub struct Headless {
     pub fps: f64,
     pub width: u32,
     pub height: u32,
-    pub out: PathBuf,
-    /// Write every k-th frame only (frame_00000.png, frame_0000k.png, ...).
+    /// Folder of numbered PNG frames, if any.
+    pub out: Option<PathBuf>,
+    /// Animations of the frames, if any.
+    pub gif: Option<PathBuf>,
+    pub apng: Option<PathBuf>,
+    /// Simulated time of frame 0 (s): the run is simulated up to it first.
+    pub from: f64,
+    /// Write every k-th frame only (frame_00000.png, frame_0000k.png, ...; an animation shows
+    /// each for k / fps).
     pub every: u32,
     /// Show the rapier twin as a ghost.
     pub twin: bool,
+    /// Show a progress bar on stderr (a terminal, and more than a second of frames).
+    pub progress: bool,
 }
 
 impl Headless {
@@ -27,6 +36,8 @@ impl Headless {
     pub const FPS_RANGE: (f64, f64) = (10.0, 1000.0);
     pub const MAX_FRAMES: u32 = 100_000;
     pub const SIZE_RANGE: (u32, u32) = (16, 8192);
+    /// The latest `--from` (s): an hour of walking simulates in seconds.
+    pub const MAX_FROM: f64 = 3600.0;
 
     pub fn validate(&self) -> Result<()> {
         if !(1..=Self::MAX_FRAMES).contains(&self.frames) {
@@ -50,6 +61,16 @@ impl Headless {
                 "--size must be between {a}x{a} and {b}x{b} (got {}x{})",
                 self.width,
                 self.height
+            );
+        }
+        if self.out.is_none() && self.gif.is_none() && self.apng.is_none() {
+            bail!("nothing to write: give --out DIR (PNG frames), --gif FILE or --apng FILE");
+        }
+        if !(self.from.is_finite() && self.from >= 0.0 && self.from <= Self::MAX_FROM) {
+            bail!(
+                "--from must be a time in [0, {}] s (got {})",
+                Self::MAX_FROM,
+                self.from
             );
         }
         if !(1..=self.frames).contains(&self.every) {

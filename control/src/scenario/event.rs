@@ -14,7 +14,7 @@
 //! controller = "mpc-plus" # now; also noise_percent, and gait/speed (at the next impact)
 //! ```
 
-use super::MAX_TORSO_MASS_SCALE;
+use super::limits::MAX_TORSO_MASS_SCALE;
 use crate::controllers::CONTROLLERS;
 use serde::Serialize;
 use std::path::PathBuf;

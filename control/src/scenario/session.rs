@@ -3,8 +3,8 @@
 //! scenarios through a [`Session`], so a run recorded in the window (its inputs logged as
 //! events with their ticks, [`Session::apply`]) replays bit for bit anywhere.
 
-use super::event::{Change, Event};
-use super::{Scenario, ScenarioError};
+use super::event::{Change, Event, EventError};
+use super::spec::{Scenario, ScenarioError};
 use crate::controllers::schedule::GaitSchedule;
 use crate::controllers::timed::Timed;
 use crate::controllers::{self};
@@ -106,7 +106,7 @@ impl Session {
         let mut path = self.gait_path.clone();
         for (index, e) in self.events.clone().iter().enumerate() {
             let err = |field, message: String| {
-                ScenarioError::Event(super::event::EventError {
+                ScenarioError::Event(EventError {
                     index,
                     field: Some(field),
                     message,
@@ -353,7 +353,7 @@ impl Session {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::PushSpec;
+    use crate::scenario::spec::PushSpec;
 
     fn samples(scenario: &Scenario) -> (Trajectory, Outcome) {
         Session::new(scenario, Timing::Latest).unwrap().run()

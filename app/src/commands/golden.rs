@@ -1,0 +1,144 @@
+//! `walker golden add`: from a saved run to a screenshot regression test in one command.
+
+use crate::goldens::{self, FPS, Golden, Registry, SIZE};
+use crate::viewer::{self, Headless};
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use walker_sim::control::Scenario;
+
+#[derive(Args, Debug)]
+pub struct GoldenArgs {
+    #[command(subcommand)]
+    pub action: GoldenAction,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum GoldenAction {
+    /// Render a scenario's frame at a time, write screenshots/NAME.png and register it in
+    /// screenshots/goldens.toml (tests/screenshots.rs and the README table pick it up). Run
+    /// from the repository root; a scenario from elsewhere is copied to
+    /// assets/scenarios/NAME.toml.
+    Add(AddArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct AddArgs {
+    /// The golden's name: lowercase letters, digits, dashes.
+    pub name: String,
+    /// The scenario to render (a run saved from the window, say).
+    #[arg(long)]
+    pub scenario: PathBuf,
+    /// Simulated time of the frame, in [0, 3600] s.
+    #[arg(long, allow_hyphen_values = true)]
+    pub at: f64,
+    /// Show the rapier twin.
+    #[arg(long)]
+    pub twin: bool,
+    /// What the frame shows, for the README's table.
+    #[arg(long, default_value = "")]
+    pub note: String,
+    /// Replace a golden (and a copied scenario) of the same name.
+    #[arg(long)]
+    pub force: bool,
+}
+
+pub fn golden(g: &GoldenArgs, out: &mut dyn Write) -> Result<()> {
+    match &g.action {
+        GoldenAction::Add(a) => add(a, Path::new("."), out),
+    }
+}
+
+fn add(a: &AddArgs, root: &Path, out: &mut dyn Write) -> Result<()> {
+    goldens::check_name(&a.name)?;
+    let mut registry = Registry::load(root)?;
+    if registry.get(&a.name).is_some() && !a.force {
+        bail!(
+            "golden `{}` exists (screenshots/{}.png); --force replaces it",
+            a.name,
+            a.name
+        );
+    }
+    if !(a.at.is_finite() && a.at >= 0.0 && a.at <= Headless::MAX_FROM) {
+        bail!(
+            "--at must be a time in [0, {}] s (got {})",
+            Headless::MAX_FROM,
+            a.at
+        );
+    }
+    let mut scenario = Scenario::load(&a.scenario)?;
+    // Where the registry will find the scenario: in assets/scenarios/ already, or a copy.
+    let shipped = root.join("assets/scenarios");
+    let inside = match (a.scenario.canonicalize(), shipped.canonicalize()) {
+        (Ok(file), Ok(dir)) => file
+            .strip_prefix(&dir)
+            .ok()
+            .map(|rel| Path::new("assets/scenarios").join(rel)),
+        _ => None,
+    };
+    let copy = Path::new("assets/scenarios").join(format!("{}.toml", a.name));
+    if inside.is_none() && root.join(&copy).exists() && !a.force {
+        bail!(
+            "{} exists; --force replaces it with a copy of {}",
+            copy.display(),
+            a.scenario.display()
+        );
+    }
+    let golden_png = root.join(format!("screenshots/{}.png", a.name));
+    walker_sim::files::check_writable("golden", &golden_png)?;
+    // Render first: nothing is written if it fails.
+    let frames =
+        std::env::temp_dir().join(format!("walker-golden-{}-{}", std::process::id(), a.name));
+    let _ = std::fs::remove_dir_all(&frames);
+    let report = viewer::run_headless(
+        scenario.clone(),
+        Headless {
+            frames: 1,
+            fps: FPS,
+            width: SIZE.0,
+            height: SIZE.1,
+            out: Some(frames.clone()),
+            gif: None,
+            apng: None,
+            from: a.at,
+            every: 1,
+            twin: a.twin,
+            progress: false,
+        },
+    )?;
+    let png = report
+        .written
+        .first()
+        .context("the render wrote no frame")?;
+    let bytes = std::fs::read(png).with_context(|| format!("{}", png.display()))?;
+    let _ = std::fs::remove_dir_all(&frames);
+    let scenario_path = match inside {
+        Some(rel) => rel,
+        None => {
+            scenario.name = a.name.clone();
+            let text = scenario.to_toml().map_err(anyhow::Error::msg)?;
+            walker_sim::files::write_atomic("scenario copy", &root.join(&copy), text.as_bytes())?;
+            copy
+        }
+    };
+    walker_sim::files::write_atomic("golden", &golden_png, &bytes)?;
+    registry.insert(Golden {
+        name: a.name.clone(),
+        scenario: scenario_path.clone(),
+        at: a.at,
+        twin: a.twin,
+        note: a.note.clone(),
+    });
+    registry.save(root)?;
+    writeln!(
+        out,
+        "added golden `{}`: screenshots/{}.png ({} at t = {} s{}); tests/screenshots.rs checks it from now on",
+        a.name,
+        a.name,
+        scenario_path.display(),
+        a.at,
+        if a.twin { ", twin" } else { "" }
+    )?;
+    Ok(())
+}

@@ -1,0 +1,309 @@
+//! The description of one run and its file format; [`Scenario::build`] turns it into a
+//! simulator and a controller.
+
+use super::event::{self, Event, EventError};
+use super::limits::MAX_TORSO_MASS_SCALE;
+use crate::controllers::mpc::MpcOptions;
+use crate::controllers::{self, BoxedController};
+use crate::gait::Gait;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use walker_physics::{
+    Disturbances, HybridSim, InputNoise, Model, Params, Push, PushWindow, SimConfig, Vec2,
+};
+
+/// A push in a scenario file: a forward (and optional upward) force on the torso COM during
+/// one step or a time window.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PushSpec {
+    /// N, forward (+x).
+    pub force: f64,
+    /// N, upward.
+    #[serde(default)]
+    pub vertical: f64,
+    /// Push during this whole step (0 = the first).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step: Option<usize>,
+    /// Or during `start <= t < end` (s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end: Option<f64>,
+}
+
+/// Everything that defines one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    pub name: String,
+    pub description: String,
+    pub controller: String,
+    /// Gait file; `None` is the thesis gait.
+    pub gait: Option<PathBuf>,
+    /// Parameter file; `None` is RABBIT (thesis Table 2.1).
+    pub params: Option<PathBuf>,
+    pub steps: usize,
+    /// Multiplies the plant's torso mass; the controller keeps the nominal model.
+    pub torso_mass_scale: f64,
+    /// Multiplicative Gaussian torque noise, percent.
+    pub noise_percent: f64,
+    pub seed: u64,
+    /// Offset added to q5 of the gait's x- (rad).
+    pub dq5: f64,
+    /// Offset added to q5' of the gait's x- (rad/s).
+    pub dq5dot: f64,
+    /// Enforce the stance friction cone (a slip is a fall).
+    pub enforce_friction: bool,
+    /// Let the stance foot pull on the ground (a pin, as the thesis' simulations treat it).
+    pub pinned_stance_foot: bool,
+    /// End the run at this simulated time (s), walked if it has not fallen: a recording ends
+    /// where it was saved.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
+    pub push: Vec<PushSpec>,
+    /// Overrides for the predictive controllers (`[mpc]` table).
+    #[serde(skip_serializing_if = "MpcOptions::is_empty")]
+    pub mpc: MpcOptions,
+    /// Timed events (`[[event]]` tables, [`event`]), in time order. Read by
+    /// [`Scenario::load`], which names the event of a bad key.
+    #[serde(
+        rename = "event",
+        skip_deserializing,
+        skip_serializing_if = "Vec::is_empty"
+    )]
+    pub events: Vec<Event>,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Scenario {
+            name: "nominal".into(),
+            description: String::new(),
+            controller: "ctpd".into(),
+            gait: None,
+            params: None,
+            steps: 10,
+            torso_mass_scale: 1.0,
+            noise_percent: 0.0,
+            seed: 0,
+            dq5: 0.0,
+            dq5dot: 0.0,
+            enforce_friction: false,
+            pinned_stance_foot: false,
+            duration: None,
+            push: Vec::new(),
+            mpc: MpcOptions::default(),
+            events: Vec::new(),
+        }
+    }
+}
+
+/// A scenario value that cannot be run, naming the input.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("cannot read scenario file {path}: {message}")]
+    Read { path: String, message: String },
+    #[error("scenario file {path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("{field} must be {expected} (got {value})")]
+    Value {
+        field: &'static str,
+        expected: &'static str,
+        value: String,
+    },
+    #[error(transparent)]
+    Event(#[from] EventError),
+    #[error(transparent)]
+    Gait(#[from] crate::gait::GaitError),
+    #[error(transparent)]
+    Params(#[from] walker_physics::ParamsError),
+    #[error(transparent)]
+    Controller(#[from] controllers::ControllerError),
+}
+
+/// A scenario made ready to run.
+pub struct Setup {
+    pub sim: HybridSim,
+    pub controller: BoxedController,
+    pub gait: Gait,
+    /// The controller's model (nominal parameters).
+    pub nominal: Model,
+}
+
+impl Scenario {
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text =
+            walker_physics::text::read_text(path).map_err(|message| ScenarioError::Read {
+                path: path.display().to_string(),
+                message,
+            })?;
+        Scenario::parse(&text).map_err(|message| ScenarioError::Parse {
+            path: path.display().to_string(),
+            message,
+        })
+    }
+
+    /// Reads a scenario from TOML text; the message of an error names the key (and, in an
+    /// `[[event]]`, the event's index).
+    pub fn parse(text: &str) -> Result<Scenario, String> {
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| e.message().to_string())?;
+        let events = table.remove("event");
+        let mut scenario: Scenario = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| e.message().to_string())?;
+        match events {
+            None => {}
+            Some(toml::Value::Array(items)) => {
+                scenario.events = items
+                    .into_iter()
+                    .enumerate()
+                    .map(|(i, v)| Event::from_toml(i, v))
+                    .collect::<Result<_, _>>()
+                    .map_err(|e| e.to_string())?;
+            }
+            Some(_) => {
+                return Err("`event` must be a list of `[[event]]` tables".into());
+            }
+        }
+        Ok(scenario)
+    }
+
+    /// The scenario as TOML (a recording saved by the window); [`Scenario::parse`] reads it
+    /// back to the same bits (floats are written in shortest round-trip form).
+    pub fn to_toml(&self) -> Result<String, String> {
+        toml::to_string(self).map_err(|e| format!("cannot write the scenario as TOML: {e}"))
+    }
+
+    /// Rejects values no run can use: NaN or infinite numbers, a non-positive mass scale,
+    /// negative noise, zero steps, pushes without a window.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let bad = |field, expected, value: f64| {
+            Err(ScenarioError::Value {
+                field,
+                expected,
+                value: value.to_string(),
+            })
+        };
+        if !(self.torso_mass_scale > 0.0 && self.torso_mass_scale <= MAX_TORSO_MASS_SCALE) {
+            return bad(
+                "torso_mass_scale (--torso-mass-scale)",
+                "a number in (0, 50]",
+                self.torso_mass_scale,
+            );
+        }
+        if !(self.noise_percent.is_finite() && self.noise_percent >= 0.0) {
+            return bad(
+                "noise_percent (--noise)",
+                "a finite percentage >= 0",
+                self.noise_percent,
+            );
+        }
+        if !self.dq5.is_finite() {
+            return bad("dq5 (--dq5)", "a finite angle offset (rad)", self.dq5);
+        }
+        if !self.dq5dot.is_finite() {
+            return bad(
+                "dq5dot (--dq5dot)",
+                "a finite rate offset (rad/s)",
+                self.dq5dot,
+            );
+        }
+        if let Some(d) = self.duration
+            && !(d.is_finite() && d > 0.0)
+        {
+            return bad("duration", "a positive time (s)", d);
+        }
+        event::validate(&self.events)?;
+        if self.steps == 0 || self.steps > 100_000 {
+            return bad("steps (--steps)", "between 1 and 100000", self.steps as f64);
+        }
+        for p in &self.push {
+            if !p.force.is_finite() {
+                return bad("push.force (--push)", "finite (N)", p.force);
+            }
+            if !p.vertical.is_finite() {
+                return bad("push.vertical", "finite (N)", p.vertical);
+            }
+            match (p.step, p.start, p.end) {
+                (Some(_), None, None) => {}
+                (None, Some(a), Some(b)) if a.is_finite() && b.is_finite() && b > a => {}
+                _ => {
+                    return Err(ScenarioError::Value {
+                        field: "push",
+                        expected: "either `step = K` or `start`/`end` times with end > start",
+                        value: format!("{p:?}"),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    pub fn load_gait(&self) -> Result<Gait, ScenarioError> {
+        Ok(Gait::load_or_thesis(self.gait.as_deref())?)
+    }
+
+    pub fn load_params(&self) -> Result<Params, ScenarioError> {
+        Ok(Params::load_or_rabbit(self.params.as_deref())?)
+    }
+
+    /// The disturbances of this scenario (pushes, noise).
+    pub fn disturbances(&self) -> Disturbances {
+        Disturbances {
+            pushes: self
+                .push
+                .iter()
+                .map(|p| Push {
+                    force: Vec2::new(p.force, p.vertical),
+                    window: match (p.step, p.start, p.end) {
+                        (Some(k), _, _) => PushWindow::Step(k),
+                        (None, Some(start), Some(end)) => PushWindow::Time { start, end },
+                        _ => PushWindow::Time {
+                            start: 0.0,
+                            end: 0.0,
+                        },
+                    },
+                })
+                .collect(),
+            noise: (self.noise_percent > 0.0)
+                .then(|| InputNoise::new(self.noise_percent, self.seed)),
+        }
+    }
+
+    /// Simulator settings of this scenario.
+    pub fn sim_config(&self) -> SimConfig {
+        let mut config = SimConfig {
+            steps: self.steps,
+            ..SimConfig::default()
+        };
+        config.limits.enforce_friction = self.enforce_friction;
+        config.limits.pinned_stance_foot = self.pinned_stance_foot;
+        config
+    }
+
+    /// Builds the plant (with the torso-mass error), the controller (nominal model) and the
+    /// simulator starting from the gait's x- with the q5, q5' offsets.
+    pub fn build(&self) -> Result<Setup, ScenarioError> {
+        self.build_with_gait(self.load_gait()?)
+    }
+
+    /// [`Scenario::build`] with the gait already loaded (sweeps load it once).
+    pub fn build_with_gait(&self, gait: Gait) -> Result<Setup, ScenarioError> {
+        self.validate()?;
+        let params = self.load_params()?;
+        let nominal = Model::new(params)?;
+        let plant = Model::new(params.with_torso_mass_scale(self.torso_mass_scale))?;
+        let controller = controllers::build_with(&self.controller, &nominal, &gait, &self.mpc)?;
+        let mut x0 = gait.x_minus;
+        x0.q[4] += self.dq5;
+        x0.dq[4] += self.dq5dot;
+        let sim = HybridSim::new(plant, self.sim_config(), self.disturbances(), &x0);
+        Ok(Setup {
+            sim,
+            controller,
+            gait,
+            nominal,
+        })
+    }
+}
