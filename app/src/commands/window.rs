@@ -73,6 +73,11 @@ pub fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
     // A recording opened in the window plays on past its end.
     scenario.duration = None;
     let stats = viewer::run_window(scenario, w.exit_after, w.twin, w.record.clone())?;
+    match &stats.record {
+        Some(Ok(notice)) => writeln!(out, "{notice}")?,
+        Some(Err(e)) => bail!("{e}"),
+        None => {}
+    }
     if w.exit_after.is_some() {
         writeln!(
             out,

@@ -66,6 +66,8 @@ pub struct Settings {
     pub push_force: f64,
     pub push_direction_deg: f64,
     pub push_duration: f64,
+    /// Seconds **record GIF** covers.
+    pub clip_seconds: f64,
 }
 
 impl Settings {
@@ -83,6 +85,7 @@ impl Settings {
             push_force: 40.0,
             push_direction_deg: 0.0,
             push_duration: 0.2,
+            clip_seconds: 10.0,
         }
     }
 }
@@ -122,6 +125,8 @@ pub struct Live {
     pub notice: Option<String>,
     /// Where **save run** writes (`--record`, else `walker-run.toml` in the current folder).
     pub record_path: PathBuf,
+    /// A GIF of the last seconds being rendered by a `walker headless` child process.
+    pub clip: Option<Clip>,
     /// Simulated time at which the run ended.
     ended_at: Option<f64>,
     /// The rapier twin driven by its own instance of the controller, when shown.
@@ -130,6 +135,20 @@ pub struct Live {
     snapshots: VecDeque<Session>,
     /// While paused, the simulated time shown (a recorded tick's); `None` is the present.
     view: Option<f64>,
+}
+
+/// The seconds **record GIF** can cover, and where it writes.
+pub const CLIP_RANGE: (f64, f64) = (1.0, TIMELINE_S);
+pub const CLIP_PATH: &str = "walker-clip.gif";
+/// The frame rate of **record GIF**.
+pub const CLIP_FPS: f64 = 25.0;
+
+/// A GIF being rendered: the window's recording replayed by `walker headless --gif` in a
+/// child process (bit for bit the same run, so the same pictures), while the window goes on.
+pub struct Clip {
+    child: std::process::Child,
+    pub path: PathBuf,
+    scenario: PathBuf,
 }
 
 /// How far the rapier twin has drifted from the analytic walker.
@@ -162,6 +181,7 @@ impl Live {
             error: None,
             notice: None,
             record_path: PathBuf::from("walker-run.toml"),
+            clip: None,
             ended_at: None,
             ghost: None,
             snapshots: VecDeque::new(),
@@ -362,7 +382,7 @@ impl Live {
         s.description = format!(
             "Recorded in `walker window` from scenario `{}`: {events} events over {:.3} s.",
             self.base.name,
-            s.duration.unwrap_or(0.0)
+            s.duration.unwrap_or(self.sim().time())
         );
         s.name = "recorded".into();
         s
@@ -377,9 +397,84 @@ impl Live {
             "saved {} ({} events, {:.3} s)",
             path.display(),
             scenario.events.len(),
-            scenario.duration.unwrap_or(0.0)
+            scenario.duration.unwrap_or(self.sim().time())
         ));
         Ok(())
+    }
+
+    /// **record GIF**: the last `seconds` of the run (at most the timeline's), rendered by
+    /// `walker headless` from the recording, at `width`x`height` and 25 fps, to
+    /// `walker-clip.gif`.
+    pub fn record_gif(&mut self, seconds: f64, (width, height): (u32, u32)) -> Result<()> {
+        if self.clip.is_some() {
+            anyhow::bail!("a GIF is already being rendered");
+        }
+        let now = self.sim().time();
+        let from = (now - clamp(seconds, CLIP_RANGE)).max(0.0);
+        let frames = ((now - from) * CLIP_FPS).floor() as u32;
+        if frames == 0 {
+            anyhow::bail!("nothing to record yet");
+        }
+        let scenario =
+            std::env::temp_dir().join(format!("walker-clip-{}.toml", std::process::id()));
+        let text = self.recording().to_toml().map_err(anyhow::Error::msg)?;
+        walker_sim::files::write_atomic("record GIF", &scenario, text.as_bytes())?;
+        let mut command = std::process::Command::new(std::env::current_exe()?);
+        command
+            .arg("headless")
+            .arg("--scenario")
+            .arg(&scenario)
+            .args(["--from", &from.to_string(), "--frames", &frames.to_string()])
+            .args([
+                "--fps",
+                &CLIP_FPS.to_string(),
+                "--size",
+                &format!("{width}x{height}"),
+            ])
+            .arg("--gif")
+            .arg(CLIP_PATH)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped());
+        if self.ghost.is_some() {
+            command.arg("--twin");
+        }
+        let child = command.spawn()?;
+        self.notice = Some(format!(
+            "rendering {CLIP_PATH}: {frames} frames from t = {from:.2} s…"
+        ));
+        self.clip = Some(Clip {
+            child,
+            path: PathBuf::from(CLIP_PATH),
+            scenario,
+        });
+        Ok(())
+    }
+
+    /// Checks on the GIF being rendered; says in the panel when it is done.
+    pub fn poll_clip(&mut self) {
+        let Some(clip) = self.clip.as_mut() else {
+            return;
+        };
+        let done = match clip.child.try_wait() {
+            Ok(None) => return,
+            Ok(Some(status)) => status,
+            Err(e) => {
+                self.error = Some(format!("record GIF: {e}"));
+                self.clip = None;
+                return;
+            }
+        };
+        let mut stderr = String::new();
+        if let Some(mut s) = clip.child.stderr.take() {
+            let _ = std::io::Read::read_to_string(&mut s, &mut stderr);
+        }
+        let _ = std::fs::remove_file(&clip.scenario);
+        if done.success() {
+            self.notice = Some(format!("wrote {}", clip.path.display()));
+        } else {
+            self.error = Some(format!("record GIF failed: {}", stderr.trim()));
+        }
+        self.clip = None;
     }
 
     /// The recorded tick shown, while the timeline looks back.

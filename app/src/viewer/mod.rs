@@ -82,6 +82,8 @@ pub struct WindowStats {
     pub frames: u64,
     pub wall_s: f64,
     pub simulated_s: f64,
+    /// What `--record` did when the window closed: the panel's notice, or the error.
+    pub record: Option<std::result::Result<String, String>>,
 }
 
 #[derive(Resource)]
@@ -98,13 +100,21 @@ struct WindowRun {
 #[derive(Resource)]
 struct SaveAtExit(bool);
 
-fn save_on_exit(mut exits: MessageReader<AppExit>, save: Res<SaveAtExit>, mut live: ResMut<Live>) {
+/// (Systems run on worker threads while the command line holds stdout and stderr: the result
+/// goes back through the stats, never straight to a stream.)
+fn save_on_exit(
+    mut exits: MessageReader<AppExit>,
+    save: Res<SaveAtExit>,
+    run: Res<WindowRun>,
+    mut live: ResMut<Live>,
+) {
     if exits.read().next().is_some() && save.0 {
         let path = live.record_path.clone();
-        match live.save(&path) {
-            Ok(()) => eprintln!("{}", live.notice.as_deref().unwrap_or_default()),
-            Err(e) => eprintln!("error: {e:#}"),
-        }
+        let result = live
+            .save(&path)
+            .map(|()| live.notice.clone().unwrap_or_default())
+            .map_err(|e| format!("{e:#}"));
+        run.stats.lock().expect("stats lock").record = Some(result);
     }
 }
 

@@ -313,6 +313,31 @@ fn controls(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles, headless: boo
             live.restart();
         }
     });
+    ui.horizontal(|ui| {
+        let busy = live.clip.is_some();
+        let seconds = &mut live.settings.clip_seconds;
+        ui.add(
+            egui::Slider::new(seconds, live::CLIP_RANGE.0..=live::CLIP_RANGE.1)
+                .clamping(egui::SliderClamping::Always)
+                .fixed_decimals(0)
+                .suffix(" s"),
+        );
+        if ui
+            .add_enabled(!busy, egui::Button::new("🎞 record GIF"))
+            .on_hover_text("render the last seconds of the run to walker-clip.gif (25 fps)")
+            .clicked()
+        {
+            let size = (
+                ui.ctx().content_rect().width() as u32,
+                ui.ctx().content_rect().height() as u32,
+            );
+            let s = live.settings.clip_seconds;
+            if let Err(e) = live.record_gif(s, size) {
+                live.error = Some(format!("{e:#}"));
+            }
+        }
+    });
+    live.poll_clip();
     if let Some(n) = &live.notice {
         ui.label(egui::RichText::new(n).small());
     }
