@@ -352,6 +352,55 @@ const BAD_VALUES: &[(&[&str], &[&str], &str)] = &[
         &["/nonexistent.toml"],
         "parameter file",
     ),
+    // Where a headless render starts, its animations, and recordings.
+    (
+        &["headless", "--out", "/tmp/walker-never", "--from", "{}"],
+        &["-1", "nan", "inf", "1e9", "soon"],
+        "--from",
+    ),
+    (
+        &["headless", "--gif", "{}"],
+        &["/proc/walker.gif", "/"],
+        "--gif",
+    ),
+    (
+        &["headless", "--apng", "{}"],
+        &["/proc/walker.png", "/"],
+        "--apng",
+    ),
+    (
+        &["window", "--record", "{}"],
+        &["/proc/walker-run.toml", "/"],
+        "--record",
+    ),
+    (
+        &[
+            "golden",
+            "add",
+            "{}",
+            "--scenario",
+            "assets/scenarios/push-40.toml",
+            "--at",
+            "0.2",
+        ],
+        &["Bad Name", "x_y", "", "a/b", "ü"],
+        "golden name",
+    ),
+    (
+        &[
+            "golden",
+            "add",
+            "x",
+            "--scenario",
+            "assets/scenarios/push-40.toml",
+            "--at",
+            "{}",
+        ],
+        &["-1", "nan", "1e9"],
+        "--at",
+    ),
+    (&["golden", "{}"], &["remove"], "remove"),
+    (&["golden", "{}"], &["--bogus"], "--bogus"),
     // Anything else.
     (&["crosscheck", "{}"], &["--quick=yes", "--bogus"], "--"),
     (&["{}"], &["walk", "--bogus"], "walk"),
@@ -388,6 +437,12 @@ fn missing_and_conflicting_arguments_are_named() {
         (&["simulate", "--csv", "-", "--json"], "--csv -"),
         (&["simulate", "--steps"], "--steps"),
         (&["basin", "--grid"], "--grid"),
+        // The tests run in tests/, which has no screenshots/goldens.toml.
+        (
+            &["golden", "add", "fine", "--scenario", "x.toml", "--at", "1"],
+            "repository root",
+        ),
+        (&["golden", "add", "fine", "--at", "1"], "--scenario"),
     ];
     for (args, needle) in cases {
         refused(args, needle);

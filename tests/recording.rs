@@ -229,3 +229,105 @@ fn every_kind_of_event_runs_and_reruns_to_the_same_bits() {
     assert!(with > without + 0.05, "{with} vs {without} m/s");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The timeline's keys through the window's input systems: space pauses, ← steps one recorded
+/// tick back, shift+← 10 ms, End returns to the present, space runs on.
+#[test]
+fn the_timeline_keys_pause_step_back_and_return() {
+    use bevy::input::keyboard::{Key, KeyboardInput};
+    let scenario = Scenario {
+        controller: "ctpd".into(),
+        steps: 100_000,
+        ..Scenario::default()
+    };
+    let mut app = input_app(Live::new(scenario).unwrap(), FPS);
+    for _ in 0..50 {
+        frame(&mut app, None, None);
+    }
+    let key = |app: &mut App, code: KeyCode, state: ButtonState| {
+        app.world_mut().write_message(KeyboardInput {
+            key_code: code,
+            logical_key: Key::Unidentified(bevy::input::keyboard::NativeKey::Unidentified),
+            state,
+            text: None,
+            repeat: false,
+            window: Entity::PLACEHOLDER,
+        });
+    };
+    let tap = |app: &mut App, code: KeyCode| {
+        key(app, code, ButtonState::Pressed);
+        app.update();
+        key(app, code, ButtonState::Released);
+        app.update();
+    };
+    tap(&mut app, KeyCode::Space);
+    assert!(live(&mut app).settings.paused);
+    let now = live(&mut app).sim().time();
+    let samples = live(&mut app).sim().trajectory.samples.clone();
+    tap(&mut app, KeyCode::ArrowLeft);
+    assert_eq!(live(&mut app).viewed(), samples.last());
+    tap(&mut app, KeyCode::ArrowLeft);
+    assert_eq!(live(&mut app).viewed(), samples.get(samples.len() - 2));
+    key(&mut app, KeyCode::ShiftLeft, ButtonState::Pressed);
+    tap(&mut app, KeyCode::ArrowLeft);
+    key(&mut app, KeyCode::ShiftLeft, ButtonState::Released);
+    let t = live(&mut app).view_time();
+    assert!(
+        (t - (samples[samples.len() - 2].t - 0.01)).abs() < 1.5e-3,
+        "{t}"
+    );
+    tap(&mut app, KeyCode::Home);
+    let oldest = live(&mut app).timeline().0;
+    assert_eq!(live(&mut app).view_time(), oldest);
+    tap(&mut app, KeyCode::End);
+    assert!(live(&mut app).viewed().is_none());
+    assert_eq!(
+        live(&mut app).sim().time(),
+        now,
+        "looking back does not simulate"
+    );
+    tap(&mut app, KeyCode::Space);
+    frame(&mut app, None, None);
+    assert!(live(&mut app).sim().time() > now);
+}
+
+/// **record GIF**: the last two seconds rendered by a `walker headless` child from the
+/// recording: 50 frames at 25 fps.
+#[test]
+fn record_gif_renders_the_last_seconds_from_the_recording() {
+    let dir = scratch("clip");
+    let scenario = Scenario {
+        controller: "ctpd".into(),
+        steps: 100_000,
+        ..Scenario::default()
+    };
+    let mut app = input_app(Live::new(scenario).unwrap(), FPS);
+    for _ in 0..150 {
+        frame(&mut app, None, None);
+    }
+    let mut l = live(&mut app);
+    l.walker_exe = Some(PathBuf::from(env!("CARGO_BIN_EXE_walker")));
+    l.clip_path = dir.join("clip.gif");
+    l.record_gif(2.0, (320, 180)).unwrap();
+    assert!(l.record_gif(2.0, (320, 180)).is_err(), "one at a time");
+    let start = std::time::Instant::now();
+    while l.clip.is_some() && start.elapsed().as_secs() < 300 {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        l.poll_clip();
+    }
+    assert!(l.error.is_none(), "{:?}", l.error);
+    assert!(
+        l.notice.as_deref().unwrap().starts_with("wrote"),
+        "{:?}",
+        l.notice
+    );
+    let mut d = gif::DecodeOptions::new()
+        .read_info(std::fs::File::open(dir.join("clip.gif")).unwrap())
+        .unwrap();
+    let mut frames = 0;
+    while d.read_next_frame().unwrap().is_some() {
+        frames += 1;
+    }
+    assert_eq!(frames, 50);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -52,19 +52,19 @@ pub fn golden(g: &GoldenArgs, out: &mut dyn Write) -> Result<()> {
 
 fn add(a: &AddArgs, root: &Path, out: &mut dyn Write) -> Result<()> {
     goldens::check_name(&a.name)?;
+    if !(a.at.is_finite() && a.at >= 0.0 && a.at <= Headless::MAX_FROM) {
+        bail!(
+            "--at must be a time in [0, {}] s (got {})",
+            Headless::MAX_FROM,
+            a.at
+        );
+    }
     let mut registry = Registry::load(root)?;
     if registry.get(&a.name).is_some() && !a.force {
         bail!(
             "golden `{}` exists (screenshots/{}.png); --force replaces it",
             a.name,
             a.name
-        );
-    }
-    if !(a.at.is_finite() && a.at >= 0.0 && a.at <= Headless::MAX_FROM) {
-        bail!(
-            "--at must be a time in [0, {}] s (got {})",
-            Headless::MAX_FROM,
-            a.at
         );
     }
     let mut scenario = Scenario::load(&a.scenario)?;

@@ -127,6 +127,10 @@ pub struct Live {
     pub record_path: PathBuf,
     /// A GIF of the last seconds being rendered by a `walker headless` child process.
     pub clip: Option<Clip>,
+    /// Where **record GIF** writes (`walker-clip.gif` in the current folder).
+    pub clip_path: PathBuf,
+    /// The `walker` executable **record GIF** runs (this one, unless a test says otherwise).
+    pub walker_exe: Option<PathBuf>,
     /// Simulated time at which the run ended.
     ended_at: Option<f64>,
     /// The rapier twin driven by its own instance of the controller, when shown.
@@ -182,6 +186,8 @@ impl Live {
             notice: None,
             record_path: PathBuf::from("walker-run.toml"),
             clip: None,
+            clip_path: PathBuf::from(CLIP_PATH),
+            walker_exe: None,
             ended_at: None,
             ghost: None,
             snapshots: VecDeque::new(),
@@ -404,7 +410,7 @@ impl Live {
 
     /// **record GIF**: the last `seconds` of the run (at most the timeline's), rendered by
     /// `walker headless` from the recording, at `width`x`height` and 25 fps, to
-    /// `walker-clip.gif`.
+    /// [`Live::clip_path`].
     pub fn record_gif(&mut self, seconds: f64, (width, height): (u32, u32)) -> Result<()> {
         if self.clip.is_some() {
             anyhow::bail!("a GIF is already being rendered");
@@ -419,7 +425,11 @@ impl Live {
             std::env::temp_dir().join(format!("walker-clip-{}.toml", std::process::id()));
         let text = self.recording().to_toml().map_err(anyhow::Error::msg)?;
         walker_sim::files::write_atomic("record GIF", &scenario, text.as_bytes())?;
-        let mut command = std::process::Command::new(std::env::current_exe()?);
+        let exe = match &self.walker_exe {
+            Some(p) => p.clone(),
+            None => std::env::current_exe()?,
+        };
+        let mut command = std::process::Command::new(exe);
         command
             .arg("headless")
             .arg("--scenario")
@@ -432,7 +442,7 @@ impl Live {
                 &format!("{width}x{height}"),
             ])
             .arg("--gif")
-            .arg(CLIP_PATH)
+            .arg(&self.clip_path)
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::piped());
         if self.ghost.is_some() {
@@ -440,11 +450,12 @@ impl Live {
         }
         let child = command.spawn()?;
         self.notice = Some(format!(
-            "rendering {CLIP_PATH}: {frames} frames from t = {from:.2} s…"
+            "rendering {}: {frames} frames from t = {from:.2} s…",
+            self.clip_path.display()
         ));
         self.clip = Some(Clip {
             child,
-            path: PathBuf::from(CLIP_PATH),
+            path: self.clip_path.clone(),
             scenario,
         });
         Ok(())
