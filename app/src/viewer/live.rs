@@ -314,6 +314,7 @@ impl Live {
         match self.session.apply(change) {
             Ok(()) => {
                 self.error = None;
+                self.sync_settings();
                 true
             }
             Err(e) => {
@@ -1064,5 +1065,34 @@ mod tests {
         assert!(samples < 38_000, "{samples}");
         l.seek(0.0);
         assert!((l.view_time() - oldest).abs() < 2e-3);
+    }
+
+    /// A run made in the window replays the same in `simulate` (a session run to its end) and
+    /// in `headless` (the window's own loop on the recording, frame by frame at 30 fps).
+    #[test]
+    fn a_recording_replays_alike_in_simulate_and_headless() {
+        let mut l = live("ctpd");
+        l.run_for(0.5);
+        l.settings.push_force = 70.0;
+        l.push_now();
+        l.run_for(0.3);
+        let (com, _) = l.torso_com();
+        l.set_drag(Some(com + Vec2::new(0.3, 0.05)));
+        l.run_for(0.25);
+        l.set_drag(None);
+        l.settings.noise_percent = 12.0;
+        l.apply_plant_settings();
+        l.run_for(1.0);
+        let recording = l.recording();
+        assert!(recording.events.len() > 200, "{}", recording.events.len());
+        let window = l.sim().trajectory.samples.clone();
+        let (simulated, outcome) = Session::new(&recording, Timing::Latest).unwrap().run();
+        assert!(simulated.samples == window, "simulate differs from the window");
+        let mut headless = Live::new(recording).unwrap();
+        for _ in 0..80 {
+            headless.run_for(1.0 / 30.0);
+        }
+        assert_eq!(headless.outcome(), Some(outcome));
+        assert!(headless.sim().trajectory.samples == window, "headless differs from the window");
     }
 }

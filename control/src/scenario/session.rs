@@ -14,10 +14,10 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use walker_physics::{HybridSim, InputNoise, Model, Outcome, Trajectory, Vec2};
 
-/// At most this many events are logged in one run (64 MiB; half an hour of continuous mouse
-/// dragging, one event per tick). Beyond, changes still apply but the recording ends at the
-/// first one that was not logged.
-pub const MAX_LOGGED: usize = 1 << 21;
+/// At most this many events are logged in one run (64 MiB of 128-byte events; nearly nine
+/// minutes of continuous mouse dragging, one event per tick, and drags are seconds long).
+/// Beyond, changes still apply but the recording ends at the first one that was not logged.
+pub const MAX_LOGGED: usize = 1 << 19;
 
 /// Whether the controller's wall-clock time is kept for every tick (a finite run's statistics)
 /// or only the latest (a window that runs indefinitely).
@@ -466,5 +466,38 @@ mod tests {
             }
         );
         assert!(replay.samples == s.sim.trajectory.samples, "replay differs");
+    }
+
+    /// The event list is bounded: past [`MAX_LOGGED`] events, changes still apply but the
+    /// recording ends at the first one it could not hold, and replays exactly to there.
+    #[test]
+    fn a_full_event_list_ends_the_recording_where_it_filled() {
+        let scenario = Scenario {
+            steps: 100_000,
+            ..Scenario::default()
+        };
+        let mut s = Session::new(&scenario, Timing::Latest).unwrap();
+        let mut k = 0u64;
+        let mut full_at = None;
+        while full_at.is_none() {
+            // Tiny pushes that change every call, several per tick (a drag at 1 kHz logs
+            // one per tick; this fills the list without simulating 2^19 ticks).
+            for _ in 0..64 {
+                k += 1;
+                s.apply(Change::Push(Vec2::new(1e-9 * (k % 1000) as f64, 0.0)))
+                    .unwrap();
+            }
+            if s.events().len() == MAX_LOGGED && full_at.is_none() {
+                full_at = Some(s.sim.time());
+            }
+            s.tick();
+        }
+        s.apply(Change::Push(Vec2::new(30.0, 0.0))).unwrap();
+        assert_eq!(s.held_push(), Vec2::new(30.0, 0.0), "the change still applies");
+        assert_eq!(s.events().len(), MAX_LOGGED);
+        let recording = s.recording();
+        assert!(recording.duration.unwrap() <= s.sim.time());
+        assert!(recording.events.len() == MAX_LOGGED);
+        assert!(std::mem::size_of::<Event>() * MAX_LOGGED <= 64 << 20);
     }
 }
