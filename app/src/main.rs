@@ -2,10 +2,13 @@
 
 fn main() {
     private_runtime_dir();
+    // The streams are not locked for the whole run: progress bars draw on stderr from worker
+    // threads (the basin's rayon pool, the renderer's systems), and a lock held here would
+    // deadlock them in a terminal.
     let code = walker_app::cli::run(
         std::env::args_os(),
-        &mut std::io::stdout().lock(),
-        &mut std::io::stderr().lock(),
+        &mut std::io::stdout(),
+        &mut std::io::stderr(),
     );
     std::process::exit(code);
 }

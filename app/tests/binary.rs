@@ -104,3 +104,78 @@ fn the_window_names_bad_input_first_and_a_broken_display_in_one_line() {
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(!err.contains(".cargo/registry"), "{err}");
 }
+
+/// A progress bar on a terminal: stderr is a pseudo-terminal, so the basin's bar draws from
+/// its worker threads and the headless renderer's from its systems. (The command line held
+/// the stderr lock for the whole run, and both hung on their first draw.)
+#[test]
+fn progress_bars_on_a_terminal_do_not_hang() {
+    use std::io::Read;
+    use std::os::fd::FromRawFd;
+    for args in [
+        &["basin", "--grid", "9x9", "--steps", "2"][..],
+        &[
+            "headless", "--frames", "40", "--fps", "25", "--size", "160x120", "--gif",
+        ][..],
+    ] {
+        let (mut master, mut slave) = (0, 0);
+        // SAFETY: openpty writes two new descriptors into the integers it is given; the null
+        // name, termios and window size ask for the defaults.
+        let r = unsafe {
+            libc::openpty(
+                &mut master,
+                &mut slave,
+                std::ptr::null_mut(),
+                std::ptr::null(),
+                std::ptr::null(),
+            )
+        };
+        assert_eq!(r, 0, "openpty");
+        // SAFETY: both descriptors were just opened and are owned here alone.
+        let (master, slave) = unsafe {
+            (
+                std::fs::File::from_raw_fd(master),
+                std::process::Stdio::from(std::fs::File::from_raw_fd(slave)),
+            )
+        };
+        let gif = std::env::temp_dir().join(format!("walker-pty-{}.gif", std::process::id()));
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_walker"));
+        cmd.args(args)
+            .stderr(slave)
+            .stdout(std::process::Stdio::null());
+        if args[0] == "headless" {
+            cmd.arg(&gif).env("XDG_RUNTIME_DIR", std::env::temp_dir());
+        }
+        let mut child = cmd.spawn().expect("walker runs");
+        let reader = std::thread::spawn(move || {
+            let mut master = master;
+            let mut seen = Vec::new();
+            let mut buf = [0u8; 4096];
+            while let Ok(n) = master.read(&mut buf) {
+                if n == 0 {
+                    break;
+                }
+                seen.extend_from_slice(&buf[..n]);
+            }
+            seen
+        });
+        let start = std::time::Instant::now();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break Some(s);
+            }
+            if start.elapsed().as_secs() > 120 {
+                let _ = child.kill();
+                break None;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        };
+        drop(cmd);
+        assert!(
+            status.is_some_and(|s| s.success()),
+            "walker {args:?} hung or failed on a terminal"
+        );
+        let _ = std::fs::remove_file(&gif);
+        drop(reader);
+    }
+}

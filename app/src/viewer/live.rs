@@ -1087,12 +1087,18 @@ mod tests {
         assert!(recording.events.len() > 200, "{}", recording.events.len());
         let window = l.sim().trajectory.samples.clone();
         let (simulated, outcome) = Session::new(&recording, Timing::Latest).unwrap().run();
-        assert!(simulated.samples == window, "simulate differs from the window");
+        assert!(
+            simulated.samples == window,
+            "simulate differs from the window"
+        );
         let mut headless = Live::new(recording).unwrap();
         for _ in 0..80 {
             headless.run_for(1.0 / 30.0);
         }
         assert_eq!(headless.outcome(), Some(outcome));
-        assert!(headless.sim().trajectory.samples == window, "headless differs from the window");
+        assert!(
+            headless.sim().trajectory.samples == window,
+            "headless differs from the window"
+        );
     }
 }

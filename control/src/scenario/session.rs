@@ -493,7 +493,11 @@ mod tests {
             s.tick();
         }
         s.apply(Change::Push(Vec2::new(30.0, 0.0))).unwrap();
-        assert_eq!(s.held_push(), Vec2::new(30.0, 0.0), "the change still applies");
+        assert_eq!(
+            s.held_push(),
+            Vec2::new(30.0, 0.0),
+            "the change still applies"
+        );
         assert_eq!(s.events().len(), MAX_LOGGED);
         let recording = s.recording();
         assert!(recording.duration.unwrap() <= s.sim.time());
