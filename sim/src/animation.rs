@@ -42,9 +42,9 @@ impl Format {
     }
 }
 
-/// NeuQuant's sampling factor: 1 looks at every pixel, 30 at every 30th. 10 is its authors'
-/// recommended balance; the changed region of a frame is small, so it is cheap.
-const SAMPLE_FACTOR: i32 = 10;
+/// NeuQuant's largest sampling factor (1 looks at every pixel, 30 at every 30th, its
+/// maximum).
+const SAMPLE_FACTOR: i32 = 30;
 /// The transparent index of every GIF frame; the palette is the 255 before it.
 const TRANSPARENT: u8 = 255;
 
@@ -305,9 +305,10 @@ fn gif_frame(
                 [r, g, b, 255]
             })
             .collect();
-        // Every pixel of a small region, every 10th of a large one: NeuQuant learns from at
-        // least ~50 000 samples where there are that many.
-        let factor = (sample.len() as i32 / 4 / 50_000).clamp(1, SAMPLE_FACTOR);
+        // NeuQuant learns from about 10 000 of the changed pixels (all of a smaller region):
+        // its training is the encoder's main cost, and on the walker's frames 50 000 samples
+        // quantise no better (mean error 0.07-0.10/255 either way) at 1.5x the time.
+        let factor = (sample.len() as i32 / 4 / 10_000).clamp(1, SAMPLE_FACTOR);
         let nq = NeuQuant::new(factor, TRANSPARENT as usize, &sample);
         let mut palette = nq.color_map_rgb();
         palette.resize(256 * 3, 0);
