@@ -1,5 +1,5 @@
 //! Command-line interface (the contract of `docs/cli.md`): parses the arguments and hands
-//! each subcommand to its module in [`crate::commands`]. Errors are one line on stderr naming
+//! each subcommand to its module in `commands/`. Errors are one line on stderr naming
 //! the bad input, exit code 2.
 
 use crate::commands::analyses::{
