@@ -251,6 +251,14 @@ impl Model {
         self.kinetic_energy(x) + self.potential_energy(&x.q)
     }
 
+    /// Power dissipated by the viscous joint friction, `q'^T F q'` (W).
+    pub fn friction_power(&self, dq: &Rates) -> f64 {
+        dq.iter()
+            .zip(self.friction.iter())
+            .map(|(v, b)| b * v * v)
+            .sum()
+    }
+
     /// Acceleration of the total centre of mass times the total mass,
     /// `sum_j mu_j (th''_j e_perp(th_j) - th'_j^2 e(th_j))`.
     pub fn momentum_rate(&self, pose: &Pose, dq: &Rates, ddq: &Rates) -> Vec2 {

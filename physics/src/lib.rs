@@ -9,6 +9,7 @@
 pub mod contact;
 pub mod disturbance;
 pub mod dynamics;
+pub mod energy;
 pub mod hybrid;
 pub mod impact;
 pub mod integrate;

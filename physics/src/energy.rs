@@ -1,0 +1,83 @@
+//! The energy balance of a walk, step by step. Along a stance phase the mechanical energy
+//! `E = K + V` (thesis (2.9): `K = 1/2 q'ᵀ D(q) q'`, `V` the links' weight above the stance
+//! foot) changes by the motors' work, less what the viscous joint friction dissipates, plus
+//! the work of pushes on the torso; the stance foot does no work (it does not move). At the
+//! impact the kinetic energy drops (the rigid impact of thesis (2.18) is inelastic at the
+//! landing foot); the relabelling keeps it.
+//!
+//! From a recorded trajectory: the torque and the push are held over each 1 ms control
+//! period, so their work over a period is exact from the states at its ends
+//! (`u · Δq_(1..4)`, `F · Δp_torso`); the friction loss `∫ q'ᵀ F q' dt` is integrated by
+//! the trapezoid rule over the same periods. What is left, [`StepEnergy::residual`], is the
+//! integration error of the simulation and of that quadrature: it shrinks with the period.
+
+use crate::dynamics::Model;
+use crate::kinematics::{Link, Pose};
+use crate::state::State;
+use crate::trajectory::Trajectory;
+
+/// The energy account of one step (J).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct StepEnergy {
+    pub step: usize,
+    /// `E` just after the impact that began the step (at t = 0, the run's first state).
+    pub start: f64,
+    /// `E` just before the impact that ends it.
+    pub end: f64,
+    /// `∫ u · q'_(1..4) dt` (positive: the motors put energy in).
+    pub motor_work: f64,
+    /// `∫ q'ᵀ F q' dt` (positive: dissipated).
+    pub friction_loss: f64,
+    /// `∫ F_push · v_torso dt`.
+    pub push_work: f64,
+    /// Kinetic energy lost in the impact that ends the step, `K(x-) - K(x+)`.
+    pub impact_loss: f64,
+}
+
+impl StepEnergy {
+    /// `ΔE - (motor - friction + push)`: zero up to the integration error.
+    pub fn residual(&self) -> f64 {
+        (self.end - self.start) - (self.motor_work - self.friction_loss + self.push_work)
+    }
+}
+
+/// The account of every completed step of `trajectory` (its samples must reach back to the
+/// step's start: a trajectory recorded in full, as `walker_sim::run::run` keeps it).
+pub fn step_energies(model: &Model, trajectory: &Trajectory) -> Vec<StepEnergy> {
+    let torso = model.geometry.com[Link::Torso as usize];
+    let torso_at = |x: &State| Pose::new(&x.q).position(&torso);
+    let mut out = Vec::new();
+    for imp in &trajectory.impacts {
+        let samples: Vec<_> = trajectory
+            .samples
+            .iter()
+            .filter(|s| s.step == imp.step)
+            .collect();
+        let Some(first) = samples.first() else {
+            continue;
+        };
+        let mut e = StepEnergy {
+            step: imp.step,
+            start: model.energy(&first.state),
+            end: model.energy(&imp.pre),
+            motor_work: 0.0,
+            friction_loss: 0.0,
+            push_work: 0.0,
+            impact_loss: model.kinetic_energy(&imp.pre) - model.kinetic_energy(&imp.post),
+        };
+        for (i, s) in samples.iter().enumerate() {
+            let (t1, x1) = match samples.get(i + 1) {
+                Some(next) => (next.t, next.state),
+                None => (imp.t, imp.pre),
+            };
+            let dq = x1.q - s.state.q;
+            e.motor_work += (0..4).map(|j| s.u[j] * dq[j]).sum::<f64>();
+            e.push_work += s.push.dot(&(torso_at(&x1) - torso_at(&s.state)));
+            e.friction_loss += 0.5
+                * (t1 - s.t)
+                * (model.friction_power(&s.state.dq) + model.friction_power(&x1.dq));
+        }
+        out.push(e);
+    }
+    out
+}
