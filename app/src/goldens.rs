@@ -32,6 +32,9 @@ pub struct Golden {
     /// Show the rapier twin.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub twin: bool,
+    /// Teaching views (`--overlay`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub overlay: Option<String>,
     /// What the frame shows (the README's table).
     #[serde(default)]
     pub note: String,
@@ -58,6 +61,10 @@ impl Golden {
         args.push(out.into());
         if self.twin {
             args.push("--twin".into());
+        }
+        if let Some(o) = &self.overlay {
+            args.push("--overlay".into());
+            args.push(o.into());
         }
         args
     }
@@ -135,6 +142,9 @@ impl Registry {
             let mut what = format!("`{}`", g.scenario.display());
             if g.twin {
                 what.push_str(" with `--twin`");
+            }
+            if let Some(o) = &g.overlay {
+                what.push_str(&format!(" with `--overlay {o}`"));
             }
             if !g.note.is_empty() {
                 what.push_str(&format!(" ({})", g.note));

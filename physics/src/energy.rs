@@ -14,7 +14,7 @@
 use crate::dynamics::Model;
 use crate::kinematics::{Link, Pose};
 use crate::state::State;
-use crate::trajectory::Trajectory;
+use crate::trajectory::{ImpactEvent, Trajectory};
 
 /// The energy account of one step (J).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -44,40 +44,53 @@ impl StepEnergy {
 /// The account of every completed step of `trajectory` (its samples must reach back to the
 /// step's start: a trajectory recorded in full, as `walker_sim::run::run` keeps it).
 pub fn step_energies(model: &Model, trajectory: &Trajectory) -> Vec<StepEnergy> {
+    trajectory
+        .impacts
+        .iter()
+        .filter_map(|imp| step_energy(model, trajectory, imp))
+        .collect()
+}
+
+/// The account of the step that `imp` ended, if its samples are still recorded.
+pub fn step_energy(
+    model: &Model,
+    trajectory: &Trajectory,
+    imp: &ImpactEvent,
+) -> Option<StepEnergy> {
     let torso = model.geometry.com[Link::Torso as usize];
     let torso_at = |x: &State| Pose::new(&x.q).position(&torso);
-    let mut out = Vec::new();
-    for imp in &trajectory.impacts {
-        let samples: Vec<_> = trajectory
-            .samples
-            .iter()
-            .filter(|s| s.step == imp.step)
-            .collect();
-        let Some(first) = samples.first() else {
-            continue;
-        };
-        let mut e = StepEnergy {
-            step: imp.step,
-            start: model.energy(&first.state),
-            end: model.energy(&imp.pre),
-            motor_work: 0.0,
-            friction_loss: 0.0,
-            push_work: 0.0,
-            impact_loss: model.kinetic_energy(&imp.pre) - model.kinetic_energy(&imp.post),
-        };
-        for (i, s) in samples.iter().enumerate() {
-            let (t1, x1) = match samples.get(i + 1) {
-                Some(next) => (next.t, next.state),
-                None => (imp.t, imp.pre),
-            };
-            let dq = x1.q - s.state.q;
-            e.motor_work += (0..4).map(|j| s.u[j] * dq[j]).sum::<f64>();
-            e.push_work += s.push.dot(&(torso_at(&x1) - torso_at(&s.state)));
-            e.friction_loss += 0.5
-                * (t1 - s.t)
-                * (model.friction_power(&s.state.dq) + model.friction_power(&x1.dq));
-        }
-        out.push(e);
+    let from = trajectory.samples.partition_point(|s| s.step < imp.step);
+    let to = trajectory.samples.partition_point(|s| s.step <= imp.step);
+    let samples = &trajectory.samples[from..to];
+    let first = samples.first()?;
+    // The step's first tick starts at the impact that began it (t = 0 for the first step); a
+    // step whose start was forgotten (the window keeps the last seconds) has no account.
+    let began = match imp.step {
+        0 => 0.0,
+        k => trajectory.impacts.iter().find(|i| i.step == k - 1)?.t,
+    };
+    if first.t != began {
+        return None;
     }
-    out
+    let mut e = StepEnergy {
+        step: imp.step,
+        start: model.energy(&first.state),
+        end: model.energy(&imp.pre),
+        motor_work: 0.0,
+        friction_loss: 0.0,
+        push_work: 0.0,
+        impact_loss: model.kinetic_energy(&imp.pre) - model.kinetic_energy(&imp.post),
+    };
+    for (i, s) in samples.iter().enumerate() {
+        let (t1, x1) = match samples.get(i + 1) {
+            Some(next) => (next.t, next.state),
+            None => (imp.t, imp.pre),
+        };
+        let dq = x1.q - s.state.q;
+        e.motor_work += (0..4).map(|j| s.u[j] * dq[j]).sum::<f64>();
+        e.push_work += s.push.dot(&(torso_at(&x1) - torso_at(&s.state)));
+        e.friction_loss +=
+            0.5 * (t1 - s.t) * (model.friction_power(&s.state.dq) + model.friction_power(&x1.dq));
+    }
+    Some(e)
 }

@@ -36,6 +36,9 @@ pub struct AddArgs {
     /// Show the rapier twin.
     #[arg(long)]
     pub twin: bool,
+    /// Teaching views to show (as `headless --overlay`).
+    #[arg(long)]
+    pub overlay: Option<String>,
     /// What the frame shows, for the README's table.
     #[arg(long, default_value = "")]
     pub note: String,
@@ -105,6 +108,10 @@ fn add(a: &AddArgs, root: &Path, out: &mut dyn Write) -> Result<()> {
             every: 1,
             twin: a.twin,
             progress: false,
+            overlays: match &a.overlay {
+                Some(list) => viewer::Overlays::parse(list)?,
+                None => viewer::Overlays::default(),
+            },
         },
     )?;
     let png = report
@@ -128,6 +135,7 @@ fn add(a: &AddArgs, root: &Path, out: &mut dyn Write) -> Result<()> {
         scenario: scenario_path.clone(),
         at: a.at,
         twin: a.twin,
+        overlay: a.overlay.clone(),
         note: a.note.clone(),
     });
     registry.save(root)?;

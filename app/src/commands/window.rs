@@ -21,6 +21,9 @@ pub struct WindowArgs {
     /// on **save run**; without this flag that writes walker-run.toml).
     #[arg(long)]
     pub record: Option<PathBuf>,
+    /// Teaching views, comma-separated: constraints, energy, or all.
+    #[arg(long)]
+    pub overlay: Option<String>,
 }
 
 #[derive(Args, Debug)]
@@ -52,6 +55,9 @@ pub struct HeadlessArgs {
     /// Show the rapier2d twin as a ghost beside the analytic walker.
     #[arg(long)]
     pub twin: bool,
+    /// Teaching views, comma-separated: constraints, energy, or all.
+    #[arg(long)]
+    pub overlay: Option<String>,
     /// Write every k-th frame only, 1..=frames.
     #[arg(long, allow_hyphen_values = true, default_value_t = 1)]
     pub every: u32,
@@ -72,7 +78,8 @@ pub fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
     }
     // A recording opened in the window plays on past its end.
     scenario.duration = None;
-    let stats = viewer::run_window(scenario, w.exit_after, w.twin, w.record.clone())?;
+    let overlays = overlays(&w.overlay)?;
+    let stats = viewer::run_window(scenario, w.exit_after, w.twin, w.record.clone(), overlays)?;
     match &stats.record {
         Some(Ok(notice)) => writeln!(out, "{notice}")?,
         Some(Err(e)) => bail!("{e}"),
@@ -109,6 +116,7 @@ pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
         twin: h.twin,
         progress: std::io::IsTerminal::is_terminal(&std::io::stderr())
             && h.frames as f64 / h.fps > 1.0,
+        overlays: overlays(&h.overlay)?,
     };
     let report = viewer::run_headless(scenario, opts)?;
     if let Some(dir) = &h.out {
@@ -135,4 +143,11 @@ pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
         )?;
     }
     Ok(())
+}
+
+fn overlays(list: &Option<String>) -> Result<viewer::Overlays> {
+    match list {
+        Some(l) => viewer::Overlays::parse(l),
+        None => Ok(viewer::Overlays::default()),
+    }
 }

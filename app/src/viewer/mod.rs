@@ -9,6 +9,7 @@ mod panel;
 mod resources;
 mod scene;
 mod stability;
+pub mod teach;
 
 use anyhow::{Context, Result, bail};
 use bevy::app::ScheduleRunnerPlugin;
@@ -27,6 +28,7 @@ pub use resources::Headless;
 use resources::{FrameClock, GaitFiles, Layout};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
+pub use teach::Overlays;
 use walker_sim::control::Scenario;
 use walker_sim::library::GaitLibrary;
 
@@ -34,9 +36,10 @@ use walker_sim::library::GaitLibrary;
 const SIDE_PANEL: f32 = 330.0;
 const BOTTOM_PANEL: f32 = 270.0;
 
-fn app_with(live: Live, layout: Layout) -> App {
+fn app_with(live: Live, layout: Layout, overlays: Overlays) -> App {
     let mut app = App::new();
     app.insert_resource(live)
+        .insert_resource(overlays)
         .insert_resource(layout)
         .insert_resource(GaitFiles(GaitLibrary::scan(Path::new(
             walker_sim::library::DEFAULT_DIR,
@@ -148,6 +151,7 @@ pub fn run_window(
     exit_after: Option<f64>,
     twin: bool,
     record: Option<PathBuf>,
+    overlays: Overlays,
 ) -> Result<WindowStats> {
     // Bad inputs first, then the display.
     live::check_ranges(&scenario)?;
@@ -182,6 +186,7 @@ pub fn run_window(
                 side_panel: SIDE_PANEL,
                 bottom_panel: BOTTOM_PANEL,
             },
+            overlays,
         );
         app.add_plugins(
             DefaultPlugins
@@ -254,6 +259,7 @@ pub fn run_headless(scenario: Scenario, opts: Headless) -> Result<headless::Repo
                 side_panel: SIDE_PANEL,
                 bottom_panel: BOTTOM_PANEL,
             },
+            opts.overlays,
         );
         app.add_plugins(
             DefaultPlugins
@@ -332,6 +338,7 @@ pub fn bench_animation(quick: bool) -> Result<Vec<walker_sim::bench::BenchRow>> 
             every: 1,
             twin: false,
             progress: false,
+            overlays: Overlays::default(),
         },
     )?;
     let rgba: Vec<Vec<u8>> = report

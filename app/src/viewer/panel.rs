@@ -31,6 +31,7 @@ pub fn panels(
     gaits: Res<GaitFiles>,
     headless: Option<Res<Headless>>,
     mut stability: ResMut<super::stability::Stability>,
+    mut overlays: ResMut<super::teach::Overlays>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     // Lavapipe rasterises on the CPU: egui's anti-aliasing fringe doubles the triangles of
@@ -58,12 +59,20 @@ pub fn panels(
             controls(ui, live, &gaits, headless.is_some());
             ui.separator();
             super::stability::panel(ui, live, &mut stability);
+            teach_section(ui, &mut overlays);
             warm_glyphs(ui);
         });
     egui::Panel::bottom("plots")
         .exact_size(layout.bottom_panel)
         .resizable(false)
         .show(&mut root, |ui| plots(ui, live));
+    super::teach::windows(
+        ctx,
+        live,
+        &overlays,
+        layout.width - layout.side_panel,
+        stability.max_abs_eigenvalue(),
+    );
     if let Some(outcome) = live.outcome().filter(|_| live.viewed().is_none()) {
         banner(ctx, live, outcome);
     }
@@ -174,6 +183,25 @@ fn walk_check_label(live: &Live) -> Option<&'static str> {
     }
 }
 
+/// The teaching views' switches (`--overlay`).
+fn teach_section(ui: &mut egui::Ui, overlays: &mut super::teach::Overlays) {
+    ui.separator();
+    ui.horizontal(|ui| {
+        ui.label("teach");
+        ui.checkbox(&mut overlays.constraints, "virtual constraints")
+            .on_hover_text("y = h(q) − h_d(θ) against time, the desired pose as an outline");
+        ui.checkbox(&mut overlays.energy, "energy")
+            .on_hover_text("K, V and K + V; each step's balance of work and losses");
+    });
+    ui.horizontal(|ui| {
+        ui.add_space(42.0);
+        ui.checkbox(&mut overlays.zero_dynamics, "zero dynamics")
+            .on_hover_text("the (θ, ζ) plane: the HZD orbit, the impact, the V_max bound");
+        ui.checkbox(&mut overlays.stride_map, "stride map")
+            .on_hover_text("ζ- step to step, the restricted Poincaré map and its cobweb");
+    });
+}
+
 /// While paused: a slider over the recorded ticks of the last 30 s. Running again from an
 /// earlier tick branches the run there.
 fn timeline(ui: &mut egui::Ui, live: &mut Live) {
@@ -195,7 +223,7 @@ fn timeline(ui: &mut egui::Ui, live: &mut Live) {
     let hint = if live.viewed().is_some() {
         "looking back: ▶ run branches here (later events are discarded)"
     } else {
-        "←/→ tick, shift 10 ms, Home/End, space run"
+        "arrow keys: a tick (shift: 10 ms); Home/End; space runs"
     };
     ui.label(egui::RichText::new(hint).small());
 }

@@ -28,6 +28,8 @@ pub struct Headless {
     pub twin: bool,
     /// Show a progress bar on stderr (a terminal, and more than a second of frames).
     pub progress: bool,
+    /// The teaching views shown.
+    pub overlays: super::teach::Overlays,
 }
 
 impl Headless {

@@ -303,9 +303,13 @@ fn arrow(g: &mut Gizmos<ThickGizmos>, from: Vec2, force: Vec2, scale: f32, color
     g.arrow_2d(from, from + d, color).with_tip_length(0.05);
 }
 
+/// The desired pose's outline (the `constraints` teaching view).
+const DESIRED_COLOR: Color = Color::srgba(0.1, 0.1, 0.12, 0.85);
+
 fn draw_gizmos(
     live: Res<Live>,
     layout: Res<Layout>,
+    overlays: Res<super::teach::Overlays>,
     cam: Single<&Transform, With<MainCamera>>,
     mut gizmos: Gizmos,
     mut thick: Gizmos<ThickGizmos>,
@@ -332,6 +336,21 @@ fn draw_gizmos(
             .resolution(10);
     }
 
+    if overlays.constraints
+        && let Some(d) = super::teach::desired_pose(&live)
+    {
+        // The pose the virtual constraints ask for, as a thin outline.
+        let p = |v| v2(v);
+        for (a, b) in [
+            (d.hip, d.torso_top),
+            (d.hip, d.stance_knee),
+            (d.stance_knee, d.stance_foot),
+            (d.hip, d.swing_knee),
+            (d.swing_knee, d.swing_foot),
+        ] {
+            gizmos.line_2d(p(a), p(b), DESIRED_COLOR);
+        }
+    }
     if let Some(t) = live.twin_skeleton() {
         let p = |v| v2(v);
         for (a, b) in [

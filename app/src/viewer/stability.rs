@@ -37,6 +37,18 @@ pub struct Stability {
     show_basin: bool,
 }
 
+impl Stability {
+    /// The stride map's largest eigenvalue modulus, once **eigenvalues** has computed it.
+    pub fn max_abs_eigenvalue(&self) -> Option<f64> {
+        let slot = self.eigen.as_ref()?;
+        let guard = slot.lock().expect("slot lock");
+        match guard.as_ref() {
+            Some(Ok(e)) => Some(e.max_abs),
+            _ => None,
+        }
+    }
+}
+
 fn spawn<T: Send + 'static>(work: impl FnOnce() -> Result<T, String> + Send + 'static) -> Slot<T> {
     let slot: Slot<T> = Arc::new(Mutex::new(None));
     let out = slot.clone();

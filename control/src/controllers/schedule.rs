@@ -112,6 +112,11 @@ impl GaitSchedule {
         self.queue.back().unwrap_or(&self.gait).name.as_str()
     }
 
+    /// The gait the controller follows now (during a transition step, the transition gait).
+    pub fn following(&self) -> &Gait {
+        &self.following
+    }
+
     /// The controller's name (`ctpd`, `mpc`, ...).
     pub fn name(&self) -> &str {
         &self.name
