@@ -399,6 +399,16 @@ const BAD_VALUES: &[(&[&str], &[&str], &str)] = &[
         &["-1", "nan", "1e9"],
         "--at",
     ),
+    (
+        &["headless", "--out", "/tmp/walker-never", "--overlay", "{}"],
+        &["bogus", "", "constraints,", "ALL", "energy;impact"],
+        "--overlay",
+    ),
+    (
+        &["window", "--overlay", "{}"],
+        &["bogus", "zero_dynamics"],
+        "--overlay",
+    ),
     (&["golden", "{}"], &["remove"], "remove"),
     (&["golden", "{}"], &["--bogus"], "--bogus"),
     // Anything else.

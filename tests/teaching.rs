@@ -269,3 +269,62 @@ fn the_zero_dynamics_views_draw_the_hzd_and_the_walk_converges_onto_it() {
         "{end:?}"
     );
 }
+
+/// The `impact` view: at each impact the landing foot stops (its velocity after the impact
+/// map is zero), the ground's impulse F2 is the change of the walker's linear momentum
+/// (thesis (2.18): `D (q'+ − q'-) = E2ᵀ F2`), and the kinetic energy lost is the energy
+/// account's impact loss, always positive.
+#[test]
+fn the_impact_view_draws_a_stopping_foot_and_the_impulse_that_stops_it() {
+    use walker_app::viewer::teach::impact_view;
+    use walker_sim::physics::Model;
+    use walker_sim::physics::kinematics::Pose;
+    let model = Model::rabbit();
+    let run = walker_sim::run::run(&Scenario {
+        steps: 6,
+        push: vec![PushSpec {
+            force: 40.0,
+            vertical: 0.0,
+            step: Some(2),
+            start: None,
+            end: None,
+        }],
+        ..Scenario::default()
+    })
+    .unwrap();
+    let accounts = step_energies(&model, &run.trajectory);
+    let mass = model.total_mass();
+    for (imp, account) in run.trajectory.impacts.iter().zip(&accounts) {
+        let foot_x = run
+            .trajectory
+            .samples
+            .iter()
+            .find(|s| s.step == imp.step + 1)
+            .map_or(0.0, |s| s.stance_foot_x);
+        let v = impact_view(&model, imp, foot_x);
+        assert!(v.foot_velocity_pre.norm() > 0.1, "{v:?}");
+        assert!(
+            v.foot_velocity_post.norm() < 1e-9,
+            "the landing foot moves on: {v:?}"
+        );
+        assert!(
+            (v.foot.x - foot_x).abs() < 1e-12 && v.foot.y.abs() < 1e-9,
+            "{v:?}"
+        );
+        // Linear momentum: the total mass times the velocity of the centre of mass (the old
+        // stance foot's lift-off velocity plus the motion relative to it after the impact).
+        let map = model.impact(&imp.pre);
+        let pose = Pose::new(&imp.pre.q);
+        let before = pose.velocity(model.first_moments(), &imp.pre.dq);
+        let after = pose.velocity(model.first_moments(), &map.rates_before_relabel)
+            + map.old_stance_foot_velocity * mass;
+        let change = after - before;
+        assert!(
+            (change - v.impulse).norm() < 1e-9 * v.impulse.norm().max(1.0),
+            "Δ momentum {change:?} vs impulse {:?}",
+            v.impulse
+        );
+        assert!(v.kinetic_lost > 0.5);
+        assert!((v.kinetic_lost - account.impact_loss).abs() < 1e-12);
+    }
+}

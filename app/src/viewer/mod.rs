@@ -375,6 +375,43 @@ pub fn bench_animation(quick: bool) -> Result<Vec<walker_sim::bench::BenchRow>> 
             ),
         });
     }
+    // Every teaching view on (in a child process: one renderer per process).
+    let out = std::process::Command::new(std::env::current_exe()?)
+        .args([
+            "headless",
+            "--overlay",
+            "all",
+            "--controller",
+            "mpc",
+            "--fps",
+            "25",
+        ])
+        .args([
+            "--frames",
+            &frames.to_string(),
+            "--size",
+            "1280x720",
+            "--out",
+        ])
+        .arg(dir.join("teach"))
+        .output()?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    let fps = text
+        .split("rendered ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse::<f64>().ok());
+    if let Some(fps) = fps.filter(|_| out.status.success()) {
+        rows.push(BenchRow {
+            name: "headless render 1280x720 with every teaching view".into(),
+            seconds: 1.0 / fps,
+            note: format!(
+                "{fps:.1} frames/s with PNG writing (target: the window at ≥ 30 frames/s); \
+                 {:.2}x the time of the render without them",
+                (1.0 / fps) / render
+            ),
+        });
+    }
     let _ = std::fs::remove_dir_all(&dir);
     Ok(rows)
 }
@@ -460,8 +497,12 @@ fn window_layout(mut layout: ResMut<Layout>, window: Single<&Window, With<Primar
     layout.height = window.height();
 }
 
-fn advance_by_wall_clock(time: Res<Time<Real>>, mut live: ResMut<Live>) {
-    live.advance(time.delta_secs_f64());
+/// The window's clock: wall-clock time, slowed while the `impact` view shows an impact (with
+/// its slow motion on). The headless clock is never slowed (frame i shows time i / fps).
+fn advance_by_wall_clock(time: Res<Time<Real>>, overlays: Res<Overlays>, mut live: ResMut<Live>) {
+    let slow = overlays.impact && overlays.slow_impacts && teach::recent_impact(&live).is_some();
+    let factor = if slow { teach::IMPACT_SLOW } else { 1.0 };
+    live.advance(time.delta_secs_f64() * factor);
 }
 
 /// At the end of frame i (which showed simulation time i / fps), advance by 1 / fps.

@@ -59,7 +59,7 @@ pub fn panels(
             controls(ui, live, &gaits, headless.is_some());
             ui.separator();
             super::stability::panel(ui, live, &mut stability);
-            teach_section(ui, &mut overlays);
+            teach_section(ui, live, &mut overlays);
             warm_glyphs(ui);
         });
     egui::Panel::bottom("plots")
@@ -184,7 +184,7 @@ fn walk_check_label(live: &Live) -> Option<&'static str> {
 }
 
 /// The teaching views' switches (`--overlay`).
-fn teach_section(ui: &mut egui::Ui, overlays: &mut super::teach::Overlays) {
+fn teach_section(ui: &mut egui::Ui, live: &Live, overlays: &mut super::teach::Overlays) {
     ui.separator();
     ui.horizontal(|ui| {
         ui.label("teach");
@@ -200,6 +200,27 @@ fn teach_section(ui: &mut egui::Ui, overlays: &mut super::teach::Overlays) {
         ui.checkbox(&mut overlays.stride_map, "stride map")
             .on_hover_text("ζ- step to step, the restricted Poincaré map and its cobweb");
     });
+    ui.horizontal(|ui| {
+        ui.add_space(42.0);
+        ui.checkbox(&mut overlays.impact, "impact").on_hover_text(
+            "at each impact: the landing foot's and the hip's velocities before (grey) and after \
+             (black), the impulse F2 (purple, thesis 2.18)",
+        );
+        ui.add_enabled(
+            overlays.impact,
+            egui::Checkbox::new(&mut overlays.slow_impacts, "slow motion (0.1x for 0.3 s)"),
+        );
+    });
+    if overlays.impact {
+        let text = match super::teach::recent_impact(live) {
+            Some(iv) => format!(
+                "impact of step {}: kinetic energy lost {:.2} J; impulse F2 ({:+.1}, {:+.1}) N·s",
+                iv.step, iv.kinetic_lost, iv.impulse.x, iv.impulse.y
+            ),
+            None => "the next impact is drawn for 0.3 s".into(),
+        };
+        ui.label(egui::RichText::new(text).small());
+    }
 }
 
 /// While paused: a slider over the recorded ticks of the last 30 s. Running again from an

@@ -303,6 +303,13 @@ fn arrow(g: &mut Gizmos<ThickGizmos>, from: Vec2, force: Vec2, scale: f32, color
     g.arrow_2d(from, from + d, color).with_tip_length(0.05);
 }
 
+/// The `impact` view: velocities (m per m/s) and the impulse (m per N s).
+const VELOCITY_SCALE: f32 = 0.25;
+const IMPULSE_SCALE: f32 = 0.03;
+const IMPACT_PRE_COLOR: Color = Color::srgb(0.55, 0.55, 0.6);
+const IMPACT_POST_COLOR: Color = Color::srgb(0.1, 0.1, 0.12);
+const IMPULSE_COLOR: Color = Color::srgb(0.6, 0.2, 0.75);
+
 /// The desired pose's outline (the `constraints` teaching view).
 const DESIRED_COLOR: Color = Color::srgba(0.1, 0.1, 0.12, 0.85);
 
@@ -350,6 +357,42 @@ fn draw_gizmos(
         ] {
             gizmos.line_2d(p(a), p(b), DESIRED_COLOR);
         }
+    }
+    if overlays.impact
+        && let Some(iv) = super::teach::recent_impact(&live)
+    {
+        // The landing foot's velocity before (it then stops), the hip's before and after, and
+        // the impulse the ground gives the landing foot.
+        let (foot, hip) = (v2(iv.foot), v2(iv.hip));
+        let v = |w: walker_sim::physics::Vec2| Vec2::new(w.x as f32, w.y as f32);
+        arrow(
+            &mut thick,
+            foot,
+            v(iv.foot_velocity_pre),
+            VELOCITY_SCALE,
+            IMPACT_PRE_COLOR,
+        );
+        arrow(
+            &mut thick,
+            hip,
+            v(iv.hip_velocity_pre),
+            VELOCITY_SCALE,
+            IMPACT_PRE_COLOR,
+        );
+        arrow(
+            &mut thick,
+            hip,
+            v(iv.hip_velocity_post),
+            VELOCITY_SCALE,
+            IMPACT_POST_COLOR,
+        );
+        arrow(
+            &mut thick,
+            foot,
+            v(iv.impulse),
+            IMPULSE_SCALE,
+            IMPULSE_COLOR,
+        );
     }
     if let Some(t) = live.twin_skeleton() {
         let p = |v| v2(v);

@@ -20,13 +20,24 @@ use walker_sim::control::Gait;
 use walker_sim::control::gait::hzd::{Outputs, on_manifold};
 use walker_sim::control::stability::zero_dynamics::{ZeroDynamics, conjugate_momentum};
 use walker_sim::physics::energy::{StepEnergy, step_energy};
-use walker_sim::physics::kinematics::Skeleton;
+use walker_sim::physics::kinematics::{Pose, Skeleton};
+use walker_sim::physics::trajectory::ImpactEvent;
 use walker_sim::physics::{Model, Sample, State, Trajectory, Vec2};
 
 /// The views built so far, by `--overlay` name.
-pub const NAMES: &[&str] = &["constraints", "zero-dynamics", "stride-map", "energy"];
+pub const NAMES: &[&str] = &[
+    "constraints",
+    "zero-dynamics",
+    "stride-map",
+    "impact",
+    "energy",
+];
 /// The views the teaching issue (#15) asks for that are not built yet.
-pub const PLANNED: &[&str] = &["impact"];
+pub const PLANNED: &[&str] = &[];
+/// Simulated seconds an impact stays drawn (and, in the window, slowed down).
+pub const IMPACT_SHOWN_S: f64 = 0.3;
+/// The window's speed while an impact is shown, when slow motion is on.
+pub const IMPACT_SLOW: f64 = 0.1;
 
 /// Which views are shown.
 #[derive(Resource, Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -34,7 +45,10 @@ pub struct Overlays {
     pub constraints: bool,
     pub zero_dynamics: bool,
     pub stride_map: bool,
+    pub impact: bool,
     pub energy: bool,
+    /// The window slows to 0.1x for 0.3 s after each impact (the `impact` view's toggle).
+    pub slow_impacts: bool,
 }
 
 impl Overlays {
@@ -46,13 +60,19 @@ impl Overlays {
                 "constraints" => o.constraints = true,
                 "zero-dynamics" => o.zero_dynamics = true,
                 "stride-map" => o.stride_map = true,
+                "impact" => {
+                    o.impact = true;
+                    o.slow_impacts = true;
+                }
                 "energy" => o.energy = true,
                 "all" => {
                     o = Overlays {
                         constraints: true,
                         zero_dynamics: true,
                         stride_map: true,
+                        impact: true,
                         energy: true,
+                        slow_impacts: true,
                     }
                 }
                 n if PLANNED.contains(&n) => bail!(
@@ -153,6 +173,71 @@ pub fn cobweb(zd: &ZeroDynamics, mut zeta: f64, n: usize) -> Vec<[f64; 2]> {
         zeta = next;
     }
     out
+}
+
+/// What the `impact` view draws of one impact (world coordinates, SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImpactView {
+    pub t: f64,
+    /// The step the impact ended.
+    pub step: usize,
+    /// Where the swing foot lands, and its velocity just before (just after it is zero).
+    pub foot: Vec2,
+    pub foot_velocity_pre: Vec2,
+    pub foot_velocity_post: Vec2,
+    /// The hip, and its velocity before and after.
+    pub hip: Vec2,
+    pub hip_velocity_pre: Vec2,
+    pub hip_velocity_post: Vec2,
+    /// The impulse on the landing foot, `F2` of thesis (2.18) (N s).
+    pub impulse: Vec2,
+    /// Kinetic energy lost, `K(x-) − K(x+)` (J).
+    pub kinetic_lost: f64,
+}
+
+/// The impact view of `imp`, with `foot_x` the world x of the foot that lands. The
+/// velocities after the impact are the impact map's (thesis (2.18)–(2.20)) in the labels
+/// before the relabelling (plus the lift-off velocity of the old stance foot, their origin),
+/// so each point is the same point before and after.
+pub fn impact_view(model: &Model, imp: &ImpactEvent, foot_x: f64) -> ImpactView {
+    let g = &model.geometry;
+    let pose = Pose::new(&imp.pre.q);
+    // After the impact the old stance foot lifts off: a point's velocity is that foot's plus
+    // its own relative to it.
+    let map = model.impact(&imp.pre);
+    let (after, base) = (map.rates_before_relabel, map.old_stance_foot_velocity);
+    // Before the impact the stance foot is a step behind the landing foot.
+    let origin = Vec2::new(foot_x - imp.step_vector.x, 0.0);
+    ImpactView {
+        t: imp.t,
+        step: imp.step,
+        foot: origin + imp.step_vector,
+        foot_velocity_pre: pose.velocity(&g.swing_foot, &imp.pre.dq),
+        foot_velocity_post: base + pose.velocity(&g.swing_foot, &after),
+        hip: origin + pose.position(&g.hip),
+        hip_velocity_pre: pose.velocity(&g.hip, &imp.pre.dq),
+        hip_velocity_post: base + pose.velocity(&g.hip, &after),
+        impulse: Vec2::new(imp.impulse.tangential, imp.impulse.normal),
+        kinetic_lost: model.kinetic_energy(&imp.pre) - model.kinetic_energy(&imp.post),
+    }
+}
+
+/// The last impact at or before the tick shown, if it happened less than
+/// [`IMPACT_SHOWN_S`] before it.
+pub fn recent_impact(live: &Live) -> Option<ImpactView> {
+    let t = live.view_time();
+    let trajectory = &live.sim().trajectory;
+    let imp = trajectory.impacts.iter().rev().find(|i| i.t <= t)?;
+    if t - imp.t > IMPACT_SHOWN_S {
+        return None;
+    }
+    // The landing foot is the next step's stance foot.
+    let samples = &trajectory.samples;
+    let foot_x = samples
+        .get(samples.partition_point(|s| s.t < imp.t))
+        .filter(|s| s.step == imp.step + 1)
+        .map_or(live.sim().stance_foot_x(), |s| s.stance_foot_x);
+    Some(impact_view(&live.sim().plant, imp, foot_x))
 }
 
 /// The energy account of the last step completed by the tick shown.
