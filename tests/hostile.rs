@@ -786,6 +786,93 @@ fn bad_event_lists_are_refused_naming_the_event_and_field() {
     println!("bad event lists: {} cases", cases.len());
 }
 
+/// Bad lesson files: each refused in one line naming the lesson and its field, by `headless`
+/// (nothing created) and `window` (before any display).
+#[test]
+fn bad_lessons_are_refused_naming_the_field() {
+    let dir = folder("lessons");
+    let scenario = repo().join("assets/scenarios/push-40.toml");
+    let scenario = scenario.to_str().unwrap();
+    let head = format!("title = \"t\"\nscenario = \"{scenario}\"\n");
+    let cases: Vec<(&str, String, &str)> = vec![
+        ("no-title", format!("scenario = \"{scenario}\"\n"), "title"),
+        (
+            "empty-title",
+            format!("title = \" \"\nscenario = \"{scenario}\"\n"),
+            "title",
+        ),
+        ("no-scenario", "title = \"t\"\n".into(), "scenario"),
+        (
+            "missing-scenario",
+            "title = \"t\"\nscenario = \"/nonexistent.toml\"\n".into(),
+            "scenario",
+        ),
+        (
+            "overlay",
+            format!("{head}overlay = \"everything\"\n"),
+            "overlay",
+        ),
+        ("unknown-key", format!("{head}colour = 1\n"), "colour"),
+        (
+            "unsorted",
+            format!(
+                "{head}[[caption]]\nt = 2.0\ntext = \"a\"\n[[caption]]\nt = 1.0\ntext = \"b\"\n"
+            ),
+            "caption[1].t",
+        ),
+        (
+            "nan-time",
+            format!("{head}[[caption]]\nt = nan\ntext = \"a\"\n"),
+            "caption[0].t",
+        ),
+        (
+            "empty-text",
+            format!("{head}[[caption]]\nt = 0.0\ntext = \"\"\n"),
+            "caption[0].text",
+        ),
+        (
+            "long-text",
+            format!(
+                "{head}[[caption]]\nt = 0.0\ntext = \"{}\"\n",
+                "x".repeat(401)
+            ),
+            "caption[0].text",
+        ),
+    ];
+    for (name, text, needle) in &cases {
+        let path = raw_file(&dir, &format!("{name}.toml"), text.as_bytes());
+        let frames = dir.join(format!("{name}-frames"));
+        refused(
+            &[
+                "headless",
+                "--lesson",
+                &path,
+                "--frames",
+                "1",
+                "--out",
+                frames.to_str().unwrap(),
+            ],
+            needle,
+        );
+        assert!(!frames.exists(), "{name}: created --out");
+        refused(&["window", "--lesson", &path], needle);
+    }
+    refused(
+        &[
+            "headless",
+            "--lesson",
+            "x.toml",
+            "--scenario",
+            scenario,
+            "--out",
+            "/tmp/walker-never",
+        ],
+        "not both",
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+    println!("bad lessons: {} cases", cases.len() + 1);
+}
+
 /// `dir/name` with old contents, for checking that a failure leaves it alone.
 fn existing(dir: &Path, name: &str) -> PathBuf {
     let p = dir.join(name);

@@ -328,3 +328,25 @@ fn the_impact_view_draws_a_stopping_foot_and_the_impulse_that_stops_it() {
         assert!((v.kinetic_lost - account.impact_loss).abs() < 1e-12);
     }
 }
+
+/// The shipped lessons load, each with its views and captions in order; a caption shows
+/// from its time until the next.
+#[test]
+fn the_shipped_lessons_load_with_their_views_and_captions() {
+    use walker_app::viewer::lesson::{Lesson, scan};
+    // A lesson names its scenario relative to the repository root, as the window is run
+    // from there (no other test of this file reads a relative path).
+    std::env::set_current_dir(walker_tests::repo()).unwrap();
+    let lessons = scan(std::path::Path::new("assets/lessons"));
+    assert!(lessons.len() >= 3, "{lessons:?}");
+    for (path, title) in &lessons {
+        let lesson = Lesson::load(path).unwrap();
+        assert_eq!(&lesson.title, title);
+        assert_ne!(lesson.overlays, Default::default(), "{title}: no view");
+        assert!(lesson.captions.len() >= 3, "{title}");
+        let c = &lesson.captions;
+        assert_eq!(lesson.caption_at(c[1].t), Some(c[1].text.as_str()));
+        assert_eq!(lesson.caption_at(c[1].t - 1e-9), Some(c[0].text.as_str()));
+        assert_eq!(lesson.caption_at(1e9), Some(c[c.len() - 1].text.as_str()));
+    }
+}

@@ -35,6 +35,9 @@ pub struct Golden {
     /// Teaching views (`--overlay`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub overlay: Option<String>,
+    /// A lesson (its scenario is `scenario`), relative to the repository root.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lesson: Option<PathBuf>,
     /// What the frame shows (the README's table).
     #[serde(default)]
     pub note: String,
@@ -43,8 +46,11 @@ pub struct Golden {
 impl Golden {
     /// `walker headless` arguments that render this golden's frame into `out`.
     pub fn headless_args(&self, root: &Path, out: &Path) -> Vec<std::ffi::OsString> {
-        let mut args: Vec<std::ffi::OsString> = vec!["headless".into(), "--scenario".into()];
-        args.push(root.join(&self.scenario).into());
+        let mut args: Vec<std::ffi::OsString> = vec!["headless".into()];
+        match &self.lesson {
+            Some(l) => args.extend(["--lesson".into(), root.join(l).into()]),
+            None => args.extend(["--scenario".into(), root.join(&self.scenario).into()]),
+        }
         for a in [
             "--from".to_string(),
             self.at.to_string(),
@@ -145,6 +151,9 @@ impl Registry {
             }
             if let Some(o) = &g.overlay {
                 what.push_str(&format!(" with `--overlay {o}`"));
+            }
+            if let Some(l) = &g.lesson {
+                what.push_str(&format!(" in the lesson `{}`", l.display()));
             }
             if !g.note.is_empty() {
                 what.push_str(&format!(" ({})", g.note));

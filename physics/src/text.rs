@@ -42,3 +42,17 @@ pub fn read_text(path: &Path) -> Result<String, String> {
         )
     })
 }
+
+/// The files of `dir` whose name ends in `.extension`, sorted; an unreadable folder has none
+/// (the gait library and the lessons are optional folders).
+pub fn files_in(dir: &Path, extension: &str) -> Vec<std::path::PathBuf> {
+    let mut files: Vec<std::path::PathBuf> = std::fs::read_dir(dir)
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == extension))
+                .collect()
+        })
+        .unwrap_or_default();
+    files.sort();
+    files
+}

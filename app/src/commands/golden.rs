@@ -28,8 +28,11 @@ pub struct AddArgs {
     /// The golden's name: lowercase letters, digits, dashes.
     pub name: String,
     /// The scenario to render (a run saved from the window, say).
-    #[arg(long)]
-    pub scenario: PathBuf,
+    #[arg(long, required_unless_present = "lesson")]
+    pub scenario: Option<PathBuf>,
+    /// Or a lesson (assets/lessons/*.toml): its scenario, views and captions.
+    #[arg(long, conflicts_with = "scenario")]
+    pub lesson: Option<PathBuf>,
     /// Simulated time of the frame, in [0, 3600] s.
     #[arg(long, allow_hyphen_values = true)]
     pub at: f64,
@@ -70,22 +73,35 @@ fn add(a: &AddArgs, root: &Path, out: &mut dyn Write) -> Result<()> {
             a.name
         );
     }
-    let mut scenario = Scenario::load(&a.scenario)?;
-    // Where the registry will find the scenario: in assets/scenarios/ already, or a copy.
-    let shipped = root.join("assets/scenarios");
-    let inside = match (a.scenario.canonicalize(), shipped.canonicalize()) {
-        (Ok(file), Ok(dir)) => file
-            .strip_prefix(&dir)
-            .ok()
-            .map(|rel| Path::new("assets/scenarios").join(rel)),
-        _ => None,
+    let (lesson, views) =
+        super::window::lesson_and_views(&a.lesson, &a.overlay, a.scenario.is_some())?;
+    let scenario_file = match (&a.scenario, &lesson) {
+        (Some(s), _) => s.clone(),
+        (None, Some(l)) => l.scenario_path.clone(),
+        (None, None) => bail!("give --scenario FILE or --lesson FILE"),
     };
+    // A lesson golden names its lesson where the tests find it.
+    let lesson_path = match &a.lesson {
+        Some(p) => Some(inside_of(root, "assets/lessons", p).with_context(|| {
+            format!(
+                "--lesson {}: a golden's lesson must be in assets/lessons/",
+                p.display()
+            )
+        })?),
+        None => None,
+    };
+    let mut scenario = match &lesson {
+        Some(l) => l.scenario.clone(),
+        None => Scenario::load(&scenario_file)?,
+    };
+    // Where the registry will find the scenario: in assets/scenarios/ already, or a copy.
+    let inside = inside_of(root, "assets/scenarios", &scenario_file);
     let copy = Path::new("assets/scenarios").join(format!("{}.toml", a.name));
     if inside.is_none() && root.join(&copy).exists() && !a.force {
         bail!(
             "{} exists; --force replaces it with a copy of {}",
             copy.display(),
-            a.scenario.display()
+            scenario_file.display()
         );
     }
     let golden_png = root.join(format!("screenshots/{}.png", a.name));
@@ -108,10 +124,8 @@ fn add(a: &AddArgs, root: &Path, out: &mut dyn Write) -> Result<()> {
             every: 1,
             twin: a.twin,
             progress: false,
-            overlays: match &a.overlay {
-                Some(list) => viewer::Overlays::parse(list)?,
-                None => viewer::Overlays::default(),
-            },
+            overlays: views,
+            lesson,
         },
     )?;
     let png = report
@@ -136,6 +150,7 @@ fn add(a: &AddArgs, root: &Path, out: &mut dyn Write) -> Result<()> {
         at: a.at,
         twin: a.twin,
         overlay: a.overlay.clone(),
+        lesson: lesson_path,
         note: a.note.clone(),
     });
     registry.save(root)?;
@@ -149,4 +164,15 @@ fn add(a: &AddArgs, root: &Path, out: &mut dyn Write) -> Result<()> {
         if a.twin { ", twin" } else { "" }
     )?;
     Ok(())
+}
+
+/// `file` relative to the repository as `dir/...`, if it lies in `root/dir`.
+fn inside_of(root: &Path, dir: &str, file: &Path) -> Option<PathBuf> {
+    let (file, base) = (
+        file.canonicalize().ok()?,
+        root.join(dir).canonicalize().ok()?,
+    );
+    file.strip_prefix(&base)
+        .ok()
+        .map(|rel| Path::new(dir).join(rel))
 }

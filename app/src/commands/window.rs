@@ -21,9 +21,13 @@ pub struct WindowArgs {
     /// on **save run**; without this flag that writes walker-run.toml).
     #[arg(long)]
     pub record: Option<PathBuf>,
-    /// Teaching views, comma-separated: constraints, energy, or all.
+    /// Teaching views, comma-separated: constraints, zero-dynamics, stride-map, impact,
+    /// energy, or all.
     #[arg(long)]
     pub overlay: Option<String>,
+    /// Open a lesson (assets/lessons/*.toml): its scenario, views and captions.
+    #[arg(long)]
+    pub lesson: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -55,18 +59,26 @@ pub struct HeadlessArgs {
     /// Show the rapier2d twin as a ghost beside the analytic walker.
     #[arg(long)]
     pub twin: bool,
-    /// Teaching views, comma-separated: constraints, energy, or all.
+    /// Teaching views, comma-separated: constraints, zero-dynamics, stride-map, impact,
+    /// energy, or all.
     #[arg(long)]
     pub overlay: Option<String>,
+    /// Render a lesson (assets/lessons/*.toml): its scenario, views and captions.
+    #[arg(long)]
+    pub lesson: Option<PathBuf>,
     /// Write every k-th frame only, 1..=frames.
     #[arg(long, allow_hyphen_values = true, default_value_t = 1)]
     pub every: u32,
 }
 
 pub fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
-    let mut scenario = w.run.scenario()?;
+    let (lesson, views) = lesson_and_views(&w.lesson, &w.overlay, w.run.scenario.is_some())?;
+    let mut scenario = match &lesson {
+        Some(l) => l.scenario.clone(),
+        None => w.run.scenario()?,
+    };
     // The window opens on the thesis' contribution, the adaptive MPC (ARCHITECTURE).
-    if w.run.controller.is_none() && w.run.scenario.is_none() {
+    if w.run.controller.is_none() && w.run.scenario.is_none() && lesson.is_none() {
         scenario.controller = "mpc".into();
     }
     // The window walks until the user stops it, unless told otherwise.
@@ -78,8 +90,14 @@ pub fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
     }
     // A recording opened in the window plays on past its end.
     scenario.duration = None;
-    let overlays = overlays(&w.overlay)?;
-    let stats = viewer::run_window(scenario, w.exit_after, w.twin, w.record.clone(), overlays)?;
+    let stats = viewer::run_window(
+        scenario,
+        w.exit_after,
+        w.twin,
+        w.record.clone(),
+        views,
+        lesson,
+    )?;
     match &stats.record {
         Some(Ok(notice)) => writeln!(out, "{notice}")?,
         Some(Err(e)) => bail!("{e}"),
@@ -101,7 +119,11 @@ pub fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
 }
 
 pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
-    let scenario = h.run.scenario()?;
+    let (lesson, views) = lesson_and_views(&h.lesson, &h.overlay, h.run.scenario.is_some())?;
+    let scenario = match &lesson {
+        Some(l) => l.scenario.clone(),
+        None => h.run.scenario()?,
+    };
     let (width, height) = parse_dims(&h.size, "--size", "1280x720")?;
     let opts = viewer::Headless {
         frames: h.frames,
@@ -116,7 +138,8 @@ pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
         twin: h.twin,
         progress: std::io::IsTerminal::is_terminal(&std::io::stderr())
             && h.frames as f64 / h.fps > 1.0,
-        overlays: overlays(&h.overlay)?,
+        overlays: views,
+        lesson,
     };
     let report = viewer::run_headless(scenario, opts)?;
     if let Some(dir) = &h.out {
@@ -145,9 +168,23 @@ pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
     Ok(())
 }
 
-fn overlays(list: &Option<String>) -> Result<viewer::Overlays> {
-    match list {
-        Some(l) => viewer::Overlays::parse(l),
-        None => Ok(viewer::Overlays::default()),
-    }
+/// The lesson of `--lesson`, if any, and the views: `--overlay`'s, else the lesson's.
+pub fn lesson_and_views(
+    lesson: &Option<PathBuf>,
+    overlay: &Option<String>,
+    scenario_given: bool,
+) -> Result<(Option<viewer::lesson::Lesson>, viewer::Overlays)> {
+    let lesson = match lesson {
+        Some(_) if scenario_given => {
+            bail!("--lesson brings its own scenario: give --lesson or --scenario, not both")
+        }
+        Some(p) => Some(viewer::lesson::Lesson::load(p)?),
+        None => None,
+    };
+    let views = match (overlay, &lesson) {
+        (Some(list), _) => viewer::Overlays::parse(list)?,
+        (None, Some(l)) => l.overlays,
+        (None, None) => viewer::Overlays::default(),
+    };
+    Ok((lesson, views))
 }

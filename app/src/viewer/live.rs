@@ -272,6 +272,12 @@ impl Live {
         self.start(self.current_scenario());
     }
 
+    /// Opens `scenario` as if the window had been opened on it (a lesson from the panel).
+    pub fn open(&mut self, scenario: Scenario) {
+        self.base = scenario;
+        self.restart();
+    }
+
     /// Restarts the scenario the window was opened with, its events included (a recording
     /// plays again).
     pub fn restart(&mut self) {

@@ -4,6 +4,7 @@
 
 mod headless;
 mod input;
+pub mod lesson;
 pub mod live;
 mod panel;
 mod resources;
@@ -36,10 +37,12 @@ use walker_sim::library::GaitLibrary;
 const SIDE_PANEL: f32 = 330.0;
 const BOTTOM_PANEL: f32 = 270.0;
 
-fn app_with(live: Live, layout: Layout, overlays: Overlays) -> App {
+fn app_with(live: Live, layout: Layout, overlays: Overlays, lesson: Option<lesson::Lesson>) -> App {
     let mut app = App::new();
     app.insert_resource(live)
         .insert_resource(overlays)
+        .insert_resource(lesson::ActiveLesson(lesson))
+        .insert_resource(lesson::LessonFiles(lesson::scan(Path::new(lesson::DIR))))
         .insert_resource(layout)
         .insert_resource(GaitFiles(GaitLibrary::scan(Path::new(
             walker_sim::library::DEFAULT_DIR,
@@ -152,6 +155,7 @@ pub fn run_window(
     twin: bool,
     record: Option<PathBuf>,
     overlays: Overlays,
+    lesson: Option<lesson::Lesson>,
 ) -> Result<WindowStats> {
     // Bad inputs first, then the display.
     live::check_ranges(&scenario)?;
@@ -187,6 +191,7 @@ pub fn run_window(
                 bottom_panel: BOTTOM_PANEL,
             },
             overlays,
+            lesson,
         );
         app.add_plugins(
             DefaultPlugins
@@ -260,6 +265,7 @@ pub fn run_headless(scenario: Scenario, opts: Headless) -> Result<headless::Repo
                 bottom_panel: BOTTOM_PANEL,
             },
             opts.overlays,
+            opts.lesson.clone(),
         );
         app.add_plugins(
             DefaultPlugins
@@ -339,6 +345,7 @@ pub fn bench_animation(quick: bool) -> Result<Vec<walker_sim::bench::BenchRow>> 
             twin: false,
             progress: false,
             overlays: Overlays::default(),
+            lesson: None,
         },
     )?;
     let rgba: Vec<Vec<u8>> = report

@@ -24,6 +24,14 @@ const JOINT_NAMES: [&str; 5] = ["q1", "q2", "q3", "q4", "q5"];
 /// Points per plotted line (the 1 kHz history is thinned to this).
 const PLOT_POINTS: usize = 150;
 
+/// The teaching views and the lessons, as the panel sees them.
+#[derive(bevy::ecs::system::SystemParam)]
+pub struct Teach<'w> {
+    overlays: ResMut<'w, super::teach::Overlays>,
+    lesson: ResMut<'w, super::lesson::ActiveLesson>,
+    lessons: Res<'w, super::lesson::LessonFiles>,
+}
+
 pub fn panels(
     mut contexts: EguiContexts,
     mut live: ResMut<Live>,
@@ -31,7 +39,7 @@ pub fn panels(
     gaits: Res<GaitFiles>,
     headless: Option<Res<Headless>>,
     mut stability: ResMut<super::stability::Stability>,
-    mut overlays: ResMut<super::teach::Overlays>,
+    mut teach: Teach,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     // Lavapipe rasterises on the CPU: egui's anti-aliasing fringe doubles the triangles of
@@ -59,7 +67,7 @@ pub fn panels(
             controls(ui, live, &gaits, headless.is_some());
             ui.separator();
             super::stability::panel(ui, live, &mut stability);
-            teach_section(ui, live, &mut overlays);
+            teach_section(ui, live, &mut teach);
             warm_glyphs(ui);
         });
     egui::Panel::bottom("plots")
@@ -69,10 +77,13 @@ pub fn panels(
     super::teach::windows(
         ctx,
         live,
-        &overlays,
+        &teach.overlays,
         layout.width - layout.side_panel,
         stability.max_abs_eigenvalue(),
     );
+    if let Some(l) = &teach.lesson.0 {
+        super::lesson::caption(ctx, l, live.view_time(), layout.width - layout.side_panel);
+    }
     if let Some(outcome) = live.outcome().filter(|_| live.viewed().is_none()) {
         banner(ctx, live, outcome);
     }
@@ -183,25 +194,63 @@ fn walk_check_label(live: &Live) -> Option<&'static str> {
     }
 }
 
-/// The teaching views' switches (`--overlay`).
-fn teach_section(ui: &mut egui::Ui, live: &Live, overlays: &mut super::teach::Overlays) {
+/// The teaching views' switches (`--overlay`) and the lessons: picking one opens its
+/// scenario with its views and captions.
+fn teach_section(ui: &mut egui::Ui, live: &mut Live, teach: &mut Teach) {
+    let Teach {
+        overlays,
+        lesson,
+        lessons,
+    } = teach;
     ui.separator();
+    let mut pick = None;
     ui.horizontal(|ui| {
         ui.label("teach");
+        if lessons.0.is_empty() {
+            return;
+        }
+        let current = lesson.0.as_ref().map(|l| l.path.clone());
+        let selected = lesson
+            .0
+            .as_ref()
+            .map_or("a lesson…".to_string(), |l| l.title.clone());
+        egui::ComboBox::from_id_salt("lesson")
+            .selected_text(selected)
+            .width(250.0)
+            .show_ui(ui, |ui| {
+                for (path, title) in &lessons.0 {
+                    if ui
+                        .selectable_label(current.as_ref() == Some(path), title)
+                        .clicked()
+                    {
+                        pick = Some(path.clone());
+                    }
+                }
+            });
+    });
+    if let Some(path) = pick {
+        match super::lesson::Lesson::load(&path) {
+            Ok(l) => {
+                live.open(l.scenario.clone());
+                **overlays = l.overlays;
+                lesson.0 = Some(l);
+            }
+            Err(e) => live.error = Some(format!("{e:#}")),
+        }
+    }
+    ui.horizontal(|ui| {
         ui.checkbox(&mut overlays.constraints, "virtual constraints")
             .on_hover_text("y = h(q) − h_d(θ) against time, the desired pose as an outline");
         ui.checkbox(&mut overlays.energy, "energy")
             .on_hover_text("K, V and K + V; each step's balance of work and losses");
     });
     ui.horizontal(|ui| {
-        ui.add_space(42.0);
         ui.checkbox(&mut overlays.zero_dynamics, "zero dynamics")
             .on_hover_text("the (θ, ζ) plane: the HZD orbit, the impact, the V_max bound");
         ui.checkbox(&mut overlays.stride_map, "stride map")
             .on_hover_text("ζ- step to step, the restricted Poincaré map and its cobweb");
     });
     ui.horizontal(|ui| {
-        ui.add_space(42.0);
         ui.checkbox(&mut overlays.impact, "impact").on_hover_text(
             "at each impact: the landing foot's and the hip's velocities before (grey) and after \
              (black), the impulse F2 (purple, thesis 2.18)",
@@ -211,15 +260,16 @@ fn teach_section(ui: &mut egui::Ui, live: &Live, overlays: &mut super::teach::Ov
             egui::Checkbox::new(&mut overlays.slow_impacts, "slow motion (0.1x for 0.3 s)"),
         );
     });
-    if overlays.impact {
-        let text = match super::teach::recent_impact(live) {
-            Some(iv) => format!(
+    if overlays.impact
+        && let Some(iv) = super::teach::recent_impact(live)
+    {
+        ui.label(
+            egui::RichText::new(format!(
                 "impact of step {}: kinetic energy lost {:.2} J; impulse F2 ({:+.1}, {:+.1}) N·s",
                 iv.step, iv.kinetic_lost, iv.impulse.x, iv.impulse.y
-            ),
-            None => "the next impact is drawn for 0.3 s".into(),
-        };
-        ui.label(egui::RichText::new(text).small());
+            ))
+            .small(),
+        );
     }
 }
 

@@ -30,6 +30,8 @@ pub struct Headless {
     pub progress: bool,
     /// The teaching views shown.
     pub overlays: super::teach::Overlays,
+    /// The lesson whose captions are shown.
+    pub lesson: Option<super::lesson::Lesson>,
 }
 
 impl Headless {

@@ -298,7 +298,10 @@ pub fn windows(
 
 /// A fixed window at `at`.
 fn view(ctx: &egui::Context, title: &str, at: egui::Pos2, body: impl FnOnce(&mut egui::Ui)) {
+    // No shadow: a blurred shadow is many translucent pixels for a CPU rasteriser.
+    let frame = egui::Frame::window(&ctx.global_style()).shadow(egui::Shadow::NONE);
     egui::Window::new(title)
+        .frame(frame)
         .fixed_pos(at)
         .resizable(false)
         .collapsible(false)

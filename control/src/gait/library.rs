@@ -30,14 +30,7 @@ impl GaitLibrary {
     /// Reads `dir` (an unreadable folder or gait file is left out, not an error: the window
     /// opens without a library).
     pub fn scan(dir: &Path) -> GaitLibrary {
-        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-            .map(|d| {
-                d.filter_map(|e| e.ok().map(|e| e.path()))
-                    .filter(|p| p.extension().is_some_and(|x| x == "json"))
-                    .collect()
-            })
-            .unwrap_or_default();
-        files.sort();
+        let files = walker_physics::text::files_in(dir, "json");
         let mut speeds: Vec<LibraryGait> = files
             .iter()
             .filter_map(|p| {
