@@ -64,10 +64,18 @@ pub fn panels(
         .exact_size(layout.side_panel)
         .resizable(false)
         .show(&mut root, |ui| {
-            controls(ui, live, &gaits, headless.is_some());
-            ui.separator();
-            super::stability::panel(ui, live, &mut stability);
-            teach_section(ui, live, &mut teach);
+            // The panel scrolls when it outgrows the window (the twin's readout and the
+            // teaching section together do at 720 px), with a bar that shows it does.
+            ui.spacing_mut().scroll = egui::style::ScrollStyle::solid();
+            egui::ScrollArea::vertical()
+                .auto_shrink([false, false])
+                .show(ui, |ui| {
+                    controls(ui, live, &gaits, headless.is_some());
+                    ui.separator();
+                    super::stability::panel(ui, live, &mut stability);
+                    teach_section(ui, live, &mut teach);
+                });
+            // Laid out below the visible panel: invisible, and no cause to scroll.
             warm_glyphs(ui);
         });
     egui::Panel::bottom("plots")
