@@ -44,6 +44,16 @@ fn frame(app: &mut App, pointer: Option<V2>, button: Option<ButtonState>) {
     app.update();
 }
 
+/// The window's input systems on a ctpd walk that goes on as long as the test needs.
+fn walking_app() -> App {
+    let scenario = Scenario {
+        controller: "ctpd".into(),
+        steps: 100_000,
+        ..Scenario::default()
+    };
+    input_app(Live::new(scenario).unwrap(), FPS)
+}
+
 fn live(app: &mut App) -> Mut<'_, Live> {
     app.world_mut().resource_mut::<Live>()
 }
@@ -52,12 +62,7 @@ fn live(app: &mut App) -> Mut<'_, Live> {
 /// and drag it by `pull` (m, relative to where it was grabbed) over half a second, let go, and
 /// walk on to `seconds`. Returns the window's samples as CSV, its outcome, and the saved file.
 fn record(name: &str, pull: V2, seconds: f64) -> (String, Outcome, PathBuf) {
-    let scenario = Scenario {
-        controller: "ctpd".into(),
-        steps: 100_000,
-        ..Scenario::default()
-    };
-    let mut app = input_app(Live::new(scenario).unwrap(), FPS);
+    let mut app = walking_app();
     for _ in 0..10 {
         frame(&mut app, None, None);
     }
@@ -235,12 +240,7 @@ fn every_kind_of_event_runs_and_reruns_to_the_same_bits() {
 #[test]
 fn the_timeline_keys_pause_step_back_and_return() {
     use bevy::input::keyboard::{Key, KeyboardInput};
-    let scenario = Scenario {
-        controller: "ctpd".into(),
-        steps: 100_000,
-        ..Scenario::default()
-    };
-    let mut app = input_app(Live::new(scenario).unwrap(), FPS);
+    let mut app = walking_app();
     for _ in 0..50 {
         frame(&mut app, None, None);
     }
@@ -296,12 +296,7 @@ fn the_timeline_keys_pause_step_back_and_return() {
 #[test]
 fn record_gif_renders_the_last_seconds_from_the_recording() {
     let dir = scratch("clip");
-    let scenario = Scenario {
-        controller: "ctpd".into(),
-        steps: 100_000,
-        ..Scenario::default()
-    };
-    let mut app = input_app(Live::new(scenario).unwrap(), FPS);
+    let mut app = walking_app();
     for _ in 0..150 {
         frame(&mut app, None, None);
     }

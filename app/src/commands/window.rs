@@ -155,14 +155,16 @@ pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
             }
         )?;
     }
-    for ((path, format, frames), (_, encode)) in report.animations.iter().zip(&report.encode_fps) {
+    for a in &report.animations {
         writeln!(
             out,
-            "wrote {} {} ({frames} frames, {width}x{height}, {} fps); rendered {:.1} frames/s, encoded {encode:.1} frames/s",
-            format.name(),
-            path.display(),
+            "wrote {} {} ({} frames, {width}x{height}, {} fps); rendered {:.1} frames/s, encoded {:.1} frames/s",
+            a.format.name(),
+            a.path.display(),
+            a.frames,
             h.fps / h.every as f64,
             report.fps,
+            a.encode_fps,
         )?;
     }
     Ok(())

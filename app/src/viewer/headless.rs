@@ -21,15 +21,23 @@ const WARMUP_FRAMES: u32 = 30;
 pub struct Report {
     /// PNG frames written.
     pub written: Vec<PathBuf>,
-    /// Animations written, with their format and frame count.
-    pub animations: Vec<(PathBuf, Format, u32)>,
+    /// Animations written.
+    pub animations: Vec<Written>,
     /// Frames of an earlier, longer render in the same folder, removed.
     pub removed_stale: usize,
     /// Frames rendered per second of wall-clock time after the warm-up.
     pub fps: f64,
-    /// Frames each animation encoded per second of its encoder's time.
-    pub encode_fps: Vec<(Format, f64)>,
     pub error: Option<String>,
+}
+
+/// One animation written.
+#[derive(Debug, Clone)]
+pub struct Written {
+    pub path: PathBuf,
+    pub format: Format,
+    pub frames: u32,
+    /// Frames encoded per second of the encoder's own time.
+    pub encode_fps: f64,
 }
 
 /// Shared with the app so the caller can read the report after `run`.
@@ -183,14 +191,16 @@ fn write_frames(
         return;
     }
     for (path, format, a) in animations {
-        let (frames, fps) = (a.frames(), a.encode_fps());
+        let (frames, encode_fps) = (a.frames(), a.encode_fps());
         let result = a.finish();
         let mut r = report.lock();
         match result {
-            Ok(()) => {
-                r.animations.push((path, format, frames));
-                r.encode_fps.push((format, fps));
-            }
+            Ok(()) => r.animations.push(Written {
+                path,
+                format,
+                frames,
+                encode_fps,
+            }),
             Err(e) => r.error = Some(e.to_string()),
         }
     }

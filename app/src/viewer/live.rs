@@ -725,8 +725,9 @@ impl Live {
         self.go_live();
         self.target += seconds;
         while self.sim().outcome().is_none() && self.sim().time() + 1e-9 < self.target {
-            self.run_ticks(1);
+            self.tick();
         }
+        self.sync_settings();
         // After the analytic walker's run ends, the ghost carries on.
         self.tick_ghost(self.target);
         if let Some(end) = self
@@ -752,41 +753,46 @@ impl Live {
             .forget_before(oldest.min(now - TIMELINE_S) - HISTORY_S);
     }
 
-    /// `n` control ticks: the user's force (spring and button) enters the run's events when it
-    /// changes, then the session ticks.
+    /// `n` control ticks (the panel then shows what the events set).
     fn run_ticks(&mut self, n: usize) {
         for _ in 0..n {
-            if self.sim().outcome().is_some() {
-                return;
-            }
-            let t = self.sim().time();
-            if self
-                .snapshots
-                .back()
-                .is_none_or(|s| t - s.sim.time() >= SNAPSHOT_EVERY_S)
-            {
-                self.snapshots.push_back(self.session.snapshot());
-            }
-            self.update_drag();
-            let button = match self.button_push {
-                Some((f, end)) if t < end => f,
-                _ => Vec2::zeros(),
-            };
-            let user = self.drag + button;
-            if user != self.user_force {
-                self.user_force = user;
-                let _ = self.session.apply(Change::Push(user));
-            }
-            self.session.tick();
-            self.compute = self.session.controller.last();
-            self.tick_ghost(self.sim().time());
-            let t = self.sim().time();
-            if self.trail.last().is_none_or(|(tl, _)| t - tl >= 0.02) {
-                let hip = self.skeleton().hip;
-                self.trail.push((t, hip));
-            }
+            self.tick();
         }
         self.sync_settings();
+    }
+
+    /// One control tick: the user's force (spring and button) enters the run's events when it
+    /// changes, then the session ticks.
+    fn tick(&mut self) {
+        if self.sim().outcome().is_some() {
+            return;
+        }
+        let t = self.sim().time();
+        if self
+            .snapshots
+            .back()
+            .is_none_or(|s| t - s.sim.time() >= SNAPSHOT_EVERY_S)
+        {
+            self.snapshots.push_back(self.session.snapshot());
+        }
+        self.update_drag();
+        let button = match self.button_push {
+            Some((f, end)) if t < end => f,
+            _ => Vec2::zeros(),
+        };
+        let user = self.drag + button;
+        if user != self.user_force {
+            self.user_force = user;
+            let _ = self.session.apply(Change::Push(user));
+        }
+        self.session.tick();
+        self.compute = self.session.controller.last();
+        self.tick_ghost(self.sim().time());
+        let t = self.sim().time();
+        if self.trail.last().is_none_or(|(tl, _)| t - tl >= 0.02) {
+            let hip = self.skeleton().hip;
+            self.trail.push((t, hip));
+        }
     }
 
     /// Ticks the ghost up to simulated time `until`, pushed by the same forces as the analytic

@@ -7,6 +7,7 @@ mod input;
 pub mod lesson;
 pub mod live;
 mod panel;
+mod plot;
 mod resources;
 mod scene;
 mod stability;
@@ -507,7 +508,7 @@ fn window_layout(mut layout: ResMut<Layout>, window: Single<&Window, With<Primar
 /// The window's clock: wall-clock time, slowed while the `impact` view shows an impact (with
 /// its slow motion on). The headless clock is never slowed (frame i shows time i / fps).
 fn advance_by_wall_clock(time: Res<Time<Real>>, overlays: Res<Overlays>, mut live: ResMut<Live>) {
-    let slow = overlays.impact && overlays.slow_impacts && teach::recent_impact(&live).is_some();
+    let slow = overlays.impact && overlays.slow_impacts && teach::shown_impact(&live).is_some();
     let factor = if slow { teach::IMPACT_SLOW } else { 1.0 };
     live.advance(time.delta_secs_f64() * factor);
 }

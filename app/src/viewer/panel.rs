@@ -2,10 +2,11 @@
 //! banner over the scene.
 
 use super::live::{self, Live};
+use super::plot::{finite, fixed, legend};
 use super::resources::{GaitFiles, Headless, Layout};
 use bevy::prelude::*;
 use bevy_egui::{EguiContexts, egui};
-use egui_plot::{HLine, Line, LineStyle, Plot, PlotPoints, Points};
+use egui_plot::{HLine, Line, LineStyle, Points};
 use walker_sim::control::CONTROLLERS;
 use walker_sim::control::controllers::ctpd::THESIS_LIMITS;
 use walker_sim::control::controllers::schedule::Phase;
@@ -520,13 +521,6 @@ fn recent(live: &Live) -> impl Iterator<Item = &Sample> {
     samples.iter().step_by(stride)
 }
 
-fn finite(points: impl Iterator<Item = [f64; 2]>) -> PlotPoints<'static> {
-    points
-        .filter(|p| p[0].is_finite() && p[1].is_finite())
-        .collect::<Vec<_>>()
-        .into()
-}
-
 /// A small fixed plot with a title line whose series names are drawn in their colours (a
 /// legend would cover the data at this size).
 fn small_plot(
@@ -539,23 +533,8 @@ fn small_plot(
 ) {
     ui.vertical(|ui| {
         ui.set_width(w);
-        ui.horizontal(|ui| {
-            ui.spacing_mut().item_spacing.x = 6.0;
-            ui.small(title);
-            for (name, color) in series {
-                ui.label(egui::RichText::new(*name).small().color(*color));
-            }
-        });
-        Plot::new(id)
-            .width(w)
-            .height(h)
-            .allow_drag(false)
-            .allow_zoom(false)
-            .allow_scroll(false)
-            .allow_boxed_zoom(false)
-            .show_x(false)
-            .show_y(false)
-            .show(ui, body);
+        legend(ui, title, series);
+        fixed(id, (w, h)).show(ui, body);
     });
 }
 

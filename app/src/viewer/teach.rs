@@ -11,10 +11,11 @@
 //!   impact's loss, and the residual of the balance.
 
 use super::live::Live;
+use super::plot::{finite, fixed, legend};
 use anyhow::{Result, bail};
 use bevy::prelude::Resource;
 use bevy_egui::egui;
-use egui_plot::{Line, Plot, PlotPoints};
+use egui_plot::Line;
 use nalgebra::SVector;
 use walker_sim::control::Gait;
 use walker_sim::control::gait::hzd::{Outputs, on_manifold};
@@ -224,15 +225,23 @@ pub fn impact_view(model: &Model, imp: &ImpactEvent, foot_x: f64) -> ImpactView 
 
 /// The last impact at or before the tick shown, if it happened less than
 /// [`IMPACT_SHOWN_S`] before it.
-pub fn recent_impact(live: &Live) -> Option<ImpactView> {
+pub fn shown_impact(live: &Live) -> Option<&ImpactEvent> {
     let t = live.view_time();
-    let trajectory = &live.sim().trajectory;
-    let imp = trajectory.impacts.iter().rev().find(|i| i.t <= t)?;
-    if t - imp.t > IMPACT_SHOWN_S {
-        return None;
-    }
+    let imp = live
+        .sim()
+        .trajectory
+        .impacts
+        .iter()
+        .rev()
+        .find(|i| i.t <= t)?;
+    (t - imp.t <= IMPACT_SHOWN_S).then_some(imp)
+}
+
+/// What the `impact` view draws of [`shown_impact`].
+pub fn recent_impact(live: &Live) -> Option<ImpactView> {
+    let imp = shown_impact(live)?;
     // The landing foot is the next step's stance foot.
-    let samples = &trajectory.samples;
+    let samples = &live.sim().trajectory.samples;
     let foot_x = samples
         .get(samples.partition_point(|s| s.t < imp.t))
         .filter(|s| s.step == imp.step + 1)
@@ -323,34 +332,14 @@ fn plot_with(
     lines: Vec<(String, egui::Color32, Vec<[f64; 2]>)>,
     extra: impl FnOnce(&mut egui_plot::PlotUi),
 ) -> egui::Response {
-    Plot::new(id)
-        .width(WIDTH)
-        .height(80.0)
-        .allow_drag(false)
-        .allow_zoom(false)
-        .allow_scroll(false)
-        .allow_boxed_zoom(false)
-        .show_x(false)
-        .show_y(false)
+    fixed(id, (WIDTH, 80.0))
         .show(ui, |p| {
             for (name, color, points) in lines {
-                let points: Vec<[f64; 2]> = points
-                    .into_iter()
-                    .filter(|p| p[0].is_finite() && p[1].is_finite())
-                    .collect();
-                p.line(Line::new(name, PlotPoints::from(points)).color(color));
+                p.line(Line::new(name, finite(points)).color(color));
             }
             extra(p);
         })
         .response
-}
-
-fn finite(points: Vec<[f64; 2]>) -> PlotPoints<'static> {
-    points
-        .into_iter()
-        .filter(|p| p[0].is_finite() && p[1].is_finite())
-        .collect::<Vec<_>>()
-        .into()
 }
 
 const ORBIT_COLOR: egui::Color32 = egui::Color32::from_rgb(150, 150, 160);
@@ -485,16 +474,6 @@ fn stride_map_view(ui: &mut egui::Ui, live: &Live, zd: &ZeroDynamics, eigenvalue
         ))
         .small(),
     );
-}
-
-fn legend(ui: &mut egui::Ui, title: &str, series: &[(&str, egui::Color32)]) {
-    ui.horizontal(|ui| {
-        ui.spacing_mut().item_spacing.x = 6.0;
-        ui.small(title);
-        for (name, color) in series {
-            ui.label(egui::RichText::new(*name).small().color(*color));
-        }
-    });
 }
 
 fn constraints(ui: &mut egui::Ui, live: &Live, samples: &[Sample]) {
