@@ -170,11 +170,7 @@ pub fn run_window(
     }
     let save_at_exit = SaveAtExit(record.is_some());
     // winit panics without a display server; say so instead.
-    if cfg!(target_os = "linux")
-        && ["DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"]
-            .iter()
-            .all(|v| std::env::var_os(v).is_none_or(|s| s.is_empty()))
-    {
+    if cfg!(target_os = "linux") && !has_display() {
         bail!(
             "no display to open the window on (DISPLAY is not set); run it under X11 or Xvfb, \
              or use `walker headless` to render frames or `walker simulate` for numbers"
@@ -384,44 +380,75 @@ pub fn bench_animation(quick: bool) -> Result<Vec<walker_sim::bench::BenchRow>> 
         });
     }
     // Every teaching view on (in a child process: one renderer per process).
-    let out = std::process::Command::new(std::env::current_exe()?)
-        .args([
-            "headless",
-            "--overlay",
-            "all",
-            "--controller",
-            "mpc",
-            "--fps",
-            "25",
-        ])
-        .args([
-            "--frames",
-            &frames.to_string(),
-            "--size",
-            "1280x720",
-            "--out",
-        ])
-        .arg(dir.join("teach"))
-        .output()?;
-    let text = String::from_utf8_lossy(&out.stdout);
-    let fps = text
-        .split("rendered ")
-        .nth(1)
-        .and_then(|r| r.split(' ').next())
-        .and_then(|v| v.parse::<f64>().ok());
-    if let Some(fps) = fps.filter(|_| out.status.success()) {
+    let teach_dir = dir.join("teach").display().to_string();
+    let frames_arg = frames.to_string();
+    let args = [
+        "headless",
+        "--overlay",
+        "all",
+        "--controller",
+        "mpc",
+        "--fps",
+        "25",
+    ];
+    let more = [
+        "--frames",
+        &frames_arg,
+        "--size",
+        "1280x720",
+        "--out",
+        &teach_dir,
+    ];
+    if let Some(fps) = child_frame_rate(&[&args[..], &more[..]].concat()) {
         rows.push(BenchRow {
             name: "headless render 1280x720 with every teaching view".into(),
             seconds: 1.0 / fps,
             note: format!(
-                "{fps:.1} frames/s with PNG writing (target: the window at ≥ 30 frames/s); \
-                 {:.2}x the time of the render without them",
+                "{fps:.1} frames/s with PNG writing; {:.2}x the time of the render without them",
                 (1.0 / fps) / render
             ),
         });
     }
+    // The window itself, when there is a display (Xvfb will do): with and without the views.
+    if has_display() {
+        let exit_after = if quick { "4" } else { "10" };
+        for (views, args) in [
+            ("every teaching view", &["--overlay", "all"][..]),
+            ("no teaching view", &[][..]),
+        ] {
+            let window = [&["window", "--exit-after", exit_after][..], args].concat();
+            if let Some(fps) = child_frame_rate(&window) {
+                rows.push(BenchRow {
+                    name: format!("window 1280x720, thesis gait, {views}"),
+                    seconds: 1.0 / fps,
+                    note: format!("{fps:.1} frames/s (target with every view: >= 30)"),
+                });
+            }
+        }
+    }
     let _ = std::fs::remove_dir_all(&dir);
     Ok(rows)
+}
+
+/// The frames per second a child `walker ARGS` prints first ("rendered N frames/s",
+/// "(N frames/s)"); `None` if it failed.
+fn child_frame_rate(args: &[&str]) -> Option<f64> {
+    let out = std::process::Command::new(std::env::current_exe().ok()?)
+        .args(args)
+        .output()
+        .ok()
+        .filter(|o| o.status.success())?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    let (before, _) = text.split_once(" frames/s")?;
+    let number = before.rsplit([' ', '(']).next()?;
+    number.parse().ok()
+}
+
+/// Whether a window can open here (X11 or Wayland).
+fn has_display() -> bool {
+    ["DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some_and(|s| !s.is_empty()))
 }
 
 /// Removes the `frame_NNNNN.png` files in `dir` that this render did not write.

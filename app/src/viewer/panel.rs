@@ -61,7 +61,10 @@ pub fn panels(
             .layer_id(egui::LayerId::background())
             .max_rect(ctx.viewport_rect()),
     );
+    // The scene camera clears what it leaves free to the panels' colour (scene.rs).
+    let frame = egui::Frame::side_top_panel(&ctx.global_style()).fill(egui::Color32::TRANSPARENT);
     egui::Panel::right("controls")
+        .frame(frame)
         .exact_size(layout.side_panel)
         .resizable(false)
         .show(&mut root, |ui| {
@@ -80,6 +83,7 @@ pub fn panels(
             warm_glyphs(ui);
         });
     egui::Panel::bottom("plots")
+        .frame(frame)
         .exact_size(layout.bottom_panel)
         .resizable(false)
         .show(&mut root, |ui| plots(ui, live));
@@ -534,7 +538,7 @@ fn small_plot(
     ui.vertical(|ui| {
         ui.set_width(w);
         legend(ui, title, series);
-        fixed(id, (w, h)).show(ui, body);
+        super::plot::show(ui, fixed(id, (w, h)), body);
     });
 }
 

@@ -3,7 +3,7 @@
 //! colours (a legend would cover the data at this size), and points with NaN dropped.
 
 use bevy_egui::egui;
-use egui_plot::{Plot, PlotPoints};
+use egui_plot::{Plot, PlotPoints, PlotResponse, PlotUi};
 
 /// A plot of `w` x `h` that cannot be dragged, zoomed or scrolled, without hover readouts.
 pub fn fixed(id: &str, (w, h): (f32, f32)) -> Plot<'_> {
@@ -16,6 +16,22 @@ pub fn fixed(id: &str, (w, h): (f32, f32)) -> Plot<'_> {
         .allow_boxed_zoom(false)
         .show_x(false)
         .show_y(false)
+}
+
+/// Shows `plot` over the panel's or window's own fill, with its frame but without the darker
+/// fill egui_plot draws first. Why: with no GPU (lavapipe, as in CI) every pixel egui fills is
+/// blended, and the window's ten plots' fills cost about a tenth of a frame; the panels'
+/// grey 27 and the plots' grey 10 were hard to tell apart anyway.
+pub fn show<R>(
+    ui: &mut egui::Ui,
+    plot: Plot<'_>,
+    body: impl FnOnce(&mut PlotUi<'_>) -> R,
+) -> PlotResponse<R> {
+    ui.scope(|ui| {
+        ui.visuals_mut().extreme_bg_color = egui::Color32::TRANSPARENT;
+        plot.show(ui, body)
+    })
+    .inner
 }
 
 /// `title` followed by each series' name in its colour.

@@ -4,7 +4,8 @@
 
 use super::live::Live;
 use super::resources::{Layout, OffscreenTarget};
-use bevy::camera::RenderTarget;
+use bevy::camera::visibility::RenderLayers;
+use bevy::camera::{CameraOutputMode, RenderTarget, Viewport};
 use bevy::core_pipeline::tonemapping::Tonemapping;
 use bevy::prelude::*;
 use bevy_egui::PrimaryEguiContext;
@@ -24,7 +25,9 @@ const PUSH_COLOR: Color = Color::srgb(0.95, 0.55, 0.05);
 const DRAG_COLOR: Color = Color::srgb(0.60, 0.20, 0.75);
 /// The rapier twin's ghost: translucent, so the analytic walker shows through.
 const TWIN_COLOR: Color = Color::srgba(0.0, 0.62, 0.60, 0.8);
-pub const CLEAR_COLOR: Color = Color::srgb(0.93, 0.95, 0.97);
+const SKY_COLOR: Color = Color::srgb(0.93, 0.95, 0.97);
+/// egui's dark panel fill (`Visuals::dark().panel_fill`, grey 27): the panels draw none.
+const PANEL_COLOR: Color = Color::srgb_u8(27, 27, 27);
 
 /// Metres of arrow per newton.
 const GRF_SCALE: f32 = 0.0012;
@@ -55,6 +58,7 @@ enum Joint {
 #[derive(Component)]
 struct GroundFill;
 
+
 #[derive(Component)]
 struct GroundLabel(usize);
 
@@ -66,9 +70,9 @@ pub struct ScenePlugin;
 
 impl Plugin for ScenePlugin {
     fn build(&self, app: &mut App) {
-        app.insert_resource(ClearColor(CLEAR_COLOR))
-            .init_gizmo_group::<ThickGizmos>()
+        app.init_gizmo_group::<ThickGizmos>()
             .add_systems(Startup, (setup_camera, setup_scene, setup_gizmos))
+            .add_systems(PreUpdate, fit_viewport)
             .add_systems(
                 Update,
                 (
@@ -79,11 +83,28 @@ impl Plugin for ScenePlugin {
     }
 }
 
-fn setup_camera(mut commands: Commands, target: Option<Res<OffscreenTarget>>) {
-    let mut cam = commands.spawn((
+/// Two cameras. The scene's draws only the part of the window the panels leave free (its
+/// viewport), and clears the whole target to the panels' colour; egui's covers the whole
+/// window, draws no world, and writes the result out. Why not one camera under the panels:
+/// with no GPU (lavapipe, as in CI) egui blends every pixel it fills, and the two panels' fills
+/// alone cost about a tenth of the frame; a cleared pixel costs next to nothing.
+fn setup_camera(
+    mut commands: Commands,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<ColorMaterial>>,
+    target: Option<Res<OffscreenTarget>>,
+) {
+    let target = target.map(|t| RenderTarget::Image(t.0.clone().into()));
+    let mut scene = commands.spawn((
         Camera2d,
+        Camera {
+            order: 0,
+            clear_color: ClearColorConfig::Custom(PANEL_COLOR),
+            // egui's camera, later on the same target, writes the shared texture out once.
+            output_mode: CameraOutputMode::Skip,
+            ..default()
+        },
         MainCamera,
-        PrimaryEguiContext,
         Tonemapping::None,
         Msaa::Off,
         Projection::Orthographic(OrthographicProjection {
@@ -91,9 +112,46 @@ fn setup_camera(mut commands: Commands, target: Option<Res<OffscreenTarget>>) {
             ..OrthographicProjection::default_2d()
         }),
         Transform::from_xyz(0.0, 0.5, 0.0),
+        // The sky, behind everything and moving with the camera.
+        children![(
+            Mesh2d(meshes.add(Rectangle::new(40.0, 40.0))),
+            MeshMaterial2d(materials.add(SKY_COLOR)),
+            Transform::from_xyz(0.0, 0.0, -2.0),
+        )],
+    ));
+    if let Some(target) = &target {
+        scene.insert(target.clone());
+    }
+    let mut ui = commands.spawn((
+        Camera2d,
+        Camera {
+            order: 1,
+            clear_color: ClearColorConfig::None,
+            ..default()
+        },
+        RenderLayers::none(),
+        PrimaryEguiContext,
+        Tonemapping::None,
+        Msaa::Off,
     ));
     if let Some(target) = target {
-        cam.insert(RenderTarget::Image(target.0.clone().into()));
+        ui.insert(target);
+    }
+}
+
+/// Keeps the scene camera's viewport on the part of the window the panels leave free.
+fn fit_viewport(layout: Res<Layout>, mut cam: Single<&mut Camera, With<MainCamera>>) {
+    let scale = cam.target_scaling_factor().unwrap_or(1.0);
+    let size = UVec2::new(
+        ((layout.width - layout.side_panel) * scale).max(1.0) as u32,
+        ((layout.height - layout.bottom_panel) * scale).max(1.0) as u32,
+    );
+    if cam.viewport.as_ref().map(|v| v.physical_size) != Some(size) {
+        cam.viewport = Some(Viewport {
+            physical_position: UVec2::ZERO,
+            physical_size: size,
+            ..default()
+        });
     }
 }
 
@@ -241,14 +299,11 @@ fn place_walker(
 
 /// The camera centre that puts the hip in the middle of the area the panels leave free,
 /// with the ground near the bottom of that area.
+/// The hip in the middle of the scene's viewport, the ground at 88 % of its height.
 fn camera_centre(live: &Live, layout: &Layout) -> Vec2 {
     let hip_x = v2(live.skeleton().hip).x;
-    let free_w = layout.width - layout.side_panel;
     let free_h = layout.height - layout.bottom_panel;
-    let x = hip_x + (layout.width / 2.0 - free_w / 2.0) / PX_PER_M;
-    let ground_px = free_h * 0.88; // from the top
-    let y = (ground_px - layout.height / 2.0) / PX_PER_M;
-    Vec2::new(x, y)
+    Vec2::new(hip_x, 0.38 * free_h / PX_PER_M)
 }
 
 fn follow_camera(
@@ -270,7 +325,7 @@ fn move_ground_fill(
 
 /// Horizontal extent of the visible world.
 fn visible_x(cam_x: f32, layout: &Layout) -> (f32, f32) {
-    let half = 0.5 * layout.width / PX_PER_M + 0.2;
+    let half = 0.5 * (layout.width - layout.side_panel) / PX_PER_M + 0.2;
     (cam_x - half, cam_x + half)
 }
 

@@ -332,14 +332,13 @@ fn plot_with(
     lines: Vec<(String, egui::Color32, Vec<[f64; 2]>)>,
     extra: impl FnOnce(&mut egui_plot::PlotUi),
 ) -> egui::Response {
-    fixed(id, (WIDTH, 80.0))
-        .show(ui, |p| {
-            for (name, color, points) in lines {
-                p.line(Line::new(name, finite(points)).color(color));
-            }
-            extra(p);
-        })
-        .response
+    super::plot::show(ui, fixed(id, (WIDTH, 80.0)), |p| {
+        for (name, color, points) in lines {
+            p.line(Line::new(name, finite(points)).color(color));
+        }
+        extra(p);
+    })
+    .response
 }
 
 const ORBIT_COLOR: egui::Color32 = egui::Color32::from_rgb(150, 150, 160);
