@@ -58,7 +58,6 @@ enum Joint {
 #[derive(Component)]
 struct GroundFill;
 
-
 #[derive(Component)]
 struct GroundLabel(usize);
 
