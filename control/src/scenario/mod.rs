@@ -9,5 +9,5 @@ pub mod spec;
 
 pub use event::{Change, Event, EventError};
 pub use limits::MAX_TORSO_MASS_SCALE;
-pub use session::{Session, Timing};
+pub use session::{Drive, MOTOR_LIMITS, Session, Timing};
 pub use spec::{PushSpec, Scenario, ScenarioError, Setup};

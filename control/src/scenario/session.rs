@@ -12,7 +12,10 @@ use crate::gait::Gait;
 use crate::gait::library::{self, GaitLibrary};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use walker_physics::{HybridSim, InputNoise, Model, Outcome, Trajectory, Vec2};
+use walker_physics::kinematics::Pose;
+use walker_physics::{
+    Controller, HybridSim, InputNoise, Model, Outcome, State, Torques, Trajectory, Vec2,
+};
 
 /// At most this many events are logged in one run (64 MiB of 128-byte events; nearly nine
 /// minutes of continuous mouse dragging, one event per tick, and drags are seconds long).
@@ -28,6 +31,52 @@ pub enum Timing {
 }
 
 /// A scenario being run, tick by tick.
+/// What drives the motors in [`Session::tick_driven`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Drive {
+    /// The session's controller.
+    Controller,
+    /// The controller's torques plus these, clipped to the motor limits.
+    Residual(Torques),
+    /// These torques, clipped to the motor limits.
+    Direct(Torques),
+}
+
+/// The motor limits of [`Drive`] (N m): thesis §3.6, RABBIT's hip and knee motors.
+pub const MOTOR_LIMITS: [f64; 4] = crate::controllers::ctpd::THESIS_LIMITS;
+
+fn clipped(u: Torques) -> Torques {
+    Torques::from_fn(|i, _| u[i].clamp(-MOTOR_LIMITS[i], MOTOR_LIMITS[i]))
+}
+
+/// The session's controller under a [`Drive`] for one tick.
+struct Driven<'a, C> {
+    inner: &'a mut C,
+    drive: &'a Drive,
+}
+
+impl<C: Controller> Controller for Driven<'_, C> {
+    fn control(&mut self, t: f64, x: &State) -> Torques {
+        self.control_at(t, x, &Pose::new(&x.q))
+    }
+
+    fn control_at(&mut self, t: f64, x: &State, pose: &Pose) -> Torques {
+        match self.drive {
+            Drive::Controller => self.inner.control_at(t, x, pose),
+            Drive::Residual(r) => clipped(self.inner.control_at(t, x, pose) + r),
+            Drive::Direct(u) => clipped(*u),
+        }
+    }
+
+    fn on_impact(&mut self, t: f64, post: &State) {
+        self.inner.on_impact(t, post);
+    }
+
+    fn fell_back(&self) -> bool {
+        !matches!(self.drive, Drive::Direct(_)) && self.inner.fell_back()
+    }
+}
+
 #[derive(Clone)]
 pub struct Session {
     pub sim: HybridSim,
@@ -217,6 +266,28 @@ impl Session {
         }
         self.apply_due();
         self.sim.tick(&mut self.controller, self.held)
+    }
+
+    /// [`Session::tick`] with the motors driven by `drive`: the session's controller, it plus
+    /// a residual, or torques given directly (a learning agent's action). The last two are
+    /// clipped to the motor limits (thesis: 75 N m at the hips, 50 at the knees); the
+    /// controller still sees every impact, so a zero residual is the controller itself.
+    pub fn tick_driven(&mut self, drive: &Drive) -> Option<Outcome> {
+        if matches!(drive, Drive::Controller) {
+            return self.tick();
+        }
+        if let Some(o) = self.sim.outcome() {
+            return Some(o);
+        }
+        if self.scenario.duration.is_some_and(|d| self.sim.time() >= d) {
+            return Some(self.sim.end());
+        }
+        self.apply_due();
+        let mut driven = Driven {
+            inner: &mut self.controller,
+            drive,
+        };
+        self.sim.tick(&mut driven, self.held)
     }
 
     /// Runs to the end.

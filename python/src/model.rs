@@ -1,0 +1,333 @@
+//! `walker.Model`: the exact Lagrangian plant of thesis chapter 2 as numpy functions. Every
+//! method takes one state (`(5,)` arrays) or `n` of them (`(n, 5)`) and computes in Rust; the
+//! numbers are the Rust crate's own (`walker_physics::Model`), bit for bit.
+
+use crate::arrays::{at, common_len, flat, map_rows, matrices_out, row_major, rows, vectors_out};
+use crate::convert::json_value;
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use walker_sim::physics::kinematics::{Link, Point, Pose};
+use walker_sim::physics::rnea::inverse_dynamics;
+use walker_sim::physics::{Model as Plant, Params, State, Vec2};
+
+/// The named points of `Model.position` / `velocity` / `jacobian`.
+pub const POINTS: [(&str, Point); 11] = [
+    ("stance_foot", Point::StanceFoot),
+    ("stance_knee", Point::StanceKnee),
+    ("hip", Point::Hip),
+    ("swing_knee", Point::SwingKnee),
+    ("swing_foot", Point::SwingFoot),
+    ("torso_top", Point::TorsoTop),
+    ("com_stance_femur", Point::Com(Link::StanceFemur)),
+    ("com_swing_femur", Point::Com(Link::SwingFemur)),
+    ("com_stance_tibia", Point::Com(Link::StanceTibia)),
+    ("com_swing_tibia", Point::Com(Link::SwingTibia)),
+    ("com_torso", Point::Com(Link::Torso)),
+];
+
+/// The five-link walker's plant: RABBIT (thesis Table 2.1) or another parameter set.
+///
+/// `Model()` is RABBIT; `Model("params.toml")` reads a parameter file (the layout of
+/// `assets/params/rabbit.toml`); `Model({"torso": {...}, ...})` takes the same as a dict.
+/// Coordinates (thesis Fig. 2.1, MODEL.md): `q = (q1, q2, q3, q4, q5)`, hips q1 (stance) and
+/// q2 (swing) relative to the torso, knees q3, q4, torso angle q5 from the vertical; the
+/// stance foot at the origin. Torques `u` act on q1..q4 (N m).
+#[pyclass(module = "walker", name = "Model", frozen)]
+pub struct Model {
+    pub plant: Plant,
+}
+
+#[pymethods]
+impl Model {
+    #[new]
+    #[pyo3(signature = (params = None))]
+    fn new(params: Option<&Bound<'_, PyAny>>) -> PyResult<Model> {
+        let params = match params {
+            None => Params::RABBIT,
+            Some(p) if p.is_instance_of::<pyo3::types::PyDict>() => {
+                let value = json_value(p)?;
+                serde_json::from_value::<Params>(value)
+                    .map_err(|e| PyValueError::new_err(format!("params: {e}")))?
+            }
+            Some(p) => {
+                let path: std::path::PathBuf = p.extract().map_err(|_| {
+                    PyTypeError::new_err(
+                        "params: expected None (RABBIT), a path to a parameter file, or a dict",
+                    )
+                })?;
+                Params::load(&path).map_err(|e| PyValueError::new_err(e.to_string()))?
+            }
+        };
+        let plant = Plant::new(params).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(Model { plant })
+    }
+
+    /// The parameters as a dict (the layout of a parameter file).
+    #[getter]
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::convert::to_python(py, &self.plant.params)
+    }
+
+    /// Total mass (kg).
+    #[getter]
+    fn total_mass(&self) -> f64 {
+        self.plant.total_mass()
+    }
+
+    /// Mass-inertia matrix D(q), thesis (2.9): `(5, 5)`, or `(n, 5, 5)` for `(n, 5)` q.
+    fn mass_matrix<'py>(&self, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let py = q.py();
+        let q = rows::<5>("q", q)?;
+        let out = map_rows::<25>(py, q.len(), |i| {
+            row_major(&self.plant.mass_matrix(&q.rows[i]))
+        });
+        Ok(matrices_out(py, out, (5, 5), q.batched))
+    }
+
+    /// Coriolis-centrifugal matrix C(q, q'), thesis (2.11): `(5, 5)` or `(n, 5, 5)`.
+    fn coriolis<'py>(
+        &self,
+        q: &Bound<'py, PyAny>,
+        dq: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let py = q.py();
+        let (q, dq) = (rows::<5>("q", q)?, rows::<5>("dq", dq)?);
+        let (n, batched) = common_len(&[("q", q.len(), q.batched), ("dq", dq.len(), dq.batched)])?;
+        let out = map_rows::<25>(py, n, |i| {
+            row_major(&self.plant.coriolis(at(&q, i), at(&dq, i)))
+        });
+        Ok(matrices_out(py, out, (5, 5), batched))
+    }
+
+    /// Gravity vector G(q), thesis (2.10): `(5,)` or `(n, 5)`.
+    fn gravity<'py>(&self, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let py = q.py();
+        let q = rows::<5>("q", q)?;
+        let out = map_rows::<5>(py, q.len(), |i| flat(&self.plant.gravity(&q.rows[i])));
+        Ok(vectors_out(py, out, 5, q.batched))
+    }
+
+    /// Viscous joint friction F q' on q1..q4 (N m; 0 on q5).
+    fn friction<'py>(&self, dq: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let py = dq.py();
+        let dq = rows::<5>("dq", dq)?;
+        let out = map_rows::<5>(py, dq.len(), |i| flat(&self.plant.friction(&dq.rows[i])));
+        Ok(vectors_out(py, out, 5, dq.batched))
+    }
+
+    /// Accelerations q'' of the stance phase, thesis (2.12):
+    /// `D q'' + C q' + G + F q' = B u + J_torso^T push`, with `push` an optional force (N,
+    /// `(2,)` or `(n, 2)`, world x forward and y up) on the torso's centre of mass.
+    #[pyo3(signature = (q, dq, u, push = None))]
+    fn forward_dynamics<'py>(
+        &self,
+        q: &Bound<'py, PyAny>,
+        dq: &Bound<'py, PyAny>,
+        u: &Bound<'py, PyAny>,
+        push: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let py = q.py();
+        let (q, dq, u) = (rows::<5>("q", q)?, rows::<5>("dq", dq)?, rows::<4>("u", u)?);
+        let push = push.map(|p| rows::<2>("push", p)).transpose()?;
+        let mut args = vec![
+            ("q", q.len(), q.batched),
+            ("dq", dq.len(), dq.batched),
+            ("u", u.len(), u.batched),
+        ];
+        if let Some(p) = &push {
+            args.push(("push", p.len(), p.batched));
+        }
+        let (n, batched) = common_len(&args)?;
+        let out = map_rows::<5>(py, n, |i| {
+            let x = State::new(*at(&q, i), *at(&dq, i));
+            let f: Option<Vec2> = push.as_ref().map(|p| *at(p, i));
+            flat(&self.plant.forward_dynamics(&x, at(&u, i), f.as_ref()))
+        });
+        Ok(vectors_out(py, out, 5, batched))
+    }
+
+    /// Inverse dynamics by Newton–Euler recursion over the links (an oracle independent of
+    /// the Lagrangian terms): the generalised forces `D q'' + C q' + G` (no friction) that
+    /// produce `ddq` at `(q, dq)` with the stance foot pinned. `(5,)` or `(n, 5)`.
+    fn inverse_dynamics<'py>(
+        &self,
+        q: &Bound<'py, PyAny>,
+        dq: &Bound<'py, PyAny>,
+        ddq: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let py = q.py();
+        let (q, dq, ddq) = (
+            rows::<5>("q", q)?,
+            rows::<5>("dq", dq)?,
+            rows::<5>("ddq", ddq)?,
+        );
+        let (n, batched) = common_len(&[
+            ("q", q.len(), q.batched),
+            ("dq", dq.len(), dq.batched),
+            ("ddq", ddq.len(), ddq.batched),
+        ])?;
+        let p = &self.plant.params;
+        let out = map_rows::<5>(py, n, |i| {
+            flat(&inverse_dynamics(p, at(&q, i), at(&dq, i), at(&ddq, i)))
+        });
+        Ok(vectors_out(py, out, 5, batched))
+    }
+
+    /// The impact of the swing foot with the ground, thesis (2.18)–(2.20): returns
+    /// `(q_plus, dq_plus, impulse)`, the post-impact state relabelled (the old swing leg is
+    /// the new stance leg) and the impulse F2 on the landing foot (N s, tangential and
+    /// normal). Shapes `(5,), (5,), (2,)` or `(n, 5), (n, 5), (n, 2)`.
+    fn impact<'py>(
+        &self,
+        q: &Bound<'py, PyAny>,
+        dq: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let py = q.py();
+        let (q, dq) = (rows::<5>("q", q)?, rows::<5>("dq", dq)?);
+        let (n, batched) = common_len(&[("q", q.len(), q.batched), ("dq", dq.len(), dq.batched)])?;
+        let out = map_rows::<12>(py, n, |i| {
+            let imp = self.plant.impact(&State::new(*at(&q, i), *at(&dq, i)));
+            let mut row = [0.0; 12];
+            row[..5].copy_from_slice(imp.post.q.as_slice());
+            row[5..10].copy_from_slice(imp.post.dq.as_slice());
+            row[10] = imp.impulse.tangential;
+            row[11] = imp.impulse.normal;
+            row
+        });
+        let split = |lo: usize, hi: usize| -> Vec<f64> {
+            out.chunks_exact(12)
+                .flat_map(|r| r[lo..hi].to_vec())
+                .collect()
+        };
+        Ok((
+            vectors_out(py, split(0, 5), 5, batched),
+            vectors_out(py, split(5, 10), 5, batched),
+            vectors_out(py, split(10, 12), 2, batched),
+        ))
+    }
+
+    /// The stance foot's ground reaction (N; tangential, normal) under torques `u` and an
+    /// optional torso push, from the extended model with the foot pinned (thesis 2.14–2.16).
+    #[pyo3(signature = (q, dq, u, push = None))]
+    fn ground_reaction<'py>(
+        &self,
+        q: &Bound<'py, PyAny>,
+        dq: &Bound<'py, PyAny>,
+        u: &Bound<'py, PyAny>,
+        push: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let py = q.py();
+        let (q, dq, u) = (rows::<5>("q", q)?, rows::<5>("dq", dq)?, rows::<4>("u", u)?);
+        let push = push.map(|p| rows::<2>("push", p)).transpose()?;
+        let mut args = vec![
+            ("q", q.len(), q.batched),
+            ("dq", dq.len(), dq.batched),
+            ("u", u.len(), u.batched),
+        ];
+        if let Some(p) = &push {
+            args.push(("push", p.len(), p.batched));
+        }
+        let (n, batched) = common_len(&args)?;
+        let out = map_rows::<2>(py, n, |i| {
+            let x = State::new(*at(&q, i), *at(&dq, i));
+            let f: Option<Vec2> = push.as_ref().map(|p| *at(p, i));
+            let r = self.plant.ground_reaction(&x, at(&u, i), f.as_ref());
+            [r.tangential, r.normal]
+        });
+        Ok(vectors_out(py, out, 2, batched))
+    }
+
+    /// Position (m) of a named point (`Model.POINTS`), stance foot at the origin.
+    fn position<'py>(&self, point: &str, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let w = self.plant.geometry.weights(named(point)?);
+        let py = q.py();
+        let q = rows::<5>("q", q)?;
+        let out = map_rows::<2>(py, q.len(), |i| flat(&Pose::new(&q.rows[i]).position(&w)));
+        Ok(vectors_out(py, out, 2, q.batched))
+    }
+
+    /// Velocity (m/s) of a named point.
+    fn velocity<'py>(
+        &self,
+        point: &str,
+        q: &Bound<'py, PyAny>,
+        dq: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let py = q.py();
+        let w = self.plant.geometry.weights(named(point)?);
+        let (q, dq) = (rows::<5>("q", q)?, rows::<5>("dq", dq)?);
+        let (n, batched) = common_len(&[("q", q.len(), q.batched), ("dq", dq.len(), dq.batched)])?;
+        let out = map_rows::<2>(py, n, |i| {
+            flat(&Pose::new(at(&q, i)).velocity(&w, at(&dq, i)))
+        });
+        Ok(vectors_out(py, out, 2, batched))
+    }
+
+    /// Jacobian d(position)/dq of a named point: `(2, 5)` or `(n, 2, 5)`.
+    fn jacobian<'py>(&self, point: &str, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let w = self.plant.geometry.weights(named(point)?);
+        let py = q.py();
+        let q = rows::<5>("q", q)?;
+        let out = map_rows::<10>(py, q.len(), |i| {
+            row_major(&Pose::new(&q.rows[i]).jacobian(&w))
+        });
+        Ok(matrices_out(py, out, (2, 5), q.batched))
+    }
+
+    /// Kinetic energy (J), `q'^T D(q) q' / 2`: a float, or `(n,)`.
+    fn kinetic_energy<'py>(
+        &self,
+        q: &Bound<'py, PyAny>,
+        dq: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let py = q.py();
+        let (q, dq) = (rows::<5>("q", q)?, rows::<5>("dq", dq)?);
+        let (n, batched) = common_len(&[("q", q.len(), q.batched), ("dq", dq.len(), dq.batched)])?;
+        let out = map_rows::<1>(py, n, |i| {
+            [self
+                .plant
+                .kinetic_energy(&State::new(*at(&q, i), *at(&dq, i)))]
+        });
+        scalars_out(py, out, batched)
+    }
+
+    /// Potential energy (J), the stance foot at height 0: a float, or `(n,)`.
+    fn potential_energy<'py>(&self, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let py = q.py();
+        let q = rows::<5>("q", q)?;
+        let out = map_rows::<1>(py, q.len(), |i| [self.plant.potential_energy(&q.rows[i])]);
+        scalars_out(py, out, q.batched)
+    }
+
+    /// The names `position`, `velocity` and `jacobian` take.
+    #[classattr]
+    #[allow(non_snake_case)]
+    fn POINTS() -> Vec<&'static str> {
+        POINTS.iter().map(|p| p.0).collect()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("walker.Model(total_mass={} kg)", self.plant.total_mass())
+    }
+}
+
+fn scalars_out(py: Python<'_>, out: Vec<f64>, batched: bool) -> PyResult<Bound<'_, PyAny>> {
+    if batched {
+        Ok(numpy::IntoPyArray::into_pyarray(out, py).into_any())
+    } else {
+        Ok(pyo3::types::PyFloat::new(py, out[0]).into_any())
+    }
+}
+
+fn named(point: &str) -> PyResult<Point> {
+    POINTS
+        .iter()
+        .find(|p| p.0 == point)
+        .map(|p| p.1)
+        .ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "point: unknown name {point:?} (known: {})",
+                POINTS.iter().map(|p| p.0).collect::<Vec<_>>().join(", ")
+            ))
+        })
+}

@@ -1,0 +1,328 @@
+//! `walker.Scenario` and `walker.simulate`: the scenario files of `walker simulate`, read and
+//! checked by the same code (`Scenario::parse`, `Scenario::validate`), so a bad field raises
+//! `ValueError` with the command line's one-line message.
+
+use crate::convert::{json_value, to_python};
+use numpy::IntoPyArray;
+use numpy::ndarray::Array2;
+use pyo3::exceptions::{PyAttributeError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+use walker_sim::Scenario as Spec;
+use walker_sim::physics::Leg;
+
+/// One run's definition: controller, gait, plant error, pushes, events (the TOML files of
+/// `assets/scenarios/`).
+///
+/// `Scenario()` is the default (`ctpd`, thesis gait, 10 steps); `Scenario("file.toml")` reads
+/// a file; `Scenario({"controller": "mpc-plus", ...})` or `Scenario(controller="mpc-plus",
+/// steps=15)` sets fields (over a file's, when both are given). Unknown fields, wrong types
+/// and values no run can use raise `ValueError` naming the field.
+#[pyclass(module = "walker", name = "Scenario", frozen)]
+#[derive(Clone)]
+pub struct Scenario {
+    pub spec: Spec,
+}
+
+#[pymethods]
+impl Scenario {
+    #[new]
+    #[pyo3(signature = (source = None, /, **fields))]
+    fn new(
+        source: Option<&Bound<'_, PyAny>>,
+        fields: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Scenario> {
+        let base = match source {
+            None => Spec::default(),
+            Some(s) if s.is_instance_of::<PyDict>() => {
+                with_fields(&Spec::default(), s.cast::<PyDict>()?)?
+            }
+            Some(s) if s.is_instance_of::<Scenario>() => s.cast::<Scenario>()?.get().spec.clone(),
+            Some(s) => {
+                let path: std::path::PathBuf = s.extract().map_err(|_| {
+                    PyTypeError::new_err(
+                        "scenario: expected a path to a scenario file, a dict, or a Scenario",
+                    )
+                })?;
+                Spec::load(&path).map_err(|e| PyValueError::new_err(e.to_string()))?
+            }
+        };
+        let spec = match fields {
+            Some(f) if !f.is_empty() => with_fields(&base, f)?,
+            _ => base,
+        };
+        spec.validate()
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(Scenario { spec })
+    }
+
+    /// A copy with `fields` changed (checked as in the constructor).
+    #[pyo3(signature = (**fields))]
+    fn replace(&self, fields: Option<&Bound<'_, PyDict>>) -> PyResult<Scenario> {
+        let spec = match fields {
+            Some(f) => with_fields(&self.spec, f)?,
+            None => self.spec.clone(),
+        };
+        spec.validate()
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(Scenario { spec })
+    }
+
+    /// Every field as a dict (the TOML file's keys; events under `event`).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_python(py, &self.spec)
+    }
+
+    /// The scenario as a TOML file `walker simulate` reads back to the same bits.
+    fn to_toml(&self) -> PyResult<String> {
+        self.spec.to_toml().map_err(PyValueError::new_err)
+    }
+
+    fn __getattr__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        let dict = self.to_dict(py)?;
+        match dict.get_item(name) {
+            Ok(v) => Ok(v),
+            Err(_) if name == "gait" || name == "params" || name == "duration" => {
+                Ok(py.None().into_bound(py))
+            }
+            Err(_) => Err(PyAttributeError::new_err(format!(
+                "Scenario has no field {name:?}"
+            ))),
+        }
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<Scenario>()
+            .is_ok_and(|o| o.get().spec == self.spec)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "walker.Scenario(name={:?}, controller={:?}, steps={})",
+            self.spec.name, self.spec.controller, self.spec.steps
+        )
+    }
+}
+
+/// `base` with `fields` laid over it, through the TOML reader of scenario files (so the
+/// messages are the files' messages). A `None` value removes the field (back to its default).
+fn with_fields(base: &Spec, fields: &Bound<'_, PyDict>) -> PyResult<Spec> {
+    let text = base.to_toml().map_err(PyValueError::new_err)?;
+    let mut table: toml::Table =
+        toml::from_str(&text).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    for (key, value) in fields.iter() {
+        let key: String = key
+            .extract()
+            .map_err(|_| PyTypeError::new_err("scenario: field names must be strings"))?;
+        if value.is_none() {
+            table.remove(&key);
+            continue;
+        }
+        let value = if value.is_instance_of::<PyString>() || value.extract::<f64>().is_ok() {
+            json_value(&value)?
+        } else {
+            // Paths and other objects with a string form (pathlib.Path).
+            match json_value(&value) {
+                Ok(v) => v,
+                Err(_) => serde_json::Value::String(value.str()?.to_string()),
+            }
+        };
+        let value = toml::Value::try_from(without_nulls(value))
+            .map_err(|e| PyValueError::new_err(format!("{key}: {e}")))?;
+        table.insert(key, value);
+    }
+    let text = toml::to_string(&table).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Spec::parse(&text).map_err(PyValueError::new_err)
+}
+
+fn without_nulls(v: serde_json::Value) -> serde_json::Value {
+    use serde_json::Value;
+    match v {
+        Value::Object(m) => Value::Object(
+            m.into_iter()
+                .filter(|(_, v)| !v.is_null())
+                .map(|(k, v)| (k, without_nulls(v)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.into_iter().map(without_nulls).collect()),
+        other => other,
+    }
+}
+
+/// A scenario from what `simulate` and the analyses take: a `Scenario`, a path, a dict.
+pub fn scenario_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Spec> {
+    match obj {
+        None => Ok(Spec::default()),
+        Some(o) => match o.cast::<Scenario>() {
+            Ok(s) => Ok(s.get().spec.clone()),
+            Err(_) => Ok(Scenario::new(Some(o), None)?.spec),
+        },
+    }
+}
+
+/// One finished run: the report `walker simulate --json` prints, and every 1 kHz sample as
+/// arrays (`t (n,)`, `q, dq (n, 5)`, `u (n, 4)`, `grf, push (n, 2)`, `stance_leg (n,)` 1 or 2,
+/// `step (n,)`, `stance_foot_x (n,)`, `fallback (n,)`).
+#[pyclass(module = "walker", name = "RunResult", frozen)]
+pub struct RunResult {
+    #[pyo3(get)]
+    report: Py<PyAny>,
+    #[pyo3(get)]
+    t: Py<PyAny>,
+    #[pyo3(get)]
+    q: Py<PyAny>,
+    #[pyo3(get)]
+    dq: Py<PyAny>,
+    #[pyo3(get)]
+    u: Py<PyAny>,
+    #[pyo3(get)]
+    grf: Py<PyAny>,
+    #[pyo3(get)]
+    push: Py<PyAny>,
+    #[pyo3(get)]
+    stance_leg: Py<PyAny>,
+    #[pyo3(get)]
+    step: Py<PyAny>,
+    #[pyo3(get)]
+    stance_foot_x: Py<PyAny>,
+    #[pyo3(get)]
+    fallback: Py<PyAny>,
+}
+
+#[pymethods]
+impl RunResult {
+    /// `walked` or `fell`.
+    #[getter]
+    fn outcome(&self, py: Python<'_>) -> PyResult<String> {
+        self.report.bind(py).get_item("outcome")?.extract()
+    }
+
+    /// The samples as one table, a column per number (`t, q1..q5, dq1..dq5, u1..u4, grf_t,
+    /// grf_n, push_x, push_y, stance_leg, step, stance_foot_x, fallback`): a pandas
+    /// DataFrame, or polars with `library="polars"`. Either must be installed.
+    #[pyo3(signature = (library = "pandas"))]
+    fn dataframe<'py>(&self, py: Python<'py>, library: &str) -> PyResult<Bound<'py, PyAny>> {
+        let columns = PyDict::new(py);
+        columns.set_item("t", self.t.bind(py))?;
+        for (name, array, k) in [("q", &self.q, 5), ("dq", &self.dq, 5), ("u", &self.u, 4)] {
+            for i in 0..k {
+                let col = array.bind(py).get_item((py.Ellipsis(), i))?;
+                columns.set_item(format!("{name}{}", i + 1), col)?;
+            }
+        }
+        for (name, array, i) in [
+            ("grf_t", &self.grf, 0),
+            ("grf_n", &self.grf, 1),
+            ("push_x", &self.push, 0),
+            ("push_y", &self.push, 1),
+        ] {
+            columns.set_item(name, array.bind(py).get_item((py.Ellipsis(), i))?)?;
+        }
+        columns.set_item("stance_leg", self.stance_leg.bind(py))?;
+        columns.set_item("step", self.step.bind(py))?;
+        columns.set_item("stance_foot_x", self.stance_foot_x.bind(py))?;
+        columns.set_item("fallback", self.fallback.bind(py))?;
+        let module = match library {
+            "pandas" | "polars" => py.import(library).map_err(|_| {
+                pyo3::exceptions::PyImportError::new_err(format!(
+                    "library: {library} is not installed (pip install {library})"
+                ))
+            })?,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "library: unknown {other:?} (pandas, polars)"
+                )));
+            }
+        };
+        module.call_method1("DataFrame", (columns,))
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let r = self.report.bind(py);
+        Ok(format!(
+            "walker.RunResult(outcome={}, steps_completed={}, samples={})",
+            r.get_item("outcome")?,
+            r.get_item("steps_completed")?,
+            self.t.bind(py).len()?
+        ))
+    }
+}
+
+/// Runs `scenario` (a `Scenario`, a path or a dict; `fields` laid over it) to its end, as
+/// `walker simulate` does, and returns its report and samples.
+#[pyfunction]
+#[pyo3(signature = (scenario = None, /, **fields))]
+pub fn simulate(
+    py: Python<'_>,
+    scenario: Option<&Bound<'_, PyAny>>,
+    fields: Option<&Bound<'_, PyDict>>,
+) -> PyResult<RunResult> {
+    let mut spec = scenario_arg(scenario)?;
+    if let Some(f) = fields.filter(|f| !f.is_empty()) {
+        spec = with_fields(&spec, f)?;
+        spec.validate()
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    }
+    let run = py
+        .detach(|| walker_sim::run::run(&spec))
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let samples = &run.trajectory.samples;
+    let n = samples.len();
+    let matrix = |k: usize, f: &dyn Fn(&walker_sim::physics::Sample) -> Vec<f64>| -> Py<PyAny> {
+        let flat: Vec<f64> = samples.iter().flat_map(f).collect();
+        Array2::from_shape_vec((n, k), flat)
+            .expect("n rows")
+            .into_pyarray(py)
+            .into_any()
+            .unbind()
+    };
+    let column = |f: &dyn Fn(&walker_sim::physics::Sample) -> f64| -> Py<PyAny> {
+        samples
+            .iter()
+            .map(f)
+            .collect::<Vec<f64>>()
+            .into_pyarray(py)
+            .into_any()
+            .unbind()
+    };
+    Ok(RunResult {
+        report: to_python(py, &run.report())?.unbind(),
+        t: column(&|s| s.t),
+        q: matrix(5, &|s| s.state.q.as_slice().to_vec()),
+        dq: matrix(5, &|s| s.state.dq.as_slice().to_vec()),
+        u: matrix(4, &|s| s.u.as_slice().to_vec()),
+        grf: matrix(2, &|s| vec![s.grf.tangential, s.grf.normal]),
+        push: matrix(2, &|s| vec![s.push.x, s.push.y]),
+        stance_leg: samples
+            .iter()
+            .map(|s| leg_number(s.stance_leg))
+            .collect::<Vec<i8>>()
+            .into_pyarray(py)
+            .into_any()
+            .unbind(),
+        step: samples
+            .iter()
+            .map(|s| s.step as i64)
+            .collect::<Vec<i64>>()
+            .into_pyarray(py)
+            .into_any()
+            .unbind(),
+        stance_foot_x: column(&|s| s.stance_foot_x),
+        fallback: samples
+            .iter()
+            .map(|s| s.fallback)
+            .collect::<Vec<bool>>()
+            .into_pyarray(py)
+            .into_any()
+            .unbind(),
+    })
+}
+
+/// Leg 1 or 2 (thesis Fig. 2.1: leg 1 is the stance leg of step 0).
+pub fn leg_number(leg: Leg) -> i8 {
+    match leg {
+        Leg::One => 1,
+        Leg::Two => 2,
+    }
+}

@@ -1,0 +1,86 @@
+"""Runs and analyses from Python give the command line's reports: `walker.simulate` of every
+shipped scenario equals `walker simulate --json` (less the controller's wall-clock timing),
+and its arrays are the run's samples."""
+
+import json
+import pathlib
+import subprocess
+
+import numpy as np
+import pytest
+
+import walker
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+SCENARIOS = sorted((ROOT / "assets" / "scenarios").glob("*.toml"))
+TIMING = "controller_tick_us"
+
+
+def cli_json(walker_bin, *args):
+    out = subprocess.run([walker_bin, *args, "--json"], cwd=ROOT, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+def test_simulate_gives_the_command_lines_report(walker_bin, path):
+    rel = str(path.relative_to(ROOT))
+    ours = walker.simulate(rel).report
+    theirs = cli_json(walker_bin, "simulate", "--scenario", rel)
+    ours.pop(TIMING)
+    theirs.pop(TIMING)
+    assert ours == theirs
+
+
+def test_the_arrays_are_the_samples():
+    r = walker.simulate(walker.Scenario("assets/scenarios/push-40.toml"))
+    n = len(r.t)
+    assert r.q.shape == (n, 5) and r.u.shape == (n, 4) and r.grf.shape == (n, 2)
+    # 1 kHz ticks, but for the shortened tick that ends at each impact (the last ends the run).
+    short = np.abs(np.diff(r.t) - 1e-3) > 1e-12
+    assert short.sum() == r.report["steps_completed"] - 1
+    assert set(np.unique(r.stance_leg)) == {1, 2}
+    assert r.step[-1] == r.report["steps_completed"] - 1 or r.outcome == "fell"
+    # The push of the scenario shows in its step: 40 N forward during the first step.
+    assert np.all(r.push[r.step == 0, 0] == 40.0) and np.all(r.push[r.step != 0] == 0.0)
+    frame = r.dataframe()
+    assert list(frame.columns[:3]) == ["t", "q1", "q2"] and len(frame) == n
+    np.testing.assert_array_equal(frame["q5"].to_numpy(), r.q[:, 4])
+
+
+def test_keyword_fields_equal_a_file_that_says_the_same(tmp_path):
+    s = walker.Scenario(controller="ctpd-sat", steps=4, push=[{"force": 30.0, "step": 1}])
+    assert s.controller == "ctpd-sat" and s.steps == 4
+    path = tmp_path / "s.toml"
+    path.write_text(s.to_toml())
+    assert walker.Scenario(str(path)) == s
+    assert walker.Scenario(s.to_dict()) == s
+    a, b = walker.simulate(s).report, walker.simulate(str(path)).report
+    a.pop(TIMING), b.pop(TIMING)
+    assert a == b
+    # Fields over a file's.
+    assert walker.Scenario("assets/scenarios/push-40.toml", steps=3).steps == 3
+
+
+def test_a_fall_is_reported_as_the_command_line_reports_it(walker_bin):
+    r = walker.simulate("assets/scenarios/fall.toml")
+    assert r.outcome == "fell" and r.report["fall"]["reason"]
+
+
+def test_the_analyses_give_the_command_lines_reports(walker_bin):
+    zd = walker.zero_dynamics()
+    assert zd == cli_json(walker_bin, "zero-dynamics")
+    assert 0 < zd["delta_zero_sq"] < 1
+    p = walker.poincare(controller="ctpd")
+    theirs = cli_json(walker_bin, "poincare", "--controller", "ctpd", "--method", "variational")
+    for key in ("fixed_point", "eigenvalues"):
+        if key in theirs:
+            assert p[key] == theirs[key], key
+
+
+def test_basin_and_design_and_crosscheck_return_their_reports():
+    b = walker.basin(nx=3, ny=3, steps=3)
+    assert b["grid"] == [3, 3] and 0.0 <= b["fraction_walked"] <= 1.0
+    d = walker.optimize_gait(speed=0.8, step_length=0.4)
+    assert d["converged"] and d["gait"]["alpha"]
+    c = walker.crosscheck(quick=True)
+    assert c["schema_version"] >= 1

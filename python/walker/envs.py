@@ -1,0 +1,157 @@
+"""Gymnasium environments on the walker.
+
+``walker/PushRecovery-v0`` (:class:`PushRecoveryEnv`): the RABBIT walker on the thesis gait,
+pushed on the torso at a random moment; the agent keeps it walking.
+
+- **Observation** (14 numbers, float64): ``q (5), dq (5)`` (thesis Fig. 2.1 coordinates),
+  the phase ``s`` of the gait (0 at a step's start, 1 at its designed end, thesis 3.2), the
+  stance leg (1 or 2) and the push acting on the torso (N; x forward, y up).
+- **Action** (4 torques on q1..q4, N m, within the motors' 75/75/50/50): the torques
+  themselves (``action="torque"``), or a residual added to a named controller's
+  (``action="residual"``, default controller ``mpc-plus``). Either is clipped to the limits.
+- **Pushes**: one per episode, drawn at ``reset`` from the seeded generator: magnitude
+  uniform in ``push_force`` (N), direction uniform in ``push_direction_deg`` (0 forward, 90
+  up, 180 backward), onset uniform in ``push_onset`` (s), duration uniform in
+  ``push_duration`` (s).
+- **Reward** per step: the hip's forward progress (m) minus ``torque_cost`` times the sum of
+  squared torques times the step's duration; a fall terminates the episode (``terminated``),
+  ``max_time`` truncates it.
+- Each environment step holds the action for ``frame_skip`` ticks of 1 ms.
+
+The simulation is ``walker.Episode``, the ``Session`` that ``walker simulate`` runs, so the
+residual environment with a zero action is ``mpc-plus``'s own run, bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ._walker import OBSERVATION_LEN, Episode, Scenario
+
+__all__ = ["PushRecoveryEnv"]
+
+MOTOR_LIMITS = np.asarray(Episode.MOTOR_LIMITS, dtype=np.float64)
+
+
+def _range(name: str, value: tuple[float, float], lo: float, hi: float) -> tuple[float, float]:
+    try:
+        a, b = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected a pair of numbers (low, high), got {value!r}") from None
+    if not (math.isfinite(a) and math.isfinite(b) and lo <= a <= b <= hi):
+        raise ValueError(f"{name}: expected {lo} <= low <= high <= {hi}, got ({a}, {b})")
+    return a, b
+
+
+class PushRecoveryEnv(gym.Env):
+    """Keep RABBIT walking through a random push (see the module's documentation)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
+
+    def __init__(
+        self,
+        action: str = "torque",
+        controller: str = "mpc-plus",
+        scenario: Scenario | str | dict | None = None,
+        frame_skip: int = 10,
+        max_time: float = 6.0,
+        push_force: tuple[float, float] = (0.0, 80.0),
+        push_direction_deg: tuple[float, float] = (-180.0, 180.0),
+        push_onset: tuple[float, float] = (0.5, 2.5),
+        push_duration: tuple[float, float] = (0.05, 0.3),
+        torque_cost: float = 1e-4,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (640, 360),
+    ) -> None:
+        if action not in ("torque", "residual"):
+            raise ValueError(f"action: unknown {action!r} (torque, residual)")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode: unknown {render_mode!r} (None, 'rgb_array')")
+        if not (isinstance(frame_skip, int) and 1 <= frame_skip <= 1000):
+            raise ValueError(f"frame_skip: expected an integer in [1, 1000], got {frame_skip!r}")
+        if not (isinstance(max_time, (int, float)) and 0.0 < max_time <= 3600.0):
+            raise ValueError(f"max_time: expected seconds in (0, 3600], got {max_time!r}")
+        if not (isinstance(torque_cost, (int, float)) and math.isfinite(torque_cost) and torque_cost >= 0):
+            raise ValueError(f"torque_cost: expected a finite number >= 0, got {torque_cost!r}")
+        self.push_force = _range("push_force", push_force, 0.0, 5000.0)
+        self.push_direction_deg = _range("push_direction_deg", push_direction_deg, -360.0, 360.0)
+        self.push_onset = _range("push_onset", push_onset, 0.0, 3600.0)
+        self.push_duration = _range("push_duration", push_duration, 0.0, 3600.0)
+        base = Scenario(scenario) if scenario is not None else Scenario()
+        # Controller: the residual's base; with torques alone it only names the gait followed.
+        self.base = base.replace(controller=controller, steps=100_000, push=[])
+        self.action_mode = action
+        self.frame_skip = frame_skip
+        self.max_time = float(max_time)
+        self.torque_cost = float(torque_cost)
+        self.render_mode = render_mode
+        self.render_size = render_size
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBSERVATION_LEN,), dtype=np.float64)
+        self.action_space = spaces.Box(-MOTOR_LIMITS, MOTOR_LIMITS, dtype=np.float64)
+        self.episode: Episode | None = None
+        self.scenario: Scenario | None = None
+
+    def _draw_push(self) -> dict[str, float]:
+        rng = self.np_random
+        force = rng.uniform(*self.push_force)
+        angle = math.radians(rng.uniform(*self.push_direction_deg))
+        onset = rng.uniform(*self.push_onset)
+        duration = rng.uniform(*self.push_duration)
+        return {
+            "force": force * math.cos(angle),
+            "vertical": force * math.sin(angle),
+            "start": onset,
+            "end": onset + duration,
+        }
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        push = (options or {}).get("push") or self._draw_push()
+        self.scenario = self.base.replace(push=[push])
+        drive = "residual" if self.action_mode == "residual" else "direct"
+        self.episode = Episode(self.scenario, drive)
+        return self.episode.observation(), self._info()
+
+    def step(self, action):
+        if self.episode is None:
+            raise RuntimeError("call reset() before step()")
+        action = np.asarray(action, dtype=np.float64)
+        if action.shape != (4,):
+            raise ValueError(f"action: expected shape (4,), got {action.shape}")
+        before = self.episode.hip_x
+        self.episode.step(action, self.frame_skip)
+        dt = self.frame_skip * 1e-3
+        u = self.episode.torques
+        reward = (self.episode.hip_x - before) - self.torque_cost * float(np.dot(u, u)) * dt
+        terminated = self.episode.outcome == "fell"
+        truncated = not terminated and self.episode.time >= self.max_time
+        return self.episode.observation(), float(reward), terminated, truncated, self._info()
+
+    def _info(self) -> dict[str, Any]:
+        e = self.episode
+        assert e is not None
+        return {
+            "time": e.time,
+            "steps": e.steps,
+            "hip_x": e.hip_x,
+            "fall_reason": e.fall_reason,
+            "push": self.scenario.push[0] if self.scenario is not None else None,
+        }
+
+    def render(self):
+        if self.render_mode != "rgb_array" or self.episode is None:
+            return None
+        from . import _walker
+
+        if not hasattr(_walker, "render_episode"):
+            raise RuntimeError(
+                "this build of walker has no renderer: install it with the render feature "
+                "(see docs/python.md)"
+            )
+        w, h = self.render_size
+        return _walker.render_episode(self.episode, w, h)
