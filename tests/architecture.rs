@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use walker_tests::repo;
 
 /// The crates whose sources are checked, by folder.
-const CRATES: &[&str] = &["physics", "control", "twin", "sim", "app", "tests"];
+const CRATES: &[&str] = &["physics", "control", "twin", "sim", "app", "tests", "python"];
 
 /// `walker-control`'s layers, lowest first: a module may import its own layer and those below.
 const CONTROL_LAYERS: &[&str] = &["gait", "controllers", "scenario", "stability", "design"];
@@ -27,13 +27,22 @@ const UI_CRATES: &[&str] = &["bevy", "winit", "wgpu", "egui", "naga"];
 
 #[test]
 fn walker_sim_links_no_window_or_gpu_crate() {
+    assert_links_no_ui("walker-sim");
+}
+
+#[test]
+fn the_python_package_links_no_window_or_gpu_crate() {
+    assert_links_no_ui("walker-py");
+}
+
+fn assert_links_no_ui(package: &str) {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = std::process::Command::new(cargo)
         .current_dir(repo())
         .args([
             "tree",
             "-p",
-            "walker-sim",
+            package,
             "--edges",
             "normal,build",
             "--prefix",
@@ -50,7 +59,7 @@ fn walker_sim_links_no_window_or_gpu_crate() {
     let tree = String::from_utf8(out.stdout).expect("utf-8");
     assert!(
         tree.lines().any(|l| l.starts_with("walker-control ")),
-        "cargo tree does not list walker-control under walker-sim:\n{tree}"
+        "cargo tree does not list walker-control under {package}:\n{tree}"
     );
     let ui: BTreeSet<&str> = tree
         .lines()
@@ -63,18 +72,21 @@ fn walker_sim_links_no_window_or_gpu_crate() {
             })
         })
         .collect();
-    assert!(ui.is_empty(), "walker-sim depends on {ui:?}");
+    assert!(ui.is_empty(), "{package} depends on {ui:?}");
 }
 
 #[test]
-fn the_front_end_depends_on_walker_sim_alone() {
-    let manifest = std::fs::read_to_string(repo().join("app/Cargo.toml")).expect("app/Cargo.toml");
-    let ours: Vec<&str> = manifest
-        .lines()
-        .filter_map(|l| l.trim().split(['.', ' ', '=']).next())
-        .filter(|name| name.starts_with("walker-"))
-        .collect();
-    assert_eq!(ours, ["walker-sim"], "walker-app depends on {ours:?}");
+fn the_front_ends_depend_on_walker_sim_alone() {
+    for front_end in ["app", "python"] {
+        let path = repo().join(front_end).join("Cargo.toml");
+        let manifest = std::fs::read_to_string(&path).expect("Cargo.toml");
+        let ours: Vec<&str> = manifest
+            .lines()
+            .filter_map(|l| l.trim().split(['.', ' ', '=']).next())
+            .filter(|name| name.starts_with("walker-"))
+            .collect();
+        assert_eq!(ours, ["walker-sim"], "{front_end} depends on {ours:?}");
+    }
 }
 
 #[test]

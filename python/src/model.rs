@@ -3,7 +3,7 @@
 //! numbers are the Rust crate's own (`walker_physics::Model`), bit for bit.
 
 use crate::arrays::{at, common_len, flat, map_rows, matrices_out, row_major, rows, vectors_out};
-use crate::convert::json_value;
+use crate::convert::toml_value;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use walker_sim::physics::kinematics::{Link, Point, Pose};
@@ -45,9 +45,14 @@ impl Model {
         let params = match params {
             None => Params::RABBIT,
             Some(p) if p.is_instance_of::<pyo3::types::PyDict>() => {
-                let value = json_value(p)?;
-                serde_json::from_value::<Params>(value)
-                    .map_err(|e| PyValueError::new_err(format!("params: {e}")))?
+                let value = toml_value(p, "")?;
+                let params = value
+                    .try_into::<Params>()
+                    .map_err(|e| PyValueError::new_err(format!("params: {}", e.message())))?;
+                params
+                    .validate()
+                    .map_err(|e| PyValueError::new_err(e.to_string()))?;
+                params
             }
             Some(p) => {
                 let path: std::path::PathBuf = p.extract().map_err(|_| {

@@ -2,12 +2,12 @@
 //! checked by the same code (`Scenario::parse`, `Scenario::validate`), so a bad field raises
 //! `ValueError` with the command line's one-line message.
 
-use crate::convert::{json_value, to_python};
+use crate::convert::{to_python, toml_value};
 use numpy::IntoPyArray;
 use numpy::ndarray::Array2;
 use pyo3::exceptions::{PyAttributeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString};
+use pyo3::types::PyDict;
 use walker_sim::Scenario as Spec;
 use walker_sim::physics::Leg;
 
@@ -109,45 +109,45 @@ impl Scenario {
 /// messages are the files' messages). A `None` value removes the field (back to its default).
 fn with_fields(base: &Spec, fields: &Bound<'_, PyDict>) -> PyResult<Spec> {
     let text = base.to_toml().map_err(PyValueError::new_err)?;
-    let mut table: toml::Table =
+    let table: toml::Table =
         toml::from_str(&text).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let mut changes = Vec::new();
     for (key, value) in fields.iter() {
         let key: String = key
             .extract()
             .map_err(|_| PyTypeError::new_err("scenario: field names must be strings"))?;
-        if value.is_none() {
-            table.remove(&key);
-            continue;
-        }
-        let value = if value.is_instance_of::<PyString>() || value.extract::<f64>().is_ok() {
-            json_value(&value)?
+        let value = if value.is_none() {
+            None
         } else {
-            // Paths and other objects with a string form (pathlib.Path).
-            match json_value(&value) {
-                Ok(v) => v,
-                Err(_) => serde_json::Value::String(value.str()?.to_string()),
-            }
+            Some(toml_value(&value, &key)?)
         };
-        let value = toml::Value::try_from(without_nulls(value))
-            .map_err(|e| PyValueError::new_err(format!("{key}: {e}")))?;
-        table.insert(key, value);
+        changes.push((key, value));
     }
-    let text = toml::to_string(&table).map_err(|e| PyValueError::new_err(e.to_string()))?;
-    Spec::parse(&text).map_err(PyValueError::new_err)
-}
-
-fn without_nulls(v: serde_json::Value) -> serde_json::Value {
-    use serde_json::Value;
-    match v {
-        Value::Object(m) => Value::Object(
-            m.into_iter()
-                .filter(|(_, v)| !v.is_null())
-                .map(|(k, v)| (k, without_nulls(v)))
-                .collect(),
-        ),
-        Value::Array(a) => Value::Array(a.into_iter().map(without_nulls).collect()),
-        other => other,
-    }
+    let parse = |changes: &[(String, Option<toml::Value>)]| {
+        let mut t = table.clone();
+        for (key, value) in changes {
+            match value {
+                None => t.remove(key),
+                Some(v) => t.insert(key.clone(), v.clone()),
+            };
+        }
+        let text = toml::to_string(&t).map_err(|e| e.to_string())?;
+        Spec::parse(&text)
+    };
+    parse(&changes).map_err(|message| {
+        // The reader's message may not name the key ("invalid type: string"): name the
+        // first field that fails on its own.
+        let culprit = changes
+            .iter()
+            .find(|c| parse(std::slice::from_ref(c)).is_err())
+            .map(|c| c.0.as_str());
+        match culprit {
+            Some(key) if !message.contains(key) => {
+                PyValueError::new_err(format!("{key}: {message}"))
+            }
+            _ => PyValueError::new_err(message),
+        }
+    })
 }
 
 /// A scenario from what `simulate` and the analyses take: a `Scenario`, a path, a dict.

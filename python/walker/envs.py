@@ -86,6 +86,7 @@ class PushRecoveryEnv(gym.Env):
         # Controller: the residual's base; with torques alone it only names the gait followed.
         self.base = base.replace(controller=controller, steps=100_000, push=[])
         self.action_mode = action
+        Episode(self.base, "residual")  # a bad controller or gait raises here, naming it
         self.frame_skip = frame_skip
         self.max_time = float(max_time)
         self.torque_cost = float(torque_cost)
