@@ -26,6 +26,12 @@ impl<const N: usize> Rows<N> {
 
 /// Reads `obj` (anything `numpy.asarray` takes) as vectors of length `N`.
 pub fn rows<const N: usize>(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Rows<N>> {
+    // A contiguous float64 array is read as it is (the common case, and the cheap one).
+    if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>()
+        && arr.is_c_contiguous()
+    {
+        return checked(name, arr);
+    }
     let np = obj.py().import("numpy")?;
     let arr = np
         .call_method1("asarray", (obj,))
@@ -42,6 +48,11 @@ pub fn rows<const N: usize>(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Rows
     let arr = arr
         .cast::<PyArrayDyn<f64>>()
         .map_err(|e| PyTypeError::new_err(format!("{name}: {e}")))?;
+    checked(name, arr)
+}
+
+/// The rows of a contiguous float64 array, after the shape, size and finiteness checks.
+fn checked<const N: usize>(name: &str, arr: &Bound<'_, PyArrayDyn<f64>>) -> PyResult<Rows<N>> {
     let shape = arr.shape().to_vec();
     let batched = match shape.as_slice() {
         [n] if *n == N => false,
