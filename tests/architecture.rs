@@ -17,7 +17,9 @@ use std::path::{Path, PathBuf};
 use walker_tests::repo;
 
 /// The crates whose sources are checked, by folder.
-const CRATES: &[&str] = &["physics", "control", "twin", "sim", "app", "tests", "python"];
+const CRATES: &[&str] = &[
+    "physics", "control", "twin", "sim", "app", "tests", "python",
+];
 
 /// `walker-control`'s layers, lowest first: a module may import its own layer and those below.
 const CONTROL_LAYERS: &[&str] = &["gait", "controllers", "scenario", "stability", "design"];

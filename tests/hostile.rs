@@ -737,6 +737,13 @@ fn bad_event_lists_are_refused_naming_the_event_and_field() {
         ("unknown-key", ev("[[event]]\nt = 0.1\nshove = [1.0, 0.0]\n"), "unknown key `shove`"),
         ("nan-push", ev("[[event]]\nt = 0.1\npush = [nan, 0.0]\n"), "event[0].push"),
         ("short-push", ev("[[event]]\nt = 0.1\npush = [40.0]\n"), "event[0].push"),
+        ("short-residual", ev("[[event]]\nt = 0.1\nresidual = [1.0, 2.0]\n"), "event[0].residual"),
+        ("nan-torques", ev("[[event]]\nt = 0.1\ntorques = [nan, 0.0, 0.0, 0.0]\n"), "event[0].torques"),
+        (
+            "two-drives",
+            ev("[[event]]\nt = 0.1\nresidual = [0.0, 0.0, 0.0, 0.0]\ntorques = [0.0, 0.0, 0.0, 0.0]\n"),
+            "event[0].torques",
+        ),
         ("text-push", ev("[[event]]\nt = 0.1\npush = \"hard\"\n"), "event[0].push"),
         (
             "mass",

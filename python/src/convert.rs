@@ -36,7 +36,11 @@ pub fn toml_value(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
             if v.is_none() {
                 continue;
             }
-            let name = if at.is_empty() { key.clone() } else { format!("{at}.{key}") };
+            let name = if at.is_empty() {
+                key.clone()
+            } else {
+                format!("{at}.{key}")
+            };
             table.insert(key, toml_value(&v, &name)?);
         }
         return Ok(toml::Value::Table(table));

@@ -4,12 +4,12 @@
 //! own run, bit for bit.
 
 use crate::arrays::rows;
-use crate::scenario::{leg_number, scenario_arg};
+use crate::scenario::{Scenario, leg_number, scenario_arg};
 use numpy::IntoPyArray;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use walker_sim::control::gait::phase;
-use walker_sim::control::scenario::{Drive, MOTOR_LIMITS, Session, Timing};
+use walker_sim::control::scenario::{Change, MOTOR_LIMITS, Session, Timing};
 use walker_sim::physics::kinematics::{Point, Pose};
 use walker_sim::physics::{Outcome, Torques};
 
@@ -25,7 +25,20 @@ pub const OBSERVATION_LEN: usize = 14;
 pub struct Episode {
     session: Session,
     drive: &'static str,
+    /// The action in force (logged as an event when it changes).
+    action: [f64; 4],
     outcome: Option<Outcome>,
+}
+
+impl Episode {
+    /// The event that sets `action` under this episode's drive (none for the controller).
+    fn change(&self, action: [f64; 4]) -> Option<Change> {
+        match self.drive {
+            "residual" => Some(Change::Residual(action)),
+            "direct" => Some(Change::Torques(action)),
+            _ => None,
+        }
+    }
 }
 
 #[pymethods]
@@ -44,13 +57,19 @@ impl Episode {
                 )));
             }
         };
-        let session = Session::new(&spec, Timing::Latest)
+        let mut session = Session::new(&spec, Timing::Latest)
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        Ok(Episode {
-            session,
+        let mut episode = Episode {
+            session: session.clone(),
             drive,
+            action: [0.0; 4],
             outcome: None,
-        })
+        };
+        if let Some(change) = episode.change([0.0; 4]) {
+            session.apply(change).map_err(PyValueError::new_err)?;
+        }
+        episode.session = session;
+        Ok(episode)
     }
 
     /// Advances `ticks` control periods (1 ms each) holding `action` (4 torques, N m; ignored
@@ -74,17 +93,28 @@ impl Episode {
                 r.rows[0]
             }
         };
-        let drive = match self.drive {
-            "residual" => Drive::Residual(u),
-            "direct" => Drive::Direct(u),
-            _ => Drive::Controller,
-        };
+        let action = [u[0], u[1], u[2], u[3]];
+        if action != self.action
+            && self.outcome.is_none()
+            && let Some(change) = self.change(action)
+        {
+            self.session.apply(change).map_err(PyValueError::new_err)?;
+            self.action = action;
+        }
         let mut taken = 0;
         while taken < ticks && self.outcome.is_none() {
-            self.outcome = self.session.tick_driven(&drive);
+            self.outcome = self.session.tick();
             taken += 1;
         }
         Ok(taken)
+    }
+
+    /// The episode so far as a scenario (its actions as `residual` or `torques` events) that
+    /// `walker simulate`, `walker headless` and `walker.render` replay bit for bit.
+    fn recording(&self) -> Scenario {
+        Scenario {
+            spec: self.session.recording(),
+        }
     }
 
     /// `(q (5), dq (5), s, stance leg (1 or 2), push (2))`: the state, the phase s of the

@@ -9,6 +9,7 @@ mod arrays;
 mod convert;
 mod episode;
 mod model;
+mod render;
 mod scenario;
 
 use pyo3::prelude::*;
@@ -25,6 +26,7 @@ fn _walker(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analyses::basin, m)?)?;
     m.add_function(wrap_pyfunction!(analyses::optimize_gait, m)?)?;
     m.add_function(wrap_pyfunction!(analyses::crosscheck, m)?)?;
+    m.add_function(wrap_pyfunction!(render::render, m)?)?;
     m.add("OBSERVATION_LEN", episode::OBSERVATION_LEN)?;
     m.add("MAX_ROWS", arrays::MAX_ROWS)?;
     Ok(())

@@ -131,3 +131,43 @@ def test_vectorised_environments_step_together():
 def test_bad_constructor_arguments_raise_naming_them(kwargs):
     with pytest.raises(ValueError, match=list(kwargs)[0] if list(kwargs)[0] != "controller" else "controller"):
         PushRecoveryEnv(**kwargs)
+
+
+def test_an_episode_is_a_scenario_the_command_line_replays(tmp_path, walker_bin):
+    import subprocess
+
+    env = PushRecoveryEnv(action="residual", controller="ctpd-sat")
+    env.reset(seed=4)
+    for k in range(150):
+        *_, terminated, truncated, info = env.step(np.array([4.0 * np.sin(k / 7), -2.0, 1.0, 0.0]))
+        if terminated or truncated:
+            break
+    final = env.episode.observation()[:10]
+    recording = env.recording()
+    run = walker.simulate(recording)
+    assert run.outcome == ("fell" if terminated else "walked")
+    assert run.t[-1] <= info["time"]
+    path = tmp_path / "episode.toml"
+    path.write_text(recording.to_toml())
+    csv = tmp_path / "episode.csv"
+    subprocess.run([walker_bin, "simulate", "--scenario", str(path), "--csv", str(csv)], check=True, capture_output=True)
+    assert csv.read_text().count("\n") - 1 == len(run.t)
+    # Replayed tick by tick, the recording ends in the episode's state, to the bit.
+    episode = walker.Episode(recording, "controller")
+    episode.step(None, 10**6)
+    np.testing.assert_array_equal(episode.observation()[:10], final)
+    assert episode.outcome == ("fell" if terminated else "walked")
+
+
+def test_rgb_array_frames_come_from_the_headless_renderer(walker_bin, monkeypatch):
+    monkeypatch.setenv("WALKER_BIN", walker_bin)
+    env = PushRecoveryEnv(action="residual", controller="ctpd-sat", render_mode="rgb_array", render_size=(320, 180))
+    env.reset(seed=0)
+    for _ in range(30):
+        env.step(np.zeros(4))
+    frame = env.render()
+    assert frame.shape == (180, 320, 3) and frame.dtype == np.uint8
+    assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 20  # a drawing, not a blank
+    same = walker.render(env.recording(), env.episode.time, width=320, height=180)
+    np.testing.assert_array_equal(frame, same)  # deterministic
+    check_env(env)  # with its render check

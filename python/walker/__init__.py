@@ -10,6 +10,8 @@ command line's to the bit.
 - :class:`Scenario`, :func:`simulate`: the scenario files of ``walker simulate``.
 - :func:`zero_dynamics`, :func:`poincare`, :func:`basin`, :func:`optimize_gait`,
   :func:`crosscheck`: the analyses, returning the reports of ``walker <command> --json``.
+- :func:`render`: a frame of a scenario at a time (the window's view) from the headless
+  renderer of the ``walker`` command line, as an RGB array.
 - :class:`Episode`: a run stepped from Python; :mod:`walker.envs` builds the Gymnasium
   environment ``walker/PushRecovery-v0`` on it (registered on import).
 """
@@ -25,6 +27,7 @@ from ._walker import (
     crosscheck,
     optimize_gait,
     poincare,
+    render,
     simulate,
     zero_dynamics,
 )
@@ -40,6 +43,7 @@ __all__ = [
     "crosscheck",
     "optimize_gait",
     "poincare",
+    "render",
     "simulate",
     "zero_dynamics",
 ]

@@ -16,7 +16,9 @@ pushed on the torso at a random moment; the agent keeps it walking.
 - **Reward** per step: the hip's forward progress (m) minus ``torque_cost`` times the sum of
   squared torques times the step's duration; a fall terminates the episode (``terminated``),
   ``max_time`` truncates it.
-- Each environment step holds the action for ``frame_skip`` ticks of 1 ms.
+- Each environment step holds the action for ``frame_skip`` ticks of 1 ms; a changed action
+  is logged as a ``residual``/``torques`` event, so :meth:`PushRecoveryEnv.recording` is a
+  scenario file that replays the episode, and ``render_mode="rgb_array"`` renders it.
 
 The simulation is ``walker.Episode``, the ``Session`` that ``walker simulate`` runs, so the
 residual environment with a zero action is ``mpc-plus``'s own run, bit for bit.
@@ -31,7 +33,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ._walker import OBSERVATION_LEN, Episode, Scenario
+from ._walker import OBSERVATION_LEN, Episode, Scenario, render
 
 __all__ = ["PushRecoveryEnv"]
 
@@ -144,15 +146,20 @@ class PushRecoveryEnv(gym.Env):
             "push": self.scenario.push[0] if self.scenario is not None else None,
         }
 
+    def recording(self) -> Scenario:
+        """The episode so far as a scenario (the push, and the actions as events) that
+        ``walker simulate``, ``walker headless --gif`` and :func:`walker.render` replay."""
+        if self.episode is None:
+            raise RuntimeError("call reset() before recording()")
+        return self.episode.recording()
+
     def render(self):
+        """The window's view now (``render_mode="rgb_array"``), from the headless renderer of
+        the ``walker`` command line (``$WALKER_BIN`` or the ``PATH``); it replays the
+        episode's recording up to now, so a frame costs a renderer start (about a second
+        on a CPU renderer). For a video, render the recording once: ``walker headless
+        --scenario rec.toml --gif run.gif``."""
         if self.render_mode != "rgb_array" or self.episode is None:
             return None
-        from . import _walker
-
-        if not hasattr(_walker, "render_episode"):
-            raise RuntimeError(
-                "this build of walker has no renderer: install it with the render feature "
-                "(see docs/python.md)"
-            )
         w, h = self.render_size
-        return _walker.render_episode(self.episode, w, h)
+        return render(self.episode.recording(), self.episode.time, width=w, height=h)

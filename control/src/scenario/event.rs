@@ -12,6 +12,10 @@
 //! [[event]]
 //! t = 3.0
 //! controller = "mpc-plus" # now; also noise_percent, and gait/speed (at the next impact)
+//! [[event]]
+//! t = 4.0
+//! residual = [5.0, 0.0, 0.0, 0.0]  # N m added to the controller's torques from now on;
+//!                                  # or `torques = [...]`, the motors driven directly
 //! ```
 
 use super::limits::MAX_TORSO_MASS_SCALE;
@@ -46,6 +50,14 @@ pub struct Event {
     /// speed per step (the window's speed selector).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub speed: Option<f64>,
+    /// N m on q1..q4 added to the controller's torques from now on, the sum clipped to the
+    /// motor limits (a learning agent's residual action, `walker.envs`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub residual: Option<[f64; 4]>,
+    /// N m on q1..q4 driving the motors directly from now on (clipped to the motor limits);
+    /// the controller only follows the steps.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub torques: Option<[f64; 4]>,
 }
 
 /// One change, as applied.
@@ -57,6 +69,8 @@ pub enum Change {
     Controller(String),
     Gait(PathBuf),
     Speed(f64),
+    Residual([f64; 4]),
+    Torques([f64; 4]),
 }
 
 /// The keys an `[[event]]` table may hold.
@@ -68,6 +82,8 @@ pub const KEYS: &[&str] = &[
     "controller",
     "gait",
     "speed",
+    "residual",
+    "torques",
 ];
 
 /// A bad event: its index in the list, the key, and what is wrong.
@@ -97,6 +113,8 @@ impl Event {
             Change::Controller(c) => e.controller = Some(c),
             Change::Gait(g) => e.gait = Some(g),
             Change::Speed(v) => e.speed = Some(v),
+            Change::Residual(u) => e.residual = Some(u),
+            Change::Torques(u) => e.torques = Some(u),
         }
         e
     }
@@ -121,6 +139,12 @@ impl Event {
         }
         if let Some(v) = self.speed {
             out.push(Change::Speed(v));
+        }
+        if let Some(u) = self.residual {
+            out.push(Change::Residual(u));
+        }
+        if let Some(u) = self.torques {
+            out.push(Change::Torques(u));
         }
         out
     }
@@ -171,31 +195,12 @@ impl Event {
                 "missing: every event needs its time `t` (s)".into(),
             )
         })?;
-        let push = match table.get("push") {
-            None => None,
-            Some(toml::Value::Array(a)) if a.len() == 2 => {
-                let c = |v: &toml::Value| match v {
-                    toml::Value::Float(f) => Some(*f),
-                    toml::Value::Integer(i) => Some(*i as f64),
-                    _ => None,
-                };
-                match (c(&a[0]), c(&a[1])) {
-                    (Some(x), Some(y)) => Some([x, y]),
-                    _ => {
-                        return Err(err(
-                            Some("push"),
-                            "must be two numbers [forward, up] (N)".into(),
-                        ));
-                    }
-                }
-            }
-            Some(_) => {
-                return Err(err(
-                    Some("push"),
-                    "must be two numbers [forward, up] (N)".into(),
-                ));
-            }
-        };
+        let push = numbers::<2>(&table, "push", "two numbers [forward, up] (N)")
+            .map_err(|(f, m)| err(f, m))?;
+        let residual = numbers::<4>(&table, "residual", "four torques [q1, q2, q3, q4] (N m)")
+            .map_err(|(f, m)| err(f, m))?;
+        let torques = numbers::<4>(&table, "torques", "four torques [q1, q2, q3, q4] (N m)")
+            .map_err(|(f, m)| err(f, m))?;
         Ok(Event {
             t,
             push,
@@ -204,8 +209,37 @@ impl Event {
             controller: text("controller")?,
             gait: text("gait")?.map(PathBuf::from),
             speed: number("speed")?,
+            residual,
+            torques,
         })
     }
+}
+
+/// The array of `N` numbers under `key`, if any; the error names the key and says `what`.
+fn numbers<const N: usize>(
+    table: &toml::Table,
+    key: &'static str,
+    what: &str,
+) -> Result<Option<[f64; N]>, (Option<&'static str>, String)> {
+    let Some(value) = table.get(key) else {
+        return Ok(None);
+    };
+    let bad = || (Some(key), format!("must be {what}"));
+    let toml::Value::Array(items) = value else {
+        return Err(bad());
+    };
+    if items.len() != N {
+        return Err(bad());
+    }
+    let mut out = [0.0; N];
+    for (o, v) in out.iter_mut().zip(items) {
+        *o = match v {
+            toml::Value::Float(f) => *f,
+            toml::Value::Integer(i) => *i as f64,
+            _ => return Err(bad()),
+        };
+    }
+    Ok(Some(out))
 }
 
 /// Checks an event list: times finite, non-negative and in order, every event changing
@@ -277,6 +311,19 @@ pub fn validate(events: &[Event]) -> Result<(), EventError> {
             return Err(err(
                 "controller",
                 format!("unknown controller `{c}` (available: {})", names.join(", ")),
+            ));
+        }
+        for (key, u) in [("residual", e.residual), ("torques", e.torques)] {
+            if let Some(u) = u
+                && !u.iter().all(|v| v.is_finite())
+            {
+                return Err(err(key, format!("must be finite (N m) (got {u:?})")));
+            }
+        }
+        if e.residual.is_some() && e.torques.is_some() {
+            return Err(err(
+                "torques",
+                "an event drives the motors one way: give `residual` or `torques`, not both".into(),
             ));
         }
         if let Some(v) = e.speed

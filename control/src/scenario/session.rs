@@ -31,7 +31,10 @@ pub enum Timing {
 }
 
 /// A scenario being run, tick by tick.
-/// What drives the motors in [`Session::tick_driven`].
+/// What drives the motors: the controller, or (after a `residual` or `torques` event) it plus
+/// a residual, or torques given directly (a learning agent's action). The last two are clipped
+/// to the motor limits (thesis: 75 N m at the hips, 50 at the knees); the controller still
+/// sees every impact, so a zero residual is the controller itself while it keeps within them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Drive {
     /// The session's controller.
@@ -100,6 +103,8 @@ pub struct Session {
     gait_path: Option<PathBuf>,
     gaits: HashMap<PathBuf, Gait>,
     library: Option<GaitLibrary>,
+    /// What drives the motors (`residual`/`torques` events).
+    drive: Drive,
 }
 
 impl Session {
@@ -144,6 +149,7 @@ impl Session {
             gait_path: scenario.gait.clone(),
             gaits: HashMap::new(),
             library: None,
+            drive: Drive::Controller,
         };
         session.check_events(&setup.gait)?;
         Ok(session)
@@ -265,29 +271,19 @@ impl Session {
             return Some(self.sim.end());
         }
         self.apply_due();
-        self.sim.tick(&mut self.controller, self.held)
-    }
-
-    /// [`Session::tick`] with the motors driven by `drive`: the session's controller, it plus
-    /// a residual, or torques given directly (a learning agent's action). The last two are
-    /// clipped to the motor limits (thesis: 75 N m at the hips, 50 at the knees); the
-    /// controller still sees every impact, so a zero residual is the controller itself.
-    pub fn tick_driven(&mut self, drive: &Drive) -> Option<Outcome> {
-        if matches!(drive, Drive::Controller) {
-            return self.tick();
+        if self.drive == Drive::Controller {
+            return self.sim.tick(&mut self.controller, self.held);
         }
-        if let Some(o) = self.sim.outcome() {
-            return Some(o);
-        }
-        if self.scenario.duration.is_some_and(|d| self.sim.time() >= d) {
-            return Some(self.sim.end());
-        }
-        self.apply_due();
         let mut driven = Driven {
             inner: &mut self.controller,
-            drive,
+            drive: &self.drive,
         };
         self.sim.tick(&mut driven, self.held)
+    }
+
+    /// What drives the motors now.
+    pub fn drive(&self) -> Drive {
+        self.drive
     }
 
     /// Runs to the end.
@@ -332,6 +328,8 @@ impl Session {
     fn change(&mut self, change: &Change) -> Result<(), String> {
         match change {
             Change::Push(f) => self.held = *f,
+            Change::Residual(u) => self.drive = Drive::Residual(Torques::from(*u)),
+            Change::Torques(u) => self.drive = Drive::Direct(Torques::from(*u)),
             Change::TorsoMassScale(v) => {
                 let params = self.nominal.params.with_torso_mass_scale(*v);
                 self.sim.plant = Model::new(params).map_err(|e| e.to_string())?;
@@ -394,6 +392,7 @@ impl Session {
             gait_path: self.gait_path.clone(),
             gaits: self.gaits.clone(),
             library: self.library.clone(),
+            drive: self.drive,
         }
     }
 

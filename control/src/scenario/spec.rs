@@ -210,9 +210,10 @@ impl Scenario {
             );
         }
         if let Some(d) = self.duration
-            && !(d.is_finite() && d > 0.0)
+            && !(d.is_finite() && d >= 0.0)
         {
-            return bad("duration", "a positive time (s)", d);
+            // 0 is a run of no tick: the recording of a run saved before its first tick.
+            return bad("duration", "a finite time >= 0 (s)", d);
         }
         event::validate(&self.events)?;
         if self.steps == 0 || self.steps > 100_000 {
