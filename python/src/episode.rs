@@ -24,19 +24,30 @@ pub const OBSERVATION_LEN: usize = 14;
 #[pyclass(module = "walker", name = "Episode", unsendable)]
 pub struct Episode {
     session: Session,
-    drive: &'static str,
+    drive: Mode,
     /// The action in force (logged as an event when it changes).
     action: [f64; 4],
     outcome: Option<Outcome>,
 }
 
-impl Episode {
-    /// The event that sets `action` under this episode's drive (none for the controller).
-    fn change(&self, action: [f64; 4]) -> Option<Change> {
-        match self.drive {
-            "residual" => Some(Change::Residual(action)),
-            "direct" => Some(Change::Torques(action)),
-            _ => None,
+/// What an episode's actions are.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Mode {
+    /// Ignored: the scenario's controller drives.
+    Controller,
+    /// Added to the controller's torques.
+    Residual,
+    /// The torques themselves.
+    Direct,
+}
+
+impl Mode {
+    /// The event that sets `action` (none for the controller).
+    fn change(self, action: [f64; 4]) -> Option<Change> {
+        match self {
+            Mode::Controller => None,
+            Mode::Residual => Some(Change::Residual(action)),
+            Mode::Direct => Some(Change::Torques(action)),
         }
     }
 }
@@ -48,9 +59,9 @@ impl Episode {
     fn new(scenario: Option<&Bound<'_, PyAny>>, drive: &str) -> PyResult<Episode> {
         let spec = scenario_arg(scenario)?;
         let drive = match drive {
-            "controller" => "controller",
-            "residual" => "residual",
-            "direct" => "direct",
+            "controller" => Mode::Controller,
+            "residual" => Mode::Residual,
+            "direct" => Mode::Direct,
             other => {
                 return Err(PyValueError::new_err(format!(
                     "drive: unknown {other:?} (controller, residual, direct)"
@@ -59,17 +70,16 @@ impl Episode {
         };
         let mut session = Session::new(&spec, Timing::Latest)
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        let mut episode = Episode {
-            session: session.clone(),
+        // The drive from the first tick, in the recording too.
+        if let Some(change) = drive.change([0.0; 4]) {
+            session.apply(change).map_err(PyValueError::new_err)?;
+        }
+        Ok(Episode {
+            session,
             drive,
             action: [0.0; 4],
             outcome: None,
-        };
-        if let Some(change) = episode.change([0.0; 4]) {
-            session.apply(change).map_err(PyValueError::new_err)?;
-        }
-        episode.session = session;
-        Ok(episode)
+        })
     }
 
     /// Advances `ticks` control periods (1 ms each) holding `action` (4 torques, N m; ignored
@@ -96,7 +106,7 @@ impl Episode {
         let action = [u[0], u[1], u[2], u[3]];
         if action != self.action
             && self.outcome.is_none()
-            && let Some(change) = self.change(action)
+            && let Some(change) = self.drive.change(action)
         {
             self.session.apply(change).map_err(PyValueError::new_err)?;
             self.action = action;

@@ -466,6 +466,41 @@ mod tests {
         assert!(c.samples != a.samples);
     }
 
+    /// A zero residual is the controller while it keeps within the motor limits (`ctpd-sat`
+    /// does), and `torques` drive the motors with exactly the torques given, clipped.
+    #[test]
+    fn residual_and_torque_events_drive_the_motors() {
+        let base = Scenario {
+            controller: "ctpd-sat".into(),
+            steps: 3,
+            ..Scenario::default()
+        };
+        let residual = Scenario {
+            events: vec![Event::at(0.0, Change::Residual([0.0; 4]))],
+            ..base.clone()
+        };
+        let (a, oa) = samples(&base);
+        let (b, ob) = samples(&residual);
+        assert_eq!(oa, ob);
+        assert!(a.samples == b.samples, "a zero residual changed the run");
+        let driven = Scenario {
+            events: vec![
+                Event::at(0.0, Change::Residual([5.0, 0.0, 0.0, 0.0])),
+                Event::at(0.1, Change::Torques([10.0, -200.0, 3.0, 60.0])),
+            ],
+            ..base
+        };
+        let (c, _) = samples(&driven);
+        // The first tick starts from the same state: its torque is the controller's plus 5.
+        assert_eq!(
+            c.samples[0].u[0],
+            (a.samples[0].u[0] + 5.0).clamp(-75.0, 75.0)
+        );
+        assert_eq!(c.samples[0].u[1], a.samples[0].u[1]);
+        let held = c.samples.iter().find(|s| s.t >= 0.1).unwrap();
+        assert_eq!(held.u.as_slice(), &[10.0, -75.0, 3.0, 50.0]);
+    }
+
     /// An event applies at the first tick at or after its time, and only from then on.
     #[test]
     fn events_apply_at_the_first_tick_at_or_after_their_time() {
