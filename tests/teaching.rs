@@ -36,6 +36,7 @@ fn worst_balance(period: f64) -> (f64, Vec<walker_sim::physics::energy::StepEner
             step: Some(1),
             start: None,
             end: None,
+            ..PushSpec::default()
         }],
         ..Scenario::default()
     };
@@ -128,6 +129,7 @@ fn the_constraints_view_plots_the_outputs_and_they_decay_as_the_gains_say() {
             step: None,
             start: Some(0.05),
             end: Some(0.15),
+            ..PushSpec::default()
         }],
         ..Scenario::default()
     };
@@ -288,6 +290,7 @@ fn the_impact_view_draws_a_stopping_foot_and_the_impulse_that_stops_it() {
             step: Some(2),
             start: None,
             end: None,
+            ..PushSpec::default()
         }],
         ..Scenario::default()
     })

@@ -157,6 +157,7 @@ impl RunArgs {
                 step: Some(self.push_step),
                 start: None,
                 end: None,
+                ..PushSpec::default()
             });
         }
         if let Some(n) = self.noise {

@@ -10,12 +10,14 @@ use crate::controllers::timed::Timed;
 use crate::controllers::{self};
 use crate::gait::Gait;
 use crate::gait::library::{self, GaitLibrary};
+use crate::gait::phase;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use walker_physics::kinematics::Pose;
 use walker_physics::{
     Controller, HybridSim, InputNoise, Model, Outcome, State, Torques, Trajectory, Vec2,
 };
+use walker_physics::{Push, PushWindow};
 
 /// At most this many events are logged in one run (64 MiB of 128-byte events; nearly nine
 /// minutes of continuous mouse dragging, one event per tick, and drags are seconds long).
@@ -105,6 +107,18 @@ pub struct Session {
     library: Option<GaitLibrary>,
     /// What drives the motors (`residual`/`torques` events).
     drive: Drive,
+    /// The scenario's pushes by phase, waiting for their step and phase.
+    armed: Vec<Armed>,
+}
+
+/// A push by phase (`[[push]] step, onset_phase, duration`) until it fires.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Armed {
+    step: usize,
+    onset: f64,
+    duration: f64,
+    force: Vec2,
+    fired: bool,
 }
 
 impl Session {
@@ -150,6 +164,19 @@ impl Session {
             gaits: HashMap::new(),
             library: None,
             drive: Drive::Controller,
+            armed: scenario
+                .push
+                .iter()
+                .filter_map(|p| {
+                    Some(Armed {
+                        step: p.step?,
+                        onset: p.onset_phase?,
+                        duration: p.duration?,
+                        force: Vec2::new(p.force, p.vertical),
+                        fired: false,
+                    })
+                })
+                .collect(),
         };
         session.check_events(&setup.gait)?;
         Ok(session)
@@ -271,6 +298,7 @@ impl Session {
             return Some(self.sim.end());
         }
         self.apply_due();
+        self.fire_armed();
         if self.drive == Drive::Controller {
             return self.sim.tick(&mut self.controller, self.held);
         }
@@ -279,6 +307,30 @@ impl Session {
             drive: &self.drive,
         };
         self.sim.tick(&mut driven, self.held)
+    }
+
+    /// Starts the pushes by phase whose step has come and whose phase s has been reached (or
+    /// whose step has ended first): each becomes a time window from this tick.
+    fn fire_armed(&mut self) {
+        if self.armed.iter().all(|a| a.fired) {
+            return;
+        }
+        let (t, step) = (self.sim.time(), self.sim.step());
+        let gait = self.controller.inner.following();
+        let s =
+            (phase(&self.sim.state().q) - gait.theta_plus) / (gait.theta_minus - gait.theta_plus);
+        for a in self.armed.iter_mut().filter(|a| !a.fired) {
+            if step > a.step || (step == a.step && s >= a.onset) {
+                a.fired = true;
+                self.sim.disturbances.pushes.push(Push {
+                    force: a.force,
+                    window: PushWindow::Time {
+                        start: t,
+                        end: t + a.duration,
+                    },
+                });
+            }
+        }
     }
 
     /// What drives the motors now.
@@ -393,6 +445,7 @@ impl Session {
             gaits: self.gaits.clone(),
             library: self.library.clone(),
             drive: self.drive,
+            armed: self.armed.clone(),
         }
     }
 
@@ -444,6 +497,7 @@ mod tests {
                 step: None,
                 start: Some(0.25),
                 end: Some(0.45),
+                ..PushSpec::default()
             }],
             ..base.clone()
         };
@@ -499,6 +553,62 @@ mod tests {
         assert_eq!(c.samples[0].u[1], a.samples[0].u[1]);
         let held = c.samples.iter().find(|s| s.t >= 0.1).unwrap();
         assert_eq!(held.u.as_slice(), &[10.0, -75.0, 3.0, 50.0]);
+    }
+
+    /// A push by phase starts at the first tick of its step whose phase reaches the onset and
+    /// is then the time window from that tick: the same bits as that window written out.
+    #[test]
+    fn a_push_by_phase_starts_where_the_phase_is_reached() {
+        let by_phase = Scenario {
+            steps: 4,
+            push: vec![PushSpec {
+                force: 40.0,
+                step: Some(0),
+                onset_phase: Some(0.5),
+                duration: Some(0.2),
+                ..PushSpec::default()
+            }],
+            ..Scenario::default()
+        };
+        by_phase.validate().unwrap();
+        let (a, oa) = samples(&by_phase);
+        let gait = by_phase.load_gait().unwrap();
+        let s = |q: &walker_physics::Config| {
+            (phase(q) - gait.theta_plus) / (gait.theta_minus - gait.theta_plus)
+        };
+        let first = a.samples.iter().position(|x| x.push.x != 0.0).unwrap();
+        assert_eq!(a.samples[first].step, 0);
+        assert!(s(&a.samples[first].state.q) >= 0.5);
+        assert!(s(&a.samples[first - 1].state.q) < 0.5);
+        let start = a.samples[first].t;
+        let window = Scenario {
+            push: vec![PushSpec {
+                force: 40.0,
+                start: Some(start),
+                end: Some(start + 0.2),
+                ..PushSpec::default()
+            }],
+            ..by_phase.clone()
+        };
+        let (b, ob) = samples(&window);
+        assert_eq!(oa, ob);
+        assert!(
+            a.samples == b.samples,
+            "the phase push is not its time window"
+        );
+        let bad = Scenario {
+            push: vec![PushSpec {
+                onset_phase: Some(1.5),
+                ..by_phase.push[0].clone()
+            }],
+            ..by_phase
+        };
+        assert!(
+            bad.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("push.onset_phase")
+        );
     }
 
     /// An event applies at the first tick at or after its time, and only from then on.

@@ -13,8 +13,8 @@ use walker_physics::{
 };
 
 /// A push in a scenario file: a forward (and optional upward) force on the torso COM during
-/// one step or a time window.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// one step, a time window, or from a phase of one step for a time.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PushSpec {
     /// N, forward (+x).
@@ -30,6 +30,21 @@ pub struct PushSpec {
     pub start: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub end: Option<f64>,
+    /// With `step` and `duration`: the push starts at the first tick of that step whose phase
+    /// s (0 at the step's start, 1 at its designed end; thesis 3.2, of the gait followed)
+    /// reaches this value, or at the step's impact if s never does, and lasts `duration`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub onset_phase: Option<f64>,
+    /// s, with `onset_phase`; the push may last into the next steps.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
+}
+
+impl PushSpec {
+    /// Whether the push waits for a phase of its step (`onset_phase`).
+    pub fn by_phase(&self) -> bool {
+        self.onset_phase.is_some()
+    }
 }
 
 /// Everything that defines one run.
@@ -226,13 +241,23 @@ impl Scenario {
             if !p.vertical.is_finite() {
                 return bad("push.vertical", "finite (N)", p.vertical);
             }
-            match (p.step, p.start, p.end) {
-                (Some(_), None, None) => {}
-                (None, Some(a), Some(b)) if a.is_finite() && b.is_finite() && b > a => {}
+            match (p.step, p.start, p.end, p.onset_phase, p.duration) {
+                (Some(_), None, None, None, None) => {}
+                (None, Some(a), Some(b), None, None) if a.is_finite() && b.is_finite() && b > a => {
+                }
+                (Some(_), None, None, Some(s), Some(d)) => {
+                    if !(0.0..=1.0).contains(&s) {
+                        return bad("push.onset_phase", "a phase in [0, 1]", s);
+                    }
+                    if !(d.is_finite() && d > 0.0 && d <= 3600.0) {
+                        return bad("push.duration", "a time in (0, 3600] s", d);
+                    }
+                }
                 _ => {
                     return Err(ScenarioError::Value {
                         field: "push",
-                        expected: "either `step = K` or `start`/`end` times with end > start",
+                        expected: "`step = K`, `start`/`end` times with end > start, or \
+                                   `step = K` with `onset_phase` and `duration`",
                         value: format!("{p:?}"),
                     });
                 }
@@ -252,9 +277,11 @@ impl Scenario {
     /// The disturbances of this scenario (pushes, noise).
     pub fn disturbances(&self) -> Disturbances {
         Disturbances {
+            // Pushes by phase are armed by the session, which knows the phase.
             pushes: self
                 .push
                 .iter()
+                .filter(|p| !p.by_phase())
                 .map(|p| Push {
                     force: Vec2::new(p.force, p.vertical),
                     window: match (p.step, p.start, p.end) {
