@@ -6,9 +6,9 @@
 Rows (medians of repeated timings):
 - forward dynamics over 10^6 states in one vectorised call, per state;
 - one forward-dynamics call for one state, per call (the overhead of crossing into Rust);
-- the same two through MuJoCo (`mj_forward` on the RABBIT model of
-  `python/tests/mujoco_rabbit.py`; MuJoCo's Python API takes one state per call, so both rows
-  are a Python loop over `mj_forward`);
+- the same through MuJoCo (`mj_forward` on the RABBIT model of `python/tests/mujoco_rabbit.py`)
+  and Pinocchio (`aba` on `python/tests/pinocchio_rabbit.py`): their Python APIs take one
+  state per call, so each row is a Python loop over one call;
 - environment steps per second of `walker/PushRecovery-v0` (10 ms of simulation each; an
   episode that falls is reset, and the reset is counted).
 """
@@ -64,12 +64,22 @@ def main():
 
     mj_per = median_time(mj_loop) / 10_000
     rows.append((f"MuJoCo {mujoco.__version__}: mj_forward from Python, per state", mj_per, "per call"))
-    try:
-        import pinocchio  # noqa: F401
+    import pinocchio
+    from pinocchio_rabbit import PinocchioRabbit
+    from pinocchio_rabbit import to_qpos as pin_qpos
+    from pinocchio_rabbit import to_v as pin_v
 
-        rows.append(("Pinocchio", float("nan"), "installed but not compared yet"))
-    except ImportError:
-        rows.append(("Pinocchio", float("nan"), "not installed (pip install pin): not compared"))
+    pin = PinocchioRabbit(model.params)
+    pq = np.array([pin_qpos(x) for x in q[:10_000]])
+    pv = np.array([pin_v(x) for x in dq[:10_000]])
+    tau = np.zeros(5)
+
+    def pin_loop():
+        for i in range(10_000):
+            pinocchio.aba(pin.model, pin.data, pq[i], pv[i], tau)
+
+    pin_per = median_time(pin_loop) / 10_000
+    rows.append((f"Pinocchio {pinocchio.__version__}: aba from Python, per state", pin_per, "per call"))
 
     for action, controller in [("torque", "ctpd"), ("residual", "ctpd-sat"), ("residual", "mpc-plus")]:
         env = PushRecoveryEnv(action=action, controller=controller, max_time=1e3)
@@ -91,8 +101,9 @@ def main():
     for name, seconds, note in rows:
         value = "—" if seconds != seconds else f"{seconds * 1e6:10.3f} µs"
         print(f"{name:<{width}}  {value:>14}  {note}")
-    print(f"\nratios: MuJoCo's Python call / walker's vectorised per state = {mj_per / batch:.1f}x; "
-          f"/ walker's one-state call = {mj_per / single:.2f}x")
+    for name, per in [("MuJoCo", mj_per), ("Pinocchio", pin_per)]:
+        print(f"{name}'s Python call / walker's vectorised per state = {per / batch:.1f}x; "
+              f"/ walker's one-state call = {per / single:.2f}x")
 
 
 if __name__ == "__main__":

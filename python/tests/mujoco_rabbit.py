@@ -8,7 +8,7 @@ mujoco are imported.
 
 The MuJoCo model
 ----------------
-Planar motion in MuJoCo's x-z plane: our ``(x, y)`` (x forward, y up; ``docs/MODEL.md``)
+Planar motion in MuJoCo's x-z plane: our ``(x, y)`` (x forward, y up; the coordinates of `physics/src/kinematics.rs`, thesis Fig. 2.1)
 is MuJoCo's ``(x, z)``. Every hinge axis is ``0 -1 0`` (along y, pointing to -y), so a
 positive MuJoCo joint angle turns a link counter-clockwise in the (x, z) plane, the same
 sense as our absolute angles. The tree is rooted at the stance foot (a hinge at the world
