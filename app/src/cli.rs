@@ -40,6 +40,8 @@ enum Command {
     Basin(Box<BasinArgs>),
     /// The thesis' PD gain search (§3.6.1) on the Poincaré eigenvalues.
     TunePd(TunePdArgs),
+    /// A disturbance campaign: every point of a sweep spec, as Parquet shards and a summary.
+    Sweep(Box<crate::commands::sweep::SweepArgs>),
     /// Open the window (the default without a subcommand).
     Window(Box<WindowArgs>),
     /// Render a scenario off-screen to numbered PNGs, a GIF or an APNG (the window's frames,
@@ -131,6 +133,7 @@ fn dispatch(cli: Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32> {
         Some(Command::Poincare(p)) => analyses::poincare(&p, out),
         Some(Command::Basin(b)) => analyses::basin(&b, out),
         Some(Command::TunePd(t)) => analyses::tune_pd(&t, out),
+        Some(Command::Sweep(s)) => crate::commands::sweep::sweep(&s, out),
         Some(Command::Window(w)) => window::window(&w, out),
         Some(Command::Headless(h)) => window::headless(&h, out),
         Some(Command::Golden(g)) => golden::golden(&g, out),

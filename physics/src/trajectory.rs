@@ -220,6 +220,11 @@ pub struct Summary {
     pub peak_power_w: [f64; 4],
     /// max |u_i| (N m) per joint over the run.
     pub peak_abs_torque_nm: [f64; 4],
+    /// Positive mechanical work of the motors (J): `sum_i max(u_i q_i', 0)` held over each
+    /// tick; negative work is not recovered (the numerator of a mechanical cost of transport).
+    pub motor_work_j: f64,
+    /// The previous tick: its time and positive motor power.
+    last: Option<(f64, f64)>,
     /// The step in progress: when it began, its peaks.
     step_start: Option<f64>,
     step_peak_torque: [f64; 4],
@@ -232,6 +237,11 @@ impl Summary {
         self.step_start.get_or_insert(s.t);
         self.samples += 1;
         self.fallback_ticks += usize::from(s.fallback);
+        let positive: f64 = s.power().iter().map(|p| p.max(0.0)).sum();
+        if let Some((t, p)) = self.last {
+            self.motor_work_j += p * (s.t - t);
+        }
+        self.last = Some((s.t, positive));
         let torque: [f64; 4] = std::array::from_fn(|i| s.u[i].abs());
         let power = s.power().map(f64::abs);
         for (peak, v) in [

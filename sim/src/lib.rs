@@ -45,6 +45,7 @@ pub use walker_control::gait::library;
 pub mod poincare;
 pub mod report;
 pub mod run;
+pub mod sweep;
 pub mod tune;
 pub mod zero_dynamics;
 

@@ -5,4 +5,5 @@ pub mod analyses;
 pub mod golden;
 pub mod optimize;
 pub mod simulate;
+pub mod sweep;
 pub mod window;

@@ -21,7 +21,7 @@
 use super::limits::MAX_TORSO_MASS_SCALE;
 use crate::controllers::CONTROLLERS;
 use serde::Serialize;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use walker_physics::Vec2;
 
 /// One timed change of a run. Several changes in one event apply in the order of the fields.
@@ -44,12 +44,22 @@ pub struct Event {
     pub controller: Option<String>,
     /// Switches to this gait file at the next impact, through one transition step (book
     /// 7.11–7.13).
+    /// (Boxed, as the motors below: the window logs an event per tick while the mouse drags,
+    /// so an event is kept to 128 bytes, and 2^19 of them to 64 MiB.)
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub gait: Option<PathBuf>,
+    pub gait: Option<Box<Path>>,
     /// Switches to the library gait of this speed (m/s) at the next impact, one library
     /// speed per step (the window's speed selector).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub speed: Option<f64>,
+    /// What drives the motors from now on (`residual` or `torques`).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub motors: Option<Box<Motors>>,
+}
+
+/// The `residual` and `torques` keys of an event.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct Motors {
     /// N m on q1..q4 added to the controller's torques from now on, the sum clipped to the
     /// motor limits (a learning agent's residual action, `walker.envs`).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -111,10 +121,20 @@ impl Event {
             Change::TorsoMassScale(v) => e.torso_mass_scale = Some(v),
             Change::NoisePercent(v) => e.noise_percent = Some(v),
             Change::Controller(c) => e.controller = Some(c),
-            Change::Gait(g) => e.gait = Some(g),
+            Change::Gait(g) => e.gait = Some(g.into_boxed_path()),
             Change::Speed(v) => e.speed = Some(v),
-            Change::Residual(u) => e.residual = Some(u),
-            Change::Torques(u) => e.torques = Some(u),
+            Change::Residual(u) => {
+                e.motors = Some(Box::new(Motors {
+                    residual: Some(u),
+                    torques: None,
+                }))
+            }
+            Change::Torques(u) => {
+                e.motors = Some(Box::new(Motors {
+                    residual: None,
+                    torques: Some(u),
+                }))
+            }
         }
         e
     }
@@ -135,16 +155,18 @@ impl Event {
             out.push(Change::Controller(c.clone()));
         }
         if let Some(g) = &self.gait {
-            out.push(Change::Gait(g.clone()));
+            out.push(Change::Gait(g.to_path_buf()));
         }
         if let Some(v) = self.speed {
             out.push(Change::Speed(v));
         }
-        if let Some(u) = self.residual {
-            out.push(Change::Residual(u));
-        }
-        if let Some(u) = self.torques {
-            out.push(Change::Torques(u));
+        if let Some(m) = &self.motors {
+            if let Some(u) = m.residual {
+                out.push(Change::Residual(u));
+            }
+            if let Some(u) = m.torques {
+                out.push(Change::Torques(u));
+            }
         }
         out
     }
@@ -207,10 +229,10 @@ impl Event {
             torso_mass_scale: number("torso_mass_scale")?,
             noise_percent: number("noise_percent")?,
             controller: text("controller")?,
-            gait: text("gait")?.map(PathBuf::from),
+            gait: text("gait")?.map(|g| PathBuf::from(g).into_boxed_path()),
             speed: number("speed")?,
-            residual,
-            torques,
+            motors: (residual.is_some() || torques.is_some())
+                .then(|| Box::new(Motors { residual, torques })),
         })
     }
 }
@@ -313,14 +335,15 @@ pub fn validate(events: &[Event]) -> Result<(), EventError> {
                 format!("unknown controller `{c}` (available: {})", names.join(", ")),
             ));
         }
-        for (key, u) in [("residual", e.residual), ("torques", e.torques)] {
+        let motors = e.motors.as_deref().cloned().unwrap_or_default();
+        for (key, u) in [("residual", motors.residual), ("torques", motors.torques)] {
             if let Some(u) = u
                 && !u.iter().all(|v| v.is_finite())
             {
                 return Err(err(key, format!("must be finite (N m) (got {u:?})")));
             }
         }
-        if e.residual.is_some() && e.torques.is_some() {
+        if motors.residual.is_some() && motors.torques.is_some() {
             return Err(err(
                 "torques",
                 "an event drives the motors one way: give `residual` or `torques`, not both".into(),

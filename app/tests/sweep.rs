@@ -1,0 +1,286 @@
+//! `walker sweep`: the runs are the product of the axes, sharding does not change a row, a
+//! killed sweep resumes to the same table, and bad specs are refused in one line.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const WALKER: &str = env!("CARGO_BIN_EXE_walker");
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("walker-sweep-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Two grid axes (3 x 2) and a categorical controller axis (2): 12 runs.
+const SPEC: &str = r#"
+base = "assets/scenarios/nominal.toml"
+steps = 3
+[push]
+step = 0
+duration_s = 0.2
+[[axis]]
+field = "push.force"
+from = -40.0
+to = 40.0
+count = 3
+[[axis]]
+field = "push.onset_phase"
+values = [0.0, 0.5]
+[[axis]]
+field = "controller"
+values = ["ctpd", "ctpd-sat"]
+"#;
+
+fn sweep(spec: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let o = Command::new(WALKER)
+        .current_dir(repo())
+        .arg("sweep")
+        .arg(spec)
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+/// Every row of the CSV shards in `dir`, in run order (the header once).
+fn table(dir: &Path) -> Vec<String> {
+    let mut rows = Vec::new();
+    let mut header = None;
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "csv"))
+        .collect();
+    files.sort();
+    for f in files {
+        let text = std::fs::read_to_string(f).unwrap();
+        let mut lines = text.lines();
+        let h = lines.next().unwrap().to_string();
+        assert_eq!(header.get_or_insert(h.clone()), &h);
+        rows.extend(lines.map(str::to_string));
+    }
+    rows.sort_by_key(|r| r.split(',').next().unwrap().parse::<u64>().unwrap());
+    rows
+}
+
+#[test]
+fn the_runs_are_the_product_and_shards_change_no_row() {
+    let dir = scratch("product");
+    let spec = dir.join("spec.toml");
+    std::fs::write(&spec, SPEC).unwrap();
+    let whole = dir.join("whole");
+    sweep(&spec, &whole, &["--csv", "--shards", "1"]);
+    let rows = table(&whole);
+    assert_eq!(rows.len(), 3 * 2 * 2);
+    let runs: Vec<u64> = rows
+        .iter()
+        .map(|r| r.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(runs, (0..12).collect::<Vec<_>>());
+    // The last axis is the fastest: run 1 is the second controller at the first force/onset.
+    assert!(
+        rows[0].starts_with("0,-40,0,ctpd,") && rows[1].starts_with("1,-40,0,ctpd-sat,"),
+        "{rows:?}"
+    );
+    let sharded = dir.join("sharded");
+    for i in 0..3 {
+        let o = sweep(&spec, &sharded, &["--csv", "--shard", &format!("{i}/3")]);
+        assert!(String::from_utf8_lossy(&o.stdout).contains("ran 1"));
+    }
+    assert_eq!(
+        table(&sharded),
+        rows,
+        "the union of the shards is not the whole table"
+    );
+    // Parquet: the same runs, and the merge finds them all.
+    let parquet = dir.join("parquet");
+    let o = sweep(&spec, &parquet, &["--shards", "4", "--json"]);
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let walked = rows.iter().filter(|r| r.contains(",walked,")).count();
+    assert_eq!(report["summary"]["walked"], walked);
+    assert_eq!(report["summary"]["runs"], 12);
+    let merged = Command::new(WALKER)
+        .current_dir(repo())
+        .args(["sweep", "--merge"])
+        .arg(&parquet)
+        .output()
+        .unwrap();
+    assert!(merged.status.success());
+    std::fs::remove_file(parquet.join("shard-00002-of-00004.parquet")).unwrap();
+    let merged = Command::new(WALKER)
+        .current_dir(repo())
+        .args(["sweep", "--merge"])
+        .arg(&parquet)
+        .output()
+        .unwrap();
+    assert_eq!(merged.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&merged.stderr);
+    assert!(
+        err.contains("3 of 12 runs missing (shards 2 of 4)"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_killed_sweep_resumes_to_the_same_table() {
+    let dir = scratch("kill");
+    let spec = dir.join("spec.toml");
+    // 96 slower runs (mpc-plus, 8 steps) in 48 shards of 2.
+    std::fs::write(
+        &spec,
+        SPEC.replace("count = 3", "count = 24")
+            .replace("steps = 3", "steps = 8")
+            .replace(r#"["ctpd", "ctpd-sat"]"#, r#"["mpc-plus", "ctpd-sat"]"#),
+    )
+    .unwrap();
+    let clean = dir.join("clean");
+    sweep(&spec, &clean, &["--csv", "--shards", "48"]);
+    let killed = dir.join("killed");
+    let mut child = Command::new(WALKER)
+        .current_dir(repo())
+        .arg("sweep")
+        .arg(&spec)
+        .arg("--out")
+        .arg(&killed)
+        .args(["--csv", "--shards", "48"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let shards = |d: &Path| {
+        std::fs::read_dir(d).map_or(0, |r| {
+            r.filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .path()
+                    .extension()
+                    .is_some_and(|x| x == "csv")
+            })
+            .count()
+        })
+    };
+    while shards(&killed) < 3 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let before = shards(&killed);
+    assert!(before < 48, "the sweep finished before it could be killed");
+    // No partial shard: every shard file there is whole (as many rows as its meta says). A
+    // write the kill interrupted leaves only its hidden temporary file, never a shard.
+    for e in std::fs::read_dir(&killed).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "csv") {
+            let rows = std::fs::read_to_string(&p).unwrap().lines().count() - 1;
+            let mut meta = p.as_os_str().to_owned();
+            meta.push(".meta");
+            // (Killed between the shard and its meta, a shard has none: it is run again.)
+            let Ok(meta) = std::fs::read_to_string(&meta) else {
+                continue;
+            };
+            assert!(
+                meta.contains(&format!("rows={rows}\n")),
+                "{}: {rows} rows, {meta}",
+                p.display()
+            );
+        }
+    }
+    let o = sweep(&spec, &killed, &["--csv", "--shards", "48", "--json"]);
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(report["skipped"].as_array().unwrap().len() >= before - 1);
+    assert_eq!(table(&killed), table(&clean));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_specs_are_refused_in_one_line_and_nothing_is_written() {
+    let dir = scratch("bad");
+    let cases: [(&str, String, &str); 7] = [
+        (
+            "unknown-axis",
+            SPEC.replace("push.onset_phase", "push.colour"),
+            "unknown axis `push.colour`",
+        ),
+        (
+            "empty-range",
+            SPEC.replace("to = 40.0", "to = -50.0"),
+            "empty range",
+        ),
+        (
+            "count-0",
+            SPEC.replace("count = 3", "count = 0"),
+            "axis[0].count",
+        ),
+        (
+            "empty-values",
+            SPEC.replace("[0.0, 0.5]", "[]"),
+            "axis[1].values: empty",
+        ),
+        (
+            "bad-controller",
+            SPEC.replace("\"ctpd-sat\"", "\"telepathy\""),
+            "telepathy",
+        ),
+        (
+            "bad-onset",
+            SPEC.replace("[0.0, 0.5]", "[0.0, 1.5]"),
+            "push.onset_phase",
+        ),
+        (
+            "huge",
+            SPEC.replace("count = 3", "count = 1000000")
+                .replace("values = [0.0, 0.5]", "from = 0.0\nto = 1.0\ncount = 100"),
+            "pass --yes",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let spec = dir.join(format!("{name}.toml"));
+        std::fs::write(&spec, text).unwrap();
+        let out = dir.join(name);
+        let o = Command::new(WALKER)
+            .current_dir(repo())
+            .arg("sweep")
+            .arg(&spec)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{name}: {err}");
+        assert!(err.contains(needle), "{name}: {err}");
+        assert!(
+            !out.exists() || std::fs::read_dir(&out).unwrap().next().is_none(),
+            "{name} wrote"
+        );
+    }
+    // An unwritable folder: a file in the way.
+    let spec = dir.join("ok.toml");
+    std::fs::write(&spec, SPEC).unwrap();
+    let file = dir.join("a-file");
+    std::fs::write(&file, "").unwrap();
+    let o = Command::new(WALKER)
+        .current_dir(repo())
+        .arg("sweep")
+        .arg(&spec)
+        .arg("--out")
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is not a directory"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

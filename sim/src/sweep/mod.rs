@@ -1,0 +1,432 @@
+//! Disturbance campaigns: `walker sweep SPEC.toml --out DIR` runs every point of a sweep spec
+//! ([`spec`]) and writes the rows ([`row`]) as shards ([`table`]): `DIR/shard-IIIII-of-NNNNN`
+//! `.parquet` (or `.csv`), then `DIR/summary.json`.
+//!
+//! Shard `I` of `N` holds the runs `I, I + N, I + 2N, ...` (interleaved, so neighbouring,
+//! similar-cost runs spread over the shards); a run's row depends on its index alone, never on
+//! the shard count. A shard is written whole or not at all (temporary file, rename), and a
+//! rerun skips the shards already written for the same spec (row count and spec hash), so a
+//! killed sweep resumes where it stopped. `--shard I/N` runs one shard: a Slurm array task, a
+//! Kubernetes indexed job, a Dask task; `--merge DIR` checks that every run is there and
+//! writes the summary.
+
+pub mod row;
+pub mod spec;
+pub mod table;
+
+use crate::report::SCHEMA_VERSION;
+use crate::{Error, Result};
+use arrow_array::{Array, StringArray, UInt64Array};
+use rayon::prelude::*;
+use serde::Serialize;
+use spec::{SweepSpec, Values};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Runs per shard when the sweep chooses the shard count (a local run): a killed sweep loses
+/// at most one shard's work.
+pub const RUNS_PER_SHARD: u64 = 2048;
+/// The most shards of a sweep (five digits in the file names).
+pub const MAX_SHARDS: u64 = 99_999;
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct SweepRequest {
+    pub spec: SweepSpec,
+    pub out: PathBuf,
+    /// Run only shard `I` of `N`; `None`: all of them.
+    pub shard: Option<(u64, u64)>,
+    /// The shard count of a run of all shards (default [`default_shards`]).
+    pub shards: Option<u64>,
+    /// CSV instead of Parquet.
+    pub csv: bool,
+    /// Confirms a sweep of more than [`spec::CONFIRM_ABOVE`] runs.
+    pub yes: bool,
+}
+
+/// Progress so far (for a progress bar).
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    pub done: u64,
+    pub walked: u64,
+    pub total: u64,
+}
+
+/// What a sweep did (`walker sweep` prints it).
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepReport {
+    pub schema_version: u32,
+    pub runs: u64,
+    pub shards: u64,
+    /// Shards run now, and skipped because a finished file was there.
+    pub ran: Vec<u64>,
+    pub skipped: Vec<u64>,
+    pub seconds: f64,
+    /// Written when every shard is there (a local run, or the last of the shards).
+    pub summary: Option<SweepSummary>,
+}
+
+/// `DIR/summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepSummary {
+    pub schema_version: u32,
+    pub spec_hash: String,
+    pub runs: u64,
+    pub walked: u64,
+    pub fell: u64,
+    pub fraction_walked: f64,
+    /// The fraction walked for each value of each categorical axis (`controller`, `gait`).
+    pub walked_by: BTreeMap<String, BTreeMap<String, f64>>,
+    pub shards: u64,
+}
+
+/// The file of shard `i` of `n`.
+pub fn shard_path(dir: &Path, i: u64, n: u64, csv: bool) -> PathBuf {
+    dir.join(format!(
+        "shard-{i:05}-of-{n:05}.{}",
+        if csv { "csv" } else { "parquet" }
+    ))
+}
+
+/// The runs of shard `i` of `n`.
+pub fn shard_runs(runs: u64, i: u64, n: u64) -> impl Iterator<Item = u64> {
+    (i..runs).step_by(n as usize)
+}
+
+/// The shard count a local run uses.
+pub fn default_shards(runs: u64) -> u64 {
+    runs.div_ceil(RUNS_PER_SHARD).clamp(1, MAX_SHARDS)
+}
+
+/// Checks what can be checked before any run: the size, the shard, the folder.
+pub fn check(r: &SweepRequest) -> Result<(u64, u64)> {
+    let runs = r.spec.runs()?;
+    if runs > spec::CONFIRM_ABOVE && !r.yes {
+        return Err(Error::Input(format!(
+            "the sweep has {runs} runs (more than {}): pass --yes to run it",
+            spec::CONFIRM_ABOVE
+        )));
+    }
+    let n = match r.shard {
+        Some((i, n)) => {
+            if n == 0 || n > MAX_SHARDS || i >= n {
+                return Err(Error::Input(format!(
+                    "--shard {i}/{n}: must be I/N with 0 <= I < N <= {MAX_SHARDS}"
+                )));
+            }
+            n
+        }
+        None => match r.shards {
+            Some(n) if n == 0 || n > MAX_SHARDS => {
+                return Err(Error::Input(format!(
+                    "--shards must be between 1 and {MAX_SHARDS} (got {n})"
+                )));
+            }
+            Some(n) => n,
+            None => default_shards(runs),
+        },
+    };
+    if r.out.exists() && !r.out.is_dir() {
+        return Err(Error::Input(format!(
+            "--out {}: is not a directory",
+            r.out.display()
+        )));
+    }
+    std::fs::create_dir_all(&r.out)
+        .map_err(|e| Error::Input(format!("--out {}: cannot create it ({e})", r.out.display())))?;
+    crate::files::check_writable("--out", &r.out.join("summary.json"))?;
+    Ok((runs, n))
+}
+
+/// Runs the sweep (all its shards on all cores, or the one asked for) and, when every shard
+/// is there, writes `summary.json`.
+pub fn sweep(r: &SweepRequest, progress: &(dyn Fn(Progress) + Sync)) -> Result<SweepReport> {
+    let started = std::time::Instant::now();
+    let (runs, n) = check(r)?;
+    let shards: Vec<u64> = match r.shard {
+        Some((i, _)) => vec![i],
+        None => (0..n).collect(),
+    };
+    let total: u64 = shards
+        .iter()
+        .map(|&i| shard_runs(runs, i, n).count() as u64)
+        .sum();
+    let (done, walked) = (AtomicU64::new(0), AtomicU64::new(0));
+    let (mut ran, mut skipped) = (Vec::new(), Vec::new());
+    let hash = r.spec.hash();
+    let kept = r.out.join("spec.toml");
+    match std::fs::read_to_string(&kept) {
+        Ok(text) if text == r.spec.text => {}
+        Ok(_) => {
+            return Err(Error::Input(format!(
+                "--out {}: holds another sweep (its spec.toml differs); choose another folder",
+                r.out.display()
+            )));
+        }
+        Err(_) => crate::files::write_atomic("--out", &kept, r.spec.text.as_bytes())?,
+    }
+    for i in shards {
+        let path = shard_path(&r.out, i, n, r.csv);
+        let expected = shard_runs(runs, i, n).count() as u64;
+        if table::finished(&path) == Some((expected, hash.clone())) {
+            skipped.push(i);
+            done.fetch_add(expected, Ordering::Relaxed);
+            continue;
+        }
+        let indices: Vec<u64> = shard_runs(runs, i, n).collect();
+        let rows = indices
+            .par_iter()
+            .map(|&k| {
+                let row = row::run(&r.spec, k)?;
+                walked.fetch_add(u64::from(row.walked), Ordering::Relaxed);
+                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                progress(Progress {
+                    done: d,
+                    walked: walked.load(Ordering::Relaxed),
+                    total,
+                });
+                Ok(row)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let shard = format!("{i}/{n}");
+        if r.csv {
+            table::write_csv(&r.spec, &shard, &rows, &path)?;
+        } else {
+            table::write_parquet(&r.spec, &shard, &rows, &path)?;
+        }
+        ran.push(i);
+    }
+    let summary = match merge(&r.out) {
+        Ok(s) => Some(s),
+        Err(_) if r.shard.is_some() => None, // other shards still to come
+        Err(e) => return Err(e),
+    };
+    Ok(SweepReport {
+        schema_version: SCHEMA_VERSION,
+        runs,
+        shards: n,
+        ran,
+        skipped,
+        seconds: started.elapsed().as_secs_f64(),
+        summary,
+    })
+}
+
+/// The rows of one shard file: `(run, walked, categorical values)`.
+type Rows = Vec<(u64, bool, Vec<String>)>;
+
+fn parquet_rows(path: &Path, categorical: &[&str]) -> Result<Rows> {
+    let bad = |e: String| Error::Input(format!("{}: {e}", path.display()));
+    let file = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
+    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
+        .and_then(|b| b.build())
+        .map_err(|e| bad(e.to_string()))?;
+    let mut rows = Vec::new();
+    for batch in reader {
+        let batch = batch.map_err(|e| bad(e.to_string()))?;
+        let strings = |name: &str| {
+            batch
+                .column_by_name(name)
+                .and_then(|c| c.as_any().downcast_ref::<StringArray>().cloned())
+                .ok_or_else(|| bad(format!("no text column `{name}`")))
+        };
+        let run = batch
+            .column_by_name("run")
+            .and_then(|c| c.as_any().downcast_ref::<UInt64Array>().cloned())
+            .ok_or_else(|| bad("no `run` column".into()))?;
+        let outcome = strings("outcome")?;
+        let cats = categorical
+            .iter()
+            .map(|c| strings(c))
+            .collect::<Result<Vec<_>>>()?;
+        for k in 0..batch.num_rows() {
+            rows.push((
+                run.value(k),
+                outcome.value(k) == "walked",
+                cats.iter().map(|c| c.value(k).to_string()).collect(),
+            ));
+        }
+    }
+    Ok(rows)
+}
+
+fn csv_rows(path: &Path, categorical: &[&str]) -> Result<Rows> {
+    let bad = |e: String| Error::Input(format!("{}: {e}", path.display()));
+    let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| bad(format!("no column `{name}`")))
+    };
+    let (run, outcome) = (col("run")?, col("outcome")?);
+    let cats = categorical
+        .iter()
+        .map(|c| col(c))
+        .collect::<Result<Vec<_>>>()?;
+    lines
+        .map(|line| {
+            let cells: Vec<&str> = line.split(',').collect();
+            let cell = |i: usize| cells.get(i).copied().ok_or_else(|| bad("short row".into()));
+            Ok((
+                cell(run)?
+                    .parse()
+                    .map_err(|_| bad(format!("bad run `{}`", cells[run])))?,
+                cell(outcome)? == "walked",
+                cats.iter()
+                    .map(|&c| cell(c).map(str::to_string))
+                    .collect::<Result<_>>()?,
+            ))
+        })
+        .collect()
+}
+
+/// The sweep's table, read back from `dir` (its `spec.toml` and shard files): every row in run
+/// order, with the spec and the shard count. Fails naming what is missing.
+fn read_back(dir: &Path) -> Result<(SweepSpec, u64, Rows)> {
+    let text = std::fs::read_to_string(dir.join("spec.toml"))
+        .map_err(|e| Error::Input(format!("{}: no sweep here (spec.toml: {e})", dir.display())))?;
+    let spec = SweepSpec::parse(&text)?;
+    let runs = spec.runs()?;
+    let categorical: Vec<&str> = spec
+        .axes
+        .iter()
+        .filter(|a| matches!(a.values, Values::Names(_)))
+        .map(|a| a.field.name())
+        .collect();
+    let mut shard_files: BTreeMap<u64, Vec<(u64, PathBuf)>> = BTreeMap::new();
+    for entry in
+        std::fs::read_dir(dir).map_err(|e| Error::Input(format!("{}: {e}", dir.display())))?
+    {
+        let path = entry.map_err(|e| Error::Input(e.to_string()))?.path();
+        let name = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("")
+            .to_string();
+        let Some(rest) = name.strip_prefix("shard-") else {
+            continue;
+        };
+        let Some((stem, ext)) = rest.rsplit_once('.') else {
+            continue;
+        };
+        if ext != "parquet" && ext != "csv" {
+            continue;
+        }
+        let Some((i, n)) = stem
+            .split_once("-of-")
+            .and_then(|(i, n)| Some((i.parse::<u64>().ok()?, n.parse::<u64>().ok()?)))
+        else {
+            continue;
+        };
+        shard_files.entry(n).or_default().push((i, path));
+    }
+    let Some((&n, files)) = shard_files.iter().next() else {
+        return Err(Error::Input(format!(
+            "{}: holds no shard files",
+            dir.display()
+        )));
+    };
+    if shard_files.len() > 1 {
+        return Err(Error::Input(format!(
+            "{}: shards of {} different shard counts",
+            dir.display(),
+            shard_files.len()
+        )));
+    }
+    let mut rows = Vec::new();
+    for (i, path) in files {
+        if table::finished(path).map(|f| f.1) != Some(spec.hash()) {
+            return Err(Error::Input(format!(
+                "{}: not a finished shard of this sweep",
+                path.display()
+            )));
+        }
+        let mut shard = if path.extension().is_some_and(|e| e == "csv") {
+            csv_rows(path, &categorical)?
+        } else {
+            parquet_rows(path, &categorical)?
+        };
+        if shard.iter().any(|r| r.0 % n != *i) {
+            return Err(Error::Input(format!(
+                "{}: rows of another shard",
+                path.display()
+            )));
+        }
+        rows.append(&mut shard);
+    }
+    rows.sort_by_key(|r| r.0);
+    rows.dedup_by_key(|r| r.0);
+    let missing: Vec<u64> = {
+        let mut have = rows.iter().map(|r| r.0).peekable();
+        (0..runs)
+            .filter(|k| {
+                if have.peek() == Some(k) {
+                    have.next();
+                    false
+                } else {
+                    true
+                }
+            })
+            .collect()
+    };
+    if !missing.is_empty() {
+        let shards: std::collections::BTreeSet<u64> = missing.iter().map(|k| k % n).collect();
+        return Err(Error::Input(format!(
+            "{}: {} of {runs} runs missing (shards {} of {n})",
+            dir.display(),
+            missing.len(),
+            shards
+                .iter()
+                .map(u64::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+    Ok((spec, n, rows))
+}
+
+/// Checks that every run of the sweep in `dir` is there and writes `dir/summary.json`.
+pub fn merge(dir: &Path) -> Result<SweepSummary> {
+    let (spec, shards, rows) = read_back(dir)?;
+    let walked = rows.iter().filter(|r| r.1).count() as u64;
+    let runs = rows.len() as u64;
+    let mut walked_by = BTreeMap::new();
+    let categorical: Vec<&str> = spec
+        .axes
+        .iter()
+        .filter(|a| matches!(a.values, Values::Names(_)))
+        .map(|a| a.field.name())
+        .collect();
+    for (c, name) in categorical.iter().enumerate() {
+        let mut counts: BTreeMap<String, (u64, u64)> = BTreeMap::new();
+        for r in &rows {
+            let e = counts.entry(r.2[c].clone()).or_default();
+            e.0 += u64::from(r.1);
+            e.1 += 1;
+        }
+        walked_by.insert(
+            name.to_string(),
+            counts
+                .into_iter()
+                .map(|(k, (w, t))| (k, w as f64 / t as f64))
+                .collect(),
+        );
+    }
+    let summary = SweepSummary {
+        schema_version: SCHEMA_VERSION,
+        spec_hash: spec.hash(),
+        runs,
+        walked,
+        fell: runs - walked,
+        fraction_walked: walked as f64 / runs.max(1) as f64,
+        walked_by,
+        shards,
+    };
+    let json = serde_json::to_string_pretty(&summary).expect("serialisable") + "\n";
+    crate::files::write_atomic("summary", &dir.join("summary.json"), json.as_bytes())?;
+    Ok(summary)
+}

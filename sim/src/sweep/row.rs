@@ -1,0 +1,55 @@
+//! One run of a sweep, as one row: its index, its axis values, and its run report flattened.
+
+use super::spec::{SweepSpec, Value};
+use crate::Result;
+use walker_physics::Outcome;
+
+/// One finished run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Its position in the unsharded order.
+    pub run: u64,
+    pub point: Vec<Value>,
+    pub walked: bool,
+    pub steps_completed: u32,
+    pub fall_step: Option<u32>,
+    pub fall_time_s: Option<f64>,
+    pub fall_reason: Option<&'static str>,
+    pub peak_torque_nm: [f64; 4],
+    pub peak_power_w: [f64; 4],
+    /// Distance over time of the completed steps (m/s); `None` before the first impact.
+    pub mean_speed_mps: Option<f64>,
+    /// Positive motor work per metre walked (J/m); `None` before the first impact.
+    pub energy_per_m_j: Option<f64>,
+    pub fallback_ticks: u64,
+}
+
+/// Runs point `run` of `spec` (its samples streamed and dropped: memory stays flat).
+pub fn run(spec: &SweepSpec, run: u64) -> Result<Row> {
+    let point = spec.point(run);
+    let scenario = spec.scenario(&point);
+    let done = crate::run::run_streaming(&scenario, &mut |_| Ok(()))?;
+    let s = &done.summary;
+    let (distance, time) = s.steps.iter().fold((0.0, 0.0), |(d, t), st| {
+        (d + st.length_m, t + st.duration_s)
+    });
+    let walked_some = !s.steps.is_empty() && distance > 0.0;
+    let (walked, fall) = match done.outcome {
+        Outcome::Walked { .. } => (true, None),
+        Outcome::Fell { step, time, reason } => (false, Some((step as u32, time, reason.as_str()))),
+    };
+    Ok(Row {
+        run,
+        point,
+        walked,
+        steps_completed: s.steps.len() as u32,
+        fall_step: fall.map(|f| f.0),
+        fall_time_s: fall.map(|f| f.1),
+        fall_reason: fall.map(|f| f.2),
+        peak_torque_nm: s.peak_abs_torque_nm,
+        peak_power_w: s.peak_power_w,
+        mean_speed_mps: walked_some.then(|| distance / time),
+        energy_per_m_j: walked_some.then(|| s.motor_work_j / distance),
+        fallback_ticks: s.fallback_ticks as u64,
+    })
+}

@@ -1,0 +1,201 @@
+//! A shard's rows as a file: Apache Parquet (the `parquet`/`arrow` crates, snappy pages, the
+//! spec embedded as key-value metadata) or CSV. Both are written to a temporary file and
+//! renamed, so a killed sweep leaves no partial shard.
+
+use super::row::Row;
+use super::spec::{SweepSpec, Values};
+use crate::{Error, Result};
+use arrow_array::builder::{Float64Builder, StringBuilder, UInt32Builder, UInt64Builder};
+use arrow_array::{ArrayRef, RecordBatch};
+use arrow_schema::{DataType, Field, Schema};
+use parquet::arrow::ArrowWriter;
+use parquet::basic::Compression;
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+use parquet::file::reader::{FileReader, SerializedFileReader};
+use std::path::Path;
+use std::sync::Arc;
+
+/// Key-value metadata of every shard.
+pub const SPEC_KEY: &str = "walker.sweep.spec";
+pub const HASH_KEY: &str = "walker.sweep.hash";
+pub const SHARD_KEY: &str = "walker.sweep.shard";
+
+fn io(what: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Input(format!("{}: {e}", what.display()))
+}
+
+/// The table's schema: `run`, one column per axis named as its field, the report.
+pub fn schema(spec: &SweepSpec) -> Schema {
+    let mut fields = vec![Field::new("run", DataType::UInt64, false)];
+    for a in &spec.axes {
+        let t = match a.values {
+            Values::Names(_) => DataType::Utf8,
+            _ => DataType::Float64,
+        };
+        fields.push(Field::new(a.field.name(), t, false));
+    }
+    fields.push(Field::new("outcome", DataType::Utf8, false));
+    fields.push(Field::new("steps_completed", DataType::UInt32, false));
+    fields.push(Field::new("fall_step", DataType::UInt32, true));
+    fields.push(Field::new("fall_time_s", DataType::Float64, true));
+    fields.push(Field::new("fall_reason", DataType::Utf8, true));
+    for k in 1..=4 {
+        fields.push(Field::new(
+            format!("peak_torque_nm_{k}"),
+            DataType::Float64,
+            false,
+        ));
+    }
+    for k in 1..=4 {
+        fields.push(Field::new(
+            format!("peak_power_w_{k}"),
+            DataType::Float64,
+            false,
+        ));
+    }
+    fields.push(Field::new("mean_speed_mps", DataType::Float64, true));
+    fields.push(Field::new("energy_per_m_j", DataType::Float64, true));
+    fields.push(Field::new("fallback_ticks", DataType::UInt64, false));
+    Schema::new(fields)
+}
+
+fn batch(spec: &SweepSpec, rows: &[Row]) -> Result<RecordBatch> {
+    let f64s = |f: &dyn Fn(&Row) -> Option<f64>| -> ArrayRef {
+        let mut b = Float64Builder::with_capacity(rows.len());
+        rows.iter().for_each(|r| b.append_option(f(r)));
+        Arc::new(b.finish())
+    };
+    let texts = |f: &dyn Fn(&Row) -> Option<String>| -> ArrayRef {
+        let mut b = StringBuilder::new();
+        rows.iter().for_each(|r| b.append_option(f(r)));
+        Arc::new(b.finish())
+    };
+    let mut run = UInt64Builder::with_capacity(rows.len());
+    rows.iter().for_each(|r| run.append_value(r.run));
+    let mut columns: Vec<ArrayRef> = vec![Arc::new(run.finish())];
+    for (i, a) in spec.axes.iter().enumerate() {
+        columns.push(match a.values {
+            Values::Names(_) => texts(&|r| Some(r.point[i].name().to_string())),
+            _ => f64s(&|r| Some(r.point[i].number())),
+        });
+    }
+    columns.push(texts(&|r| {
+        Some(if r.walked { "walked" } else { "fell" }.into())
+    }));
+    let mut steps = UInt32Builder::new();
+    let mut fall_step = UInt32Builder::new();
+    for r in rows {
+        steps.append_value(r.steps_completed);
+        fall_step.append_option(r.fall_step);
+    }
+    columns.push(Arc::new(steps.finish()));
+    columns.push(Arc::new(fall_step.finish()));
+    columns.push(f64s(&|r| r.fall_time_s));
+    columns.push(texts(&|r| r.fall_reason.map(str::to_string)));
+    for k in 0..4 {
+        columns.push(f64s(&|r| Some(r.peak_torque_nm[k])));
+    }
+    for k in 0..4 {
+        columns.push(f64s(&|r| Some(r.peak_power_w[k])));
+    }
+    columns.push(f64s(&|r| r.mean_speed_mps));
+    columns.push(f64s(&|r| r.energy_per_m_j));
+    let mut fb = UInt64Builder::new();
+    rows.iter().for_each(|r| fb.append_value(r.fallback_ticks));
+    columns.push(Arc::new(fb.finish()));
+    RecordBatch::try_new(Arc::new(schema(spec)), columns)
+        .map_err(|e| Error::Analysis(format!("sweep table: {e}")))
+}
+
+/// Writes `rows` to `path` as Parquet, with the spec, its hash and `shard` ("I/N") as
+/// metadata.
+pub fn write_parquet(spec: &SweepSpec, shard: &str, rows: &[Row], path: &Path) -> Result<()> {
+    let batch = batch(spec, rows)?;
+    let props = WriterProperties::builder()
+        .set_compression(Compression::SNAPPY)
+        .set_key_value_metadata(Some(vec![
+            KeyValue::new(SPEC_KEY.into(), spec.text.clone()),
+            KeyValue::new(HASH_KEY.into(), spec.hash()),
+            KeyValue::new(SHARD_KEY.into(), shard.to_string()),
+        ]))
+        .build();
+    let mut bytes = Vec::new();
+    let mut writer =
+        ArrowWriter::try_new(&mut bytes, batch.schema(), Some(props)).map_err(|e| io(path, e))?;
+    writer.write(&batch).map_err(|e| io(path, e))?;
+    writer.close().map_err(|e| io(path, e))?;
+    crate::files::write_atomic("--out", path, &bytes)
+}
+
+/// Writes `rows` to `path` as CSV (same columns; empty fields for nulls), and beside it
+/// `path.meta` with the hash and the row count (what the Parquet metadata holds).
+pub fn write_csv(spec: &SweepSpec, shard: &str, rows: &[Row], path: &Path) -> Result<()> {
+    let schema = schema(spec);
+    let mut out = schema
+        .fields()
+        .iter()
+        .map(|f| f.name().as_str())
+        .collect::<Vec<_>>()
+        .join(",");
+    out.push('\n');
+    let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
+    for r in rows {
+        let mut cells = vec![r.run.to_string()];
+        cells.extend(r.point.iter().map(|v| match v {
+            super::spec::Value::Number(x) => x.to_string(),
+            super::spec::Value::Name(s) => s.clone(),
+        }));
+        cells.push(if r.walked { "walked" } else { "fell" }.into());
+        cells.push(r.steps_completed.to_string());
+        cells.push(r.fall_step.map_or(String::new(), |s| s.to_string()));
+        cells.push(opt(r.fall_time_s));
+        cells.push(r.fall_reason.unwrap_or("").to_string());
+        cells.extend(r.peak_torque_nm.iter().map(f64::to_string));
+        cells.extend(r.peak_power_w.iter().map(f64::to_string));
+        cells.push(opt(r.mean_speed_mps));
+        cells.push(opt(r.energy_per_m_j));
+        cells.push(r.fallback_ticks.to_string());
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    crate::files::write_atomic("--out", path, out.as_bytes())?;
+    let meta = format!(
+        "{HASH_KEY}={}\n{SHARD_KEY}={shard}\nrows={}\n",
+        spec.hash(),
+        rows.len()
+    );
+    crate::files::write_atomic("--out", &meta_path(path), meta.as_bytes())
+}
+
+pub fn meta_path(path: &Path) -> std::path::PathBuf {
+    let mut p = path.as_os_str().to_owned();
+    p.push(".meta");
+    p.into()
+}
+
+/// The rows and spec hash of a finished shard file, if it is one (Parquet or CSV).
+pub fn finished(path: &Path) -> Option<(u64, String)> {
+    if path.extension().is_some_and(|e| e == "parquet") {
+        let file = std::fs::File::open(path).ok()?;
+        let reader = SerializedFileReader::new(file).ok()?;
+        let meta = reader.metadata().file_metadata();
+        let hash = meta
+            .key_value_metadata()?
+            .iter()
+            .find(|kv| kv.key == HASH_KEY)?
+            .value
+            .clone()?;
+        Some((meta.num_rows() as u64, hash))
+    } else {
+        let meta = std::fs::read_to_string(meta_path(path)).ok()?;
+        let get = |k: &str| {
+            meta.lines()
+                .find_map(|l| l.strip_prefix(&format!("{k}=")))
+                .map(str::to_string)
+        };
+        let rows: u64 = get("rows")?.parse().ok()?;
+        let lines = std::fs::read_to_string(path).ok()?.lines().count() as u64;
+        (lines == rows + 1).then_some((rows, get(HASH_KEY)?))
+    }
+}
