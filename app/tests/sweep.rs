@@ -10,6 +10,13 @@ fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// `walker`, run from the repository root (the specs name their base scenario from there).
+fn walker() -> Command {
+    let mut c = Command::new(WALKER);
+    c.current_dir(repo());
+    c
+}
+
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("walker-sweep-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -38,8 +45,7 @@ values = ["ctpd", "ctpd-sat"]
 "#;
 
 fn sweep(spec: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
-    let o = Command::new(WALKER)
-        .current_dir(repo())
+    let o = walker()
         .arg("sweep")
         .arg(spec)
         .arg("--out")
@@ -108,16 +114,14 @@ fn the_runs_are_the_product_and_shards_change_no_row() {
     let walked = rows.iter().filter(|r| r.contains(",walked,")).count();
     assert_eq!(report["summary"]["walked"], walked);
     assert_eq!(report["summary"]["runs"], 12);
-    let merged = Command::new(WALKER)
-        .current_dir(repo())
+    let merged = walker()
         .args(["sweep", "--merge"])
         .arg(&parquet)
         .output()
         .unwrap();
     assert!(merged.status.success());
     std::fs::remove_file(parquet.join("shard-00002-of-00004.parquet")).unwrap();
-    let merged = Command::new(WALKER)
-        .current_dir(repo())
+    let merged = walker()
         .args(["sweep", "--merge"])
         .arg(&parquet)
         .output()
@@ -146,8 +150,7 @@ fn a_killed_sweep_resumes_to_the_same_table() {
     let clean = dir.join("clean");
     sweep(&spec, &clean, &["--csv", "--shards", "48"]);
     let killed = dir.join("killed");
-    let mut child = Command::new(WALKER)
-        .current_dir(repo())
+    let mut child = walker()
         .arg("sweep")
         .arg(&spec)
         .arg("--out")
@@ -250,8 +253,7 @@ fn bad_specs_are_refused_in_one_line_and_nothing_is_written() {
         let spec = dir.join(format!("{name}.toml"));
         std::fs::write(&spec, text).unwrap();
         let out = dir.join(name);
-        let o = Command::new(WALKER)
-            .current_dir(repo())
+        let o = walker()
             .arg("sweep")
             .arg(&spec)
             .arg("--out")
@@ -272,8 +274,7 @@ fn bad_specs_are_refused_in_one_line_and_nothing_is_written() {
     std::fs::write(&spec, SPEC).unwrap();
     let file = dir.join("a-file");
     std::fs::write(&file, "").unwrap();
-    let o = Command::new(WALKER)
-        .current_dir(repo())
+    let o = walker()
         .arg("sweep")
         .arg(&spec)
         .arg("--out")

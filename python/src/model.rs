@@ -2,13 +2,15 @@
 //! method takes one state (`(5,)` arrays) or `n` of them (`(n, 5)`) and computes in Rust; the
 //! numbers are the Rust crate's own (`walker_physics::Model`), bit for bit.
 
-use crate::arrays::{at, common_len, flat, map_rows, matrices_out, row_major, rows, vectors_out};
+use crate::arrays::{
+    Rows, at, common_len, flat, map_rows, matrices_out, row_major, rows, vectors_out,
+};
 use crate::convert::toml_value;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use walker_sim::physics::kinematics::{Link, Point, Pose};
 use walker_sim::physics::rnea::inverse_dynamics;
-use walker_sim::physics::{Model as Plant, Params, State, Vec2};
+use walker_sim::physics::{Model as Plant, Params, State, Torques, Vec2};
 
 /// The named points of `Model.position` / `velocity` / `jacobian`.
 pub const POINTS: [(&str, Point); 11] = [
@@ -132,21 +134,11 @@ impl Model {
         push: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let py = q.py();
-        let (q, dq, u) = (rows::<5>("q", q)?, rows::<5>("dq", dq)?, rows::<4>("u", u)?);
-        let push = push.map(|p| rows::<2>("push", p)).transpose()?;
-        let mut args = vec![
-            ("q", q.len(), q.batched),
-            ("dq", dq.len(), dq.batched),
-            ("u", u.len(), u.batched),
-        ];
-        if let Some(p) = &push {
-            args.push(("push", p.len(), p.batched));
-        }
-        let (n, batched) = common_len(&args)?;
+        let args = Driven::read(q, dq, u, push)?;
+        let (n, batched) = (args.n, args.batched);
         let out = map_rows::<5>(py, n, |i| {
-            let x = State::new(*at(&q, i), *at(&dq, i));
-            let f: Option<Vec2> = push.as_ref().map(|p| *at(p, i));
-            flat(&self.plant.forward_dynamics(&x, at(&u, i), f.as_ref()))
+            let (x, u, f) = args.at(i);
+            flat(&self.plant.forward_dynamics(&x, u, f.as_ref()))
         });
         Ok(vectors_out(py, out, 5, batched))
     }
@@ -222,21 +214,11 @@ impl Model {
         push: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let py = q.py();
-        let (q, dq, u) = (rows::<5>("q", q)?, rows::<5>("dq", dq)?, rows::<4>("u", u)?);
-        let push = push.map(|p| rows::<2>("push", p)).transpose()?;
-        let mut args = vec![
-            ("q", q.len(), q.batched),
-            ("dq", dq.len(), dq.batched),
-            ("u", u.len(), u.batched),
-        ];
-        if let Some(p) = &push {
-            args.push(("push", p.len(), p.batched));
-        }
-        let (n, batched) = common_len(&args)?;
+        let args = Driven::read(q, dq, u, push)?;
+        let (n, batched) = (args.n, args.batched);
         let out = map_rows::<2>(py, n, |i| {
-            let x = State::new(*at(&q, i), *at(&dq, i));
-            let f: Option<Vec2> = push.as_ref().map(|p| *at(p, i));
-            let r = self.plant.ground_reaction(&x, at(&u, i), f.as_ref());
+            let (x, u, f) = args.at(i);
+            let r = self.plant.ground_reaction(&x, u, f.as_ref());
             [r.tangential, r.normal]
         });
         Ok(vectors_out(py, out, 2, batched))
@@ -313,6 +295,55 @@ impl Model {
 
     fn __repr__(&self) -> String {
         format!("walker.Model(total_mass={} kg)", self.plant.total_mass())
+    }
+}
+
+/// The arguments of a driven state: `q`, `dq`, torques `u` and an optional torso `push`,
+/// checked and of one common length.
+struct Driven {
+    q: Rows<5>,
+    dq: Rows<5>,
+    u: Rows<4>,
+    push: Option<Rows<2>>,
+    n: usize,
+    batched: bool,
+}
+
+impl Driven {
+    fn read(
+        q: &Bound<'_, PyAny>,
+        dq: &Bound<'_, PyAny>,
+        u: &Bound<'_, PyAny>,
+        push: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Driven> {
+        let (q, dq, u) = (rows::<5>("q", q)?, rows::<5>("dq", dq)?, rows::<4>("u", u)?);
+        let push = push.map(|p| rows::<2>("push", p)).transpose()?;
+        let mut args = vec![
+            ("q", q.len(), q.batched),
+            ("dq", dq.len(), dq.batched),
+            ("u", u.len(), u.batched),
+        ];
+        if let Some(p) = &push {
+            args.push(("push", p.len(), p.batched));
+        }
+        let (n, batched) = common_len(&args)?;
+        Ok(Driven {
+            q,
+            dq,
+            u,
+            push,
+            n,
+            batched,
+        })
+    }
+
+    /// Row `i` as a state, torques and push.
+    fn at(&self, i: usize) -> (State, &Torques, Option<Vec2>) {
+        (
+            State::new(*at(&self.q, i), *at(&self.dq, i)),
+            at(&self.u, i),
+            self.push.as_ref().map(|p| *at(p, i)),
+        )
     }
 }
 

@@ -73,49 +73,13 @@ import math
 
 import mujoco
 import numpy as np
+from rabbit_chain import B, P, P_INV, Mapping
 
-#: ``qpos = P q + c`` (module docstring). Rows: MuJoCo joints in qpos order
-#: (stance_foot, stance_knee, stance_hip, swing_hip, swing_knee); columns: q1..q5.
-P = np.array(
-    [
-        [1.0, 0.0, 1.0, 0.0, 1.0],
-        [0.0, 0.0, -1.0, 0.0, 0.0],
-        [-1.0, 0.0, 0.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0, 1.0, 0.0],
-    ]
-)
 #: The constant offset ``c`` of ``qpos = P q + c``.
 C_OFFSET = np.array([-math.pi, 0.0, math.pi, -math.pi, 0.0])
-#: ``P^-1``: ``q1 = pi - qpos2, q2 = qpos3 + pi, q3 = -qpos1, q4 = qpos4,
-#: q5 = qpos0 + qpos1 + qpos2`` (for rates and accelerations drop the constants).
-P_INV = np.array(
-    [
-        [0.0, 0.0, -1.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0, 1.0, 0.0],
-        [0.0, -1.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0, 0.0, 1.0],
-        [1.0, 1.0, 1.0, 0.0, 0.0],
-    ]
-)
-#: Input matrix of thesis (2.12): motor torques act on q1..q4, the torso angle q5 is
-#: unactuated.
-B = np.vstack([np.eye(4), np.zeros((1, 4))])
-
-
-def to_qpos(q) -> np.ndarray:
-    """MuJoCo joint positions of our configuration ``q``: ``P q + c``."""
-    return P @ np.asarray(q, dtype=float) + C_OFFSET
-
-
-def to_qvel(dq) -> np.ndarray:
-    """MuJoCo joint velocities of our rates ``q'``: ``P q'``."""
-    return P @ np.asarray(dq, dtype=float)
-
-
-def from_qpos(qpos) -> np.ndarray:
-    """Our configuration of MuJoCo joint positions: ``P^-1 (qpos - c)``."""
-    return P_INV @ (np.asarray(qpos, dtype=float) - C_OFFSET)
+MAPPING = Mapping(C_OFFSET)
+#: MuJoCo joint positions and velocities of ours, and ours of its positions.
+to_qpos, to_qvel, from_qpos = MAPPING.qpos, MAPPING.qvel, MAPPING.q
 
 
 def _num(x: float) -> str:

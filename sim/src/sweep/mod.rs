@@ -19,7 +19,7 @@ use crate::{Error, Result};
 use arrow_array::{Array, StringArray, UInt64Array};
 use rayon::prelude::*;
 use serde::Serialize;
-use spec::{SweepSpec, Values};
+use spec::SweepSpec;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -291,12 +291,7 @@ fn read_back(dir: &Path) -> Result<(SweepSpec, u64, Rows)> {
         .map_err(|e| Error::Input(format!("{}: no sweep here (spec.toml: {e})", dir.display())))?;
     let spec = SweepSpec::parse(&text)?;
     let runs = spec.runs()?;
-    let categorical: Vec<&str> = spec
-        .axes
-        .iter()
-        .filter(|a| matches!(a.values, Values::Names(_)))
-        .map(|a| a.field.name())
-        .collect();
+    let categorical = spec.categorical();
     let mut shard_files: BTreeMap<u64, Vec<(u64, PathBuf)>> = BTreeMap::new();
     for entry in
         std::fs::read_dir(dir).map_err(|e| Error::Input(format!("{}: {e}", dir.display())))?
@@ -395,12 +390,7 @@ pub fn merge(dir: &Path) -> Result<SweepSummary> {
     let walked = rows.iter().filter(|r| r.1).count() as u64;
     let runs = rows.len() as u64;
     let mut walked_by = BTreeMap::new();
-    let categorical: Vec<&str> = spec
-        .axes
-        .iter()
-        .filter(|a| matches!(a.values, Values::Names(_)))
-        .map(|a| a.field.name())
-        .collect();
+    let categorical = spec.categorical();
     for (c, name) in categorical.iter().enumerate() {
         let mut counts: BTreeMap<String, (u64, u64)> = BTreeMap::new();
         for r in &rows {

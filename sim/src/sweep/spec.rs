@@ -432,6 +432,15 @@ impl SweepSpec {
         s
     }
 
+    /// The categorical axes' fields (`controller`, `gait`), in spec order.
+    pub fn categorical(&self) -> Vec<&'static str> {
+        self.axes
+            .iter()
+            .filter(|a| matches!(a.values, Values::Names(_)))
+            .map(|a| a.field.name())
+            .collect()
+    }
+
     /// A hash of the spec's text (FNV-1a, 64 bits): a shard written for another spec is not
     /// resumed.
     pub fn hash(&self) -> String {
