@@ -15,6 +15,7 @@
 //! D depends only on angle differences, hence only on q1..q4 (q5 is cyclic).
 
 use crate::kinematics::{self, Geometry, Link, Pose, Weights};
+use crate::linalg::Cholesky5;
 use crate::params::{Params, ParamsError};
 use crate::state::{Config, Mat5, Rates, State, Torques, Vec2};
 use nalgebra::SMatrix;
@@ -214,7 +215,7 @@ impl Model {
     pub fn stance_at(&self, pose: Pose, x: &State) -> Stance {
         let terms = self.absolute_terms_at(pose, x);
         Stance {
-            chol: terms.inertia.cholesky(),
+            chol: Cholesky5::new(&terms.inertia),
             terms,
         }
     }
@@ -402,7 +403,7 @@ impl AbsoluteTerms {
 #[derive(Debug, Clone)]
 pub struct Stance {
     pub terms: AbsoluteTerms,
-    chol: Option<nalgebra::Cholesky<f64, nalgebra::Const<5>>>,
+    chol: Option<Cholesky5>,
 }
 
 impl Stance {

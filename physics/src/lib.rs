@@ -14,6 +14,7 @@ pub mod hybrid;
 pub mod impact;
 pub mod integrate;
 pub mod kinematics;
+pub mod linalg;
 pub mod params;
 pub mod rnea;
 pub mod state;

@@ -26,7 +26,7 @@ pub struct Run {
 /// Builds and runs `scenario` (validated first: a bad value is an error naming it), keeping
 /// every sample.
 pub fn run(scenario: &Scenario) -> Result<Run> {
-    run_with(scenario, true, &mut |_| Ok(()))
+    run_with(scenario, true, Timing::EveryTick, &mut |_| Ok(()))
 }
 
 /// [`run`] in memory bounded by the number of steps, not of samples: each sample goes to
@@ -36,15 +36,22 @@ pub fn run_streaming(
     scenario: &Scenario,
     sink: &mut dyn FnMut(&Sample) -> std::io::Result<()>,
 ) -> Result<Run> {
-    run_with(scenario, false, sink)
+    run_with(scenario, false, Timing::EveryTick, sink)
+}
+
+/// The summary and outcome of `scenario`, streaming its samples away and never reading the
+/// clock (`controller_tick_us` is `None`): one run of a sweep.
+pub fn run_untimed(scenario: &Scenario) -> Result<Run> {
+    run_with(scenario, false, Timing::Off, &mut |_| Ok(()))
 }
 
 fn run_with(
     scenario: &Scenario,
     keep_samples: bool,
+    timing: Timing,
     sink: &mut dyn FnMut(&Sample) -> std::io::Result<()>,
 ) -> Result<Run> {
-    let mut session = Session::new(scenario, Timing::EveryTick)?;
+    let mut session = Session::new(scenario, timing)?;
     let mut summary = Summary::default();
     let (mut seen, mut impacts) = (0, 0);
     let outcome = loop {

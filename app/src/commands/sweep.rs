@@ -26,12 +26,25 @@ pub struct SweepArgs {
     /// Run a sweep of more than 10^7 runs.
     #[arg(long)]
     pub yes: bool,
-    /// Check that every run of the sweep in DIR is there and write DIR/summary.json.
+    /// Check that every run of the sweep in DIR is there and write DIR/summary.json and the
+    /// maps.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["spec", "out", "shard", "csv"])]
     pub merge: Option<PathBuf>,
+    /// The two axes of the maps, X,Y (default: the first two numeric axes): one heatmap of the
+    /// fraction walked per controller (per value of the categorical axes), and a comparison
+    /// page.
+    #[arg(long, value_name = "X,Y")]
+    pub plot: Option<String>,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
+}
+
+fn figures_note(s: &sweep::SweepSummary) -> String {
+    match s.figures.as_slice() {
+        [] => String::new(),
+        files => format!(" and {}", files.join(", ")),
+    }
 }
 
 fn parse_shard(text: &str) -> Result<(u64, u64)> {
@@ -45,19 +58,25 @@ fn parse_shard(text: &str) -> Result<(u64, u64)> {
 }
 
 pub fn sweep(a: &SweepArgs, out: &mut dyn Write) -> Result<()> {
+    let plot = a
+        .plot
+        .as_deref()
+        .map(walker_sim::sweep::figures::parse_plot)
+        .transpose()?;
     if let Some(dir) = &a.merge {
-        let summary = sweep::merge(dir)?;
+        let summary = sweep::merge(dir, plot.as_ref().map(|(x, y)| (x.as_str(), y.as_str())))?;
         if a.json {
             writeln!(out, "{}", serde_json::to_string(&summary)?)?;
         } else {
             writeln!(
                 out,
-                "{}: all {} runs there ({} shards); {} walked ({:.1} %); wrote summary.json",
+                "{}: all {} runs there ({} shards); {} walked ({:.1} %); wrote summary.json{}",
                 dir.display(),
                 summary.runs,
                 summary.shards,
                 summary.walked,
-                100.0 * summary.fraction_walked
+                100.0 * summary.fraction_walked,
+                figures_note(&summary)
             )?;
         }
         return Ok(());
@@ -75,6 +94,7 @@ pub fn sweep(a: &SweepArgs, out: &mut dyn Write) -> Result<()> {
         shards: a.shards,
         csv: a.csv,
         yes: a.yes,
+        plot,
     };
     let (runs, _) = sweep::check(&request)?;
     let bar = indicatif::ProgressBar::new(runs);
@@ -109,11 +129,12 @@ pub fn sweep(a: &SweepArgs, out: &mut dyn Write) -> Result<()> {
     match &report.summary {
         Some(s) => writeln!(
             out,
-            "{} walked of {} ({:.1} %); wrote {}",
+            "{} walked of {} ({:.1} %); wrote {}{}",
             s.walked,
             s.runs,
             100.0 * s.fraction_walked,
-            dir.join("summary.json").display()
+            dir.join("summary.json").display(),
+            figures_note(s)
         )?,
         None => writeln!(
             out,

@@ -3,7 +3,7 @@
 
 use crate::gait::Gait;
 use crate::gait::hzd::Outputs;
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SVector;
 use walker_physics::kinematics::Pose;
 use walker_physics::{Controller, Model, State, Torques};
 
@@ -63,10 +63,18 @@ impl ComputedTorque {
     }
 
     /// The unclamped law (3.70) at `x`, `u = (LgLfh)^-1 (v - Lf²h)`, computed without forming
-    /// `D^-1` or the decoupling matrix: `y'' = v` and the unactuated row of the dynamics fix
-    /// `q''` through one 5x5 solve, `[D_5; H] q'' = [-(C q' + G)_5; v + hd'' s'^2]`, and the
-    /// actuated rows then give `u = (D q'' + C q' + G + F q')_{1..4}`. Algebraically identical
-    /// to [`crate::gait::hzd::OutputDynamics::input_for`] wherever LgLfh is invertible (tested).
+    /// `D^-1` or the decoupling matrix. `y'' = v` fixes the actuated accelerations up to the
+    /// phase's, `q''_a = w + g θ''` with `w = v + hd''(s) s'^2` and `g = hd'(s) / (θ- - θ+)`
+    /// (the fifth column of H, since `c_5 = -1` in θ = c q, thesis 3.2). With `θ'' = c q''` and
+    /// the unactuated row of the dynamics, `m q'' = -(C q' + G)_5 =: r`, that leaves two
+    /// equations in θ'' and q5'':
+    ///
+    /// `(1 - c_a·g) θ'' + q5'' = c_a·w` and `(m_a·g) θ'' + m_5 q5'' = r - m_a·w`.
+    ///
+    /// The actuated rows then give `u = (D q'' + C q' + G + F q')_{1..4}`. Algebraically
+    /// identical to [`crate::gait::hzd::OutputDynamics::input_for`] wherever LgLfh is
+    /// invertible (tested), and a few times cheaper than the 5x5 LU it replaces on this
+    /// per-tick path.
     pub fn unclamped(&self, x: &State) -> Torques {
         self.unclamped_at(&Pose::new(&x.q), x)
     }
@@ -74,21 +82,24 @@ impl ComputedTorque {
     /// [`ComputedTorque::unclamped`] with the pose of `x.q` given.
     pub fn unclamped_at(&self, pose: &Pose, x: &State) -> Torques {
         let out = Outputs::new(&self.gait, x);
-        let v = self.pd(&out);
+        let w = self.pd(&out) + out.curvature;
+        let g: SVector<f64, 4> = out.h.fixed_view::<4, 1>(0, 4).into_owned();
         let t = self.model.absolute_terms_at(*pose, x);
-        let mut m = SMatrix::<f64, 5, 5>::zeros();
-        m.set_row(0, &t.unactuated_mass_row().transpose());
-        m.fixed_view_mut::<4, 5>(1, 0).copy_from(&out.h);
-        let mut rhs = SVector::<f64, 5>::zeros();
-        rhs[0] = -t.unactuated_bias();
-        rhs.fixed_rows_mut::<4>(1).copy_from(&(v + out.curvature));
-        match m.lu().solve(&rhs) {
-            Some(ddq) => {
-                let tau = t.generalized_force(&ddq) + t.friction;
-                tau.fixed_rows::<4>(0).into_owned()
-            }
-            None => Torques::repeat(f64::NAN),
+        let m = t.unactuated_mass_row();
+        let m_a = m.fixed_rows::<4>(0);
+        let c_a = SVector::<f64, 4>::new(-1.0, 0.0, -0.5, 0.0);
+        let (a11, b1) = (1.0 - c_a.dot(&g), c_a.dot(&w));
+        let (a21, a22, b2) = (m_a.dot(&g), m[4], -t.unactuated_bias() - m_a.dot(&w));
+        let det = a11 * a22 - a21;
+        if det == 0.0 || !det.is_finite() {
+            return Torques::repeat(f64::NAN);
         }
+        let ddtheta = (b1 * a22 - b2) / det;
+        let ddq5 = (a11 * b2 - a21 * b1) / det;
+        let qa = w + g * ddtheta;
+        let ddq = walker_physics::Rates::new(qa[0], qa[1], qa[2], qa[3], ddq5);
+        let tau = t.generalized_force(&ddq) + t.friction;
+        tau.fixed_rows::<4>(0).into_owned()
     }
 }
 
@@ -124,17 +135,29 @@ mod tests {
     use crate::gait::hzd::OutputDynamics;
     use walker_physics::{Config, Rates};
 
-    /// The 5x5 saddle-point form equals the textbook `(LgLfh)^-1 (v - Lf²h)` of (3.70).
+    /// The two-unknown form equals the textbook `(LgLfh)^-1 (v - Lf²h)` of (3.70), at the
+    /// post-impact state, a state far off the gait, and 200 states spread around the gait.
     #[test]
     fn structured_solve_equals_decoupling_matrix_form() {
         let ct = ComputedTorque::new(Model::rabbit(), Gait::thesis(), Gains::thesis(), None);
-        for x in [
-            ct.model.impact(&ct.gait.x_minus).post,
+        let post = ct.model.impact(&ct.gait.x_minus).post;
+        let mut states = vec![
+            post,
             State::new(
                 Config::new(3.3, 3.1, -0.4, -0.5, -0.05),
                 Rates::new(-1.0, 2.0, 0.5, -3.0, -0.8),
             ),
-        ] {
+        ];
+        for k in 0..200 {
+            let f = |i: usize| ((k * 7 + i * 13) as f64).sin();
+            let along = k as f64 / 200.0;
+            let q = post.q * (1.0 - along) + ct.gait.x_minus.q * along;
+            states.push(State::new(
+                q + Config::from_fn(|i, _| 0.2 * f(i)),
+                post.dq + Rates::from_fn(|i, _| 1.5 * f(i + 5)),
+            ));
+        }
+        for x in states {
             let od = OutputDynamics::new(&ct.model, &ct.gait, &x);
             let reference = od.input_for(&ct.pd(&od.outputs));
             let fast = ct.unclamped(&x);

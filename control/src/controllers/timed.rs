@@ -18,6 +18,8 @@ pub struct Timed<C> {
     last: Duration,
     /// Microseconds per recorded tick, in tick order (only when recording).
     ticks_us: Option<Vec<f64>>,
+    /// Whether the clock is read at all (not in a sweep, where nobody looks at it).
+    clock: bool,
     /// Ticks seen, and every how many one is recorded.
     count: usize,
     stride: usize,
@@ -30,6 +32,7 @@ impl<C: Controller> Timed<C> {
             inner,
             last: Duration::ZERO,
             ticks_us: Some(Vec::new()),
+            clock: true,
             count: 0,
             stride: 1,
         }
@@ -41,8 +44,18 @@ impl<C: Controller> Timed<C> {
             inner,
             last: Duration::ZERO,
             ticks_us: None,
+            clock: true,
             count: 0,
             stride: 1,
+        }
+    }
+
+    /// Never reads the clock (a sweep's millions of runs: two clock reads a tick were 3 % of
+    /// the time); [`Timed::last`] stays zero.
+    pub fn untimed(inner: C) -> Timed<C> {
+        Timed {
+            clock: false,
+            ..Timed::latest(inner)
         }
     }
 
@@ -63,6 +76,9 @@ impl<C: Controller> Timed<C> {
     }
 
     fn timed(&mut self, f: impl FnOnce(&mut C) -> Torques) -> Torques {
+        if !self.clock {
+            return f(&mut self.inner);
+        }
         let start = Instant::now();
         let u = f(&mut self.inner);
         self.last = start.elapsed();

@@ -24,12 +24,13 @@ use walker_physics::{Push, PushWindow};
 /// Beyond, changes still apply but the recording ends at the first one that was not logged.
 pub const MAX_LOGGED: usize = 1 << 19;
 
-/// Whether the controller's wall-clock time is kept for every tick (a finite run's statistics)
-/// or only the latest (a window that runs indefinitely).
+/// Whether the controller's wall-clock time is kept for every tick (a finite run's statistics),
+/// only the latest (a window that runs indefinitely), or not measured (a sweep's runs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Timing {
     EveryTick,
     Latest,
+    Off,
 }
 
 /// A scenario being run, tick by tick.
@@ -145,6 +146,7 @@ impl Session {
         let controller = match timing {
             Timing::EveryTick => Timed::recording(schedule),
             Timing::Latest => Timed::latest(schedule),
+            Timing::Off => Timed::untimed(schedule),
         };
         let mut session = Session {
             sim: setup.sim,

@@ -106,7 +106,7 @@ impl Basin {
                     steps: spec.steps,
                     ..base.clone()
                 };
-                let cell = match Session::with_gait(&scenario, gait.clone(), Timing::Latest) {
+                let cell = match Session::with_gait(&scenario, gait.clone(), Timing::Off) {
                     Ok(session) => {
                         let (traj, outcome) = session.run();
                         Cell {

@@ -96,6 +96,7 @@ pub fn basin(
         max_value: spec.steps as u32,
         colorbar_label: "steps before fall".into(),
         highlight: Some((0.0, 0.0)),
+        marks: Vec::new(),
     };
     plot::heatmap_png(&heat, width, height)
 }

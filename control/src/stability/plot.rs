@@ -87,6 +87,9 @@ pub struct Heatmap {
     pub colorbar_label: String,
     /// Optional `(x, y)` drawn as a black-and-white ring, listed as "nominal point" under the colour bar.
     pub highlight: Option<(f64, f64)>,
+    /// Labelled points (a paper's disturbances, say), drawn as small rings with their label in
+    /// white on a dark outline; those outside the ranges are left out.
+    pub marks: Vec<Marker>,
 }
 
 /// Renders `panels` side by side into one `width` x `height` PNG.
@@ -131,7 +134,41 @@ pub fn line_charts_png(panels: &[Panel], width: u32, height: u32) -> Result<Vec<
 /// Errors (empty or ragged grid, non-finite or decreasing ranges, non-finite highlight, max_value
 /// above 10000, an image too small or too large) are returned with a one-line message.
 pub fn heatmap_png(heatmap: &Heatmap, width: u32, height: u32) -> Result<Vec<u8>> {
-    check_size(width, height, 320, 200)?;
+    heatmaps_png(std::slice::from_ref(heatmap), 1, width, height)
+}
+
+/// Renders `heatmaps` as a page of panels, `cols` to a row (each with its own colour bar),
+/// into one `width` x `height` PNG: a comparison side by side. Errors as [`heatmap_png`], for
+/// each panel, and for no panels or `cols` 0.
+pub fn heatmaps_png(heatmaps: &[Heatmap], cols: usize, width: u32, height: u32) -> Result<Vec<u8>> {
+    if heatmaps.is_empty() || cols == 0 {
+        bail!("heatmap page: no panels to draw");
+    }
+    let cols = cols.min(heatmaps.len());
+    let rows = heatmaps.len().div_ceil(cols);
+    check_size(width, height, 320 * cols as u32, 200 * rows as u32)?;
+    let grids = heatmaps
+        .iter()
+        .map(check_heatmap)
+        .collect::<Result<Vec<_>>>()?;
+    ensure_fonts()?;
+    let mut buf = vec![255u8; width as usize * height as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let areas = root.split_evenly((rows, cols));
+        for ((hm, (x, y)), area) in heatmaps.iter().zip(grids).zip(&areas) {
+            draw_heatmap(area, hm, x, y)?;
+        }
+        root.present().map_err(draw_err)?;
+    }
+    encode_png(&buf, width, height)
+}
+
+type CellAxis = (f64, f64, f64);
+
+/// Checks one heatmap and returns its two cell axes.
+fn check_heatmap(heatmap: &Heatmap) -> Result<(CellAxis, CellAxis)> {
     let rows = heatmap.cells.len();
     if rows == 0 {
         bail!("heatmap: the grid has no rows");
@@ -152,22 +189,14 @@ pub fn heatmap_png(heatmap: &Heatmap, width: u32, height: u32) -> Result<Vec<u8>
             heatmap.max_value
         );
     }
-    let (x_lo, x_hi, dx) = cell_axis("x_range", heatmap.x_range, cols)?;
-    let (y_lo, y_hi, dy) = cell_axis("y_range", heatmap.y_range, rows)?;
+    let x = cell_axis("x_range", heatmap.x_range, cols)?;
+    let y = cell_axis("y_range", heatmap.y_range, rows)?;
     if let Some((hx, hy)) = heatmap.highlight
         && !(hx.is_finite() && hy.is_finite())
     {
         bail!("heatmap: highlight ({hx}, {hy}) is not finite");
     }
-    ensure_fonts()?;
-    let mut buf = vec![255u8; width as usize * height as usize * 3];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        draw_heatmap(&root, heatmap, (x_lo, x_hi, dx), (y_lo, y_hi, dy))?;
-        root.present().map_err(draw_err)?;
-    }
-    encode_png(&buf, width, height)
+    Ok((x, y))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -628,6 +657,64 @@ fn draw_heatmap<DB: DrawingBackend>(
     {
         draw_ring(full, chart.backend_coord(&(hx, hy)), ring_r, ring_w)?;
     }
+    let mark_font = (FONT, px(14.0, s)).into_font();
+    let line = px(18.0, s) as i32;
+    // Labels sit beside their ring, moved a line at a time until they overlap no other label
+    // and no ring.
+    let rr = px(5.0, s) as i32;
+    let shown: Vec<(&Marker, (i32, i32))> = hm
+        .marks
+        .iter()
+        .filter(|m| (x_lo..=x_hi).contains(&m.x) && (y_lo..=y_hi).contains(&m.y))
+        .map(|m| (m, chart.backend_coord(&(m.x, m.y))))
+        .collect();
+    let mut placed: Vec<(i32, i32, i32, i32)> = shown
+        .iter()
+        .map(|(_, (x, y))| (x - 2 * rr, y - 2 * rr, x + 2 * rr, y + 2 * rr))
+        .collect();
+    for &(m, (mx, my)) in &shown {
+        draw_ring(full, (mx, my), rr, ring_w)?;
+        // Left of the ring when it sits in the right half, so the label stays inside.
+        let right_half = m.x > 0.5 * (x_lo + x_hi);
+        let width = full
+            .estimate_text_size(&m.label, &mark_font.clone().into_text_style(full))
+            .map_or(200, |(w, _)| w as i32);
+        let gap = px(10.0, s) as i32;
+        let x0 = if right_half {
+            mx - gap - width
+        } else {
+            mx + gap
+        };
+        // Above the ring when it sits in the lower half.
+        let up = m.y < 0.5 * (y_lo + y_hi);
+        let mut y = my;
+        let overlaps = |y: i32, placed: &[(i32, i32, i32, i32)]| {
+            placed.iter().any(|&(a, b, c, d)| {
+                x0 < c && x0 + width > a && y - line / 2 < d && y + line / 2 > b
+            })
+        };
+        while overlaps(y, &placed) && (y - my).abs() < 20 * line {
+            y += if up { -line } else { line };
+        }
+        placed.push((x0, y - line / 2, x0 + width, y + line / 2));
+        let pos = Pos::new(HPos::Left, VPos::Center);
+        for (dx, dy, color) in [
+            (1, 1, BLACK),
+            (-1, -1, BLACK),
+            (1, -1, BLACK),
+            (-1, 1, BLACK),
+        ]
+        .into_iter()
+        .chain(std::iter::once((0, 0, WHITE)))
+        {
+            full.draw(&Text::new(
+                m.label.clone(),
+                (x0 + dx, y + dy),
+                mark_font.clone().color(&color).pos(pos),
+            ))
+            .map_err(draw_err)?;
+        }
+    }
 
     // Discrete colour bar, its rows aligned with the heatmap's plotting area.
     let max = hm.max_value;
@@ -797,6 +884,7 @@ mod tests {
             max_value: 6,
             colorbar_label: "steps".into(),
             highlight: Some((0.0, 0.0)),
+            marks: Vec::new(),
         }
     }
 
@@ -824,6 +912,7 @@ mod tests {
             cells: vec![vec![9]],
             max_value: 0,
             highlight: None,
+            marks: Vec::new(),
             ..sample_heatmap()
         };
         check_png(&heatmap_png(&one, 400, 300).unwrap(), 400, 300);

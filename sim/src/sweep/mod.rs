@@ -10,16 +10,17 @@
 //! Kubernetes indexed job, a Dask task; `--merge DIR` checks that every run is there and
 //! writes the summary.
 
+pub mod figures;
 pub mod row;
 pub mod spec;
 pub mod table;
 
 use crate::report::SCHEMA_VERSION;
 use crate::{Error, Result};
-use arrow_array::{Array, StringArray, UInt64Array};
+use arrow_array::{Array, Float64Array, StringArray, UInt64Array};
 use rayon::prelude::*;
 use serde::Serialize;
-use spec::SweepSpec;
+use spec::{SweepSpec, Value};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -43,6 +44,8 @@ pub struct SweepRequest {
     pub csv: bool,
     /// Confirms a sweep of more than [`spec::CONFIRM_ABOVE`] runs.
     pub yes: bool,
+    /// The two axes of the maps (default: the first two numeric axes).
+    pub plot: Option<(String, String)>,
 }
 
 /// Progress so far (for a progress bar).
@@ -79,6 +82,18 @@ pub struct SweepSummary {
     /// The fraction walked for each value of each categorical axis (`controller`, `gait`).
     pub walked_by: BTreeMap<String, BTreeMap<String, f64>>,
     pub shards: u64,
+    /// The maps written beside it ([`figures`]): one per value of the categorical axes, and
+    /// `comparison.png` when there are several.
+    pub figures: Vec<String>,
+}
+
+/// One run as read back from the shards: what the summary and the maps need.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    pub run: u64,
+    pub walked: bool,
+    /// Its value on every axis, in spec order.
+    pub values: Vec<Value>,
 }
 
 /// The file of shard `i` of `n`.
@@ -197,7 +212,8 @@ pub fn sweep(r: &SweepRequest, progress: &(dyn Fn(Progress) + Sync)) -> Result<S
         }
         ran.push(i);
     }
-    let summary = match merge(&r.out) {
+    let plot = r.plot.as_ref().map(|(x, y)| (x.as_str(), y.as_str()));
+    let summary = match merge(&r.out, plot) {
         Ok(s) => Some(s),
         Err(_) if r.shard.is_some() => None, // other shards still to come
         Err(e) => return Err(e),
@@ -213,45 +229,72 @@ pub fn sweep(r: &SweepRequest, progress: &(dyn Fn(Progress) + Sync)) -> Result<S
     })
 }
 
-/// The rows of one shard file: `(run, walked, categorical values)`.
-type Rows = Vec<(u64, bool, Vec<String>)>;
-
-fn parquet_rows(path: &Path, categorical: &[&str]) -> Result<Rows> {
+fn parquet_points(path: &Path, spec: &SweepSpec) -> Result<Vec<Point>> {
     let bad = |e: String| Error::Input(format!("{}: {e}", path.display()));
     let file = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
     let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
         .and_then(|b| b.build())
         .map_err(|e| bad(e.to_string()))?;
-    let mut rows = Vec::new();
+    let mut points = Vec::new();
     for batch in reader {
         let batch = batch.map_err(|e| bad(e.to_string()))?;
-        let strings = |name: &str| {
+        let column = |name: &str| {
             batch
                 .column_by_name(name)
-                .and_then(|c| c.as_any().downcast_ref::<StringArray>().cloned())
-                .ok_or_else(|| bad(format!("no text column `{name}`")))
+                .ok_or_else(|| bad(format!("no column `{name}`")))
         };
-        let run = batch
-            .column_by_name("run")
-            .and_then(|c| c.as_any().downcast_ref::<UInt64Array>().cloned())
-            .ok_or_else(|| bad("no `run` column".into()))?;
-        let outcome = strings("outcome")?;
-        let cats = categorical
+        let texts = |name: &str| {
+            column(name)?
+                .as_any()
+                .downcast_ref::<StringArray>()
+                .cloned()
+                .ok_or_else(|| bad(format!("column `{name}` is not text")))
+        };
+        let run = column("run")?
+            .as_any()
+            .downcast_ref::<UInt64Array>()
+            .cloned()
+            .ok_or_else(|| bad("column `run` is not uint64".into()))?;
+        let outcome = texts("outcome")?;
+        enum Col {
+            Names(StringArray),
+            Numbers(Float64Array),
+        }
+        let axes = spec
+            .axes
             .iter()
-            .map(|c| strings(c))
+            .map(|a| {
+                let name = a.field.name();
+                if a.field.categorical() {
+                    texts(name).map(Col::Names)
+                } else {
+                    column(name)?
+                        .as_any()
+                        .downcast_ref::<Float64Array>()
+                        .cloned()
+                        .map(Col::Numbers)
+                        .ok_or_else(|| bad(format!("column `{name}` is not float64")))
+                }
+            })
             .collect::<Result<Vec<_>>>()?;
         for k in 0..batch.num_rows() {
-            rows.push((
-                run.value(k),
-                outcome.value(k) == "walked",
-                cats.iter().map(|c| c.value(k).to_string()).collect(),
-            ));
+            points.push(Point {
+                run: run.value(k),
+                walked: outcome.value(k) == "walked",
+                values: axes
+                    .iter()
+                    .map(|c| match c {
+                        Col::Names(t) => Value::Name(t.value(k).to_string()),
+                        Col::Numbers(x) => Value::Number(x.value(k)),
+                    })
+                    .collect(),
+            });
         }
     }
-    Ok(rows)
+    Ok(points)
 }
 
-fn csv_rows(path: &Path, categorical: &[&str]) -> Result<Rows> {
+fn csv_points(path: &Path, spec: &SweepSpec) -> Result<Vec<Point>> {
     let bad = |e: String| Error::Input(format!("{}: {e}", path.display()));
     let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
     let mut lines = text.lines();
@@ -263,35 +306,42 @@ fn csv_rows(path: &Path, categorical: &[&str]) -> Result<Rows> {
             .ok_or_else(|| bad(format!("no column `{name}`")))
     };
     let (run, outcome) = (col("run")?, col("outcome")?);
-    let cats = categorical
+    let axes = spec
+        .axes
         .iter()
-        .map(|c| col(c))
+        .map(|a| Ok((col(a.field.name())?, a.field.categorical())))
         .collect::<Result<Vec<_>>>()?;
     lines
         .map(|line| {
             let cells: Vec<&str> = line.split(',').collect();
             let cell = |i: usize| cells.get(i).copied().ok_or_else(|| bad("short row".into()));
-            Ok((
-                cell(run)?
-                    .parse()
-                    .map_err(|_| bad(format!("bad run `{}`", cells[run])))?,
-                cell(outcome)? == "walked",
-                cats.iter()
-                    .map(|&c| cell(c).map(str::to_string))
+            let number = |i: usize| {
+                let c = cell(i)?;
+                c.parse::<f64>()
+                    .map_err(|_| bad(format!("`{c}` is not a number")))
+            };
+            Ok(Point {
+                run: number(run)? as u64,
+                walked: cell(outcome)? == "walked",
+                values: axes
+                    .iter()
+                    .map(|&(i, names)| match names {
+                        true => cell(i).map(|c| Value::Name(c.to_string())),
+                        false => number(i).map(Value::Number),
+                    })
                     .collect::<Result<_>>()?,
-            ))
+            })
         })
         .collect()
 }
 
 /// The sweep's table, read back from `dir` (its `spec.toml` and shard files): every row in run
 /// order, with the spec and the shard count. Fails naming what is missing.
-fn read_back(dir: &Path) -> Result<(SweepSpec, u64, Rows)> {
+pub fn read_back(dir: &Path) -> Result<(SweepSpec, u64, Vec<Point>)> {
     let text = std::fs::read_to_string(dir.join("spec.toml"))
         .map_err(|e| Error::Input(format!("{}: no sweep here (spec.toml: {e})", dir.display())))?;
     let spec = SweepSpec::parse(&text)?;
     let runs = spec.runs()?;
-    let categorical = spec.categorical();
     let mut shard_files: BTreeMap<u64, Vec<(u64, PathBuf)>> = BTreeMap::new();
     for entry in
         std::fs::read_dir(dir).map_err(|e| Error::Input(format!("{}: {e}", dir.display())))?
@@ -341,11 +391,11 @@ fn read_back(dir: &Path) -> Result<(SweepSpec, u64, Rows)> {
             )));
         }
         let mut shard = if path.extension().is_some_and(|e| e == "csv") {
-            csv_rows(path, &categorical)?
+            csv_points(path, &spec)?
         } else {
-            parquet_rows(path, &categorical)?
+            parquet_points(path, &spec)?
         };
-        if shard.iter().any(|r| r.0 % n != *i) {
+        if shard.iter().any(|r| r.run % n != *i) {
             return Err(Error::Input(format!(
                 "{}: rows of another shard",
                 path.display()
@@ -353,10 +403,10 @@ fn read_back(dir: &Path) -> Result<(SweepSpec, u64, Rows)> {
         }
         rows.append(&mut shard);
     }
-    rows.sort_by_key(|r| r.0);
-    rows.dedup_by_key(|r| r.0);
+    rows.sort_by_key(|r| r.run);
+    rows.dedup_by_key(|r| r.run);
     let missing: Vec<u64> = {
-        let mut have = rows.iter().map(|r| r.0).peekable();
+        let mut have = rows.iter().map(|r| r.run).peekable();
         (0..runs)
             .filter(|k| {
                 if have.peek() == Some(k) {
@@ -384,27 +434,34 @@ fn read_back(dir: &Path) -> Result<(SweepSpec, u64, Rows)> {
     Ok((spec, n, rows))
 }
 
-/// Checks that every run of the sweep in `dir` is there and writes `dir/summary.json`.
-pub fn merge(dir: &Path) -> Result<SweepSummary> {
-    let (spec, shards, rows) = read_back(dir)?;
-    let walked = rows.iter().filter(|r| r.1).count() as u64;
-    let runs = rows.len() as u64;
+/// Checks that every run of the sweep in `dir` is there and writes `dir/summary.json` and the
+/// maps over the axes `plot` (default: the first two numeric axes; [`figures`]).
+pub fn merge(dir: &Path, plot: Option<(&str, &str)>) -> Result<SweepSummary> {
+    let (spec, shards, points) = read_back(dir)?;
+    let walked = points.iter().filter(|p| p.walked).count() as u64;
+    let runs = points.len() as u64;
     let mut walked_by = BTreeMap::new();
-    let categorical = spec.categorical();
-    for (c, name) in categorical.iter().enumerate() {
+    for (i, a) in spec.axes.iter().enumerate() {
+        if !a.field.categorical() {
+            continue;
+        }
         let mut counts: BTreeMap<String, (u64, u64)> = BTreeMap::new();
-        for r in &rows {
-            let e = counts.entry(r.2[c].clone()).or_default();
-            e.0 += u64::from(r.1);
+        for p in &points {
+            let e = counts.entry(p.values[i].name().to_string()).or_default();
+            e.0 += u64::from(p.walked);
             e.1 += 1;
         }
         walked_by.insert(
-            name.to_string(),
+            a.field.name().to_string(),
             counts
                 .into_iter()
                 .map(|(k, (w, t))| (k, w as f64 / t as f64))
                 .collect(),
         );
+    }
+    let figures = figures::figures(&spec, &points, plot)?;
+    for f in &figures {
+        crate::files::write_atomic("figure", &dir.join(&f.file), &f.png)?;
     }
     let summary = SweepSummary {
         schema_version: SCHEMA_VERSION,
@@ -415,6 +472,7 @@ pub fn merge(dir: &Path) -> Result<SweepSummary> {
         fraction_walked: walked as f64 / runs.max(1) as f64,
         walked_by,
         shards,
+        figures: figures.into_iter().map(|f| f.file).collect(),
     };
     let json = serde_json::to_string_pretty(&summary).expect("serialisable") + "\n";
     crate::files::write_atomic("summary", &dir.join("summary.json"), json.as_bytes())?;

@@ -28,7 +28,7 @@ pub struct Row {
 pub fn run(spec: &SweepSpec, run: u64) -> Result<Row> {
     let point = spec.point(run);
     let scenario = spec.scenario(&point);
-    let done = crate::run::run_streaming(&scenario, &mut |_| Ok(()))?;
+    let done = crate::run::run_untimed(&scenario)?;
     let s = &done.summary;
     let (distance, time) = s.steps.iter().fold((0.0, 0.0), |(d, t), st| {
         (d + st.length_m, t + st.duration_s)

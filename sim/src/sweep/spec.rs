@@ -143,6 +143,9 @@ pub struct SweptPush {
     pub direction_deg: f64,
     pub onset_phase: f64,
     pub duration_s: f64,
+    /// Through the whole of step `step` instead (`whole_step = true`; the thesis' push, §4.6):
+    /// no onset phase or duration.
+    pub whole_step: bool,
 }
 
 impl Default for SweptPush {
@@ -153,6 +156,7 @@ impl Default for SweptPush {
             direction_deg: 0.0,
             onset_phase: 0.0,
             duration_s: 0.2,
+            whole_step: false,
         }
     }
 }
@@ -161,12 +165,16 @@ impl SweptPush {
     /// As a scenario push by phase: `force` N at `direction_deg` (0 forward, 90 up).
     pub fn spec(&self) -> PushSpec {
         let a = self.direction_deg.to_radians();
+        let (onset_phase, duration) = match self.whole_step {
+            true => (None, None),
+            false => (Some(self.onset_phase), Some(self.duration_s)),
+        };
         PushSpec {
             force: self.force * a.cos(),
             vertical: self.force * a.sin(),
             step: Some(self.step),
-            onset_phase: Some(self.onset_phase),
-            duration: Some(self.duration_s),
+            onset_phase,
+            duration,
             ..PushSpec::default()
         }
     }
@@ -256,6 +264,15 @@ impl SweepSpec {
         }
         if push.is_none() && axes.iter().any(|a| a.field.is_push()) {
             push = Some(SweptPush::default());
+        }
+        if let Some(a) = axes.iter().find(|a| {
+            push.is_some_and(|p| p.whole_step)
+                && matches!(a.field, Field::PushOnsetPhase | Field::PushDuration)
+        }) {
+            return Err(input(format!(
+                "axis: `{}` cannot be swept with a whole-step push",
+                a.field.name()
+            )));
         }
         let sampled = axes.iter().any(|a| a.grid_len().is_none());
         let sampling = match table.remove("sample") {
@@ -432,15 +449,6 @@ impl SweepSpec {
         s
     }
 
-    /// The categorical axes' fields (`controller`, `gait`), in spec order.
-    pub fn categorical(&self) -> Vec<&'static str> {
-        self.axes
-            .iter()
-            .filter(|a| matches!(a.values, Values::Names(_)))
-            .map(|a| a.field.name())
-            .collect()
-    }
-
     /// A hash of the spec's text (FNV-1a, 64 bits): a shard written for another spec is not
     /// resumed.
     pub fn hash(&self) -> String {
@@ -478,7 +486,17 @@ impl Value {
 
 fn swept_push(t: &toml::Table) -> Result<SweptPush> {
     let mut p = SweptPush::default();
+    let mut timed = None;
     for (k, v) in t {
+        if k == "whole_step" {
+            p.whole_step = v
+                .as_bool()
+                .ok_or_else(|| input("push.whole_step: must be true or false".into()))?;
+            continue;
+        }
+        if k == "onset_phase" || k == "duration_s" {
+            timed = Some(k.clone());
+        }
         let x = number(v).ok_or_else(|| input(format!("push.{k}: must be a number")))?;
         match k.as_str() {
             "step" if x >= 0.0 && x.fract() == 0.0 => p.step = x as usize,
@@ -494,10 +512,15 @@ fn swept_push(t: &toml::Table) -> Result<SweptPush> {
             other => {
                 return Err(input(format!(
                     "push.{other}: unknown (the swept push has step, force, direction_deg, \
-                     onset_phase, duration_s)"
+                     onset_phase, duration_s, whole_step)"
                 )));
             }
         }
+    }
+    if let (true, Some(k)) = (p.whole_step, timed) {
+        return Err(input(format!(
+            "push.{k}: a whole-step push has no {k} (it lasts the whole of step `push.step`)"
+        )));
     }
     Ok(p)
 }
