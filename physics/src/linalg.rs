@@ -38,8 +38,7 @@ impl Cholesky5 {
                 w[k] = l[j][k] * d[k];
                 dj -= l[j][k] * w[k];
             }
-            // Also refuses NaN.
-            if !(dj > 0.0) {
+            if dj.is_nan() || dj <= 0.0 {
                 return None;
             }
             d[j] = dj;

@@ -11,6 +11,7 @@ mod episode;
 mod model;
 mod render;
 mod scenario;
+mod sweep;
 
 use pyo3::prelude::*;
 
@@ -27,6 +28,13 @@ fn _walker(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analyses::optimize_gait, m)?)?;
     m.add_function(wrap_pyfunction!(analyses::crosscheck, m)?)?;
     m.add_function(wrap_pyfunction!(render::render, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_prepare, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_shard, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_store, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_merge, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_local, m)?)?;
     m.add("OBSERVATION_LEN", episode::OBSERVATION_LEN)?;
     m.add("MAX_ROWS", arrays::MAX_ROWS)?;
     Ok(())

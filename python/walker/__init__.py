@@ -12,6 +12,8 @@ command line's to the bit.
   :func:`crosscheck`: the analyses, returning the reports of ``walker <command> --json``.
 - :func:`render`: a frame of a scenario at a time (the window's view) from the headless
   renderer of the ``walker`` command line, as an RGB array.
+- :func:`sweep`, :func:`read_sweep`: disturbance campaigns (``walker sweep``), here on all
+  cores or as shards on a Dask cluster, returned as a pandas DataFrame.
 - :class:`Episode`: a run stepped from Python; :mod:`walker.envs` builds the Gymnasium
   environment ``walker/PushRecovery-v0`` on it (registered on import).
 """
@@ -31,6 +33,7 @@ from ._walker import (
     simulate,
     zero_dynamics,
 )
+from .sweeps import read_sweep, sweep
 
 __all__ = [
     "MAX_ROWS",
@@ -43,8 +46,10 @@ __all__ = [
     "crosscheck",
     "optimize_gait",
     "poincare",
+    "read_sweep",
     "render",
     "simulate",
+    "sweep",
     "zero_dynamics",
 ]
 

@@ -4,8 +4,8 @@
 //! and a page with all of them side by side. The other axes (and a sampled axis' points in one
 //! cell) are pooled: a cell's colour is the fraction of its runs that walked.
 
-use super::Point;
 use super::spec::{Field, SweepSpec, Values};
+use super::table::Point;
 use crate::{Error, Result};
 use walker_control::stability::plot::{self, Heatmap, Marker};
 
@@ -29,6 +29,9 @@ const THESIS_DISTURBANCES: [(&[(Field, f64)], &str); 5] = [
     (&[(Field::Dq5dot, -0.4)], "q5' -0.4 rad/s, thesis §3.7"),
     (&[(Field::Dq5, 0.1)], "q5 +0.1 rad, thesis Fig. 4.2"),
 ];
+
+/// Per cell, `(walked, runs)`: `cells[row][col]`.
+type Counts = Vec<Vec<(u64, u64)>>;
 
 /// One written figure: its file name in the sweep's folder, and the PNG.
 pub struct Figure {
@@ -181,6 +184,19 @@ fn plotted(spec: &SweepSpec, names: Option<(&str, &str)>) -> Result<Option<(usiz
     }
 }
 
+/// Checks the axes `--plot` names before any run: both axes of the spec, numeric, on a
+/// regular grid (or sampled).
+pub fn check_axes(spec: &SweepSpec, names: (&str, &str)) -> Result<()> {
+    let (x, y) = plotted(spec, Some(names))?.expect("named axes");
+    let sampled = [x, y]
+        .iter()
+        .filter(|&&i| spec.axes[i].grid_len().is_none())
+        .count();
+    bins(spec, x, sampled)?;
+    bins(spec, y, sampled)?;
+    Ok(())
+}
+
 /// A file-name-safe form of a map's label.
 fn slug(label: &str) -> String {
     let mut s: String = label
@@ -219,7 +235,7 @@ pub fn figures(
         .filter(|&i| spec.axes[i].field.categorical())
         .collect();
     // Maps in the order their first run comes: the spec's order of the categorical values.
-    let mut maps: Vec<(String, Vec<Vec<(u64, u64)>>)> = Vec::new();
+    let mut maps: Vec<(String, Counts)> = Vec::new();
     for p in points {
         let label = categorical
             .iter()

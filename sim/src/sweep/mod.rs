@@ -17,13 +17,13 @@ pub mod table;
 
 use crate::report::SCHEMA_VERSION;
 use crate::{Error, Result};
-use arrow_array::{Array, Float64Array, StringArray, UInt64Array};
 use rayon::prelude::*;
 use serde::Serialize;
-use spec::{SweepSpec, Value};
+use spec::SweepSpec;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
+pub use table::Point;
 
 /// Runs per shard when the sweep chooses the shard count (a local run): a killed sweep loses
 /// at most one shard's work.
@@ -87,15 +87,6 @@ pub struct SweepSummary {
     pub figures: Vec<String>,
 }
 
-/// One run as read back from the shards: what the summary and the maps need.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Point {
-    pub run: u64,
-    pub walked: bool,
-    /// Its value on every axis, in spec order.
-    pub values: Vec<Value>,
-}
-
 /// The file of shard `i` of `n`.
 pub fn shard_path(dir: &Path, i: u64, n: u64, csv: bool) -> PathBuf {
     dir.join(format!(
@@ -142,16 +133,97 @@ pub fn check(r: &SweepRequest) -> Result<(u64, u64)> {
             None => default_shards(runs),
         },
     };
-    if r.out.exists() && !r.out.is_dir() {
+    if let Some((x, y)) = &r.plot {
+        figures::check_axes(&r.spec, (x, y))?;
+    }
+    check_folder(&r.out)?;
+    Ok((runs, n))
+}
+
+fn check_folder(out: &Path) -> Result<()> {
+    if out.exists() && !out.is_dir() {
         return Err(Error::Input(format!(
             "--out {}: is not a directory",
-            r.out.display()
+            out.display()
         )));
     }
-    std::fs::create_dir_all(&r.out)
-        .map_err(|e| Error::Input(format!("--out {}: cannot create it ({e})", r.out.display())))?;
-    crate::files::check_writable("--out", &r.out.join("summary.json"))?;
-    Ok((runs, n))
+    std::fs::create_dir_all(out)
+        .map_err(|e| Error::Input(format!("--out {}: cannot create it ({e})", out.display())))?;
+    crate::files::check_writable("--out", &out.join("summary.json"))
+}
+
+/// Makes `out` the folder of `spec`'s sweep: creates it and keeps the spec there as
+/// `spec.toml`; refuses a folder that holds another sweep.
+pub fn prepare(out: &Path, spec: &SweepSpec) -> Result<()> {
+    check_folder(out)?;
+    let kept = out.join("spec.toml");
+    match std::fs::read_to_string(&kept) {
+        Ok(text) if text == spec.text => Ok(()),
+        Ok(_) => Err(Error::Input(format!(
+            "--out {}: holds another sweep (its spec.toml differs); choose another folder",
+            out.display()
+        ))),
+        Err(_) => crate::files::write_atomic("--out", &kept, spec.text.as_bytes()),
+    }
+}
+
+/// The shards of `n` not yet written completely in `out` (what a resumed sweep runs).
+pub fn pending(out: &Path, spec: &SweepSpec, n: u64, csv: bool) -> Result<Vec<u64>> {
+    let runs = spec.runs()?;
+    let hash = spec.hash();
+    Ok((0..n)
+        .filter(|&i| {
+            let expected = shard_runs(runs, i, n).count() as u64;
+            table::finished(&shard_path(out, i, n, csv)) != Some((expected, hash.clone()))
+        })
+        .collect())
+}
+
+/// Runs shard `i` of `n` on all cores (`progress` after each run with the runs done so far
+/// and how many walked) and returns its rows in run order.
+pub fn run_shard(
+    spec: &SweepSpec,
+    i: u64,
+    n: u64,
+    progress: &(dyn Fn(bool) + Sync),
+) -> Result<Vec<row::Row>> {
+    let indices: Vec<u64> = shard_runs(spec.runs()?, i, n).collect();
+    indices
+        .par_iter()
+        .map(|&k| {
+            let row = row::run(spec, k)?;
+            progress(row.walked);
+            Ok(row)
+        })
+        .collect()
+}
+
+/// Shard `i` of `n` of `spec` as a Parquet file in memory: what a Dask task returns.
+pub fn shard_parquet(spec: &SweepSpec, i: u64, n: u64) -> Result<Vec<u8>> {
+    if n == 0 || n > MAX_SHARDS || i >= n {
+        return Err(Error::Input(format!(
+            "shard {i}/{n}: must be I/N with 0 <= I < N <= {MAX_SHARDS}"
+        )));
+    }
+    let rows = run_shard(spec, i, n, &|_| {})?;
+    table::parquet_bytes(spec, &format!("{i}/{n}"), &rows)
+}
+
+/// Writes `bytes`, shard `i` of `n` of `spec` made elsewhere, into `out` (atomically), and
+/// checks that it is that shard, finished; a file that is not is removed and named.
+pub fn store_shard(out: &Path, spec: &SweepSpec, i: u64, n: u64, bytes: &[u8]) -> Result<()> {
+    let path = shard_path(out, i, n, false);
+    crate::files::write_atomic("--out", &path, bytes)?;
+    let expected = shard_runs(spec.runs()?, i, n).count() as u64;
+    if table::finished(&path) == Some((expected, spec.hash())) {
+        return Ok(());
+    }
+    let _ = std::fs::remove_file(&path);
+    Err(Error::Input(format!(
+        "{}: not shard {i}/{n} of this sweep ({expected} rows and spec hash {} expected)",
+        path.display(),
+        spec.hash()
+    )))
 }
 
 /// Runs the sweep (all its shards on all cores, or the one asked for) and, when every shard
@@ -170,17 +242,7 @@ pub fn sweep(r: &SweepRequest, progress: &(dyn Fn(Progress) + Sync)) -> Result<S
     let (done, walked) = (AtomicU64::new(0), AtomicU64::new(0));
     let (mut ran, mut skipped) = (Vec::new(), Vec::new());
     let hash = r.spec.hash();
-    let kept = r.out.join("spec.toml");
-    match std::fs::read_to_string(&kept) {
-        Ok(text) if text == r.spec.text => {}
-        Ok(_) => {
-            return Err(Error::Input(format!(
-                "--out {}: holds another sweep (its spec.toml differs); choose another folder",
-                r.out.display()
-            )));
-        }
-        Err(_) => crate::files::write_atomic("--out", &kept, r.spec.text.as_bytes())?,
-    }
+    prepare(&r.out, &r.spec)?;
     for i in shards {
         let path = shard_path(&r.out, i, n, r.csv);
         let expected = shard_runs(runs, i, n).count() as u64;
@@ -189,21 +251,15 @@ pub fn sweep(r: &SweepRequest, progress: &(dyn Fn(Progress) + Sync)) -> Result<S
             done.fetch_add(expected, Ordering::Relaxed);
             continue;
         }
-        let indices: Vec<u64> = shard_runs(runs, i, n).collect();
-        let rows = indices
-            .par_iter()
-            .map(|&k| {
-                let row = row::run(&r.spec, k)?;
-                walked.fetch_add(u64::from(row.walked), Ordering::Relaxed);
-                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                progress(Progress {
-                    done: d,
-                    walked: walked.load(Ordering::Relaxed),
-                    total,
-                });
-                Ok(row)
-            })
-            .collect::<Result<Vec<_>>>()?;
+        let rows = run_shard(&r.spec, i, n, &|w| {
+            walked.fetch_add(u64::from(w), Ordering::Relaxed);
+            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+            progress(Progress {
+                done: d,
+                walked: walked.load(Ordering::Relaxed),
+                total,
+            });
+        })?;
         let shard = format!("{i}/{n}");
         if r.csv {
             table::write_csv(&r.spec, &shard, &rows, &path)?;
@@ -227,112 +283,6 @@ pub fn sweep(r: &SweepRequest, progress: &(dyn Fn(Progress) + Sync)) -> Result<S
         seconds: started.elapsed().as_secs_f64(),
         summary,
     })
-}
-
-fn parquet_points(path: &Path, spec: &SweepSpec) -> Result<Vec<Point>> {
-    let bad = |e: String| Error::Input(format!("{}: {e}", path.display()));
-    let file = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
-    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
-        .and_then(|b| b.build())
-        .map_err(|e| bad(e.to_string()))?;
-    let mut points = Vec::new();
-    for batch in reader {
-        let batch = batch.map_err(|e| bad(e.to_string()))?;
-        let column = |name: &str| {
-            batch
-                .column_by_name(name)
-                .ok_or_else(|| bad(format!("no column `{name}`")))
-        };
-        let texts = |name: &str| {
-            column(name)?
-                .as_any()
-                .downcast_ref::<StringArray>()
-                .cloned()
-                .ok_or_else(|| bad(format!("column `{name}` is not text")))
-        };
-        let run = column("run")?
-            .as_any()
-            .downcast_ref::<UInt64Array>()
-            .cloned()
-            .ok_or_else(|| bad("column `run` is not uint64".into()))?;
-        let outcome = texts("outcome")?;
-        enum Col {
-            Names(StringArray),
-            Numbers(Float64Array),
-        }
-        let axes = spec
-            .axes
-            .iter()
-            .map(|a| {
-                let name = a.field.name();
-                if a.field.categorical() {
-                    texts(name).map(Col::Names)
-                } else {
-                    column(name)?
-                        .as_any()
-                        .downcast_ref::<Float64Array>()
-                        .cloned()
-                        .map(Col::Numbers)
-                        .ok_or_else(|| bad(format!("column `{name}` is not float64")))
-                }
-            })
-            .collect::<Result<Vec<_>>>()?;
-        for k in 0..batch.num_rows() {
-            points.push(Point {
-                run: run.value(k),
-                walked: outcome.value(k) == "walked",
-                values: axes
-                    .iter()
-                    .map(|c| match c {
-                        Col::Names(t) => Value::Name(t.value(k).to_string()),
-                        Col::Numbers(x) => Value::Number(x.value(k)),
-                    })
-                    .collect(),
-            });
-        }
-    }
-    Ok(points)
-}
-
-fn csv_points(path: &Path, spec: &SweepSpec) -> Result<Vec<Point>> {
-    let bad = |e: String| Error::Input(format!("{}: {e}", path.display()));
-    let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .ok_or_else(|| bad(format!("no column `{name}`")))
-    };
-    let (run, outcome) = (col("run")?, col("outcome")?);
-    let axes = spec
-        .axes
-        .iter()
-        .map(|a| Ok((col(a.field.name())?, a.field.categorical())))
-        .collect::<Result<Vec<_>>>()?;
-    lines
-        .map(|line| {
-            let cells: Vec<&str> = line.split(',').collect();
-            let cell = |i: usize| cells.get(i).copied().ok_or_else(|| bad("short row".into()));
-            let number = |i: usize| {
-                let c = cell(i)?;
-                c.parse::<f64>()
-                    .map_err(|_| bad(format!("`{c}` is not a number")))
-            };
-            Ok(Point {
-                run: number(run)? as u64,
-                walked: cell(outcome)? == "walked",
-                values: axes
-                    .iter()
-                    .map(|&(i, names)| match names {
-                        true => cell(i).map(|c| Value::Name(c.to_string())),
-                        false => number(i).map(Value::Number),
-                    })
-                    .collect::<Result<_>>()?,
-            })
-        })
-        .collect()
 }
 
 /// The sweep's table, read back from `dir` (its `spec.toml` and shard files): every row in run
@@ -391,9 +341,9 @@ pub fn read_back(dir: &Path) -> Result<(SweepSpec, u64, Vec<Point>)> {
             )));
         }
         let mut shard = if path.extension().is_some_and(|e| e == "csv") {
-            csv_points(path, &spec)?
+            table::csv_points(path, &spec)?
         } else {
-            parquet_points(path, &spec)?
+            table::parquet_points(path, &spec)?
         };
         if shard.iter().any(|r| r.run % n != *i) {
             return Err(Error::Input(format!(

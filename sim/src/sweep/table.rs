@@ -1,12 +1,13 @@
 //! A shard's rows as a file: Apache Parquet (the `parquet`/`arrow` crates, snappy pages, the
 //! spec embedded as key-value metadata) or CSV. Both are written to a temporary file and
-//! renamed, so a killed sweep leaves no partial shard.
+//! renamed, so a killed sweep leaves no partial shard. Read back as [`Point`]s for the summary
+//! and the maps.
 
 use super::row::Row;
-use super::spec::{SweepSpec, Values};
+use super::spec::{SweepSpec, Value, Values};
 use crate::{Error, Result};
 use arrow_array::builder::{Float64Builder, StringBuilder, UInt32Builder, UInt64Builder};
-use arrow_array::{ArrayRef, RecordBatch};
+use arrow_array::{Array, ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::ArrowWriter;
 use parquet::basic::Compression;
@@ -111,6 +112,13 @@ fn batch(spec: &SweepSpec, rows: &[Row]) -> Result<RecordBatch> {
 /// Writes `rows` to `path` as Parquet, with the spec, its hash and `shard` ("I/N") as
 /// metadata.
 pub fn write_parquet(spec: &SweepSpec, shard: &str, rows: &[Row], path: &Path) -> Result<()> {
+    let bytes = parquet_bytes(spec, shard, rows).map_err(|e| io(path, e))?;
+    crate::files::write_atomic("--out", path, &bytes)
+}
+
+/// `rows` as a Parquet file in memory (what [`write_parquet`] writes; a Dask task returns it).
+pub fn parquet_bytes(spec: &SweepSpec, shard: &str, rows: &[Row]) -> Result<Vec<u8>> {
+    let fail = |e: parquet::errors::ParquetError| Error::Analysis(format!("sweep table: {e}"));
     let batch = batch(spec, rows)?;
     let props = WriterProperties::builder()
         .set_compression(Compression::SNAPPY)
@@ -121,11 +129,10 @@ pub fn write_parquet(spec: &SweepSpec, shard: &str, rows: &[Row], path: &Path) -
         ]))
         .build();
     let mut bytes = Vec::new();
-    let mut writer =
-        ArrowWriter::try_new(&mut bytes, batch.schema(), Some(props)).map_err(|e| io(path, e))?;
-    writer.write(&batch).map_err(|e| io(path, e))?;
-    writer.close().map_err(|e| io(path, e))?;
-    crate::files::write_atomic("--out", path, &bytes)
+    let mut writer = ArrowWriter::try_new(&mut bytes, batch.schema(), Some(props)).map_err(fail)?;
+    writer.write(&batch).map_err(fail)?;
+    writer.close().map_err(fail)?;
+    Ok(bytes)
 }
 
 /// Writes `rows` to `path` as CSV (same columns; empty fields for nulls), and beside it
@@ -143,8 +150,8 @@ pub fn write_csv(spec: &SweepSpec, shard: &str, rows: &[Row], path: &Path) -> Re
     for r in rows {
         let mut cells = vec![r.run.to_string()];
         cells.extend(r.point.iter().map(|v| match v {
-            super::spec::Value::Number(x) => x.to_string(),
-            super::spec::Value::Name(s) => s.clone(),
+            Value::Number(x) => x.to_string(),
+            Value::Name(s) => s.clone(),
         }));
         cells.push(if r.walked { "walked" } else { "fell" }.into());
         cells.push(r.steps_completed.to_string());
@@ -198,4 +205,121 @@ pub fn finished(path: &Path) -> Option<(u64, String)> {
         let lines = std::fs::read_to_string(path).ok()?.lines().count() as u64;
         (lines == rows + 1).then_some((rows, get(HASH_KEY)?))
     }
+}
+
+/// One run as read back from the shards: what the summary and the maps need.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    pub run: u64,
+    pub walked: bool,
+    /// Its value on every axis, in spec order.
+    pub values: Vec<Value>,
+}
+
+/// The points of a Parquet shard file.
+pub fn parquet_points(path: &Path, spec: &SweepSpec) -> Result<Vec<Point>> {
+    let bad = |e: String| Error::Input(format!("{}: {e}", path.display()));
+    let file = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
+    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
+        .and_then(|b| b.build())
+        .map_err(|e| bad(e.to_string()))?;
+    let mut points = Vec::new();
+    for batch in reader {
+        let batch = batch.map_err(|e| bad(e.to_string()))?;
+        let column = |name: &str| {
+            batch
+                .column_by_name(name)
+                .ok_or_else(|| bad(format!("no column `{name}`")))
+        };
+        let texts = |name: &str| {
+            column(name)?
+                .as_any()
+                .downcast_ref::<StringArray>()
+                .cloned()
+                .ok_or_else(|| bad(format!("column `{name}` is not text")))
+        };
+        let run = column("run")?
+            .as_any()
+            .downcast_ref::<UInt64Array>()
+            .cloned()
+            .ok_or_else(|| bad("column `run` is not uint64".into()))?;
+        let outcome = texts("outcome")?;
+        enum Col {
+            Names(StringArray),
+            Numbers(Float64Array),
+        }
+        let axes = spec
+            .axes
+            .iter()
+            .map(|a| {
+                let name = a.field.name();
+                if a.field.categorical() {
+                    texts(name).map(Col::Names)
+                } else {
+                    column(name)?
+                        .as_any()
+                        .downcast_ref::<Float64Array>()
+                        .cloned()
+                        .map(Col::Numbers)
+                        .ok_or_else(|| bad(format!("column `{name}` is not float64")))
+                }
+            })
+            .collect::<Result<Vec<_>>>()?;
+        for k in 0..batch.num_rows() {
+            points.push(Point {
+                run: run.value(k),
+                walked: outcome.value(k) == "walked",
+                values: axes
+                    .iter()
+                    .map(|c| match c {
+                        Col::Names(t) => Value::Name(t.value(k).to_string()),
+                        Col::Numbers(x) => Value::Number(x.value(k)),
+                    })
+                    .collect(),
+            });
+        }
+    }
+    Ok(points)
+}
+
+/// The points of a CSV shard file.
+pub fn csv_points(path: &Path, spec: &SweepSpec) -> Result<Vec<Point>> {
+    let bad = |e: String| Error::Input(format!("{}: {e}", path.display()));
+    let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| bad(format!("no column `{name}`")))
+    };
+    let (run, outcome) = (col("run")?, col("outcome")?);
+    let axes = spec
+        .axes
+        .iter()
+        .map(|a| Ok((col(a.field.name())?, a.field.categorical())))
+        .collect::<Result<Vec<_>>>()?;
+    lines
+        .map(|line| {
+            let cells: Vec<&str> = line.split(',').collect();
+            let cell = |i: usize| cells.get(i).copied().ok_or_else(|| bad("short row".into()));
+            let number = |i: usize| {
+                let c = cell(i)?;
+                c.parse::<f64>()
+                    .map_err(|_| bad(format!("`{c}` is not a number")))
+            };
+            Ok(Point {
+                run: number(run)? as u64,
+                walked: cell(outcome)? == "walked",
+                values: axes
+                    .iter()
+                    .map(|&(i, names)| match names {
+                        true => cell(i).map(|c| Value::Name(c.to_string())),
+                        false => number(i).map(Value::Number),
+                    })
+                    .collect::<Result<_>>()?,
+            })
+        })
+        .collect()
 }
