@@ -309,6 +309,8 @@ pub fn bench(quick: bool) -> Result<BenchReport> {
         "target < 60 s".into(),
     ));
 
+    rows.extend(sweep_rows(quick)?);
+
     // The issue's headline: the thesis' 0.8 m/s design from its initial guess (3.67)/(3.68).
     let design = walker_control::design::Design::new(
         model.clone(),
@@ -340,4 +342,67 @@ pub fn bench(quick: bool) -> Result<BenchReport> {
             })
             .collect(),
     })
+}
+
+/// The 201x201 push-recovery map of `docs/sweeps.md` (force -80..80 N x onset phase 0..1 of
+/// the first step, 0.2 s, 15 steps) for one controller.
+fn push_map(controller: &str) -> Result<crate::sweep::spec::SweepSpec> {
+    let base = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/scenarios/nominal.toml"
+    );
+    let text = format!(
+        "base = {base:?}\nsteps = 15\n[push]\nstep = 0\nduration_s = 0.2\n\
+         [[axis]]\nfield = \"push.force\"\nfrom = -80.0\nto = 80.0\ncount = 201\n\
+         [[axis]]\nfield = \"push.onset_phase\"\nfrom = 0.0\nto = 1.0\ncount = 201\n\
+         [[axis]]\nfield = \"controller\"\nvalues = [{controller:?}]\n"
+    );
+    crate::sweep::spec::SweepSpec::parse(&text)
+}
+
+/// Sweep throughput, one core: the mean time of a run of the 201x201 push-recovery map (a
+/// fixed spread of its runs, falls included), and of an undisturbed 15-step run; with the
+/// map's projected time on this machine's cores (#17's targets: 60 s for `ctpd-sat`, 15 min
+/// for `mpc-plus`, on 2 cores).
+fn sweep_rows(quick: bool) -> Result<Vec<(String, f64, String)>> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut rows = Vec::new();
+    for (controller, sample, target) in [("ctpd-sat", 96, 60.0), ("mpc-plus", 24, 900.0)] {
+        let spec = push_map(controller)?;
+        let runs = spec.runs()?;
+        let sample = if quick { sample / 4 } else { sample };
+        // Runs spread over the whole map (a stride coprime with its size).
+        let picks: Vec<u64> = (0..sample as u64).map(|i| (i * 4211 + 17) % runs).collect();
+        let mut walked = 0;
+        let per_run = median_seconds(if quick { 1 } else { 3 }, 0.0, || {
+            walked = 0;
+            for &k in &picks {
+                walked += u32::from(crate::sweep::row::run(&spec, k).expect("a map run").walked);
+            }
+        }) / sample as f64;
+        let map = per_run * runs as f64 / cores as f64;
+        rows.push((
+            format!("sweep run of the 201x201 push map, {controller} ({sample} of its runs)"),
+            per_run,
+            format!(
+                "{:.0} runs/s/core, {walked} of {sample} walked; the map ≈ {map:.0} s on {cores} \
+                 cores (target < {target:.0} s on 2)",
+                1.0 / per_run
+            ),
+        ));
+        let undisturbed = 100 * 201; // the 101st force of 201 from -80 N: 0 N
+        let nominal = crate::sweep::row::run(&spec, undisturbed)?;
+        let whole = median_seconds(if quick { 1 } else { 3 }, 0.0, || {
+            black_box(crate::sweep::row::run(&spec, undisturbed).expect("a run"));
+        });
+        rows.push((
+            format!(
+                "one 15-step {controller} run, undisturbed ({})",
+                if nominal.walked { "walks" } else { "falls" }
+            ),
+            whole,
+            format!("{:.0} runs/s/core", 1.0 / whole),
+        ));
+    }
+    Ok(rows)
 }

@@ -1,0 +1,51 @@
+# A sweep as a Kubernetes Indexed Job: pod k runs shard k of `completions`.
+#
+#   kubectl create configmap walker-sweep-spec --from-file=spec.toml=SPEC.toml
+#   kubectl apply -f deploy/kubernetes/sweep-job.yaml
+#   kubectl wait --for=condition=complete job/walker-sweep --timeout=24h
+#   kubectl apply -f deploy/kubernetes/merge-job.yaml
+#
+# The image is deploy/Dockerfile (the `walker` binary with the repository's assets in
+# /walker, its working directory). Shards go to a ReadWriteMany volume shared by the pods.
+# Keep `completions` and the N of `--shard` equal: a shard depends only on its index and N,
+# so a retried pod rewrites the same file, and a pod finding its shard finished exits at once.
+apiVersion: batch/v1
+kind: Job
+metadata:
+  name: walker-sweep
+spec:
+  completionMode: Indexed
+  completions: 64
+  parallelism: 16
+  backoffLimit: 128
+  template:
+    spec:
+      restartPolicy: Never
+      containers:
+        - name: shard
+          image: walker:latest
+          command: ["sh", "-c"]
+          args:
+            - walker sweep /spec/spec.toml --out /data/sweep --shard "${JOB_COMPLETION_INDEX}/64"
+          env:
+            - name: RAYON_NUM_THREADS
+              value: "4"
+          resources:
+            requests:
+              cpu: "4"
+              memory: 1Gi
+            limits:
+              memory: 2Gi
+          volumeMounts:
+            - name: spec
+              mountPath: /spec
+              readOnly: true
+            - name: data
+              mountPath: /data
+      volumes:
+        - name: spec
+          configMap:
+            name: walker-sweep-spec
+        - name: data
+          persistentVolumeClaim:
+            claimName: walker-sweeps
