@@ -651,11 +651,14 @@ fn draw_heatmap<DB: DrawingBackend>(
 
     let ring_r = px(7.0, s) as i32;
     let ring_w = px(2.0, s);
+    // `backend_coord` is in the whole image; `full` (a panel of a page) draws from its corner.
+    let base = full.get_base_pixel();
+    let local = |(x, y): (i32, i32)| (x - base.0, y - base.1);
     if let Some((hx, hy)) = hm.highlight
         && (x_lo..=x_hi).contains(&hx)
         && (y_lo..=y_hi).contains(&hy)
     {
-        draw_ring(full, chart.backend_coord(&(hx, hy)), ring_r, ring_w)?;
+        draw_ring(full, local(chart.backend_coord(&(hx, hy))), ring_r, ring_w)?;
     }
     let mark_font = (FONT, px(14.0, s)).into_font();
     let line = px(18.0, s) as i32;
@@ -666,7 +669,7 @@ fn draw_heatmap<DB: DrawingBackend>(
         .marks
         .iter()
         .filter(|m| (x_lo..=x_hi).contains(&m.x) && (y_lo..=y_hi).contains(&m.y))
-        .map(|m| (m, chart.backend_coord(&(m.x, m.y))))
+        .map(|m| (m, local(chart.backend_coord(&(m.x, m.y)))))
         .collect();
     let mut placed: Vec<(i32, i32, i32, i32)> = shown
         .iter()
@@ -754,7 +757,7 @@ fn draw_heatmap<DB: DrawingBackend>(
         .pos(Pos::new(HPos::Left, VPos::Center));
     let tick_len = px(5.0, s) as i32;
     for t in &ticks {
-        let (bx, by) = cb.backend_coord(&(1.0, *t));
+        let (bx, by) = local(cb.backend_coord(&(1.0, *t)));
         full.draw(&PathElement::new(
             vec![(bx, by), (bx + tick_len, by)],
             AXIS_GREY.stroke_width(1),
