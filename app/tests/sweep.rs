@@ -1,5 +1,6 @@
 //! `walker sweep`: the runs are the product of the axes, sharding does not change a row, a
-//! killed sweep resumes to the same table, and bad specs are refused in one line.
+//! killed sweep resumes to the same table, the maps are drawn, a whole-step push is the
+//! command line's `--push`, and bad specs are refused in one line.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -114,6 +115,19 @@ fn the_runs_are_the_product_and_shards_change_no_row() {
     let walked = rows.iter().filter(|r| r.contains(",walked,")).count();
     assert_eq!(report["summary"]["walked"], walked);
     assert_eq!(report["summary"]["runs"], 12);
+    // A map per controller and the page with both, over the two numeric axes.
+    assert_eq!(
+        report["summary"]["figures"],
+        serde_json::json!(["map-ctpd.png", "map-ctpd-sat.png", "comparison.png"])
+    );
+    for (file, size) in [
+        ("map-ctpd.png", (900, 640)),
+        ("map-ctpd-sat.png", (900, 640)),
+        ("comparison.png", (1800, 640)),
+    ] {
+        let png = image::open(parquet.join(file)).unwrap();
+        assert_eq!((png.width(), png.height()), size, "{file}");
+    }
     let merged = walker()
         .args(["sweep", "--merge"])
         .arg(&parquet)
@@ -211,7 +225,7 @@ fn a_killed_sweep_resumes_to_the_same_table() {
 #[test]
 fn bad_specs_are_refused_in_one_line_and_nothing_is_written() {
     let dir = scratch("bad");
-    let cases: [(&str, String, &str); 7] = [
+    let cases: [(&str, String, &str); 9] = [
         (
             "unknown-axis",
             SPEC.replace("push.onset_phase", "push.colour"),
@@ -248,6 +262,21 @@ fn bad_specs_are_refused_in_one_line_and_nothing_is_written() {
                 .replace("values = [0.0, 0.5]", "from = 0.0\nto = 1.0\ncount = 100"),
             "pass --yes",
         ),
+        (
+            "10^12",
+            SPEC.replace("count = 3", "count = 1000000")
+                .replace(
+                    "values = [0.0, 0.5]",
+                    "from = 0.0\nto = 1.0\ncount = 1000000",
+                )
+                .replace("values = [\"ctpd\", \"ctpd-sat\"]", "values = [\"ctpd\"]"),
+            "1000000000000 runs (more than 10000000): pass --yes",
+        ),
+        (
+            "whole-step-onset",
+            SPEC.replace("duration_s = 0.2", "whole_step = true"),
+            "`push.onset_phase` cannot be swept with a whole-step push",
+        ),
     ];
     for (name, text, needle) in cases {
         let spec = dir.join(format!("{name}.toml"));
@@ -283,5 +312,114 @@ fn bad_specs_are_refused_in_one_line_and_nothing_is_written() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("is not a directory"));
+    // A folder that cannot be made (as root, permissions do not stop us; /proc does).
+    let o = walker()
+        .arg("sweep")
+        .arg(&spec)
+        .args(["--out", "/proc/walker-sweep"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("/proc/walker-sweep: cannot create it"),
+        "{err}"
+    );
+    // Map axes that are not the spec's, or not numeric: refused before any run.
+    for (plot, needle) in [
+        (
+            "push.force,torso_mass_scale",
+            "`torso_mass_scale` is not an axis",
+        ),
+        ("controller,push.force", "`controller` is categorical"),
+        ("push.force", "--plot must name two axes"),
+    ] {
+        let out = dir.join("plot");
+        let o = walker()
+            .arg("sweep")
+            .arg(&spec)
+            .arg("--out")
+            .arg(&out)
+            .args(["--plot", plot])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{plot}: {err}");
+        assert!(err.contains(needle), "{plot}: {err}");
+        assert!(!out.exists(), "{plot} wrote");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A whole-step swept push is the thesis' push of `walker simulate --push F --push-step 0`:
+/// the same outcome, steps and fall, for a shove that `ctpd-sat` does not survive (§4.6) and
+/// one it does.
+#[test]
+fn a_whole_step_push_is_the_command_line_push() {
+    let dir = scratch("whole");
+    let spec = dir.join("spec.toml");
+    std::fs::write(
+        &spec,
+        r#"
+base = "assets/scenarios/nominal.toml"
+steps = 4
+[push]
+step = 0
+whole_step = true
+[[axis]]
+field = "push.force"
+values = [40.0, 10.0]
+[[axis]]
+field = "controller"
+values = ["ctpd-sat"]
+"#,
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let twice = walker()
+        .arg("sweep")
+        .arg(&spec)
+        .arg("--out")
+        .arg(&out)
+        .args(["--plot", "push.force,push.force"])
+        .output()
+        .unwrap();
+    assert_eq!(twice.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&twice.stderr).contains("two different axes"));
+    sweep(&spec, &out, &["--csv"]);
+    let rows = table(&out);
+    for (row, force) in rows.iter().zip(["40", "10"]) {
+        let o = walker()
+            .args([
+                "simulate",
+                "--controller",
+                "ctpd-sat",
+                "--steps",
+                "4",
+                "--json",
+            ])
+            .args(["--push", force, "--push-step", "0"])
+            .output()
+            .unwrap();
+        let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let cells: Vec<&str> = row.split(',').collect();
+        assert_eq!(cells[3], r["outcome"], "{force} N");
+        assert_eq!(cells[4], r["steps_completed"].to_string(), "{force} N");
+        match r["fall"].as_object() {
+            Some(f) => {
+                assert_eq!(cells[5], f["step"].to_string());
+                assert_eq!(
+                    cells[6].parse::<f64>().unwrap(),
+                    f["time"].as_f64().unwrap()
+                );
+                assert_eq!(cells[7], f["reason"]);
+            }
+            None => assert_eq!(cells[5], ""),
+        }
+    }
+    assert!(
+        rows[0].contains(",fell,") && rows[1].contains(",walked,"),
+        "{rows:?}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
