@@ -58,6 +58,19 @@ pub struct RunArgs {
     /// Let the stance foot pull on the ground (a pin): a negative normal force is not a fall.
     #[arg(long)]
     pinned_foot: bool,
+    /// Stride-to-stride layer over the controller: off | pi (event-based PI control of the
+    /// average walking rate, book §7.3: the gait's coefficients updated at each impact).
+    #[arg(long)]
+    stride: Option<String>,
+    /// K_P of --stride pi (default 5, the book's §7.4).
+    #[arg(long, allow_hyphen_values = true)]
+    stride_kp: Option<f64>,
+    /// K_I of --stride pi (default 2).
+    #[arg(long, allow_hyphen_values = true)]
+    stride_ki: Option<f64>,
+    /// The walking rate --stride pi holds (m/s; default: the gait's own).
+    #[arg(long, allow_hyphen_values = true)]
+    speed_target: Option<f64>,
     #[command(flatten)]
     mpc: MpcFlags,
 }
@@ -176,6 +189,18 @@ impl RunArgs {
             s.pinned_stance_foot = true;
         }
         s.mpc = self.mpc.options(&s.mpc)?;
+        if let Some(v) = &self.stride {
+            s.stride.mode = option_value("stride", "off | pi", v)?;
+        }
+        if let Some(k) = self.stride_kp {
+            s.stride.kp = k;
+        }
+        if let Some(k) = self.stride_ki {
+            s.stride.ki = k;
+        }
+        if let Some(v) = self.speed_target {
+            s.stride.speed_target = Some(v);
+        }
         s.enforce_friction |= self.enforce_friction;
         s.validate()?;
         Ok(s)

@@ -3,7 +3,7 @@
 //! the bad input, exit code 2.
 
 use crate::commands::analyses::{
-    BasinArgs, CrosscheckArgs, PoincareArgs, TunePdArgs, ZeroDynamicsArgs,
+    BasinArgs, CrosscheckArgs, PoincareArgs, StrideDirectionArgs, TunePdArgs, ZeroDynamicsArgs,
 };
 use crate::commands::golden::GoldenArgs;
 use crate::commands::optimize::OptimizeArgs;
@@ -40,6 +40,9 @@ enum Command {
     Basin(Box<BasinArgs>),
     /// The thesis' PD gain search (§3.6.1) on the Poincaré eigenvalues.
     TunePd(TunePdArgs),
+    /// The coefficient event-based PI control (--stride pi) updates, for each gait: the
+    /// finite-difference test of book (7.27)-(7.28).
+    StrideDirection(StrideDirectionArgs),
     /// A disturbance campaign: every point of a sweep spec, as Parquet shards and a summary.
     Sweep(Box<crate::commands::sweep::SweepArgs>),
     /// Open the window (the default without a subcommand).
@@ -130,6 +133,7 @@ fn dispatch(cli: Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32> {
             write!(out, "{report}").map_err(Into::into)
         }
         Some(Command::ZeroDynamics(z)) => analyses::zero_dynamics(&z, out),
+        Some(Command::StrideDirection(d)) => analyses::stride_direction(&d, out),
         Some(Command::Poincare(p)) => analyses::poincare(&p, out),
         Some(Command::Basin(b)) => analyses::basin(&b, out),
         Some(Command::TunePd(t)) => analyses::tune_pd(&t, out),

@@ -100,18 +100,18 @@ impl Model {
     }
 
     /// The same reaction from Newton's law for the whole walker, given the pinned
-    /// acceleration `q''`: `F1 = d/dt(m v_com) - m g - f_torso`. Cheap, used in the
+    /// acceleration `q''`: `F1 = d/dt(m v_com) - m g - f`, `f` the sum of the external forces. Cheap, used in the
     /// simulation loop; equal to (3.55) (tested).
     pub fn ground_reaction_from_acceleration(
         &self,
         pose: &Pose,
         dq: &Rates,
         ddq: &Rates,
-        f_torso: Option<&Vec2>,
+        external: Option<&Vec2>,
     ) -> Reaction {
         let mut f = self.momentum_rate(pose, dq, ddq);
         f.y += self.total_mass() * self.params.gravity;
-        if let Some(ft) = f_torso {
+        if let Some(ft) = external {
             f -= ft;
         }
         Reaction {

@@ -16,12 +16,43 @@ pub enum PushWindow {
     Time { start: f64, end: f64 },
 }
 
-/// A constant force on the torso centre of mass.
+/// Where a push acts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PushPoint {
+    /// The torso's centre of mass (the thesis' pushes, §3.7, §4.6; the window's mouse).
+    #[default]
+    TorsoCom,
+    /// The hip joint (book §7.4.2's constant 3 N).
+    Hip,
+}
+
+/// External forces on the walker at one instant, by the point they act at.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct External {
+    /// N at the torso's centre of mass.
+    pub torso: Vec2,
+    /// N at the hip.
+    pub hip: Vec2,
+}
+
+impl External {
+    pub fn is_zero(&self) -> bool {
+        self.torso == Vec2::zeros() && self.hip == Vec2::zeros()
+    }
+
+    /// Their sum (what the ground must balance, and what a frame draws).
+    pub fn total(&self) -> Vec2 {
+        self.torso + self.hip
+    }
+}
+
+/// A constant force on the torso centre of mass (or the hip).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Push {
     /// N (x forward, y up).
     pub force: Vec2,
     pub window: PushWindow,
+    pub at: PushPoint,
 }
 
 impl Push {
@@ -30,6 +61,7 @@ impl Push {
         Push {
             force: Vec2::new(newtons, 0.0),
             window: PushWindow::Step(step),
+            at: PushPoint::TorsoCom,
         }
     }
 
@@ -82,11 +114,21 @@ pub struct Disturbances {
 }
 
 impl Disturbances {
-    /// The sum of all pushes acting at time `t` in step `step`.
+    /// The sum of all pushes acting at time `t` in step `step`, wherever they act.
     pub fn push_at(&self, t: f64, step: usize) -> Vec2 {
-        self.pushes
-            .iter()
-            .fold(Vec2::zeros(), |acc, p| acc + p.force_at(t, step))
+        self.external_at(t, step).total()
+    }
+
+    /// The pushes acting at time `t` in step `step`, by point.
+    pub fn external_at(&self, t: f64, step: usize) -> External {
+        let mut e = External::default();
+        for p in &self.pushes {
+            match p.at {
+                PushPoint::TorsoCom => e.torso += p.force_at(t, step),
+                PushPoint::Hip => e.hip += p.force_at(t, step),
+            }
+        }
+        e
     }
 }
 

@@ -14,6 +14,7 @@
 //!
 //! D depends only on angle differences, hence only on q1..q4 (q5 is cyclic).
 
+use crate::disturbance::External;
 use crate::kinematics::{self, Geometry, Link, Pose, Weights};
 use crate::linalg::Cholesky5;
 use crate::params::{Params, ParamsError};
@@ -228,13 +229,39 @@ impl Model {
 
     /// Forward dynamics from an already evaluated [`Stance`].
     pub fn accelerate(&self, st: &Stance, u: &Torques, f_torso: Option<&Vec2>) -> Rates {
+        let ext = f_torso.map(|&torso| External {
+            torso,
+            hip: Vec2::zeros(),
+        });
+        self.accelerate_external(st, u, ext.as_ref())
+    }
+
+    /// [`Model::accelerate`] with forces at the torso's centre of mass and at the hip: each
+    /// adds `J_p^T f` on the absolute angles, `J_p` the point's Jacobian (thesis 2.12).
+    pub fn accelerate_external(&self, st: &Stance, u: &Torques, ext: Option<&External>) -> Rates {
         let mut force = to_absolute(&(Self::input(u) - st.terms.friction));
-        if let Some(f) = f_torso {
-            let w = &self.geometry.com[Link::Torso as usize];
+        if let Some(e) = ext {
             let (c, s) = (&st.terms.pose.cos, &st.terms.pose.sin);
-            force += Weights::from_fn(|j, _| w[j] * (-s[j] * f.x + c[j] * f.y));
+            for (w, f) in [
+                (&self.geometry.com[Link::Torso as usize], e.torso),
+                (&self.geometry.hip, e.hip),
+            ] {
+                if f != Vec2::zeros() {
+                    force += Weights::from_fn(|j, _| w[j] * (-s[j] * f.x + c[j] * f.y));
+                }
+            }
         }
         st.accelerate_absolute(&force)
+    }
+
+    /// [`Model::forward_dynamics`] with forces at the torso and the hip.
+    pub fn forward_dynamics_external(
+        &self,
+        x: &State,
+        u: &Torques,
+        ext: Option<&External>,
+    ) -> Rates {
+        self.accelerate_external(&self.stance(x), u, ext)
     }
 
     /// Kinetic energy `1/2 q'^T D q'`, thesis (2.9).

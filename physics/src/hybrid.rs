@@ -264,18 +264,21 @@ impl HybridSim {
             Some(noise) => noise.apply(&commanded),
             None => commanded,
         };
-        let push = self.disturbances.push_at(self.t, self.step) + extra_force;
-        let f_torso = (push != Vec2::zeros()).then_some(push);
+        let mut ext = self.disturbances.external_at(self.t, self.step);
+        ext.torso += extra_force;
+        let push = ext.total();
+        let f_ext = (!ext.is_zero()).then_some(ext);
+        let f_total = f_ext.map(|e| e.total());
         let x = self.state;
 
         // Stance force at the tick from the acceleration the held input produces.
         let st = self.plant.stance_at(pose, &x);
-        let ddq = self.plant.accelerate(&st, &u, f_torso.as_ref());
+        let ddq = self.plant.accelerate_external(&st, &u, f_ext.as_ref());
         let grf = self.plant.ground_reaction_from_acceleration(
             &st.terms.pose,
             &x.dq,
             &ddq,
-            f_torso.as_ref(),
+            f_total.as_ref(),
         );
         self.trajectory.samples.push(Sample {
             t: self.t,
@@ -302,7 +305,7 @@ impl HybridSim {
         let plant = &self.plant;
         let mut f = |xv: &SVector<f64, 10>| {
             let s = State::from_vector(xv);
-            let acc = plant.forward_dynamics(&s, &u, f_torso.as_ref());
+            let acc = plant.forward_dynamics_external(&s, &u, f_ext.as_ref());
             let mut d = SVector::<f64, 10>::zeros();
             d.fixed_rows_mut::<5>(0).copy_from(&s.dq);
             d.fixed_rows_mut::<5>(5).copy_from(&acc);

@@ -23,7 +23,7 @@ pub mod trajectory;
 pub mod trig;
 
 pub use contact::Reaction;
-pub use disturbance::{Disturbances, InputNoise, Push, PushWindow};
+pub use disturbance::{Disturbances, External, InputNoise, Push, PushPoint, PushWindow};
 pub use dynamics::Model;
 pub use hybrid::{Controller, FallLimits, HybridSim, SimConfig};
 pub use impact::Impact;

@@ -112,6 +112,20 @@ impl Params {
         self
     }
 
+    /// The same walker with each link's mass and inertia multiplied (a plant-model error,
+    /// book §7.4.3).
+    pub fn with_link_scales(mut self, torso: f64, femur: f64, tibia: f64) -> Params {
+        for (link, k) in [
+            (&mut self.torso, torso),
+            (&mut self.femur, femur),
+            (&mut self.tibia, tibia),
+        ] {
+            link.mass *= k;
+            link.inertia *= k;
+        }
+        self
+    }
+
     /// Rejects non-finite, zero or negative masses, lengths, inertias and gravity,
     /// negative friction, and centres of mass outside their link; names the field.
     pub fn validate(&self) -> Result<(), ParamsError> {

@@ -310,6 +310,7 @@ pub fn bench(quick: bool) -> Result<BenchReport> {
     ));
 
     rows.extend(sweep_rows(quick)?);
+    rows.extend(stride_rows(batches, target, &model)?);
 
     // The headline: the thesis' 0.8 m/s design from its initial guess (3.67)/(3.68).
     let design = walker_control::design::Design::new(
@@ -402,6 +403,46 @@ fn sweep_rows(quick: bool) -> Result<Vec<(String, f64, String)>> {
             ),
             whole,
             format!("{:.0} runs/s/core", 1.0 / whole),
+        ));
+    }
+    Ok(rows)
+}
+
+/// The event-based PI layer's cost at an impact (#18's target: < 5 µs, nothing per tick): the
+/// law and the rebuild of the controller on the updated gait, for `ctpd` and `mpc-plus`.
+fn stride_rows(batches: usize, target: f64, model: &Model) -> Result<Vec<(String, f64, String)>> {
+    use walker_control::controllers::schedule::GaitSchedule;
+    use walker_control::controllers::stride::{self, StridePi};
+    use walker_physics::Controller;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/gaits/hzd-0.5.json");
+    let gait = Gait::load(std::path::Path::new(path))?;
+    let d = stride::direction(model, &gait)
+        .ok_or_else(|| Error::Analysis("hzd-0.5 does not walk a step".into()))?;
+    let (c, _) = d
+        .choose(5.0, 2.0)
+        .ok_or_else(|| Error::Analysis("no admissible coefficient".into()))?;
+    let post = model.impact(&gait.x_minus).post;
+    let mut rows = Vec::new();
+    for name in ["ctpd", "mpc-plus"] {
+        let mut schedule = GaitSchedule::new(name, model, &gait, &MpcOptions::default())?;
+        schedule.set_stride(StridePi::new(
+            5.0,
+            2.0,
+            0.5,
+            0,
+            gait.alpha,
+            stride::delta_alpha(&c),
+        ));
+        let mut t = 0.0;
+        let per_impact = median_seconds(batches, target, || {
+            // Steps of 0.81 s: the law sees a rate of 0.49 m/s and keeps moving w.
+            t += 0.81;
+            schedule.on_impact(t, black_box(&post));
+        });
+        rows.push((
+            format!("event-based PI at an impact (book 7.26), {name}"),
+            per_impact,
+            "target < 5 µs; nothing per tick".into(),
         ));
     }
     Ok(rows)

@@ -14,6 +14,7 @@
 //! | PD gain search (thesis §3.6.1) | [`tune::tune_pd`] | [`tune::TuneReport`] |
 //! | rapier2d cross-check | [`crosscheck::crosscheck`] | [`crosscheck::CrosscheckReport`] |
 //! | gait design (thesis 3.66) | [`design::optimize`] | [`design::DesignReport`] |
+//! | stride-to-stride PI direction (book 7.27–7.28) | [`stride::directions`] | [`stride::StrideReport`] |
 //! | the gait library | [`library::GaitLibrary::scan`] | |
 //! | the performance table | [`bench::bench`] | [`bench::BenchReport`] |
 //!
@@ -45,6 +46,7 @@ pub use walker_control::gait::library;
 pub mod poincare;
 pub mod report;
 pub mod run;
+pub mod stride;
 pub mod sweep;
 pub mod tune;
 pub mod zero_dynamics;

@@ -22,6 +22,25 @@ pub struct CrosscheckArgs {
 }
 
 #[derive(Args, Debug)]
+pub struct StrideDirectionArgs {
+    /// Gait files (default: every gait of assets/gaits/).
+    #[arg(long)]
+    pub gait: Vec<PathBuf>,
+    /// Parameter file of the controller's model (default: RABBIT).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// K_P the closed loops are judged with (default 5, the book's §7.4).
+    #[arg(long, allow_hyphen_values = true, default_value_t = 5.0)]
+    pub stride_kp: f64,
+    /// K_I (default 2).
+    #[arg(long, allow_hyphen_values = true, default_value_t = 2.0)]
+    pub stride_ki: f64,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
 pub struct ZeroDynamicsArgs {
     /// Gait file (default: the thesis gait).
     #[arg(long)]
@@ -154,6 +173,28 @@ pub fn zero_dynamics(a: &ZeroDynamicsArgs, out: &mut dyn Write) -> Result<()> {
         write_png(path, walker_sim::zero_dynamics::figure_png(&zd, &gait.name))?;
     }
     print(&report, a.json, out)
+}
+
+/// `walker stride-direction`.
+pub fn stride_direction(a: &StrideDirectionArgs, out: &mut dyn Write) -> Result<()> {
+    let model = walker_sim::inputs::model(a.params.as_deref())?;
+    let paths = if a.gait.is_empty() {
+        walker_sim::library::GaitLibrary::scan(Path::new(walker_sim::library::DEFAULT_DIR)).files
+    } else {
+        a.gait.clone()
+    };
+    if paths.is_empty() {
+        bail!("no gait files (give --gait, or run from the repository with assets/gaits/)");
+    }
+    let gaits = paths
+        .iter()
+        .map(|p| walker_sim::inputs::gait(Some(p)))
+        .collect::<walker_sim::Result<Vec<_>>>()?;
+    print(
+        &walker_sim::stride::directions(&model, &gaits, a.stride_kp, a.stride_ki)?,
+        a.json,
+        out,
+    )
 }
 
 /// `walker poincare`.

@@ -115,6 +115,13 @@ pub fn saturate(u: &Torques, limits: &Torques) -> Torques {
     })
 }
 
+impl crate::controllers::Retarget for ComputedTorque {
+    fn set_alpha(&mut self, alpha: &crate::gait::bezier::Alpha) -> bool {
+        self.gait.alpha = *alpha;
+        true
+    }
+}
+
 impl Controller for ComputedTorque {
     fn control(&mut self, t: f64, x: &State) -> Torques {
         self.control_at(t, x, &Pose::new(&x.q))

@@ -1,17 +1,20 @@
 //! The controllers, and the registry of those a user can pick by name (`--controller`, the
 //! window's selector): computed torque + PD ([`ctpd`]), the predictive controllers ([`mpc`],
 //! on the QP solvers of [`qp`]), a gait schedule that changes gait at impacts ([`schedule`]),
-//! and a wrapper that times any of them ([`timed`]).
+//! stride-to-stride control of the walking rate over any of them ([`stride`]), and a wrapper
+//! that times any of them ([`timed`]).
 
 pub mod ctpd;
 pub mod mpc;
 pub mod qp;
 pub mod schedule;
+pub mod stride;
 pub mod timed;
 
 use crate::controllers::ctpd::{ComputedTorque, Gains, THESIS_LIMITS};
 use crate::controllers::mpc::{Mpc, MpcOptions, MpcSettings};
 use crate::gait::Gait;
+use crate::gait::bezier::Alpha;
 use walker_physics::{Controller, Model, Torques};
 
 /// A selectable controller.
@@ -62,11 +65,28 @@ pub enum ControllerError {
 /// them bit for bit.
 pub trait CloneController: Controller + Send + Sync {
     fn clone_boxed(&self) -> BoxedController;
+    /// [`Retarget::set_alpha`] through the box.
+    fn set_alpha(&mut self, alpha: &Alpha) -> bool;
 }
 
-impl<C: Controller + Clone + Send + Sync + 'static> CloneController for C {
+/// A controller whose gait's Bézier coefficients can be replaced in place: the stride layer's
+/// update at an impact (book 7.26) without rebuilding the controller, which for the MPC would
+/// cost more than the 5 µs an impact may take (and would drop its warm start).
+pub trait Retarget {
+    /// Follows the coefficients `alpha` from now on (same phase range); `false` if it cannot,
+    /// and the caller rebuilds it.
+    fn set_alpha(&mut self, _alpha: &Alpha) -> bool {
+        false
+    }
+}
+
+impl<C: Controller + Retarget + Clone + Send + Sync + 'static> CloneController for C {
     fn clone_boxed(&self) -> BoxedController {
         Box::new(self.clone())
+    }
+
+    fn set_alpha(&mut self, alpha: &Alpha) -> bool {
+        Retarget::set_alpha(self, alpha)
     }
 }
 

@@ -512,6 +512,13 @@ impl Mpc {
     }
 }
 
+impl crate::controllers::Retarget for Mpc {
+    fn set_alpha(&mut self, alpha: &crate::gait::bezier::Alpha) -> bool {
+        self.gait.alpha = *alpha;
+        crate::controllers::Retarget::set_alpha(&mut self.fallback, alpha)
+    }
+}
+
 impl Controller for Mpc {
     fn control(&mut self, t: f64, x: &State) -> Torques {
         self.control_at(t, x, &Pose::new(&x.q))

@@ -3,6 +3,7 @@
 //! ([`crate::gait::transition::transition`]).
 
 use crate::controllers::mpc::MpcOptions;
+use crate::controllers::stride::{self, StridePi};
 use crate::controllers::{self, BoxedController, ControllerError};
 use crate::gait::Gait;
 use crate::gait::transition::transition;
@@ -41,6 +42,8 @@ pub struct GaitSchedule {
     queue: VecDeque<Gait>,
     /// During a transition step, the name of the gait it started from.
     transition_from: Option<String>,
+    /// Event-based PI control of the walking rate (book §7.3) while on `gait`.
+    stride: Option<StridePi>,
     inner: BoxedController,
 }
 
@@ -73,7 +76,20 @@ impl GaitSchedule {
             following: gait.clone(),
             queue: VecDeque::new(),
             transition_from: None,
+            stride: None,
         }
+    }
+
+    /// Adds event-based PI control of the walking rate around the schedule's gait (book §7.3):
+    /// from the next impact on, each impact updates the gait's coefficients. A gait switch
+    /// ends it (its `α*` is the gait it was built on).
+    pub fn set_stride(&mut self, pi: StridePi) {
+        self.stride = Some(pi);
+    }
+
+    /// The PI layer, if on.
+    pub fn stride(&self) -> Option<&StridePi> {
+        self.stride.as_ref()
     }
 
     /// Asks for `gait` from the next impact on (replacing an earlier request).
@@ -152,6 +168,9 @@ impl Controller for GaitSchedule {
         while self.queue.front().is_some_and(|g| *g == self.gait) {
             self.queue.pop_front();
         }
+        if !self.queue.is_empty() {
+            self.stride = None;
+        }
         if let Some(to) = self.queue.pop_front() {
             // After an impact on α (or at the end of a transition onto α) the state is in
             // Δ(S ∩ Z_α) ⊂ Z_(α→β) (7.12a).
@@ -163,6 +182,18 @@ impl Controller for GaitSchedule {
             // The transition step ended on S ∩ Z_β: β from here (7.12b).
             let target = self.gait.clone();
             self.rebuild(&target);
+        } else if let Some(pi) = &mut self.stride {
+            // Case I (7.17): the post-impact state is on the updated gait's manifold already.
+            let alpha = pi.on_impact(t, stride::step_length(&self.model, post));
+            if self.inner.set_alpha(&alpha) {
+                self.following.alpha = alpha;
+            } else {
+                let gait = Gait {
+                    alpha,
+                    ..self.gait.clone()
+                };
+                self.rebuild(&gait);
+            }
         }
         self.inner.on_impact(t, post);
     }

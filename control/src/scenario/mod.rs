@@ -10,4 +10,6 @@ pub mod spec;
 pub use event::{Change, Event, EventError};
 pub use limits::MAX_TORSO_MASS_SCALE;
 pub use session::{Drive, MOTOR_LIMITS, Session, Timing};
-pub use spec::{PushSpec, Scenario, ScenarioError, Setup};
+pub use spec::{
+    PlantScale, PushAt, PushSpec, Scenario, ScenarioError, Setup, StrideMode, StrideSpec,
+};

@@ -4,8 +4,9 @@
 //! events with their ticks, [`Session::apply`]) replays bit for bit anywhere.
 
 use super::event::{Change, Event, EventError};
-use super::spec::{Scenario, ScenarioError};
+use super::spec::{Scenario, ScenarioError, StrideMode, StrideSpec};
 use crate::controllers::schedule::GaitSchedule;
+use crate::controllers::stride::{self, StridePi};
 use crate::controllers::timed::Timed;
 use crate::controllers::{self};
 use crate::gait::Gait;
@@ -119,7 +120,41 @@ struct Armed {
     onset: f64,
     duration: f64,
     force: Vec2,
+    at: walker_physics::PushPoint,
     fired: bool,
+}
+
+/// The PI layer of `spec` around `gait`: its direction by the test of book (7.28) on the
+/// controller's model, its target the gait's own rate unless given.
+fn stride_pi(spec: &StrideSpec, model: &Model, gait: &Gait) -> Result<StridePi, ScenarioError> {
+    let unusable = |why: &str| ScenarioError::Value {
+        field: "stride (--stride pi)",
+        expected: "a gait with a coefficient that passes the test of book (7.28)",
+        value: format!("{}: {why}", gait.name),
+    };
+    let d = stride::direction_cached(model, gait)
+        .ok_or_else(|| unusable("it does not walk a step from its own fixed point"))?;
+    let chosen = match spec.coefficient {
+        None => d
+            .choose(spec.kp, spec.ki)
+            .map(|c| c.0)
+            .ok_or_else(|| unusable("no coefficient's derivatives share a sign"))?,
+        Some([output, k]) => *d
+            .candidates
+            .iter()
+            .find(|c| c.output == output && c.k == k)
+            .filter(|c| c.admissible())
+            .ok_or_else(|| unusable("the coefficient asked for fails the test"))?,
+    };
+    let delta = stride::delta_alpha(&chosen);
+    Ok(StridePi::new(
+        spec.kp,
+        spec.ki,
+        spec.speed_target.unwrap_or(d.rate),
+        spec.from_step,
+        gait.alpha,
+        delta,
+    ))
 }
 
 impl Session {
@@ -136,13 +171,16 @@ impl Session {
         timing: Timing,
     ) -> Result<Session, ScenarioError> {
         let setup = scenario.build_with_gait(gait)?;
-        let schedule = GaitSchedule::around(
+        let mut schedule = GaitSchedule::around(
             setup.controller,
             &scenario.controller,
             &setup.nominal,
             &setup.gait,
             &scenario.mpc,
         );
+        if scenario.stride.mode == StrideMode::Pi {
+            schedule.set_stride(stride_pi(&scenario.stride, &setup.nominal, &setup.gait)?);
+        }
         let controller = match timing {
             Timing::EveryTick => Timed::recording(schedule),
             Timing::Latest => Timed::latest(schedule),
@@ -175,6 +213,7 @@ impl Session {
                         onset: p.onset_phase?,
                         duration: p.duration?,
                         force: Vec2::new(p.force, p.vertical),
+                        at: p.at.point(),
                         fired: false,
                     })
                 })
@@ -330,6 +369,7 @@ impl Session {
                         start: t,
                         end: t + a.duration,
                     },
+                    at: a.at,
                 });
             }
         }

@@ -12,8 +12,30 @@ use walker_physics::{
     Disturbances, HybridSim, InputNoise, Model, Params, Push, PushWindow, SimConfig, Vec2,
 };
 
-/// A push in a scenario file: a forward (and optional upward) force on the torso COM during
-/// one step, a time window, or from a phase of one step for a time.
+/// Where a scenario's push acts (`at = "torso"`, the default, or `"hip"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PushAt {
+    #[default]
+    Torso,
+    Hip,
+}
+
+impl PushAt {
+    fn is_torso(&self) -> bool {
+        *self == PushAt::Torso
+    }
+
+    pub fn point(self) -> walker_physics::PushPoint {
+        match self {
+            PushAt::Torso => walker_physics::PushPoint::TorsoCom,
+            PushAt::Hip => walker_physics::PushPoint::Hip,
+        }
+    }
+}
+
+/// A push in a scenario file: a forward (and optional upward) force on the torso COM (or the
+/// hip) during one step, a time window, or from a phase of one step for a time.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PushSpec {
@@ -38,12 +60,92 @@ pub struct PushSpec {
     /// s, with `onset_phase`; the push may last into the next steps.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub duration: Option<f64>,
+    /// Where it acts: the torso's centre of mass, or the hip (book §7.4.2).
+    #[serde(default, skip_serializing_if = "PushAt::is_torso")]
+    pub at: PushAt,
 }
 
 impl PushSpec {
     /// Whether the push waits for a phase of its step (`onset_phase`).
     pub fn by_phase(&self) -> bool {
         self.onset_phase.is_some()
+    }
+}
+
+/// Which stride-to-stride layer runs over the controller (`[stride] mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StrideMode {
+    #[default]
+    Off,
+    /// Event-based PI control of the average walking rate, book §7.3
+    /// ([`crate::controllers::stride`]).
+    Pi,
+}
+
+/// The stride-to-stride layer (`[stride]` table; `--stride pi --stride-kp --stride-ki
+/// --speed-target`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StrideSpec {
+    pub mode: StrideMode,
+    /// K_P and K_I of (7.23) (the book's examples: 5 and 2).
+    pub kp: f64,
+    pub ki: f64,
+    /// η*, m/s; `None`: the gait's own average walking rate.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed_target: Option<f64>,
+    /// The first step whose start updates the gait (book §7.4.2 starts on the second, 1).
+    pub from_step: usize,
+    /// `[output, k]`: update this coefficient `α_k` of output q1..q4 instead of the one the
+    /// test of (7.28) ranks first (book §7.4.1 used the swing femur's mid-step one, [2, 3]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coefficient: Option<[usize; 2]>,
+}
+
+impl Default for StrideSpec {
+    fn default() -> Self {
+        StrideSpec {
+            mode: StrideMode::Off,
+            kp: 5.0,
+            ki: 2.0,
+            speed_target: None,
+            from_step: 0,
+            coefficient: None,
+        }
+    }
+}
+
+impl StrideSpec {
+    fn is_off(&self) -> bool {
+        *self == StrideSpec::default()
+    }
+}
+
+/// A plant whose links differ from the controller's model (`[plant]` table): each link's mass
+/// and inertia multiplied (book §7.4.3: torso and tibias 1.1, femurs 0.9). `torso_mass_scale`
+/// multiplies the torso's mass on top.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlantScale {
+    pub torso: f64,
+    pub femur: f64,
+    pub tibia: f64,
+}
+
+impl Default for PlantScale {
+    fn default() -> Self {
+        PlantScale {
+            torso: 1.0,
+            femur: 1.0,
+            tibia: 1.0,
+        }
+    }
+}
+
+impl PlantScale {
+    fn is_nominal(&self) -> bool {
+        *self == PlantScale::default()
     }
 }
 
@@ -80,6 +182,12 @@ pub struct Scenario {
     /// Overrides for the predictive controllers (`[mpc]` table).
     #[serde(skip_serializing_if = "MpcOptions::is_empty")]
     pub mpc: MpcOptions,
+    /// A stride-to-stride layer over the controller (`[stride]` table).
+    #[serde(skip_serializing_if = "StrideSpec::is_off")]
+    pub stride: StrideSpec,
+    /// Plant links heavier or lighter than the controller's model (`[plant]` table).
+    #[serde(skip_serializing_if = "PlantScale::is_nominal")]
+    pub plant: PlantScale,
     /// Timed events (`[[event]]` tables, [`event`]), in time order. Read by
     /// [`Scenario::load`], which names the event of a bad key.
     #[serde(
@@ -109,6 +217,8 @@ impl Default for Scenario {
             duration: None,
             push: Vec::new(),
             mpc: MpcOptions::default(),
+            stride: StrideSpec::default(),
+            plant: PlantScale::default(),
             events: Vec::new(),
         }
     }
@@ -207,6 +317,41 @@ impl Scenario {
                 self.torso_mass_scale,
             );
         }
+        for (field, v) in [
+            ("plant.torso", self.plant.torso),
+            ("plant.femur", self.plant.femur),
+            ("plant.tibia", self.plant.tibia),
+        ] {
+            if !(v > 0.0 && v <= MAX_TORSO_MASS_SCALE) {
+                return bad(field, "a mass and inertia scale in (0, 50]", v);
+            }
+        }
+        let st = &self.stride;
+        if !(st.kp.is_finite() && st.ki.is_finite()) {
+            return bad(
+                "stride.kp, stride.ki (--stride-kp, --stride-ki)",
+                "finite gains",
+                if st.kp.is_finite() { st.ki } else { st.kp },
+            );
+        }
+        if let Some(v) = st.speed_target
+            && !(v.is_finite() && (0.0..=5.0).contains(&v))
+        {
+            return bad(
+                "stride.speed_target (--speed-target)",
+                "a walking rate in [0, 5] m/s",
+                v,
+            );
+        }
+        if let Some([i, k]) = st.coefficient
+            && !((1..=4).contains(&i) && (2..=crate::gait::bezier::DEGREE - 2).contains(&k))
+        {
+            return Err(ScenarioError::Value {
+                field: "stride.coefficient",
+                expected: "[output 1..=4, k 2..=4] (book 7.17 keeps the first and last two)",
+                value: format!("[{i}, {k}]"),
+            });
+        }
         if !(self.noise_percent.is_finite() && self.noise_percent >= 0.0) {
             return bad(
                 "noise_percent (--noise)",
@@ -292,6 +437,7 @@ impl Scenario {
                             end: 0.0,
                         },
                     },
+                    at: p.at.point(),
                 })
                 .collect(),
             noise: (self.noise_percent > 0.0)
@@ -321,7 +467,11 @@ impl Scenario {
         self.validate()?;
         let params = self.load_params()?;
         let nominal = Model::new(params)?;
-        let plant = Model::new(params.with_torso_mass_scale(self.torso_mass_scale))?;
+        let plant = Model::new(
+            params
+                .with_link_scales(self.plant.torso, self.plant.femur, self.plant.tibia)
+                .with_torso_mass_scale(self.torso_mass_scale),
+        )?;
         let controller = controllers::build_with(&self.controller, &nominal, &gait, &self.mpc)?;
         let mut x0 = gait.x_minus;
         x0.q[4] += self.dq5;

@@ -1,0 +1,121 @@
+//! Stride-to-stride control (issue #18): event-based PI control of the average walking rate,
+//! book §7.3, reproducing the book's examples §7.4.2 and §7.4.3 with our model, end to end
+//! through the CLI. The book's numbers are in the comments; ours differ where said, and
+//! `docs/stride.md` explains why.
+
+use walker_tests::{refused, repo};
+
+/// `walker simulate --json` from the repository root, where the scenarios name their gait
+/// (every test of this file wants that directory, so changing it is safe).
+fn simulate(args: &[&str]) -> serde_json::Value {
+    std::env::set_current_dir(repo()).unwrap();
+    walker_tests::simulate(args)
+}
+
+/// The average walking rate of every step (m/s).
+fn rates(v: &serde_json::Value) -> Vec<f64> {
+    v["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["length_m"].as_f64().unwrap() / s["duration_s"].as_f64().unwrap())
+        .collect()
+}
+
+fn peak_torque(v: &serde_json::Value) -> f64 {
+    v["peak_abs_torque_nm"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .fold(0.0, f64::max)
+}
+
+/// Book §7.4.2: from the 0.5 m/s gait's fixed point, a constant 3 N backward force at the
+/// hip from the second step. Without PI "the 3 N force slows the robot to a stop"; with
+/// K_P = 5, K_I = 2 and η* = 0.5 from the second step it holds 0.50 m/s, peak torque
+/// 70.1 N·m (RABBIT's motors give 150).
+#[test]
+fn book_7_4_2_pi_control_holds_the_rate_against_a_pull_at_the_hip() {
+    let scenario = "assets/scenarios/book-7.4.2.toml";
+    let off = simulate(&["--scenario", scenario]);
+    assert_eq!(off["outcome"], "fell", "{off}");
+    let slowing = rates(&off);
+    assert!(
+        slowing.windows(2).all(|w| w[1] < w[0]) && *slowing.last().unwrap() < 0.35,
+        "without PI the walker slows step by step until it stops: {slowing:?}"
+    );
+    let on = simulate(&["--scenario", scenario, "--stride", "pi"]);
+    assert_eq!(on["outcome"], "walked", "{}", on["fall"]);
+    let held = rates(&on);
+    for r in &held[held.len() - 10..] {
+        assert!(
+            (r - 0.5).abs() < 1e-3,
+            "the rate is held at 0.50 m/s: {held:?}"
+        );
+    }
+    let peak = peak_torque(&on);
+    assert!(peak < 70.1, "peak torque {peak} N·m (book: 70.1)");
+}
+
+/// Book §7.4.3: the plant's torso and tibias 10 % heavier, its femurs 10 % lighter (mass and
+/// inertia). Without PI the book's walker speeds up from 0.50 to 0.54 m/s; ours slows to
+/// 0.363 m/s (another gait, designed on our model; docs/stride.md). With PI from the first
+/// step both come back to 0.50 m/s (book peak torque: 53.8 N·m).
+#[test]
+fn book_7_4_3_pi_control_restores_the_rate_under_a_mass_mismatch() {
+    let scenario = "assets/scenarios/book-7.4.3.toml";
+    let off = simulate(&["--scenario", scenario]);
+    assert_eq!(off["outcome"], "walked");
+    let drifted = rates(&off);
+    let settled = *drifted.last().unwrap();
+    assert!(
+        (settled - 0.3633).abs() < 5e-4,
+        "settles at {settled} m/s: {drifted:?}"
+    );
+    assert!((drifted[drifted.len() - 2] - settled).abs() < 1e-5);
+    let on = simulate(&["--scenario", scenario, "--stride", "pi"]);
+    assert_eq!(on["outcome"], "walked");
+    let held = rates(&on);
+    for r in &held[held.len() - 10..] {
+        assert!((r - 0.5).abs() < 1e-3, "restored to 0.50 m/s: {held:?}");
+    }
+    assert!(
+        peak_torque(&on) < 53.8,
+        "peak torque {} N·m",
+        peak_torque(&on)
+    );
+    // Other targets too, within the gait's reach.
+    for target in ["0.45", "0.55"] {
+        let v = simulate(&[
+            "--scenario",
+            scenario,
+            "--stride",
+            "pi",
+            "--speed-target",
+            target,
+        ]);
+        let r = *rates(&v).last().unwrap();
+        assert!(
+            (r - target.parse::<f64>().unwrap()).abs() < 2e-3,
+            "{target}: {r}"
+        );
+    }
+}
+
+/// The layer's inputs are checked like every scenario field.
+#[test]
+fn bad_stride_settings_are_refused_naming_them() {
+    refused(
+        &["simulate", "--stride", "fuzzy"],
+        "--stride: `fuzzy` is not one of off | pi",
+    );
+    refused(
+        &["simulate", "--stride", "pi", "--stride-kp", "NaN"],
+        "stride.kp, stride.ki (--stride-kp, --stride-ki)",
+    );
+    refused(
+        &["simulate", "--stride", "pi", "--speed-target", "-1"],
+        "stride.speed_target (--speed-target)",
+    );
+}
