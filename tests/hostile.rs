@@ -698,6 +698,37 @@ fn bad_scenario_files_are_refused_naming_the_field() {
             toml("gait.toml", "gait = \"/nonexistent/gait.json\"\n"),
             "gait file",
         ),
+        (
+            toml(
+                "push-at.toml",
+                "[[push]]\nforce = 3.0\nstep = 0\nat = \"knee\"\n",
+            ),
+            "unknown variant `knee`",
+        ),
+        (toml("plant.toml", "[plant]\nfemur = -0.9\n"), "plant.femur"),
+        (toml("plant-key.toml", "[plant]\nhead = 2.0\n"), "head"),
+        (
+            toml("stride-mode.toml", "[stride]\nmode = \"pd\"\n"),
+            "unknown variant `pd`",
+        ),
+        (
+            toml("stride-gain.toml", "[stride]\nmode = \"pi\"\nkp = nan\n"),
+            "stride.kp",
+        ),
+        (
+            toml(
+                "stride-coefficient.toml",
+                "[stride]\nmode = \"pi\"\ncoefficient = [2, 6]\n",
+            ),
+            "stride.coefficient",
+        ),
+        (
+            toml(
+                "stride-speed.toml",
+                "[stride]\nmode = \"pi\"\nspeed_target = 9.0\n",
+            ),
+            "stride.speed_target",
+        ),
         (toml("truncated.toml", "steps = [1, 2\n"), "scenario file"),
         (
             raw_file(&dir, "binary.toml", &[0xff, 0xfe, 0x00, 0x01]),

@@ -40,6 +40,7 @@ fn book_7_4_2_pi_control_holds_the_rate_against_a_pull_at_the_hip() {
     let scenario = "assets/scenarios/book-7.4.2.toml";
     let off = simulate(&["--scenario", scenario]);
     assert_eq!(off["outcome"], "fell", "{off}");
+    assert_eq!(off["fall"]["reason"], "stalled", "{off}");
     let slowing = rates(&off);
     assert!(
         slowing.windows(2).all(|w| w[1] < w[0]) && *slowing.last().unwrap() < 0.35,

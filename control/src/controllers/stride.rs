@@ -304,8 +304,16 @@ mod tests {
             .find(|c| c.output == 2 && c.k == 3)
             .unwrap();
         assert!(femur.admissible(), "{femur:?}");
-        // The stride map is a contraction at the fixed point (book Theorem 5.3 for the HZD).
-        assert!(d.a11.abs() < 1.0 && d.a21 > 0.0, "{d:?}");
+        // The stride map's slope on z is the HZD's δ² (book Theorem 5.3: ζ⁻ ∝ z², so ρ's slope
+        // in z at the fixed point is that of the ζ map, δ²), from two independent computations.
+        let zd = crate::stability::zero_dynamics::ZeroDynamics::new(&model, &gait, 2000);
+        assert!(
+            (d.a11 - zd.delta_zero_sq).abs() < 0.005,
+            "{} vs δ² {}",
+            d.a11,
+            zd.delta_zero_sq
+        );
+        assert!(d.a21 > 0.0, "{d:?}");
         let (chosen, radius) = d.choose(5.0, 2.0).unwrap();
         assert!(chosen.admissible() && radius < 1.0, "{chosen:?} {radius}");
         assert_eq!((chosen.output, chosen.k), BOOK_COEFFICIENT);
