@@ -268,3 +268,34 @@ fn every_mpc_option_walks_the_undisturbed_gait() {
         assert_eq!(v["outcome"], "walked", "{args:?}: {}", v["fall"]);
     }
 }
+
+/// `--phase saturate` (issue #18, point 5): holding s in [0, 1] does not make the thesis' MPC
+/// walk from the offsets of Figs. 4.2–4.4 (it still pulls on the ground, later), and it is not
+/// better everywhere (mpc-plus falls at +0.1 rad with it), so extrapolation stays the default.
+#[test]
+fn a_saturated_phase_does_not_rescue_the_thesis_offsets() {
+    let run = |c: &str, phase: &str, extra: &[&str]| {
+        let mut args = vec!["--controller", c, "--steps", "10", "--phase", phase];
+        args.extend_from_slice(extra);
+        simulate(&args)
+    };
+    let plus = ["--dq5", "0.1"];
+    let heavy = ["--dq5", "0.07", "--torso-mass-scale", "2"];
+    for case in [&plus[..], &heavy[..]] {
+        for c in ["mpc", "power"] {
+            let v = run(c, "saturate", case);
+            let (step, reason) = fall(&v);
+            let t = v["fall"]["time"].as_f64().unwrap();
+            assert!(
+                step == 0 && reason == "stance-liftoff" && t > 0.05,
+                "{c} {case:?}: {v}"
+            );
+            let e = run(c, "extrapolate", case);
+            assert_eq!(e["fall"]["time"].as_f64().unwrap(), 0.0, "{c} {case:?}");
+        }
+    }
+    assert_eq!(run("mpc-plus", "extrapolate", &plus)["outcome"], "walked");
+    assert_eq!(run("mpc-plus", "saturate", &plus)["outcome"], "fell");
+    assert_eq!(run("ctpd", "saturate", &heavy)["outcome"], "walked");
+    assert_eq!(run("ctpd", "extrapolate", &heavy)["outcome"], "fell");
+}

@@ -119,4 +119,8 @@ fn bad_stride_settings_are_refused_naming_them() {
         &["simulate", "--stride", "pi", "--speed-target", "-1"],
         "stride.speed_target (--speed-target)",
     );
+    refused(
+        &["simulate", "--phase", "clamp"],
+        "--phase: `clamp` is not one of extrapolate | saturate",
+    );
 }

@@ -71,6 +71,10 @@ pub struct RunArgs {
     /// The walking rate --stride pi holds (m/s; default: the gait's own).
     #[arg(long, allow_hyphen_values = true)]
     speed_target: Option<f64>,
+    /// How the controllers treat a phase s outside [0, 1]: extrapolate (the Bézier curves
+    /// beyond the step, the default) | saturate (s held in [0, 1]).
+    #[arg(long)]
+    phase: Option<String>,
     #[command(flatten)]
     mpc: MpcFlags,
 }
@@ -189,6 +193,9 @@ impl RunArgs {
             s.pinned_stance_foot = true;
         }
         s.mpc = self.mpc.options(&s.mpc)?;
+        if let Some(v) = &self.phase {
+            s.phase = option_value("phase", "extrapolate | saturate", v)?;
+        }
         if let Some(v) = &self.stride {
             s.stride.mode = option_value("stride", "off | pi", v)?;
         }

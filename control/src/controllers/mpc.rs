@@ -31,7 +31,6 @@
 
 use crate::controllers::ctpd::{ComputedTorque, Gains, saturate};
 use crate::controllers::qp::{self, Qp, QpError, QpSolution};
-use crate::gait::bezier;
 use crate::gait::hzd::Outputs;
 use crate::gait::{Gait, phase, phase_rate};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
@@ -267,7 +266,7 @@ pub fn desired_state(gait: &Gait, x: &State) -> State {
     let span = gait.theta_minus - gait.theta_plus;
     let theta = phase(&x.q);
     let dtheta = phase_rate(&x.dq);
-    let hd = bezier::evaluate(&gait.alpha, (theta - gait.theta_plus) / span);
+    let hd = gait.constraint((theta - gait.theta_plus) / span);
     let dhd = hd.d1 * (dtheta / span);
     let q5 = -theta - hd.value[0] - 0.5 * hd.value[2];
     let dq5 = -dtheta - dhd[0] - 0.5 * dhd[2];

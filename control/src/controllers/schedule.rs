@@ -102,7 +102,9 @@ impl GaitSchedule {
     /// 0.1 m/s at a time). The end of a transition step lies on `S ∩ Z_β` (7.12b), so the next
     /// transition `(β→γ)` can start at once. Replaces an earlier request.
     pub fn request_via(&mut self, via: Vec<Gait>) {
-        self.queue = via.into();
+        // The run's phase mode carries over to every gait it switches to.
+        let phase = self.gait.phase;
+        self.queue = via.into_iter().map(|g| Gait { phase, ..g }).collect();
     }
 
     pub fn phase(&self) -> Phase {

@@ -35,7 +35,7 @@ impl Outputs {
         let theta = phase(&x.q);
         let s = (theta - gait.theta_plus) / span;
         let ds = phase_rate(&x.dq) / span;
-        let hd = bezier::evaluate(&gait.alpha, s);
+        let hd = gait.constraint(s);
         let c = SMatrix::<f64, 1, 5>::new(-1.0, 0.0, -0.5, 0.0, -1.0);
         let h = Model::input_matrix().transpose() - hd.d1 * c / span;
         Outputs {

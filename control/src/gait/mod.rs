@@ -23,6 +23,19 @@ pub fn phase_rate(dq: &walker_physics::Rates) -> f64 {
     -dq[0] - 0.5 * dq[2] - dq[4]
 }
 
+/// How the virtual constraints treat a phase outside the step, s < 0 (a state behind θ+, as
+/// after an offset of q5) or s > 1 (past the designed impact).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PhaseMode {
+    /// The Bézier polynomial itself, extrapolated (what the thesis' equations say).
+    #[default]
+    Extrapolate,
+    /// s held in [0, 1]: outside, the constraint is the end posture and its s-derivatives are
+    /// zero (the exact derivatives of the clamped curve), as HZD code commonly does.
+    Saturate,
+}
+
 /// A gait and what is known about it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gait {
@@ -39,6 +52,9 @@ pub struct Gait {
     pub source: Option<String>,
     /// Free-form statistics written by the optimiser (cost, delta², z*, ...), kept verbatim.
     pub stats: Option<serde_json::Value>,
+    /// How a controller following the gait treats s outside [0, 1] (a run's setting, not the
+    /// file's: `phase` of a scenario).
+    pub phase: PhaseMode,
 }
 
 /// The file form of a [`Gait`].
@@ -95,6 +111,20 @@ impl Gait {
             x_minus,
             source: None,
             stats: None,
+            phase: PhaseMode::Extrapolate,
+        }
+    }
+
+    /// The constraint `hd(s)` and its s-derivatives under the gait's [`PhaseMode`].
+    pub fn constraint(&self, s: f64) -> bezier::BezierEval {
+        match self.phase {
+            PhaseMode::Saturate if !(0.0..=1.0).contains(&s) => {
+                let mut e = bezier::evaluate(&self.alpha, s.clamp(0.0, 1.0));
+                e.d1 = nalgebra::SVector::<f64, 4>::zeros();
+                e.d2 = nalgebra::SVector::<f64, 4>::zeros();
+                e
+            }
+            _ => bezier::evaluate(&self.alpha, s),
         }
     }
 
@@ -196,6 +226,7 @@ impl Gait {
             x_minus,
             source: file.source,
             stats: file.stats,
+            phase: PhaseMode::Extrapolate,
         })
     }
 

@@ -32,6 +32,7 @@ pub fn transition(a: &Gait, b: &Gait) -> Gait {
         x_minus: b.x_minus,
         source: Some("transition gait, book (7.11)–(7.13)".into()),
         stats: None,
+        phase: a.phase,
     }
 }
 

@@ -5,7 +5,7 @@ use super::event::{self, Event, EventError};
 use super::limits::MAX_TORSO_MASS_SCALE;
 use crate::controllers::mpc::MpcOptions;
 use crate::controllers::{self, BoxedController};
-use crate::gait::Gait;
+use crate::gait::{Gait, PhaseMode};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use walker_physics::{
@@ -188,6 +188,9 @@ pub struct Scenario {
     /// Plant links heavier or lighter than the controller's model (`[plant]` table).
     #[serde(skip_serializing_if = "PlantScale::is_nominal")]
     pub plant: PlantScale,
+    /// How the controllers treat a phase s outside [0, 1] (`--phase`).
+    #[serde(skip_serializing_if = "is_extrapolate")]
+    pub phase: PhaseMode,
     /// Timed events (`[[event]]` tables, [`event`]), in time order. Read by
     /// [`Scenario::load`], which names the event of a bad key.
     #[serde(
@@ -219,9 +222,14 @@ impl Default for Scenario {
             mpc: MpcOptions::default(),
             stride: StrideSpec::default(),
             plant: PlantScale::default(),
+            phase: PhaseMode::Extrapolate,
             events: Vec::new(),
         }
     }
+}
+
+fn is_extrapolate(p: &PhaseMode) -> bool {
+    *p == PhaseMode::Extrapolate
 }
 
 /// A scenario value that cannot be run, naming the input.
@@ -465,6 +473,10 @@ impl Scenario {
     /// [`Scenario::build`] with the gait already loaded (sweeps load it once).
     pub fn build_with_gait(&self, gait: Gait) -> Result<Setup, ScenarioError> {
         self.validate()?;
+        let gait = Gait {
+            phase: self.phase,
+            ..gait
+        };
         let params = self.load_params()?;
         let nominal = Model::new(params)?;
         let plant = Model::new(

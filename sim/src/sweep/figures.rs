@@ -70,6 +70,7 @@ pub fn label(field: Field) -> &'static str {
         Field::Steps => "steps",
         Field::Controller => "controller",
         Field::Gait => "gait",
+        Field::Stride => "stride layer",
     }
 }
 

@@ -51,10 +51,12 @@ pub enum Field {
     Steps,
     Controller,
     Gait,
+    /// The stride-to-stride layer: `off` or `pi` (the base's `[stride]` settings otherwise).
+    Stride,
 }
 
 impl Field {
-    pub const ALL: [(&'static str, Field); 13] = [
+    pub const ALL: [(&'static str, Field); 14] = [
         ("push.force", Field::PushForce),
         ("push.direction_deg", Field::PushDirection),
         ("push.onset_phase", Field::PushOnsetPhase),
@@ -68,6 +70,7 @@ impl Field {
         ("steps", Field::Steps),
         ("controller", Field::Controller),
         ("gait", Field::Gait),
+        ("stride", Field::Stride),
     ];
 
     pub fn name(self) -> &'static str {
@@ -76,7 +79,7 @@ impl Field {
 
     /// Whether the axis takes names (a categorical axis), not numbers.
     pub fn categorical(self) -> bool {
-        matches!(self, Field::Controller | Field::Gait)
+        matches!(self, Field::Controller | Field::Gait | Field::Stride)
     }
 
     /// Whether the axis takes whole numbers.
@@ -319,6 +322,10 @@ impl SweepSpec {
                                     all.join(", ")
                                 )
                             }),
+                        Field::Stride => match name.as_str() {
+                            "off" | "pi" => Ok(()),
+                            _ => Err(format!("unknown stride layer `{name}` (off, pi)")),
+                        },
                         _ => walker_control::gait::Gait::load(std::path::Path::new(name))
                             .map(|_| ())
                             .map_err(|e| e.to_string()),
@@ -441,6 +448,12 @@ impl SweepSpec {
                 Field::Steps => s.steps = x as usize,
                 Field::Controller => s.controller = v.name().to_string(),
                 Field::Gait => s.gait = Some(PathBuf::from(v.name())),
+                Field::Stride => {
+                    s.stride.mode = match v.name() {
+                        "pi" => walker_control::scenario::StrideMode::Pi,
+                        _ => walker_control::scenario::StrideMode::Off,
+                    }
+                }
             }
         }
         if let Some(p) = push {
