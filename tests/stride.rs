@@ -109,7 +109,7 @@ fn book_7_4_3_pi_control_restores_the_rate_under_a_mass_mismatch() {
 fn bad_stride_settings_are_refused_naming_them() {
     refused(
         &["simulate", "--stride", "fuzzy"],
-        "--stride: `fuzzy` is not one of off | pi",
+        "--stride: `fuzzy` is not one of off | pi | library",
     );
     refused(
         &["simulate", "--stride", "pi", "--stride-kp", "NaN"],
@@ -123,4 +123,34 @@ fn bad_stride_settings_are_refused_naming_them() {
         &["simulate", "--phase", "clamp"],
         "--phase: `clamp` is not one of extrapolate | saturate",
     );
+}
+
+/// `--stride library` (issue #18, point 3): undisturbed, the walker stays on its own gait; a
+/// shove that speeds it up moves it one library gait per impact, through transition steps,
+/// to a faster gait near its new state, where it keeps walking (without the layer it slows
+/// back to 0.5 m/s).
+#[test]
+fn library_adaptation_follows_the_state_one_gait_per_impact() {
+    let gait = ["--gait", "assets/gaits/hzd-0.5.json", "--steps", "12"];
+    let still = simulate(&[&gait[..], &["--stride", "library"]].concat());
+    let plain = simulate(&gait);
+    assert_eq!(
+        rates(&still),
+        rates(&plain),
+        "undisturbed it stays on hzd-0.5"
+    );
+    let shove = ["--push", "20", "--push-step", "0"];
+    let adapted = simulate(&[&gait[..], &shove, &["--stride", "library"]].concat());
+    assert_eq!(adapted["outcome"], "walked", "{}", adapted["fall"]);
+    let r = rates(&adapted);
+    assert!(
+        *r.last().unwrap() > 0.75,
+        "ends on a faster library gait: {r:?}"
+    );
+    // One library speed (0.1 m/s) per step at most once the shove is over.
+    for w in r[2..].windows(2) {
+        assert!((w[1] - w[0]).abs() < 0.12, "{r:?}");
+    }
+    let back = rates(&simulate(&[&gait[..], &shove].concat()));
+    assert!(*back.last().unwrap() < 0.56, "{back:?}");
 }

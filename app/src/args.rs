@@ -59,7 +59,8 @@ pub struct RunArgs {
     #[arg(long)]
     pinned_foot: bool,
     /// Stride-to-stride layer over the controller: off | pi (event-based PI control of the
-    /// average walking rate, book §7.3: the gait's coefficients updated at each impact).
+    /// average walking rate, book §7.3: the gait's coefficients updated at each impact) |
+    /// library (at each impact the library gait nearest the state, via a transition step).
     #[arg(long)]
     stride: Option<String>,
     /// K_P of --stride pi (default 5, the book's §7.4).
@@ -197,7 +198,7 @@ impl RunArgs {
             s.phase = option_value("phase", "extrapolate | saturate", v)?;
         }
         if let Some(v) = &self.stride {
-            s.stride.mode = option_value("stride", "off | pi", v)?;
+            s.stride.mode = option_value("stride", "off | pi | library", v)?;
         }
         if let Some(k) = self.stride_kp {
             s.stride.kp = k;

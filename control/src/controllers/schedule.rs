@@ -3,7 +3,7 @@
 //! ([`crate::gait::transition::transition`]).
 
 use crate::controllers::mpc::MpcOptions;
-use crate::controllers::stride::{self, StridePi};
+use crate::controllers::stride::{self, LibraryAdaptation, StridePi};
 use crate::controllers::{self, BoxedController, ControllerError};
 use crate::gait::Gait;
 use crate::gait::transition::transition;
@@ -44,6 +44,8 @@ pub struct GaitSchedule {
     transition_from: Option<String>,
     /// Event-based PI control of the walking rate (book §7.3) while on `gait`.
     stride: Option<StridePi>,
+    /// Gait adaptation from the library at each impact.
+    adapt: Option<LibraryAdaptation>,
     inner: BoxedController,
 }
 
@@ -77,7 +79,14 @@ impl GaitSchedule {
             queue: VecDeque::new(),
             transition_from: None,
             stride: None,
+            adapt: None,
         }
+    }
+
+    /// Adds gait adaptation from the library: at each impact where no switch is under way, the
+    /// gait nearest the post-impact state takes over through a transition step.
+    pub fn set_adaptation(&mut self, adapt: LibraryAdaptation) {
+        self.adapt = Some(adapt);
     }
 
     /// Adds event-based PI control of the walking rate around the schedule's gait (book §7.3):
@@ -167,6 +176,19 @@ impl Controller for GaitSchedule {
     }
 
     fn on_impact(&mut self, t: f64, post: &State) {
+        if let Some(adapt) = &self.adapt
+            && self.queue.is_empty()
+            && self.transition_from.is_none()
+            && let Some(g) = adapt.next(&self.model, &self.gait.name, post)
+            && g.name != self.gait.name
+        {
+            // Asked for now, so the transition step starts at this impact: the state is in
+            // Δ(S ∩ Z_α) of the gait just walked (7.12a).
+            self.queue.push_back(Gait {
+                phase: self.gait.phase,
+                ..g.clone()
+            });
+        }
         while self.queue.front().is_some_and(|g| *g == self.gait) {
             self.queue.pop_front();
         }

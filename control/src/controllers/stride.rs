@@ -348,3 +348,51 @@ mod tests {
         assert!((late.w - 0.5).abs() < 1e-12);
     }
 }
+
+/// Gait adaptation from the library (`--stride library`): at each impact, a step toward the
+/// library gait whose post-impact fixed point is nearest the measured post-impact state in the
+/// zero dynamics' coordinate σ (the momentum conjugate to θ, book 5.4: on Z the state is
+/// (θ, σ), and θ+ is the same 0.4 m-step posture for every library gait), entered through a
+/// one-step transition gait (book 7.11–7.13).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LibraryAdaptation {
+    /// The gaits, and σ+ at each one's post-impact fixed point, slowest first.
+    pub gaits: Vec<(Gait, f64)>,
+}
+
+impl LibraryAdaptation {
+    /// The library's gaits on the controller's `model`, ordered by σ+.
+    pub fn new(model: &Model, gaits: Vec<Gait>) -> LibraryAdaptation {
+        let mut gaits: Vec<(Gait, f64)> = gaits
+            .into_iter()
+            .map(|g| {
+                let post = model.impact(&g.x_minus).post;
+                let sigma = crate::stability::zero_dynamics::conjugate_momentum(model, &post);
+                (g, sigma)
+            })
+            .collect();
+        gaits.sort_by(|a, b| a.1.total_cmp(&b.1));
+        LibraryAdaptation { gaits }
+    }
+
+    /// The gait to walk next from `post`, on gait `current`: one library gait toward the one
+    /// nearest `post` in σ (the book changed speed 0.1 m/s at a time; a larger jump in one
+    /// transition step asks for more than the motors give), or `current` itself.
+    pub fn next(&self, model: &Model, current: &str, post: &State) -> Option<&Gait> {
+        let sigma = crate::stability::zero_dynamics::conjugate_momentum(model, post);
+        let nearest = (0..self.gaits.len()).min_by(|&a, &b| {
+            (self.gaits[a].1 - sigma)
+                .abs()
+                .total_cmp(&(self.gaits[b].1 - sigma).abs())
+        })?;
+        let Some(here) = self.gaits.iter().position(|(g, _)| g.name == current) else {
+            return Some(&self.gaits[nearest].0);
+        };
+        let to = match nearest.cmp(&here) {
+            std::cmp::Ordering::Greater => here + 1,
+            std::cmp::Ordering::Less => here - 1,
+            std::cmp::Ordering::Equal => here,
+        };
+        Some(&self.gaits[to].0)
+    }
+}

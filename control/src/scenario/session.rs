@@ -178,8 +178,30 @@ impl Session {
             &setup.gait,
             &scenario.mpc,
         );
-        if scenario.stride.mode == StrideMode::Pi {
-            schedule.set_stride(stride_pi(&scenario.stride, &setup.nominal, &setup.gait)?);
+        match scenario.stride.mode {
+            StrideMode::Off => {}
+            StrideMode::Pi => {
+                schedule.set_stride(stride_pi(&scenario.stride, &setup.nominal, &setup.gait)?)
+            }
+            StrideMode::Library => {
+                let lib = GaitLibrary::scan(Path::new(library::DEFAULT_DIR));
+                // The run's own gait is a candidate too: undisturbed, it stays on it.
+                let mut gaits: Vec<Gait> = lib
+                    .speeds
+                    .iter()
+                    .filter_map(|g| Gait::load(&g.path).ok())
+                    .filter(|g| g.name != setup.gait.name)
+                    .collect();
+                gaits.push(setup.gait.clone());
+                if gaits.len() < 2 {
+                    return Err(ScenarioError::Value {
+                        field: "stride (--stride library)",
+                        expected: "a gait library",
+                        value: format!("none in {}/", library::DEFAULT_DIR),
+                    });
+                }
+                schedule.set_adaptation(stride::LibraryAdaptation::new(&setup.nominal, gaits));
+            }
         }
         let controller = match timing {
             Timing::EveryTick => Timed::recording(schedule),

@@ -81,6 +81,9 @@ pub enum StrideMode {
     /// Event-based PI control of the average walking rate, book §7.3
     /// ([`crate::controllers::stride`]).
     Pi,
+    /// Gait adaptation: at each impact the library gait nearest the post-impact state,
+    /// through a transition step ([`crate::controllers::stride::LibraryAdaptation`]).
+    Library,
 }
 
 /// The stride-to-stride layer (`[stride]` table; `--stride pi --stride-kp --stride-ki

@@ -51,7 +51,8 @@ pub enum Field {
     Steps,
     Controller,
     Gait,
-    /// The stride-to-stride layer: `off` or `pi` (the base's `[stride]` settings otherwise).
+    /// The stride-to-stride layer: `off`, `pi` or `library` (the base's `[stride]` settings
+    /// otherwise).
     Stride,
 }
 
@@ -323,8 +324,8 @@ impl SweepSpec {
                                 )
                             }),
                         Field::Stride => match name.as_str() {
-                            "off" | "pi" => Ok(()),
-                            _ => Err(format!("unknown stride layer `{name}` (off, pi)")),
+                            "off" | "pi" | "library" => Ok(()),
+                            _ => Err(format!("unknown stride layer `{name}` (off, pi, library)")),
                         },
                         _ => walker_control::gait::Gait::load(std::path::Path::new(name))
                             .map(|_| ())
@@ -451,6 +452,7 @@ impl SweepSpec {
                 Field::Stride => {
                     s.stride.mode = match v.name() {
                         "pi" => walker_control::scenario::StrideMode::Pi,
+                        "library" => walker_control::scenario::StrideMode::Library,
                         _ => walker_control::scenario::StrideMode::Off,
                     }
                 }
