@@ -105,10 +105,7 @@ fn no_source_file_imports_another_that_imports_it_back() {
             .join("\n")
     );
     // The scanner sees the imports it should (a check of the check).
-    assert!(graph.imports(
-        "control/src/controllers/mpc.rs",
-        "control/src/gait/bezier.rs"
-    ));
+    assert!(graph.imports("control/src/controllers/mpc.rs", "control/src/gait/hzd.rs"));
     assert!(graph.imports("app/src/viewer/panel.rs", "app/src/viewer/live.rs"));
 }
 

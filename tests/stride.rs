@@ -154,3 +154,25 @@ fn library_adaptation_follows_the_state_one_gait_per_impact() {
     let back = rates(&simulate(&[&gait[..], &shove].concat()));
     assert!(*back.last().unwrap() < 0.56, "{back:?}");
 }
+
+/// The stride loop's slope `a11 = ∂ρ/∂z` that `walker stride-direction` measures on the full
+/// model is the zero dynamics' δ² (book Theorem 5.3: ζ⁻ ∝ z², so ρ's slope in z at the fixed
+/// point is the ζ map's, δ²): two independent computations, for every library gait.
+#[test]
+fn the_stride_loop_slope_is_the_zero_dynamics_delta_squared() {
+    use walker_sim::control::Gait;
+    use walker_sim::control::controllers::stride::direction;
+    use walker_sim::control::stability::zero_dynamics::ZeroDynamics;
+    let model = walker_sim::physics::Model::rabbit();
+    for v in ["0.5", "0.8", "1.2"] {
+        let gait = Gait::load(&repo().join(format!("assets/gaits/hzd-{v}.json"))).unwrap();
+        let d = direction(&model, &gait).unwrap();
+        let zd = ZeroDynamics::new(&model, &gait, 2001);
+        assert!(
+            (d.a11 - zd.delta_zero_sq).abs() < 0.005,
+            "{v}: a11 {} vs δ² {}",
+            d.a11,
+            zd.delta_zero_sq
+        );
+    }
+}

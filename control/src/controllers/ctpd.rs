@@ -115,7 +115,7 @@ pub fn saturate(u: &Torques, limits: &Torques) -> Torques {
     })
 }
 
-impl crate::controllers::Retarget for ComputedTorque {
+impl crate::controllers::retarget::Retarget for ComputedTorque {
     fn set_alpha(&mut self, alpha: &crate::gait::bezier::Alpha) -> bool {
         self.gait.alpha = *alpha;
         true

@@ -7,6 +7,7 @@
 pub mod ctpd;
 pub mod mpc;
 pub mod qp;
+pub mod retarget;
 pub mod schedule;
 pub mod stride;
 pub mod timed;
@@ -15,6 +16,7 @@ use crate::controllers::ctpd::{ComputedTorque, Gains, THESIS_LIMITS};
 use crate::controllers::mpc::{Mpc, MpcOptions, MpcSettings};
 use crate::gait::Gait;
 use crate::gait::bezier::Alpha;
+use retarget::Retarget;
 use walker_physics::{Controller, Model, Torques};
 
 /// A selectable controller.
@@ -67,17 +69,6 @@ pub trait CloneController: Controller + Send + Sync {
     fn clone_boxed(&self) -> BoxedController;
     /// [`Retarget::set_alpha`] through the box.
     fn set_alpha(&mut self, alpha: &Alpha) -> bool;
-}
-
-/// A controller whose gait's Bézier coefficients can be replaced in place: the stride layer's
-/// update at an impact (book 7.26) without rebuilding the controller, which for the MPC would
-/// cost more than the 5 µs an impact may take (and would drop its warm start).
-pub trait Retarget {
-    /// Follows the coefficients `alpha` from now on (same phase range); `false` if it cannot,
-    /// and the caller rebuilds it.
-    fn set_alpha(&mut self, _alpha: &Alpha) -> bool {
-        false
-    }
 }
 
 impl<C: Controller + Retarget + Clone + Send + Sync + 'static> CloneController for C {

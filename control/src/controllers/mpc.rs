@@ -511,10 +511,10 @@ impl Mpc {
     }
 }
 
-impl crate::controllers::Retarget for Mpc {
+impl crate::controllers::retarget::Retarget for Mpc {
     fn set_alpha(&mut self, alpha: &crate::gait::bezier::Alpha) -> bool {
         self.gait.alpha = *alpha;
-        crate::controllers::Retarget::set_alpha(&mut self.fallback, alpha)
+        crate::controllers::retarget::Retarget::set_alpha(&mut self.fallback, alpha)
     }
 }
 

@@ -304,15 +304,8 @@ mod tests {
             .find(|c| c.output == 2 && c.k == 3)
             .unwrap();
         assert!(femur.admissible(), "{femur:?}");
-        // The stride map's slope on z is the HZD's δ² (book Theorem 5.3: ζ⁻ ∝ z², so ρ's slope
-        // in z at the fixed point is that of the ζ map, δ²), from two independent computations.
-        let zd = crate::stability::zero_dynamics::ZeroDynamics::new(&model, &gait, 2000);
-        assert!(
-            (d.a11 - zd.delta_zero_sq).abs() < 0.005,
-            "{} vs δ² {}",
-            d.a11,
-            zd.delta_zero_sq
-        );
+        // (That a11 is the zero dynamics' δ² is checked in tests/stride.rs.)
+        assert!(d.a11.abs() < 1.0);
         assert!(d.a21 > 0.0, "{d:?}");
         let (chosen, radius) = d.choose(5.0, 2.0).unwrap();
         assert!(chosen.admissible() && radius < 1.0, "{chosen:?} {radius}");
@@ -367,7 +360,7 @@ impl LibraryAdaptation {
             .into_iter()
             .map(|g| {
                 let post = model.impact(&g.x_minus).post;
-                let sigma = crate::stability::zero_dynamics::conjugate_momentum(model, &post);
+                let sigma = crate::gait::hzd::conjugate_momentum(model, &post);
                 (g, sigma)
             })
             .collect();
@@ -379,7 +372,7 @@ impl LibraryAdaptation {
     /// nearest `post` in σ (the book changed speed 0.1 m/s at a time; a larger jump in one
     /// transition step asks for more than the motors give), or `current` itself.
     pub fn next(&self, model: &Model, current: &str, post: &State) -> Option<&Gait> {
-        let sigma = crate::stability::zero_dynamics::conjugate_momentum(model, post);
+        let sigma = crate::gait::hzd::conjugate_momentum(model, post);
         let nearest = (0..self.gaits.len()).min_by(|&a, &b| {
             (self.gaits[a].1 - sigma)
                 .abs()

@@ -32,9 +32,10 @@ pub mod nlp;
 
 use crate::gait::bezier::{Alpha, DEGREE};
 use crate::gait::hzd::OutputDynamics;
+use crate::gait::hzd::conjugate_momentum;
 use crate::gait::hzd::on_manifold;
 use crate::gait::{Gait, phase};
-use crate::stability::zero_dynamics::{ZeroDynamics, conjugate_momentum};
+use crate::stability::zero_dynamics::ZeroDynamics;
 use nalgebra::DVector;
 use nlp::{Evaluation, Problem, SqpSettings, Status};
 use walker_physics::kinematics::{Point, Pose};

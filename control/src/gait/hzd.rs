@@ -90,6 +90,11 @@ impl OutputDynamics {
     }
 }
 
+/// σ = -(D q')_5, the momentum conjugate to θ (minus the angular momentum about the stance foot).
+pub fn conjugate_momentum(model: &Model, x: &State) -> f64 {
+    -(model.mass_matrix(&x.q) * x.dq)[4]
+}
+
 /// A point of Z at phase θ: the configuration and `λ = dq/dθ`.
 pub fn on_manifold(gait: &Gait, theta: f64) -> (Config, Rates) {
     let span = gait.theta_minus - gait.theta_plus;

@@ -12,7 +12,7 @@
 //! δ_zero is `σ+ / σ-` of the full impact map (thesis 2.19–2.23) applied on Z.
 
 use crate::gait::Gait;
-use crate::gait::hzd::on_manifold;
+use crate::gait::hzd::{conjugate_momentum, on_manifold};
 use walker_physics::kinematics::Pose;
 use walker_physics::{Model, State};
 
@@ -45,11 +45,6 @@ pub struct ZeroDynamics {
     pub stable: bool,
     /// Duration of a step on the periodic orbit, ∫ I/σ dθ (s), when it exists.
     pub step_time_s: Option<f64>,
-}
-
-/// σ = -(D q')_5, the momentum conjugate to θ (minus the angular momentum about the stance foot).
-pub fn conjugate_momentum(model: &Model, x: &State) -> f64 {
-    -(model.mass_matrix(&x.q) * x.dq)[4]
 }
 
 impl ZeroDynamics {
