@@ -16,11 +16,13 @@ pub enum PushWindow {
     Time { start: f64, end: f64 },
 }
 
-/// Where a push acts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Where a push acts (`at = "torso"` or `"hip"` in a scenario's `[[push]]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum PushPoint {
     /// The torso's centre of mass (the thesis' pushes, §3.7, §4.6; the window's mouse).
     #[default]
+    #[serde(rename = "torso")]
     TorsoCom,
     /// The hip joint (book §7.4.2's constant 3 N).
     Hip,
@@ -33,6 +35,12 @@ pub struct External {
     pub torso: Vec2,
     /// N at the hip.
     pub hip: Vec2,
+}
+
+impl PushPoint {
+    pub fn is_torso(&self) -> bool {
+        *self == PushPoint::TorsoCom
+    }
 }
 
 impl External {

@@ -10,6 +10,4 @@ pub mod spec;
 pub use event::{Change, Event, EventError};
 pub use limits::MAX_TORSO_MASS_SCALE;
 pub use session::{Drive, MOTOR_LIMITS, Session, Timing};
-pub use spec::{
-    PlantScale, PushAt, PushSpec, Scenario, ScenarioError, Setup, StrideMode, StrideSpec,
-};
+pub use spec::{PlantScale, PushSpec, Scenario, ScenarioError, Setup, StrideMode, StrideSpec};

@@ -235,7 +235,7 @@ impl Session {
                         onset: p.onset_phase?,
                         duration: p.duration?,
                         force: Vec2::new(p.force, p.vertical),
-                        at: p.at.point(),
+                        at: p.at,
                         fired: false,
                     })
                 })

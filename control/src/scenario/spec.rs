@@ -9,30 +9,9 @@ use crate::gait::{Gait, PhaseMode};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use walker_physics::{
-    Disturbances, HybridSim, InputNoise, Model, Params, Push, PushWindow, SimConfig, Vec2,
+    Disturbances, HybridSim, InputNoise, Model, Params, Push, PushPoint, PushWindow, SimConfig,
+    Vec2,
 };
-
-/// Where a scenario's push acts (`at = "torso"`, the default, or `"hip"`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum PushAt {
-    #[default]
-    Torso,
-    Hip,
-}
-
-impl PushAt {
-    fn is_torso(&self) -> bool {
-        *self == PushAt::Torso
-    }
-
-    pub fn point(self) -> walker_physics::PushPoint {
-        match self {
-            PushAt::Torso => walker_physics::PushPoint::TorsoCom,
-            PushAt::Hip => walker_physics::PushPoint::Hip,
-        }
-    }
-}
 
 /// A push in a scenario file: a forward (and optional upward) force on the torso COM (or the
 /// hip) during one step, a time window, or from a phase of one step for a time.
@@ -61,8 +40,8 @@ pub struct PushSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub duration: Option<f64>,
     /// Where it acts: the torso's centre of mass, or the hip (book §7.4.2).
-    #[serde(default, skip_serializing_if = "PushAt::is_torso")]
-    pub at: PushAt,
+    #[serde(default, skip_serializing_if = "PushPoint::is_torso")]
+    pub at: PushPoint,
 }
 
 impl PushSpec {
@@ -448,7 +427,7 @@ impl Scenario {
                             end: 0.0,
                         },
                     },
-                    at: p.at.point(),
+                    at: p.at,
                 })
                 .collect(),
             noise: (self.noise_percent > 0.0)
