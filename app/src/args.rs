@@ -60,7 +60,8 @@ pub struct RunArgs {
     pinned_foot: bool,
     /// Stride-to-stride layer over the controller: off | pi (event-based PI control of the
     /// average walking rate, book §7.3: the gait's coefficients updated at each impact) |
-    /// library (at each impact the library gait nearest the state, via a transition step).
+    /// library (at each impact the library gait nearest the state, via a transition step) |
+    /// library+pi (both: PI on whichever library gait the walker is on).
     #[arg(long)]
     stride: Option<String>,
     /// K_P of --stride pi (default 5, the book's §7.4).
@@ -72,6 +73,13 @@ pub struct RunArgs {
     /// The walking rate --stride pi holds (m/s; default: the gait's own).
     #[arg(long, allow_hyphen_values = true)]
     speed_target: Option<f64>,
+    /// Within the stride, turn the torso against a push: by the external torque about the
+    /// stance foot, estimated from the state every tick ([lean] in a scenario for the rest).
+    #[arg(long)]
+    lean: bool,
+    /// The largest torso turn of --lean (rad, 0..=1.2; default 0.8).
+    #[arg(long, allow_hyphen_values = true)]
+    lean_max: Option<f64>,
     /// How the controllers treat a phase s outside [0, 1]: extrapolate (the Bézier curves
     /// beyond the step, the default) | saturate (s held in [0, 1]).
     #[arg(long)]
@@ -198,7 +206,7 @@ impl RunArgs {
             s.phase = option_value("phase", "extrapolate | saturate", v)?;
         }
         if let Some(v) = &self.stride {
-            s.stride.mode = option_value("stride", "off | pi | library", v)?;
+            s.stride.mode = option_value("stride", "off | pi | library | library+pi", v)?;
         }
         if let Some(k) = self.stride_kp {
             s.stride.kp = k;
@@ -208,6 +216,10 @@ impl RunArgs {
         }
         if let Some(v) = self.speed_target {
             s.stride.speed_target = Some(v);
+        }
+        s.lean.enabled |= self.lean;
+        if let Some(v) = self.lean_max {
+            s.lean.max = v;
         }
         s.enforce_friction |= self.enforce_friction;
         s.validate()?;

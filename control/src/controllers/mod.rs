@@ -5,6 +5,7 @@
 //! that times any of them ([`timed`]).
 
 pub mod ctpd;
+pub mod lean;
 pub mod mpc;
 pub mod qp;
 pub mod retarget;

@@ -2,6 +2,7 @@
 //! impact through one transition step of book §7.2 (7.11)–(7.13)
 //! ([`crate::gait::transition::transition`]).
 
+use crate::controllers::lean::{self, Lean};
 use crate::controllers::mpc::MpcOptions;
 use crate::controllers::stride::{self, LibraryAdaptation, StridePi};
 use crate::controllers::{self, BoxedController, ControllerError};
@@ -46,6 +47,10 @@ pub struct GaitSchedule {
     stride: Option<StridePi>,
     /// Gait adaptation from the library at each impact.
     adapt: Option<LibraryAdaptation>,
+    /// Leaning into a push, within the stride.
+    lean: Option<Lean>,
+    /// The lean last applied to `inner`'s coefficients, rad.
+    leaning: f64,
     inner: BoxedController,
 }
 
@@ -80,7 +85,20 @@ impl GaitSchedule {
             transition_from: None,
             stride: None,
             adapt: None,
+            lean: None,
+            leaning: 0.0,
         }
+    }
+
+    /// Adds the lean layer: every tick, the torso leans against the external torque about the
+    /// stance foot estimated from the state ([`crate::controllers::lean`]).
+    pub fn set_lean(&mut self, lean: Lean) {
+        self.lean = Some(lean);
+    }
+
+    /// The lean layer, if on.
+    pub fn lean(&self) -> Option<&Lean> {
+        self.lean.as_ref()
     }
 
     /// Adds gait adaptation from the library: at each impact where no switch is under way, the
@@ -168,14 +186,26 @@ impl GaitSchedule {
 
 impl Controller for GaitSchedule {
     fn control(&mut self, t: f64, x: &State) -> Torques {
-        self.inner.control(t, x)
+        self.control_at(t, x, &Pose::new(&x.q))
     }
 
     fn control_at(&mut self, t: f64, x: &State, pose: &Pose) -> Torques {
+        if let Some(lean) = &mut self.lean {
+            let angle = lean.update(&self.model, t, x);
+            if angle != 0.0 || self.leaning != 0.0 {
+                // Every controller here follows new coefficients in place.
+                self.inner
+                    .set_alpha(&lean::leaned(&self.following.alpha, angle));
+                self.leaning = angle;
+            }
+        }
         self.inner.control_at(t, x, pose)
     }
 
     fn on_impact(&mut self, t: f64, post: &State) {
+        if let Some(lean) = &mut self.lean {
+            lean.on_impact();
+        }
         if let Some(adapt) = &self.adapt
             && self.queue.is_empty()
             && self.transition_from.is_none()
@@ -206,6 +236,12 @@ impl Controller for GaitSchedule {
             // The transition step ended on S ∩ Z_β: β from here (7.12b).
             let target = self.gait.clone();
             self.rebuild(&target);
+            // With `library+pi`, β's own PI layer takes over from this impact.
+            self.stride = self
+                .adapt
+                .as_ref()
+                .and_then(|a| a.pi_for(&target.name))
+                .map(|pi| pi.restarted(t));
         } else if let Some(pi) = &mut self.stride {
             // Case I (7.17): the post-impact state is on the updated gait's manifold already.
             let alpha = pi.on_impact(t, stride::step_length(&self.model, post));

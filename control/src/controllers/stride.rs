@@ -268,6 +268,18 @@ impl StridePi {
         self.alpha()
     }
 
+    /// The same law, reset (no error, no update), with the step under way begun at `t`: a PI
+    /// layer that takes over from another gait's at the impact at `t`.
+    pub fn restarted(&self, t: f64) -> StridePi {
+        StridePi {
+            e: 0.0,
+            w: 0.0,
+            last_impact: t,
+            step: 0,
+            ..self.clone()
+        }
+    }
+
     /// `α* + w δα`.
     pub fn alpha(&self) -> Alpha {
         self.nominal + self.delta * self.w
@@ -351,6 +363,9 @@ mod tests {
 pub struct LibraryAdaptation {
     /// The gaits, and σ+ at each one's post-impact fixed point, slowest first.
     pub gaits: Vec<(Gait, f64)>,
+    /// `--stride library+pi`: each gait's PI layer, by gait name, taken up when the walker
+    /// settles on that gait.
+    pi: HashMap<String, StridePi>,
 }
 
 impl LibraryAdaptation {
@@ -365,7 +380,20 @@ impl LibraryAdaptation {
             })
             .collect();
         gaits.sort_by(|a, b| a.1.total_cmp(&b.1));
-        LibraryAdaptation { gaits }
+        LibraryAdaptation {
+            gaits,
+            pi: HashMap::new(),
+        }
+    }
+
+    /// Runs `pi` while the walker is on gait `name` (`--stride library+pi`).
+    pub fn set_pi(&mut self, name: &str, pi: StridePi) {
+        self.pi.insert(name.into(), pi);
+    }
+
+    /// The PI layer for gait `name`, if the combination is on.
+    pub fn pi_for(&self, name: &str) -> Option<&StridePi> {
+        self.pi.get(name)
     }
 
     /// The gait to walk next from `post`, on gait `current`: one library gait toward the one

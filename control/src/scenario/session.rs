@@ -4,7 +4,8 @@
 //! events with their ticks, [`Session::apply`]) replays bit for bit anywhere.
 
 use super::event::{Change, Event, EventError};
-use super::spec::{Scenario, ScenarioError, StrideMode, StrideSpec};
+use super::spec::{Scenario, ScenarioError, StrideSpec};
+use crate::controllers::lean::Lean;
 use crate::controllers::schedule::GaitSchedule;
 use crate::controllers::stride::{self, StridePi};
 use crate::controllers::timed::Timed;
@@ -178,30 +179,47 @@ impl Session {
             &setup.gait,
             &scenario.mpc,
         );
-        match scenario.stride.mode {
-            StrideMode::Off => {}
-            StrideMode::Pi => {
-                schedule.set_stride(stride_pi(&scenario.stride, &setup.nominal, &setup.gait)?)
+        let mode = scenario.stride.mode;
+        if mode.pi() {
+            schedule.set_stride(stride_pi(&scenario.stride, &setup.nominal, &setup.gait)?);
+        }
+        if mode.library() {
+            let lib = GaitLibrary::scan(Path::new(library::DEFAULT_DIR));
+            // The run's own gait is a candidate too: undisturbed, it stays on it.
+            let mut gaits: Vec<Gait> = lib
+                .speeds
+                .iter()
+                .filter_map(|g| Gait::load(&g.path).ok())
+                .filter(|g| g.name != setup.gait.name)
+                .collect();
+            gaits.push(setup.gait.clone());
+            if gaits.len() < 2 {
+                return Err(ScenarioError::Value {
+                    field: "stride (--stride library)",
+                    expected: "a gait library",
+                    value: format!("none in {}/", library::DEFAULT_DIR),
+                });
             }
-            StrideMode::Library => {
-                let lib = GaitLibrary::scan(Path::new(library::DEFAULT_DIR));
-                // The run's own gait is a candidate too: undisturbed, it stays on it.
-                let mut gaits: Vec<Gait> = lib
-                    .speeds
-                    .iter()
-                    .filter_map(|g| Gait::load(&g.path).ok())
-                    .filter(|g| g.name != setup.gait.name)
-                    .collect();
-                gaits.push(setup.gait.clone());
-                if gaits.len() < 2 {
-                    return Err(ScenarioError::Value {
-                        field: "stride (--stride library)",
-                        expected: "a gait library",
-                        value: format!("none in {}/", library::DEFAULT_DIR),
-                    });
+            let mut adapt = stride::LibraryAdaptation::new(&setup.nominal, gaits.clone());
+            if mode.pi() {
+                // Each library gait's own PI layer, its direction found now (cached per
+                // process), so that an impact never waits for it. The target is the run's.
+                let spec = StrideSpec {
+                    speed_target: Some(match scenario.stride.speed_target {
+                        Some(v) => v,
+                        None => schedule.stride().map_or(0.0, |p| p.target),
+                    }),
+                    from_step: 0,
+                    ..scenario.stride.clone()
+                };
+                for g in &gaits {
+                    adapt.set_pi(&g.name, stride_pi(&spec, &setup.nominal, g)?);
                 }
-                schedule.set_adaptation(stride::LibraryAdaptation::new(&setup.nominal, gaits));
             }
+            schedule.set_adaptation(adapt);
+        }
+        if scenario.lean.enabled {
+            schedule.set_lean(Lean::new(&setup.nominal, scenario.lean));
         }
         let controller = match timing {
             Timing::EveryTick => Timed::recording(schedule),

@@ -3,6 +3,7 @@
 
 use super::event::{self, Event, EventError};
 use super::limits::MAX_TORSO_MASS_SCALE;
+use crate::controllers::lean::LeanSpec;
 use crate::controllers::mpc::MpcOptions;
 use crate::controllers::{self, BoxedController};
 use crate::gait::{Gait, PhaseMode};
@@ -63,6 +64,30 @@ pub enum StrideMode {
     /// Gait adaptation: at each impact the library gait nearest the post-impact state,
     /// through a transition step ([`crate::controllers::stride::LibraryAdaptation`]).
     Library,
+    /// Both: gait adaptation from the library, and event-based PI control of the walking rate
+    /// on whichever library gait the walker is on (restarted on each at its first impact).
+    #[serde(rename = "library+pi")]
+    LibraryPi,
+}
+
+impl StrideMode {
+    /// Every layer's name, as `--stride`, `[stride] mode` and a sweep's `stride` axis take it.
+    pub const NAMES: &'static [&'static str] = &["off", "pi", "library", "library+pi"];
+
+    /// The layer named `name`, if it is one of [`StrideMode::NAMES`].
+    pub fn parse(name: &str) -> Option<StrideMode> {
+        serde_json::from_value(serde_json::Value::String(name.into())).ok()
+    }
+
+    /// Whether the layer runs PI control of the walking rate.
+    pub fn pi(self) -> bool {
+        matches!(self, StrideMode::Pi | StrideMode::LibraryPi)
+    }
+
+    /// Whether the layer adapts the gait from the library.
+    pub fn library(self) -> bool {
+        matches!(self, StrideMode::Library | StrideMode::LibraryPi)
+    }
 }
 
 /// The stride-to-stride layer (`[stride]` table; `--stride pi --stride-kp --stride-ki
@@ -167,6 +192,9 @@ pub struct Scenario {
     /// A stride-to-stride layer over the controller (`[stride]` table).
     #[serde(skip_serializing_if = "StrideSpec::is_off")]
     pub stride: StrideSpec,
+    /// Leaning into a push, within the stride (`[lean]` table; `--lean`).
+    #[serde(skip_serializing_if = "is_default_lean")]
+    pub lean: LeanSpec,
     /// Plant links heavier or lighter than the controller's model (`[plant]` table).
     #[serde(skip_serializing_if = "PlantScale::is_nominal")]
     pub plant: PlantScale,
@@ -203,11 +231,16 @@ impl Default for Scenario {
             push: Vec::new(),
             mpc: MpcOptions::default(),
             stride: StrideSpec::default(),
+            lean: LeanSpec::default(),
             plant: PlantScale::default(),
             phase: PhaseMode::Extrapolate,
             events: Vec::new(),
         }
     }
+}
+
+fn is_default_lean(l: &LeanSpec) -> bool {
+    *l == LeanSpec::default()
 }
 
 fn is_extrapolate(p: &PhaseMode) -> bool {
@@ -315,6 +348,9 @@ impl Scenario {
             if !(v > 0.0 && v <= MAX_TORSO_MASS_SCALE) {
                 return bad(field, "a mass and inertia scale in (0, 50]", v);
             }
+        }
+        if let Some((field, expected, v)) = self.lean.out_of_range() {
+            return bad(field, expected, v);
         }
         let st = &self.stride;
         if !(st.kp.is_finite() && st.ki.is_finite()) {

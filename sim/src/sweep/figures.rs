@@ -71,6 +71,7 @@ pub fn label(field: Field) -> &'static str {
         Field::Controller => "controller",
         Field::Gait => "gait",
         Field::Stride => "stride layer",
+        Field::Lean => "lean layer",
     }
 }
 

@@ -28,7 +28,7 @@
 use crate::{Error, Result};
 use std::path::PathBuf;
 use walker_control::Scenario;
-use walker_control::scenario::PushSpec;
+use walker_control::scenario::{PushSpec, StrideMode};
 
 /// Above this many runs a sweep needs `--yes` (about 35 core-days of 15-step MPC runs).
 pub const CONFIRM_ABOVE: u64 = 10_000_000;
@@ -51,13 +51,15 @@ pub enum Field {
     Steps,
     Controller,
     Gait,
-    /// The stride-to-stride layer: `off`, `pi` or `library` (the base's `[stride]` settings
-    /// otherwise).
+    /// The stride-to-stride layer: `off`, `pi`, `library` or `library+pi` (the base's
+    /// `[stride]` settings otherwise).
     Stride,
+    /// The lean layer, `off` or `on` (`[lean] enabled`).
+    Lean,
 }
 
 impl Field {
-    pub const ALL: [(&'static str, Field); 14] = [
+    pub const ALL: [(&'static str, Field); 15] = [
         ("push.force", Field::PushForce),
         ("push.direction_deg", Field::PushDirection),
         ("push.onset_phase", Field::PushOnsetPhase),
@@ -72,6 +74,7 @@ impl Field {
         ("controller", Field::Controller),
         ("gait", Field::Gait),
         ("stride", Field::Stride),
+        ("lean", Field::Lean),
     ];
 
     pub fn name(self) -> &'static str {
@@ -80,7 +83,10 @@ impl Field {
 
     /// Whether the axis takes names (a categorical axis), not numbers.
     pub fn categorical(self) -> bool {
-        matches!(self, Field::Controller | Field::Gait | Field::Stride)
+        matches!(
+            self,
+            Field::Controller | Field::Gait | Field::Stride | Field::Lean
+        )
     }
 
     /// Whether the axis takes whole numbers.
@@ -323,9 +329,15 @@ impl SweepSpec {
                                     all.join(", ")
                                 )
                             }),
-                        Field::Stride => match name.as_str() {
-                            "off" | "pi" | "library" => Ok(()),
-                            _ => Err(format!("unknown stride layer `{name}` (off, pi, library)")),
+                        Field::Stride => StrideMode::parse(name).map(|_| ()).ok_or_else(|| {
+                            format!(
+                                "unknown stride layer `{name}` ({})",
+                                StrideMode::NAMES.join(", ")
+                            )
+                        }),
+                        Field::Lean => match name.as_str() {
+                            "off" | "on" => Ok(()),
+                            _ => Err(format!("unknown lean `{name}` (off, on)")),
                         },
                         _ => walker_control::gait::Gait::load(std::path::Path::new(name))
                             .map(|_| ())
@@ -450,12 +462,10 @@ impl SweepSpec {
                 Field::Controller => s.controller = v.name().to_string(),
                 Field::Gait => s.gait = Some(PathBuf::from(v.name())),
                 Field::Stride => {
-                    s.stride.mode = match v.name() {
-                        "pi" => walker_control::scenario::StrideMode::Pi,
-                        "library" => walker_control::scenario::StrideMode::Library,
-                        _ => walker_control::scenario::StrideMode::Off,
-                    }
+                    // Checked when the spec was read.
+                    s.stride.mode = StrideMode::parse(v.name()).unwrap_or_default();
                 }
+                Field::Lean => s.lean.enabled = v.name() == "on",
             }
         }
         if let Some(p) = push {
