@@ -90,10 +90,34 @@ impl GaitSchedule {
         }
     }
 
-    /// Adds the lean layer: every tick, the torso leans against the external torque about the
-    /// stance foot estimated from the state ([`crate::controllers::lean`]).
-    pub fn set_lean(&mut self, lean: Lean) {
-        self.lean = Some(lean);
+    /// Puts on (or, with `None`, takes off) the lean layer: every tick, the torso turns against
+    /// the external torque about the stance foot estimated from the state
+    /// ([`crate::controllers::lean`]).
+    pub fn set_lean(&mut self, lean: Option<Lean>) {
+        if lean.is_none() && self.leaning != 0.0 {
+            self.inner.set_alpha(&self.following.alpha);
+            self.leaning = 0.0;
+        }
+        self.lean = lean;
+    }
+
+    /// Takes the stride-to-stride layers off (a switch under way goes on).
+    pub fn clear_stride(&mut self) {
+        if let Some(pi) = self.stride.take()
+            && pi.w != 0.0
+        {
+            // Back to the gait's own coefficients.
+            let alpha = self.gait.alpha;
+            if self.transition_from.is_none() && self.inner.set_alpha(&alpha) {
+                self.following.alpha = alpha;
+            }
+        }
+        self.adapt = None;
+    }
+
+    /// The gait the walker is on, or is switching to.
+    pub fn gait(&self) -> &Gait {
+        &self.gait
     }
 
     /// The lean layer, if on.

@@ -16,9 +16,14 @@
 //! t = 4.0
 //! residual = [5.0, 0.0, 0.0, 0.0]  # N m added to the controller's torques from now on;
 //!                                  # or `torques = [...]`, the motors driven directly
+//! [[event]]
+//! t = 5.0
+//! stride = "pi"           # a stride-to-stride layer from now on (off, pi, library, library+pi)
+//! lean = true             # the lean layer on or off (the scenario's `[lean]` settings)
 //! ```
 
 use super::limits::MAX_TORSO_MASS_SCALE;
+use super::spec::StrideMode;
 use crate::controllers::CONTROLLERS;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -52,14 +57,15 @@ pub struct Event {
     /// speed per step (the window's speed selector).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub speed: Option<f64>,
-    /// What drives the motors from now on (`residual` or `torques`).
+    /// What drives the motors from now on (`residual` or `torques`), and the layers over the
+    /// controller (`stride`, `lean`).
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
-    pub motors: Option<Box<Motors>>,
+    pub more: Option<Box<More>>,
 }
 
-/// The `residual` and `torques` keys of an event.
+/// The keys an event holds rarely, boxed: `residual`, `torques`, `stride` and `lean`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
-pub struct Motors {
+pub struct More {
     /// N m on q1..q4 added to the controller's torques from now on, the sum clipped to the
     /// motor limits (a learning agent's residual action, `walker.envs`).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -68,6 +74,20 @@ pub struct Motors {
     /// the controller only follows the steps.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub torques: Option<[f64; 4]>,
+    /// The stride-to-stride layer from now on (PI restarts on the gait being walked).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stride: Option<StrideMode>,
+    /// The lean layer on or off from now on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lean: Option<bool>,
+}
+
+impl More {
+    fn with(set: impl FnOnce(&mut More)) -> More {
+        let mut m = More::default();
+        set(&mut m);
+        m
+    }
 }
 
 /// One change, as applied.
@@ -81,6 +101,8 @@ pub enum Change {
     Speed(f64),
     Residual([f64; 4]),
     Torques([f64; 4]),
+    Stride(StrideMode),
+    Lean(bool),
 }
 
 /// The keys an `[[event]]` table may hold.
@@ -94,6 +116,8 @@ pub const KEYS: &[&str] = &[
     "speed",
     "residual",
     "torques",
+    "stride",
+    "lean",
 ];
 
 /// A bad event: its index in the list, the key, and what is wrong.
@@ -123,18 +147,10 @@ impl Event {
             Change::Controller(c) => e.controller = Some(c),
             Change::Gait(g) => e.gait = Some(g.into_boxed_path()),
             Change::Speed(v) => e.speed = Some(v),
-            Change::Residual(u) => {
-                e.motors = Some(Box::new(Motors {
-                    residual: Some(u),
-                    torques: None,
-                }))
-            }
-            Change::Torques(u) => {
-                e.motors = Some(Box::new(Motors {
-                    residual: None,
-                    torques: Some(u),
-                }))
-            }
+            Change::Residual(u) => e.more = Some(Box::new(More::with(|m| m.residual = Some(u)))),
+            Change::Torques(u) => e.more = Some(Box::new(More::with(|m| m.torques = Some(u)))),
+            Change::Stride(v) => e.more = Some(Box::new(More::with(|m| m.stride = Some(v)))),
+            Change::Lean(v) => e.more = Some(Box::new(More::with(|m| m.lean = Some(v)))),
         }
         e
     }
@@ -160,12 +176,18 @@ impl Event {
         if let Some(v) = self.speed {
             out.push(Change::Speed(v));
         }
-        if let Some(m) = &self.motors {
+        if let Some(m) = &self.more {
             if let Some(u) = m.residual {
                 out.push(Change::Residual(u));
             }
             if let Some(u) = m.torques {
                 out.push(Change::Torques(u));
+            }
+            if let Some(v) = m.stride {
+                out.push(Change::Stride(v));
+            }
+            if let Some(v) = m.lean {
+                out.push(Change::Lean(v));
             }
         }
         out
@@ -223,6 +245,32 @@ impl Event {
             .map_err(|(f, m)| err(f, m))?;
         let torques = numbers::<4>(&table, "torques", "four torques [q1, q2, q3, q4] (N m)")
             .map_err(|(f, m)| err(f, m))?;
+        let stride = text("stride")?
+            .map(|v| {
+                StrideMode::parse(&v).ok_or_else(|| {
+                    err(
+                        Some("stride"),
+                        format!("must be one of {} (got `{v}`)", StrideMode::NAMES.join(", ")),
+                    )
+                })
+            })
+            .transpose()?;
+        let lean = match table.get("lean") {
+            None => None,
+            Some(toml::Value::Boolean(b)) => Some(*b),
+            Some(other) => {
+                return Err(err(
+                    Some("lean"),
+                    format!("must be true or false (got {})", other.type_str()),
+                ));
+            }
+        };
+        let more = More {
+            residual,
+            torques,
+            stride,
+            lean,
+        };
         Ok(Event {
             t,
             push,
@@ -231,8 +279,7 @@ impl Event {
             controller: text("controller")?,
             gait: text("gait")?.map(|g| PathBuf::from(g).into_boxed_path()),
             speed: number("speed")?,
-            motors: (residual.is_some() || torques.is_some())
-                .then(|| Box::new(Motors { residual, torques })),
+            more: (more != More::default()).then(|| Box::new(more)),
         })
     }
 }
@@ -335,7 +382,7 @@ pub fn validate(events: &[Event]) -> Result<(), EventError> {
                 format!("unknown controller `{c}` (available: {})", names.join(", ")),
             ));
         }
-        let motors = e.motors.as_deref().cloned().unwrap_or_default();
+        let motors = e.more.as_deref().cloned().unwrap_or_default();
         for (key, u) in [("residual", motors.residual), ("torques", motors.torques)] {
             if let Some(u) = u
                 && !u.iter().all(|v| v.is_finite())

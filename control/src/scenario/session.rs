@@ -4,7 +4,7 @@
 //! events with their ticks, [`Session::apply`]) replays bit for bit anywhere.
 
 use super::event::{Change, Event, EventError};
-use super::spec::{Scenario, ScenarioError, StrideSpec};
+use super::spec::{Scenario, ScenarioError, StrideMode, StrideSpec};
 use crate::controllers::lean::Lean;
 use crate::controllers::schedule::GaitSchedule;
 use crate::controllers::stride::{self, StridePi};
@@ -104,6 +104,8 @@ pub struct Session {
     /// The plant's torso-mass scale and the input noise (percent) in force.
     torso_mass_scale: f64,
     noise_percent: f64,
+    /// The stride-to-stride layer in force.
+    stride_mode: StrideMode,
     /// The gait file the controller's schedule ends on (`None`: the built-in thesis gait).
     gait_path: Option<PathBuf>,
     gaits: HashMap<PathBuf, Gait>,
@@ -158,6 +160,58 @@ fn stride_pi(spec: &StrideSpec, model: &Model, gait: &Gait) -> Result<StridePi, 
     ))
 }
 
+/// Puts the stride-to-stride layers of `spec` on `schedule` (replacing any), around the gait
+/// it walks, with the step under way begun at `now`.
+fn install_stride(
+    schedule: &mut GaitSchedule,
+    spec: &StrideSpec,
+    model: &Model,
+    now: f64,
+) -> Result<(), ScenarioError> {
+    schedule.clear_stride();
+    let gait = schedule.gait().clone();
+    let mode = spec.mode;
+    if mode.pi() {
+        schedule.set_stride(stride_pi(spec, model, &gait)?.restarted(now));
+    }
+    if mode.library() {
+        let lib = GaitLibrary::scan(Path::new(library::DEFAULT_DIR));
+        // The run's own gait is a candidate too: undisturbed, it stays on it.
+        let mut gaits: Vec<Gait> = lib
+            .speeds
+            .iter()
+            .filter_map(|g| Gait::load(&g.path).ok())
+            .filter(|g| g.name != gait.name)
+            .collect();
+        gaits.push(gait.clone());
+        if gaits.len() < 2 {
+            return Err(ScenarioError::Value {
+                field: "stride (--stride library)",
+                expected: "a gait library",
+                value: format!("none in {}/", library::DEFAULT_DIR),
+            });
+        }
+        let mut adapt = stride::LibraryAdaptation::new(model, gaits.clone());
+        if mode.pi() {
+            // Each library gait's own PI layer, its direction found now (cached per process),
+            // so that an impact never waits for it. The target is the run's.
+            let each = StrideSpec {
+                speed_target: Some(match spec.speed_target {
+                    Some(v) => v,
+                    None => schedule.stride().map_or(0.0, |p| p.target),
+                }),
+                from_step: 0,
+                ..spec.clone()
+            };
+            for g in &gaits {
+                adapt.set_pi(&g.name, stride_pi(&each, model, g)?);
+            }
+        }
+        schedule.set_adaptation(adapt);
+    }
+    Ok(())
+}
+
 impl Session {
     /// Builds `scenario` (validated, its events included: an unreadable gait or a speed the
     /// library lacks is an error naming the event) and stands at t = 0.
@@ -179,48 +233,13 @@ impl Session {
             &setup.gait,
             &scenario.mpc,
         );
-        let mode = scenario.stride.mode;
-        if mode.pi() {
-            schedule.set_stride(stride_pi(&scenario.stride, &setup.nominal, &setup.gait)?);
-        }
-        if mode.library() {
-            let lib = GaitLibrary::scan(Path::new(library::DEFAULT_DIR));
-            // The run's own gait is a candidate too: undisturbed, it stays on it.
-            let mut gaits: Vec<Gait> = lib
-                .speeds
-                .iter()
-                .filter_map(|g| Gait::load(&g.path).ok())
-                .filter(|g| g.name != setup.gait.name)
-                .collect();
-            gaits.push(setup.gait.clone());
-            if gaits.len() < 2 {
-                return Err(ScenarioError::Value {
-                    field: "stride (--stride library)",
-                    expected: "a gait library",
-                    value: format!("none in {}/", library::DEFAULT_DIR),
-                });
-            }
-            let mut adapt = stride::LibraryAdaptation::new(&setup.nominal, gaits.clone());
-            if mode.pi() {
-                // Each library gait's own PI layer, its direction found now (cached per
-                // process), so that an impact never waits for it. The target is the run's.
-                let spec = StrideSpec {
-                    speed_target: Some(match scenario.stride.speed_target {
-                        Some(v) => v,
-                        None => schedule.stride().map_or(0.0, |p| p.target),
-                    }),
-                    from_step: 0,
-                    ..scenario.stride.clone()
-                };
-                for g in &gaits {
-                    adapt.set_pi(&g.name, stride_pi(&spec, &setup.nominal, g)?);
-                }
-            }
-            schedule.set_adaptation(adapt);
-        }
-        if scenario.lean.enabled {
-            schedule.set_lean(Lean::new(&setup.nominal, scenario.lean));
-        }
+        install_stride(&mut schedule, &scenario.stride, &setup.nominal, 0.0)?;
+        schedule.set_lean(
+            scenario
+                .lean
+                .enabled
+                .then(|| Lean::new(&setup.nominal, scenario.lean)),
+        );
         let controller = match timing {
             Timing::EveryTick => Timed::recording(schedule),
             Timing::Latest => Timed::latest(schedule),
@@ -240,6 +259,7 @@ impl Session {
             held: Vec2::zeros(),
             torso_mass_scale: scenario.torso_mass_scale,
             noise_percent: scenario.noise_percent,
+            stride_mode: scenario.stride.mode,
             gait_path: scenario.gait.clone(),
             gaits: HashMap::new(),
             library: None,
@@ -291,6 +311,16 @@ impl Session {
                     Change::Controller(name) => {
                         controllers::build_with(name, &self.nominal, gait, &self.scenario.mpc)
                             .map_err(|e| err("controller", e.to_string()))?;
+                    }
+                    Change::Stride(mode) => {
+                        // On the starting gait: a layer the run's gait cannot take fails now.
+                        let spec = StrideSpec {
+                            mode: *mode,
+                            ..self.scenario.stride.clone()
+                        };
+                        let mut trial = self.controller.inner.clone();
+                        install_stride(&mut trial, &spec, &self.nominal, e.t)
+                            .map_err(|e| err("stride", e.to_string()))?;
                     }
                     _ => {}
                 }
@@ -355,6 +385,16 @@ impl Session {
     /// The input noise in force, percent.
     pub fn noise_percent(&self) -> f64 {
         self.noise_percent
+    }
+
+    /// The stride-to-stride layer in force.
+    pub fn stride_mode(&self) -> StrideMode {
+        self.stride_mode
+    }
+
+    /// Whether the lean layer is on.
+    pub fn leaning(&self) -> bool {
+        self.controller.inner.lean().is_some()
     }
 
     /// The nominal model the controllers use.
@@ -479,6 +519,20 @@ impl Session {
                 .inner
                 .switch_controller(name)
                 .map_err(|e| e.to_string())?,
+            Change::Stride(mode) => {
+                let spec = StrideSpec {
+                    mode: *mode,
+                    ..self.scenario.stride.clone()
+                };
+                let now = self.sim.time();
+                install_stride(&mut self.controller.inner, &spec, &self.nominal, now)
+                    .map_err(|e| e.to_string())?;
+                self.stride_mode = *mode;
+            }
+            Change::Lean(on) => {
+                let lean = on.then(|| Lean::new(&self.nominal, self.scenario.lean));
+                self.controller.inner.set_lean(lean);
+            }
             Change::Gait(_) | Change::Speed(_) => {
                 let from = self.gait_path.clone();
                 let paths = self.requested_paths(change, from.as_deref())?;
@@ -523,6 +577,7 @@ impl Session {
             held: self.held,
             torso_mass_scale: self.torso_mass_scale,
             noise_percent: self.noise_percent,
+            stride_mode: self.stride_mode,
             gait_path: self.gait_path.clone(),
             gaits: self.gaits.clone(),
             library: self.library.clone(),
