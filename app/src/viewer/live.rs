@@ -7,7 +7,9 @@ use std::collections::VecDeque;
 use std::path::Path;
 use std::path::PathBuf;
 use std::time::Duration;
+use walker_sim::control::controllers::lean::LeanSpec;
 use walker_sim::control::controllers::schedule::Phase;
+use walker_sim::control::scenario::{StrideMode, StrideSpec};
 use walker_sim::control::{Change, Scenario, Session, Timing};
 use walker_sim::physics::kinematics::Skeleton;
 use walker_sim::physics::{HybridSim, Leg, Outcome, Sample, Vec2};
@@ -54,6 +56,9 @@ pub fn check_ranges(s: &Scenario) -> Result<()> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
     pub controller: String,
+    /// The stride-to-stride layer and the lean layer over the controller.
+    pub stride: StrideMode,
+    pub lean: bool,
     pub gait: Option<PathBuf>,
     pub torso_mass_scale: f64,
     pub noise_percent: f64,
@@ -74,6 +79,8 @@ impl Settings {
     pub fn from_scenario(s: &Scenario) -> Settings {
         Settings {
             controller: s.controller.clone(),
+            stride: s.stride.mode,
+            lean: s.lean.enabled,
             gait: s.gait.clone(),
             torso_mass_scale: clamp(s.torso_mass_scale, MASS_SCALE_RANGE),
             noise_percent: clamp(s.noise_percent, NOISE_RANGE),
@@ -249,6 +256,14 @@ impl Live {
     fn scenario_for(base: &Scenario, s: &Settings) -> Scenario {
         Scenario {
             controller: s.controller.clone(),
+            stride: StrideSpec {
+                mode: s.stride,
+                ..base.stride.clone()
+            },
+            lean: LeanSpec {
+                enabled: s.lean,
+                ..base.lean
+            },
             gait: s.gait.clone(),
             torso_mass_scale: s.torso_mass_scale,
             noise_percent: s.noise_percent,
@@ -359,6 +374,17 @@ impl Live {
                 self.set_twin(true);
             }
         }
+    }
+
+    /// Puts the stride-to-stride layer `mode` over the controller from now on (a PI layer
+    /// starts on the gait being walked).
+    pub fn set_stride(&mut self, mode: StrideMode) {
+        self.change(Change::Stride(mode));
+    }
+
+    /// Turns the lean layer on or off from now on.
+    pub fn set_lean(&mut self, on: bool) {
+        self.change(Change::Lean(on));
     }
 
     /// Applies the plant-mass and noise settings to the running simulation.
@@ -614,6 +640,8 @@ impl Live {
     /// The panel shows what the run's events set (a recording changes the mass, say).
     fn sync_settings(&mut self) {
         self.settings.controller = self.session.controller.inner.name().to_string();
+        self.settings.stride = self.session.stride_mode();
+        self.settings.lean = self.session.leaning();
         self.settings.torso_mass_scale = self.session.torso_mass_scale();
         self.settings.noise_percent = self.session.noise_percent();
         self.settings.gait = self.session.gait_path().map(Path::to_path_buf);
@@ -1112,5 +1140,55 @@ mod tests {
             headless.sim().trajectory.samples == window,
             "headless differs from the window"
         );
+    }
+
+    /// The layers chosen in the window apply from that tick, are recorded as events, survive a
+    /// reset, and the recording replays bit for bit: PI on the 0.5 m/s library gait, then the
+    /// lean under a push, then the library layer with PI.
+    #[test]
+    fn layers_chosen_in_the_window_are_recorded_and_replay() {
+        let mut l = Live::new(Scenario {
+            controller: "ctpd".into(),
+            gait: Some(PathBuf::from(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../assets/gaits/hzd-0.5.json"
+            ))),
+            steps: 100_000,
+            ..Scenario::default()
+        })
+        .unwrap();
+        l.run_for(0.6);
+        l.set_stride(StrideMode::Pi);
+        assert_eq!(l.settings.stride, StrideMode::Pi);
+        assert!(l.session.controller.inner.stride().is_some());
+        l.run_for(1.0);
+        l.set_lean(true);
+        assert!(l.settings.lean);
+        l.settings.push_force = 20.0;
+        l.settings.push_duration = 0.4;
+        l.push_now();
+        l.run_for(1.0);
+        let lean = l.session.controller.inner.lean().unwrap();
+        assert!(lean.torque().is_finite());
+        l.set_stride(StrideMode::LibraryPi);
+        l.run_for(1.5);
+        assert!(l.outcome().is_none(), "{:?}", l.outcome());
+        let recording = l.recording();
+        let layers: Vec<_> = recording
+            .events
+            .iter()
+            .filter_map(|e| e.more.as_ref())
+            .filter(|m| m.stride.is_some() || m.lean.is_some())
+            .collect();
+        assert_eq!(layers.len(), 3, "{:?}", recording.events);
+        let text = recording.to_toml().unwrap();
+        assert!(text.contains("stride = \"library+pi\"") && text.contains("lean = true"));
+        let window = l.sim().trajectory.samples.clone();
+        let (replayed, _) = Session::new(&recording, Timing::Latest).unwrap().run();
+        assert!(replayed.samples == window, "the replay differs from the window");
+        // A reset keeps the layers chosen.
+        l.reset();
+        assert_eq!(l.session.stride_mode(), StrideMode::LibraryPi);
+        assert!(l.session.leaning());
     }
 }

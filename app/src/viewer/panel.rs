@@ -10,6 +10,7 @@ use egui_plot::{HLine, Line, LineStyle, Points};
 use walker_sim::control::CONTROLLERS;
 use walker_sim::control::controllers::ctpd::THESIS_LIMITS;
 use walker_sim::control::controllers::schedule::Phase;
+use walker_sim::control::scenario::StrideMode;
 use walker_sim::physics::{Outcome, Sample};
 
 const JOINT_COLORS: [egui::Color32; 5] = [
@@ -141,6 +142,41 @@ fn slider(ui: &mut egui::Ui, value: &mut f64, range: (f64, f64), text: &str) -> 
             .text(text),
     )
     .changed()
+}
+
+/// The layers over the controller: a stride-to-stride one (book ch. 7) and the lean, each
+/// applied from now on and recorded as an event.
+fn layers(ui: &mut egui::Ui, live: &mut Live) {
+    let mut mode = live.settings.stride;
+    egui::ComboBox::from_label("stride layer")
+        .selected_text(mode.name())
+        .show_ui(ui, |ui| {
+            for n in StrideMode::NAMES {
+                if let Some(m) = StrideMode::parse(n) {
+                    ui.selectable_value(&mut mode, m, *n).on_hover_text(match m {
+                        StrideMode::Off => "the gait as designed",
+                        StrideMode::Pi => {
+                            "event-based PI of the walking rate: the gait updated at each impact (book 7.3)"
+                        }
+                        StrideMode::Library => {
+                            "at each impact, a step toward the library gait nearest the state (book 7.2)"
+                        }
+                        StrideMode::LibraryPi => "both",
+                    });
+                }
+            }
+        });
+    if mode != live.settings.stride {
+        live.set_stride(mode);
+    }
+    let mut lean = live.settings.lean;
+    if ui
+        .checkbox(&mut lean, "lean: turn the torso against a push")
+        .on_hover_text("the torque about the stance foot estimated every tick (docs/stride.md)")
+        .changed()
+    {
+        live.set_lean(lean);
+    }
 }
 
 /// The library's speeds; a choice switches gait at the next impact through transition steps
@@ -333,6 +369,7 @@ fn controls(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles, headless: boo
     if name != live.settings.controller {
         live.set_controller(&name);
     }
+    layers(ui, live);
     let current = live.settings.gait.clone();
     let label = |p: &Option<std::path::PathBuf>| match p {
         Some(p) => p

@@ -265,7 +265,7 @@ impl Controller for GaitSchedule {
                 .adapt
                 .as_ref()
                 .and_then(|a| a.pi_for(&target.name))
-                .map(|pi| pi.restarted(t));
+                .map(|pi| pi.restarted(Some(t)));
         } else if let Some(pi) = &mut self.stride {
             // Case I (7.17): the post-impact state is on the updated gait's manifold already.
             let alpha = pi.on_impact(t, stride::step_length(&self.model, post));

@@ -221,8 +221,9 @@ pub struct StridePi {
     /// The integrated error e and the last update w.
     pub e: f64,
     pub w: f64,
-    /// The time of the last impact (the start of the step under way) and the step's index.
-    last_impact: f64,
+    /// The time of the last impact (the start of the step under way; `None`: taken up within
+    /// a step, which is not measured) and the step's index.
+    last_impact: Option<f64>,
     step: usize,
 }
 
@@ -248,7 +249,7 @@ impl StridePi {
             delta,
             e: 0.0,
             w: 0.0,
-            last_impact: 0.0,
+            last_impact: Some(0.0),
             step: 0,
         }
     }
@@ -256,10 +257,13 @@ impl StridePi {
     /// At the impact at time `t` that ended a step of length `length` (m), with the post-impact
     /// state `post`: updates e and w (7.26) and returns the coefficients of the next step.
     pub fn on_impact(&mut self, t: f64, length: f64) -> Alpha {
-        let duration = t - self.last_impact;
-        self.last_impact = t;
+        let start = self.last_impact.replace(t);
         self.step += 1;
-        if self.step >= self.from_step.max(1) && duration > 0.0 {
+        if let Some(start) = start
+            && self.step >= self.from_step.max(1)
+            && t > start
+        {
+            let duration = t - start;
             let error = self.target - length / duration;
             let e_before = self.e;
             self.e += error;
@@ -268,13 +272,14 @@ impl StridePi {
         self.alpha()
     }
 
-    /// The same law, reset (no error, no update), with the step under way begun at `t`: a PI
-    /// layer that takes over from another gait's at the impact at `t`.
-    pub fn restarted(&self, t: f64) -> StridePi {
+    /// The same law, reset (no error, no update), with the step under way begun at the impact
+    /// at `start`, or, if `None` (taken up within a step), not measured: its first update is
+    /// at the end of the next full step.
+    pub fn restarted(&self, start: Option<f64>) -> StridePi {
         StridePi {
             e: 0.0,
             w: 0.0,
-            last_impact: t,
+            last_impact: start,
             step: 0,
             ..self.clone()
         }

@@ -5,8 +5,21 @@
 use crate::gait::Gait;
 use std::path::{Path, PathBuf};
 
-/// The folder the window and the scripts use.
+/// The folder the window and the scripts use, relative to the working directory.
 pub const DEFAULT_DIR: &str = "assets/gaits";
+
+/// The library a run uses: [`DEFAULT_DIR`] under the working directory, or, if there is none,
+/// the one in the source tree this was built from (a test, or a command run from elsewhere
+/// in the checkout).
+pub fn default_dir() -> PathBuf {
+    let here = PathBuf::from(DEFAULT_DIR);
+    let source = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/gaits"));
+    if !here.is_dir() && source.is_dir() {
+        source.to_path_buf()
+    } else {
+        here
+    }
+}
 
 /// A designed gait of the library.
 #[derive(Debug, Clone, PartialEq)]

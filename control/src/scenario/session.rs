@@ -172,10 +172,13 @@ fn install_stride(
     let gait = schedule.gait().clone();
     let mode = spec.mode;
     if mode.pi() {
-        schedule.set_stride(stride_pi(spec, model, &gait)?.restarted(now));
+        // At t = 0 a step begins; later, the step under way is not measured.
+        let start = (now == 0.0).then_some(0.0);
+        schedule.set_stride(stride_pi(spec, model, &gait)?.restarted(start));
     }
     if mode.library() {
-        let lib = GaitLibrary::scan(Path::new(library::DEFAULT_DIR));
+        let dir = library::default_dir();
+        let lib = GaitLibrary::scan(&dir);
         // The run's own gait is a candidate too: undisturbed, it stays on it.
         let mut gaits: Vec<Gait> = lib
             .speeds
@@ -188,7 +191,7 @@ fn install_stride(
             return Err(ScenarioError::Value {
                 field: "stride (--stride library)",
                 expected: "a gait library",
-                value: format!("none in {}/", library::DEFAULT_DIR),
+                value: format!("none in {}/", dir.display()),
             });
         }
         let mut adapt = stride::LibraryAdaptation::new(model, gaits.clone());
@@ -341,7 +344,7 @@ impl Session {
             Change::Speed(v) => {
                 let lib = self
                     .library
-                    .get_or_insert_with(|| GaitLibrary::scan(Path::new(library::DEFAULT_DIR)));
+                    .get_or_insert_with(|| GaitLibrary::scan(&library::default_dir()));
                 let to = lib.at_speed(*v).ok_or_else(|| {
                     format!(
                         "no gait of {v} m/s in the library {}/ (speeds: {})",

@@ -79,6 +79,16 @@ impl StrideMode {
         serde_json::from_value(serde_json::Value::String(name.into())).ok()
     }
 
+    /// The layer's name, one of [`StrideMode::NAMES`].
+    pub fn name(self) -> &'static str {
+        match self {
+            StrideMode::Off => "off",
+            StrideMode::Pi => "pi",
+            StrideMode::Library => "library",
+            StrideMode::LibraryPi => "library+pi",
+        }
+    }
+
     /// Whether the layer runs PI control of the walking rate.
     pub fn pi(self) -> bool {
         matches!(self, StrideMode::Pi | StrideMode::LibraryPi)
