@@ -169,6 +169,15 @@ fn layers(ui: &mut egui::Ui, live: &mut Live) {
     if mode != live.settings.stride {
         live.set_stride(mode);
     }
+    if let Some(pi) = live.session.controller.inner.stride() {
+        ui.label(
+            egui::RichText::new(format!(
+                "PI toward {:.2} m/s: w = {:+.3} rad, e = {:+.3} m/s",
+                pi.target, pi.w, pi.e
+            ))
+            .small(),
+        );
+    }
     let mut lean = live.settings.lean;
     if ui
         .checkbox(&mut lean, "lean: turn the torso against a push")
@@ -176,6 +185,16 @@ fn layers(ui: &mut egui::Ui, live: &mut Live) {
         .changed()
     {
         live.set_lean(lean);
+    }
+    if let Some(l) = live.session.controller.inner.lean() {
+        ui.label(
+            egui::RichText::new(format!(
+                "push torque about the foot {:+.0} N·m; torso turned {:+.2} rad (+ forward)",
+                l.torque(),
+                l.angle()
+            ))
+            .small(),
+        );
     }
 }
 
