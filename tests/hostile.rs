@@ -729,6 +729,26 @@ fn bad_scenario_files_are_refused_naming_the_field() {
             ),
             "stride.speed_target",
         ),
+        (
+            toml("lean-max.toml", "[lean]\nenabled = true\nmax = 3.0\n"),
+            "lean.max (--lean-max) must be in [0, 1.2] rad (got 3)",
+        ),
+        (
+            toml("lean-rate.toml", "[lean]\nrate = 0.0\n"),
+            "lean.rate must be in (0, 100] rad/s",
+        ),
+        (toml("lean-key.toml", "[lean]\nangle = 1.0\n"), "angle"),
+        (
+            toml(
+                "event-stride.toml",
+                "[[event]]\nt = 1.0\nstride = \"fast\"\n",
+            ),
+            "event[0].stride: must be one of off, pi, library, library+pi",
+        ),
+        (
+            toml("event-lean.toml", "[[event]]\nt = 1.0\nlean = \"yes\"\n"),
+            "event[0].lean: must be true or false",
+        ),
         (toml("truncated.toml", "steps = [1, 2\n"), "scenario file"),
         (
             raw_file(&dir, "binary.toml", &[0xff, 0xfe, 0x00, 0x01]),

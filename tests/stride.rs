@@ -176,3 +176,85 @@ fn the_stride_loop_slope_is_the_zero_dynamics_delta_squared() {
         );
     }
 }
+
+/// The lean layer's estimate (issue #18, point 4): under a steady pull on the torso the
+/// external torque about the stance foot, `σ' + G_5` from the state alone, is the pull times
+/// the torso centre of mass's height above the foot (`τ = −y F_x`), within 2 %, once the
+/// filter has settled.
+#[test]
+fn the_lean_layer_measures_the_push_torque_about_the_stance_foot() {
+    use walker_sim::control::scenario::{Scenario, Session, Timing};
+    use walker_sim::physics::kinematics::Pose;
+    let scenario = Scenario {
+        controller: "ctpd".into(),
+        lean: walker_sim::control::controllers::lean::LeanSpec {
+            enabled: true,
+            // Measure only: no turn.
+            gain: 0.0,
+            ..Default::default()
+        },
+        push: vec![walker_sim::control::scenario::PushSpec {
+            force: -30.0,
+            start: Some(0.0),
+            end: Some(0.4),
+            ..Default::default()
+        }],
+        ..Scenario::default()
+    };
+    let mut s = Session::new(&scenario, Timing::Off).unwrap();
+    while s.sim.time() < 0.3 {
+        assert!(s.tick().is_none());
+    }
+    let x = *s.sim.state();
+    let geometry = &s.nominal().geometry;
+    let torso = Pose::new(&x.q)
+        .position(&geometry.com[walker_sim::physics::kinematics::Link::Torso as usize]);
+    let expected = -torso.y * -30.0;
+    let lean = s.controller.inner.lean().unwrap();
+    assert!(
+        (lean.torque() - expected).abs() < 0.02 * expected,
+        "{} vs {expected} N·m",
+        lean.torque()
+    );
+    assert_eq!(lean.angle(), 0.0);
+}
+
+/// The within-stride action (issue #18, point 4): a 35 N pull for 0.5 s from t = 0, inside
+/// the thesis' limits with friction enforced, stalls saturated computed torque in step 0,
+/// before any impact a stride-to-stride layer could use. Turning the torso back (`--lean`)
+/// turns the legs forward over the stance foot, and it walks on.
+#[test]
+fn the_lean_layer_walks_through_a_pull_that_stalls_saturated_computed_torque() {
+    let scenario = ["--scenario", "assets/scenarios/lean-pull-35.toml"];
+    let on = simulate(&scenario);
+    assert_eq!(on["outcome"], "walked", "{}", on["fall"]);
+    assert!(peak_torque(&on) <= 75.0 + 1e-9);
+    // The same scenario without the layer: the scenario file is the only switch, so flip it.
+    let text = std::fs::read_to_string(repo().join(scenario[1])).unwrap();
+    let off_file = std::env::temp_dir().join("walker-lean-off.toml");
+    std::fs::write(&off_file, text.replace("enabled = true", "enabled = false")).unwrap();
+    let off = simulate(&["--scenario", off_file.to_str().unwrap()]);
+    assert_eq!(off["outcome"], "fell", "{off}");
+    assert_eq!(off["fall"]["step"], 0, "{off}");
+    assert_eq!(off["fall"]["reason"], "stalled", "{off}");
+}
+
+/// `--stride library+pi` (issue #18, point 3, "it may combine with PI"): undisturbed it is
+/// PI on the run's gait alone; after a shove moves the walker up the library, each gait it
+/// settles on runs its own PI toward the run's rate, and it keeps walking.
+#[test]
+fn library_and_pi_combine() {
+    let gait = ["--gait", "assets/gaits/hzd-0.5.json", "--steps", "20"];
+    let both = simulate(&[&gait[..], &["--stride", "library+pi"]].concat());
+    let pi = simulate(&[&gait[..], &["--stride", "pi"]].concat());
+    assert_eq!(rates(&both), rates(&pi), "undisturbed: PI on hzd-0.5 only");
+    let shove = ["--push", "20", "--push-step", "0"];
+    let r = simulate(&[&gait[..], &shove, &["--stride", "library+pi"]].concat());
+    assert_eq!(r["outcome"], "walked", "{}", r["fall"]);
+    let library = simulate(&[&gait[..], &shove, &["--stride", "library"]].concat());
+    assert_ne!(
+        rates(&r),
+        rates(&library),
+        "the PI acts on the library gaits"
+    );
+}

@@ -61,6 +61,30 @@ def test_keyword_fields_equal_a_file_that_says_the_same(tmp_path):
     assert walker.Scenario("assets/scenarios/push-40.toml", steps=3).steps == 3
 
 
+def test_the_layers_are_fields_and_events_too(walker_bin, tmp_path):
+    """The lean layer and the stride layers (issue #18) from Python: as tables and as events
+    that switch them mid-run, the same run as the command line's, and the lean still what
+    carries the 35 N pull of assets/scenarios/lean-pull-35.toml."""
+    pull = {"force": -35.0, "start": 0.0, "end": 0.5}
+    base = dict(controller="ctpd-sat", steps=15, enforce_friction=True, push=[pull])
+    assert walker.simulate(walker.Scenario(**base)).outcome == "fell"
+    leaning = walker.Scenario(**base, lean={"enabled": True})
+    assert walker.simulate(leaning).outcome == "walked"
+    s = walker.Scenario(
+        controller="ctpd",
+        steps=12,
+        event=[{"t": 1.0, "stride": "pi"}, {"t": 2.0, "lean": True}, {"t": 3.0, "stride": "library+pi"}],
+    )
+    path = tmp_path / "layers.toml"
+    path.write_text(s.to_toml())
+    ours = walker.simulate(s).report
+    theirs = cli_json(walker_bin, "simulate", "--scenario", str(path))
+    ours.pop(TIMING), theirs.pop(TIMING)
+    assert ours == theirs and ours["outcome"] == "walked"
+    with pytest.raises(ValueError, match="lean.max"):
+        walker.Scenario(lean={"enabled": True, "max": 2.0})
+
+
 def test_a_fall_is_reported_as_the_command_line_reports_it(walker_bin):
     r = walker.simulate("assets/scenarios/fall.toml")
     assert r.outcome == "fell" and r.report["fall"]["reason"]

@@ -445,5 +445,54 @@ fn stride_rows(batches: usize, target: f64, model: &Model) -> Result<Vec<(String
             "target < 5 µs; nothing per tick".into(),
         ));
     }
+    // Both stride layers at an impact that keeps the gait (the state at hzd-0.5's fixed point):
+    // the library's nearest-σ search, then the PI law.
+    let both = walker_control::scenario::Session::new(
+        &Scenario {
+            controller: "ctpd".into(),
+            gait: Some(path.into()),
+            stride: walker_control::scenario::StrideSpec {
+                mode: walker_control::scenario::StrideMode::LibraryPi,
+                ..Default::default()
+            },
+            ..Scenario::default()
+        },
+        walker_control::scenario::Timing::Off,
+    )?;
+    let mut schedule = both.controller.inner.clone();
+    let mut t = 0.0;
+    let per_impact = median_seconds(batches, target, || {
+        t += 0.81;
+        schedule.on_impact(t, black_box(&post));
+    });
+    rows.push((
+        "library + PI at an impact (nearest σ, then 7.26), ctpd".into(),
+        per_impact,
+        "target < 5 µs; nothing per tick".into(),
+    ));
+    // The lean layer acts every tick: the same controller without and with it.
+    let mid = State::new(gait.x_minus.q, gait.x_minus.dq * 0.9);
+    let tick_cost = |lean: bool| {
+        let mut schedule =
+            GaitSchedule::new("ctpd", model, &gait, &MpcOptions::default()).expect("ctpd builds");
+        if lean {
+            schedule.set_lean(Some(walker_control::controllers::lean::Lean::new(
+                model,
+                Default::default(),
+            )));
+        }
+        let mut t = 0.0;
+        median_seconds(batches, target, || {
+            t += 1e-3;
+            black_box(schedule.control(t, black_box(&mid)));
+        })
+    };
+    let (plain, leaning) = (tick_cost(false), tick_cost(true));
+    rows.push(("ctpd tick, no layer".into(), plain, String::new()));
+    rows.push((
+        "ctpd tick with the lean layer (σ, G_5, set_alpha)".into(),
+        leaning,
+        format!("the layer: {:+.2} µs a tick", (leaning - plain) * 1e6),
+    ));
     Ok(rows)
 }

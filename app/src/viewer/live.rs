@@ -1185,7 +1185,10 @@ mod tests {
         assert!(text.contains("stride = \"library+pi\"") && text.contains("lean = true"));
         let window = l.sim().trajectory.samples.clone();
         let (replayed, _) = Session::new(&recording, Timing::Latest).unwrap().run();
-        assert!(replayed.samples == window, "the replay differs from the window");
+        assert!(
+            replayed.samples == window,
+            "the replay differs from the window"
+        );
         // A reset keeps the layers chosen.
         l.reset();
         assert_eq!(l.session.stride_mode(), StrideMode::LibraryPi);

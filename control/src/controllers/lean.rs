@@ -14,8 +14,9 @@
 //! coordinates: `σ = (D(q) q')_5` and `σ' = −G_5(q) + Q_ext,5` (thesis (2.9)–(2.10); `q5` is
 //! the absolute angle, so `∂T/∂q5 = 0`, and no motor acts on it: `B = [I4; 0]`). The
 //! difference of `σ` over one tick, plus `G_5`, is the external torque about the foot, low-pass
-//! filtered. Beyond a dead band (what the gait absorbs on its own) the torso turns by
-//! `β = asin(gain · τ_excess / (m_T l_T g))`, capped and rate-limited. It is applied by adding
+//! filtered. Against a pull, while the centre of mass is behind the stance foot (where gravity
+//! drains σ with the pull), and beyond a dead band (what the gait absorbs on its own), the
+//! torso turns by `β = asin(gain · τ_excess / (m_T l_T g))`, capped and rate-limited. It is applied by adding
 //! `β` to both hip outputs (q1, q2) of the gait: the femurs keep their absolute angles and the
 //! phase `θ = −q1 − q3/2 − q5` (3.2) is unchanged, so only the torso turns (`q5 → q5 − β`,
 //! forward for `β > 0`). The impact map swaps q1 and q2, which carry the same offset, so the
@@ -32,6 +33,7 @@
 
 use crate::gait::bezier::Alpha;
 use serde::{Deserialize, Serialize};
+use walker_physics::kinematics::Pose;
 use walker_physics::{Model, State};
 
 /// The lean layer's settings (`[lean]` table; `--lean`, `--lean-max`). The defaults are the
@@ -56,6 +58,10 @@ pub struct LeanSpec {
     /// The torque about the foot the gait absorbs on its own, N·m: the lean answers only the
     /// excess.
     pub deadband: f64,
+    /// Whether it answers shoves too, not only pulls. A pull stalls the walker (σ runs out);
+    /// a shove makes a landing slip, and turning the torso then only costs hip torque while
+    /// the swing leg must come through (measured, `docs/stride.md`).
+    pub shoves: bool,
 }
 
 impl Default for LeanSpec {
@@ -68,6 +74,7 @@ impl Default for LeanSpec {
             return_rate: 2.0,
             gain: -1.0,
             deadband: 25.0,
+            shoves: false,
         }
     }
 }
@@ -77,7 +84,12 @@ impl LeanSpec {
     pub fn out_of_range(&self) -> Option<(&'static str, &'static str, f64)> {
         let within = |v: f64, lo: f64, hi: f64| v.is_finite() && v >= lo && v <= hi;
         [
-            ("lean.max (--lean-max)", "in [0, 1.2] rad", self.max, within(self.max, 0.0, 1.2)),
+            (
+                "lean.max (--lean-max)",
+                "in [0, 1.2] rad",
+                self.max,
+                within(self.max, 0.0, 1.2),
+            ),
             (
                 "lean.time_constant",
                 "in [0, 10] s",
@@ -96,7 +108,12 @@ impl LeanSpec {
                 self.return_rate,
                 within(self.return_rate, 0.0, 100.0) && self.return_rate > 0.0,
             ),
-            ("lean.gain", "in [-10, 10]", self.gain, within(self.gain, -10.0, 10.0)),
+            (
+                "lean.gain",
+                "in [-10, 10]",
+                self.gain,
+                within(self.gain, -10.0, 10.0),
+            ),
             (
                 "lean.deadband",
                 "in [0, 1000] N·m",
@@ -147,9 +164,9 @@ impl Lean {
         self.angle
     }
 
-    /// One tick at time `t` in state `x` (on `model`, the controller's): updates the estimate
-    /// and returns the lean.
-    pub fn update(&mut self, model: &Model, t: f64, x: &State) -> f64 {
+    /// One tick at time `t` in state `x` with its `pose` (on `model`, the controller's):
+    /// updates the estimate and returns the lean.
+    pub fn update(&mut self, model: &Model, t: f64, x: &State, pose: &Pose) -> f64 {
         let sigma = (model.mass_matrix(&x.q) * x.dq)[4];
         if let Some((t0, s0)) = self.last {
             let dt = t - t0;
@@ -160,8 +177,18 @@ impl Lean {
                     let a = dt / (self.spec.time_constant + dt);
                     self.torque += a * (raw - self.torque);
                 }
-                let excess = (self.torque.abs() - self.spec.deadband).max(0.0);
-                let wanted = (self.spec.gain * excess.copysign(self.torque) / self.torso_torque)
+                // A pull's torque about the foot is counter-clockwise (positive).
+                let answered = if self.spec.shoves {
+                    self.torque
+                } else {
+                    self.torque.max(0.0)
+                };
+                // Only while the centre of mass is behind the foot, where gravity drains σ
+                // with the pull; past it, gravity gives σ back and the walker needs no help.
+                let behind = pose.position(model.first_moments()).x < 0.0;
+                let answered = if behind { answered } else { 0.0 };
+                let excess = (answered.abs() - self.spec.deadband).max(0.0);
+                let wanted = (self.spec.gain * excess.copysign(answered) / self.torso_torque)
                     .clamp(-1.0, 1.0)
                     .asin()
                     .clamp(-self.spec.max, self.spec.max);

@@ -215,7 +215,7 @@ impl Controller for GaitSchedule {
 
     fn control_at(&mut self, t: f64, x: &State, pose: &Pose) -> Torques {
         if let Some(lean) = &mut self.lean {
-            let angle = lean.update(&self.model, t, x);
+            let angle = lean.update(&self.model, t, x, pose);
             if angle != 0.0 || self.leaning != 0.0 {
                 // Every controller here follows new coefficients in place.
                 self.inner

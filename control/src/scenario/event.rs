@@ -250,7 +250,10 @@ impl Event {
                 StrideMode::parse(&v).ok_or_else(|| {
                     err(
                         Some("stride"),
-                        format!("must be one of {} (got `{v}`)", StrideMode::NAMES.join(", ")),
+                        format!(
+                            "must be one of {} (got `{v}`)",
+                            StrideMode::NAMES.join(", ")
+                        ),
                     )
                 })
             })
