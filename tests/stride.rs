@@ -258,3 +258,45 @@ fn library_and_pi_combine() {
         "the PI acts on the library gaits"
     );
 }
+
+/// A PI layer put on during a transition step (a speed change under way) carries on past it,
+/// around the gait being switched to; the run is the same in a replay of its recording.
+#[test]
+fn pi_put_on_during_a_transition_step_carries_on() {
+    use walker_sim::control::controllers::schedule::Phase;
+    use walker_sim::control::scenario::{Change, Scenario, Session, StrideMode, Timing};
+    std::env::set_current_dir(repo()).unwrap();
+    let mut s = Session::new(
+        &Scenario {
+            controller: "ctpd".into(),
+            gait: Some("assets/gaits/hzd-0.5.json".into()),
+            steps: 12,
+            ..Scenario::default()
+        },
+        Timing::Off,
+    )
+    .unwrap();
+    s.apply(Change::Speed(0.6)).unwrap();
+    while !matches!(s.controller.inner.phase(), Phase::Transition { .. }) {
+        assert!(s.tick().is_none());
+    }
+    s.apply(Change::Stride(StrideMode::Pi)).unwrap();
+    while matches!(s.controller.inner.phase(), Phase::Transition { .. }) {
+        assert!(s.tick().is_none());
+    }
+    let pi = s
+        .controller
+        .inner
+        .stride()
+        .expect("PI carries on after the transition");
+    assert_eq!(pi.nominal, s.controller.inner.gait().alpha);
+    assert_eq!(s.controller.inner.gait().name, "hzd-0.6");
+    let recording = s.recording();
+    let (_, outcome) = s.run();
+    assert!(
+        matches!(outcome, walker_sim::physics::Outcome::Walked { .. }),
+        "{outcome:?}"
+    );
+    let (_, again) = Session::new(&recording, Timing::Off).unwrap().run();
+    assert!(matches!(again, walker_sim::physics::Outcome::Walked { .. }));
+}

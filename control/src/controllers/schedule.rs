@@ -260,12 +260,11 @@ impl Controller for GaitSchedule {
             // The transition step ended on S ∩ Z_β: β from here (7.12b).
             let target = self.gait.clone();
             self.rebuild(&target);
-            // With `library+pi`, β's own PI layer takes over from this impact.
-            self.stride = self
-                .adapt
-                .as_ref()
-                .and_then(|a| a.pi_for(&target.name))
-                .map(|pi| pi.restarted(Some(t)));
+            // With `library+pi`, β's own PI layer takes over from this impact. (A PI put on
+            // during the transition step, around β, carries on.)
+            if let Some(adapt) = &self.adapt {
+                self.stride = adapt.pi_for(&target.name).map(|pi| pi.restarted(Some(t)));
+            }
         } else if let Some(pi) = &mut self.stride {
             // Case I (7.17): the post-impact state is on the updated gait's manifold already.
             let alpha = pi.on_impact(t, stride::step_length(&self.model, post));
