@@ -22,8 +22,8 @@
 //! lean = true             # the lean layer on or off (the scenario's `[lean]` settings)
 //! ```
 
+use super::layers::StrideMode;
 use super::limits::MAX_TORSO_MASS_SCALE;
-use super::spec::StrideMode;
 use crate::controllers::CONTROLLERS;
 use serde::Serialize;
 use std::path::{Path, PathBuf};

@@ -3,11 +3,13 @@
 //! a run into a simulator and a controller.
 
 pub mod event;
+pub mod layers;
 pub mod limits;
 pub mod session;
 pub mod spec;
 
 pub use event::{Change, Event, EventError};
+pub use layers::{StrideMode, StrideSpec};
 pub use limits::MAX_TORSO_MASS_SCALE;
 pub use session::{Drive, MOTOR_LIMITS, Session, Timing};
-pub use spec::{PlantScale, PushSpec, Scenario, ScenarioError, Setup, StrideMode, StrideSpec};
+pub use spec::{PlantScale, PushSpec, Scenario, ScenarioError, Setup};

@@ -4,7 +4,8 @@
 //! events with their ticks, [`Session::apply`]) replays bit for bit anywhere.
 
 use super::event::{Change, Event, EventError};
-use super::spec::{Scenario, ScenarioError, StrideMode, StrideSpec};
+use super::layers::{StrideMode, StrideSpec};
+use super::spec::{Scenario, ScenarioError};
 use crate::controllers::lean::Lean;
 use crate::controllers::schedule::GaitSchedule;
 use crate::controllers::stride::{self, StridePi};
