@@ -490,7 +490,7 @@ fn stride_rows(batches: usize, target: f64, model: &Model) -> Result<Vec<(String
     let (plain, leaning) = (tick_cost(false), tick_cost(true));
     rows.push(("ctpd tick, no layer".into(), plain, String::new()));
     rows.push((
-        "ctpd tick with the lean layer (σ, G_5, set_alpha)".into(),
+        "ctpd tick with the lean layer (σ, Σ m x, set_alpha)".into(),
         leaning,
         format!("the layer: {:+.2} µs a tick", (leaning - plain) * 1e6),
     ));

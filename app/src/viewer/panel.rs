@@ -151,9 +151,9 @@ fn layers(ui: &mut egui::Ui, live: &mut Live) {
     egui::ComboBox::from_label("stride layer")
         .selected_text(mode.name())
         .show_ui(ui, |ui| {
-            for n in StrideMode::NAMES {
-                if let Some(m) = StrideMode::parse(n) {
-                    ui.selectable_value(&mut mode, m, *n).on_hover_text(match m {
+            for m in StrideMode::ALL {
+                ui.selectable_value(&mut mode, m, m.name())
+                    .on_hover_text(match m {
                         StrideMode::Off => "the gait as designed",
                         StrideMode::Pi => {
                             "event-based PI of the walking rate: the gait updated at each impact (book 7.3)"
@@ -163,7 +163,6 @@ fn layers(ui: &mut egui::Ui, live: &mut Live) {
                         }
                         StrideMode::LibraryPi => "both",
                     });
-                }
             }
         });
     if mode != live.settings.stride {

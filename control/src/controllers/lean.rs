@@ -32,6 +32,7 @@
 //! stride-to-stride layers cannot act, a pull that stalls the walker before its first impact.
 
 use crate::gait::bezier::Alpha;
+use crate::gait::hzd::conjugate_momentum;
 use serde::{Deserialize, Serialize};
 use walker_physics::kinematics::Pose;
 use walker_physics::{Model, State};
@@ -167,12 +168,15 @@ impl Lean {
     /// One tick at time `t` in state `x` with its `pose` (on `model`, the controller's):
     /// updates the estimate and returns the lean.
     pub fn update(&mut self, model: &Model, t: f64, x: &State, pose: &Pose) -> f64 {
-        let sigma = (model.mass_matrix(&x.q) * x.dq)[4];
+        let sigma = -conjugate_momentum(model, x);
+        // Σ m_i x_i ahead of the foot: G_5 = g Σ m_i x_i (rotating the whole walker about the
+        // foot raises each mass by its x), and its sign says where the centre of mass is.
+        let moment_x = pose.position(model.first_moments()).x;
         if let Some((t0, s0)) = self.last {
             let dt = t - t0;
             if dt > 0.0 {
                 // σ' = −G_5 + Q_ext,5 (module docs).
-                let raw = (sigma - s0) / dt + model.gravity(&x.q)[4];
+                let raw = (sigma - s0) / dt + model.params.gravity * moment_x;
                 if raw.is_finite() {
                     let a = dt / (self.spec.time_constant + dt);
                     self.torque += a * (raw - self.torque);
@@ -185,8 +189,7 @@ impl Lean {
                 };
                 // Only while the centre of mass is behind the foot, where gravity drains σ
                 // with the pull; past it, gravity gives σ back and the walker needs no help.
-                let behind = pose.position(model.first_moments()).x < 0.0;
-                let answered = if behind { answered } else { 0.0 };
+                let answered = if moment_x < 0.0 { answered } else { 0.0 };
                 let excess = (answered.abs() - self.spec.deadband).max(0.0);
                 let wanted = (self.spec.gain * excess.copysign(answered) / self.torso_torque)
                     .clamp(-1.0, 1.0)

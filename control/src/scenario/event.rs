@@ -250,10 +250,7 @@ impl Event {
                 StrideMode::parse(&v).ok_or_else(|| {
                     err(
                         Some("stride"),
-                        format!(
-                            "must be one of {} (got `{v}`)",
-                            StrideMode::NAMES.join(", ")
-                        ),
+                        format!("must be one of {} (got `{v}`)", StrideMode::names()),
                     )
                 })
             })

@@ -23,15 +23,16 @@ pub enum StrideMode {
 }
 
 impl StrideMode {
-    /// Every layer's name, as `--stride`, `[stride] mode` and a sweep's `stride` axis take it.
-    pub const NAMES: &'static [&'static str] = &["off", "pi", "library", "library+pi"];
+    /// Every layer, in the order the window lists them.
+    pub const ALL: [StrideMode; 4] = [
+        StrideMode::Off,
+        StrideMode::Pi,
+        StrideMode::Library,
+        StrideMode::LibraryPi,
+    ];
 
-    /// The layer named `name`, if it is one of [`StrideMode::NAMES`].
-    pub fn parse(name: &str) -> Option<StrideMode> {
-        serde_json::from_value(serde_json::Value::String(name.into())).ok()
-    }
-
-    /// The layer's name, one of [`StrideMode::NAMES`].
+    /// The layer's name, as `--stride`, `[stride] mode`, an event and a sweep's `stride` axis
+    /// take it (the serde names).
     pub fn name(self) -> &'static str {
         match self {
             StrideMode::Off => "off",
@@ -39,6 +40,16 @@ impl StrideMode {
             StrideMode::Library => "library",
             StrideMode::LibraryPi => "library+pi",
         }
+    }
+
+    /// The layer named `name`, if any.
+    pub fn parse(name: &str) -> Option<StrideMode> {
+        StrideMode::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// Every name, for messages: `off, pi, library, library+pi`.
+    pub fn names() -> String {
+        StrideMode::ALL.map(StrideMode::name).join(", ")
     }
 
     /// Whether the layer runs PI control of the walking rate.
@@ -88,5 +99,21 @@ impl Default for StrideSpec {
 impl StrideSpec {
     pub(super) fn is_off(&self) -> bool {
         *self == StrideSpec::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `name` and `parse` agree with the names the scenario file (serde) uses.
+    #[test]
+    fn every_layer_is_named_as_the_scenario_file_names_it() {
+        for m in StrideMode::ALL {
+            assert_eq!(StrideMode::parse(m.name()), Some(m));
+            assert_eq!(serde_json::to_value(m).unwrap(), m.name());
+        }
+        assert_eq!(StrideMode::parse("fast"), None);
+        assert_eq!(StrideMode::names(), "off, pi, library, library+pi");
     }
 }

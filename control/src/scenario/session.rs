@@ -162,20 +162,19 @@ fn stride_pi(spec: &StrideSpec, model: &Model, gait: &Gait) -> Result<StridePi, 
 }
 
 /// Puts the stride-to-stride layers of `spec` on `schedule` (replacing any), around the gait
-/// it walks, with the step under way begun at `now`.
+/// it walks. `step_start`: when the step under way began, if it began at an impact the layer
+/// saw (a run's start); `None` mid-step, and a PI layer then first measures the next full step.
 fn install_stride(
     schedule: &mut GaitSchedule,
     spec: &StrideSpec,
     model: &Model,
-    now: f64,
+    step_start: Option<f64>,
 ) -> Result<(), ScenarioError> {
     schedule.clear_stride();
     let gait = schedule.gait().clone();
     let mode = spec.mode;
     if mode.pi() {
-        // At t = 0 a step begins; later, the step under way is not measured.
-        let start = (now == 0.0).then_some(0.0);
-        schedule.set_stride(stride_pi(spec, model, &gait)?.restarted(start));
+        schedule.set_stride(stride_pi(spec, model, &gait)?.restarted(step_start));
     }
     if mode.library() {
         let dir = library::default_dir();
@@ -237,7 +236,7 @@ impl Session {
             &setup.gait,
             &scenario.mpc,
         );
-        install_stride(&mut schedule, &scenario.stride, &setup.nominal, 0.0)?;
+        install_stride(&mut schedule, &scenario.stride, &setup.nominal, Some(0.0))?;
         schedule.set_lean(
             scenario
                 .lean
@@ -323,7 +322,7 @@ impl Session {
                             ..self.scenario.stride.clone()
                         };
                         let mut trial = self.controller.inner.clone();
-                        install_stride(&mut trial, &spec, &self.nominal, e.t)
+                        install_stride(&mut trial, &spec, &self.nominal, None)
                             .map_err(|e| err("stride", e.to_string()))?;
                     }
                     _ => {}
@@ -528,8 +527,7 @@ impl Session {
                     mode: *mode,
                     ..self.scenario.stride.clone()
                 };
-                let now = self.sim.time();
-                install_stride(&mut self.controller.inner, &spec, &self.nominal, now)
+                install_stride(&mut self.controller.inner, &spec, &self.nominal, None)
                     .map_err(|e| e.to_string())?;
                 self.stride_mode = *mode;
             }

@@ -330,10 +330,7 @@ impl SweepSpec {
                                 )
                             }),
                         Field::Stride => StrideMode::parse(name).map(|_| ()).ok_or_else(|| {
-                            format!(
-                                "unknown stride layer `{name}` ({})",
-                                StrideMode::NAMES.join(", ")
-                            )
+                            format!("unknown stride layer `{name}` ({})", StrideMode::names())
                         }),
                         Field::Lean => match name.as_str() {
                             "off" | "on" => Ok(()),
