@@ -6,7 +6,9 @@
 //! - inside `walker-control` the layers only import downward
 //!   (gait ← controllers ← scenario ← stability ← design);
 //! - every screenshot golden is registered in `screenshots/goldens.toml` (which
-//!   `tests/screenshots.rs` renders) and listed in `screenshots/README.md`.
+//!   `tests/screenshots.rs` renders) and listed in `screenshots/README.md`;
+//! - the repository stands alone: every repository path a source, doc or asset cites exists
+//!   (the rule is on [`every_cited_file_exists`]), and none points outside it.
 //!
 //! The import graph is read from the sources with a small scanner (paths after `crate::`,
 //! `super::`, `self::` and a file's own child modules, `use` groups expanded) rather than by
@@ -489,4 +491,160 @@ fn parse_tree(chars: &[char], i: &mut usize, prefix: &mut Vec<String>, out: &mut
     } else {
         out.push(prefix.clone());
     }
+}
+
+/// Paths that look like citations but name what a command or a test writes, not a file of
+/// the repository (each with its reason).
+const NOT_CITATIONS: &[(&str, &str)] = &[
+    (
+        "screenshots/failures",
+        "tests/screenshots.rs writes a mismatch there",
+    ),
+    (
+        "screenshots/my-fall.png",
+        "the worked example of `walker golden add`",
+    ),
+    (
+        "assets/scenarios/my-fall.toml",
+        "the worked example of `walker golden add`",
+    ),
+    (
+        "control/src/design/problem.rs",
+        "a module path the layer test classifies",
+    ),
+];
+
+/// The repository stands alone: every repository path that a source, doc, asset or script
+/// cites exists, every relative markdown link resolves, and nothing points outside the
+/// repository to the notes the project was specified with.
+///
+/// The rule, precisely. Files: every `.rs`, `.md`, `.toml`, `.py`, `.pyi`, `.sh`, `.yaml`
+/// and `Dockerfile` under the root, outside hidden folders and `target/`. A **cited path** is
+/// a maximal run of `[A-Za-z0-9_./-]` that is not preceded by one of those characters and
+/// begins with a top-level folder of the repository and `/` (`docs/model.md`,
+/// `assets/scenarios/`); a trailing `.` or `,` is punctuation. It is a template, not a
+/// citation, when the character after it is `{`, `<`, `*` or `[` (`hzd-{v}.json`) or when a
+/// component is an upper-case placeholder (`NAME.png`, `DIR`); [`NOT_CITATIONS`] lists the
+/// few others. It is taken from the repository root. A **markdown link** is `](target)` in a
+/// `.md` file, where the target has no scheme (`https:`) and is not only an `#anchor`; it is
+/// taken from the linking file's folder, without its `#anchor`.
+#[test]
+fn every_cited_file_exists() {
+    let root = repo();
+    let tops: Vec<String> = std::fs::read_dir(&root)
+        .expect("root")
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().is_dir())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.starts_with('.') && n != "target")
+        .collect();
+    let outside = ["..", "/shared"].concat();
+    let mut missing = Vec::new();
+    let mut checked = 0;
+    for file in cited_sources(&root) {
+        let text = std::fs::read_to_string(&file).unwrap_or_default();
+        let name = relative(&root, &file);
+        if text.contains(&outside) {
+            missing.push(format!("{name}: cites `{outside}/...`, outside the repository"));
+        }
+        for path in cited_paths(&text, &tops) {
+            checked += 1;
+            if !root.join(&path).exists() && !NOT_CITATIONS.iter().any(|(p, _)| *p == path) {
+                missing.push(format!("{name}: cites {path}"));
+            }
+        }
+        if name.ends_with(".md") {
+            for target in markdown_links(&text) {
+                checked += 1;
+                if !file.parent().unwrap().join(&target).exists() {
+                    missing.push(format!("{name}: links to {target}"));
+                }
+            }
+        }
+    }
+    assert!(checked > 500, "only {checked} citations found: is the scanner blind?");
+    assert!(missing.is_empty(), "{}", missing.join("\n"));
+    println!("{checked} citations checked");
+}
+
+/// The files [`every_cited_file_exists`] reads.
+fn cited_sources(root: &Path) -> Vec<PathBuf> {
+    const EXTENSIONS: &[&str] = &["rs", "md", "toml", "py", "pyi", "sh", "yaml"];
+    let mut out = Vec::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).expect("folder") {
+            let path = entry.expect("entry").path();
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            if path.is_dir() {
+                if !name.starts_with('.') && name != "target" && name != "__pycache__" {
+                    stack.push(path);
+                }
+            } else if name == "Dockerfile"
+                || path
+                    .extension()
+                    .is_some_and(|e| EXTENSIONS.contains(&e.to_string_lossy().as_ref()))
+            {
+                out.push(path);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// The repository paths `text` cites (the rule of [`every_cited_file_exists`]).
+fn cited_paths(text: &str, tops: &[String]) -> Vec<String> {
+    let is_path = |c: char| c.is_ascii_alphanumeric() || "_./-".contains(c);
+    let chars: Vec<char> = text.chars().collect();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < chars.len() {
+        if !is_path(chars[i]) {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i < chars.len() && is_path(chars[i]) {
+            i += 1;
+        }
+        let run: String = chars[start..i].iter().collect();
+        let run = run.trim_end_matches(['.', ',']);
+        let template = chars.get(i).is_some_and(|c| "{<*[".contains(*c));
+        let placeholder = run.split('/').any(|c| {
+            let stem = c.split('.').next().unwrap_or("");
+            !stem.is_empty() && stem.chars().all(|ch| ch.is_ascii_uppercase() || ch == '_')
+        });
+        let cites = tops
+            .iter()
+            .any(|t| run.len() > t.len() + 1 && run.starts_with(&format!("{t}/")));
+        if cites && !template && !placeholder {
+            out.push(run.to_string());
+        }
+    }
+    out
+}
+
+/// The relative targets of the markdown links `](target)` in `text`, without anchors.
+fn markdown_links(text: &str) -> Vec<String> {
+    text.split("](")
+        .skip(1)
+        .filter_map(|rest| rest.split(')').next())
+        .filter(|t| !t.contains(char::is_whitespace) && !t.is_empty())
+        .filter(|t| !t.starts_with('#') && !t.contains(':'))
+        .map(|t| t.split('#').next().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn the_citation_scanner_finds_paths_and_skips_templates() {
+    let tops = ["docs".to_string(), "assets".to_string()];
+    let text = "see `docs/model.md`, assets/gaits/ and docs/x.md. Not ../docs/y.md, \
+                assets/gaits/hzd-{v}.json, screenshots/NAME.png, docs/NAME.md, mydocs/z.md";
+    assert_eq!(
+        cited_paths(text, &tops),
+        ["docs/model.md", "assets/gaits/", "docs/x.md"]
+    );
+    let md = "[a](model.md) [b](../README.md#top) [c](https://x.org/a) [d](#here) [e](x.md \"t\")";
+    assert_eq!(markdown_links(md), ["model.md", "../README.md"]);
 }

@@ -26,8 +26,12 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 /// Two grid axes (3 x 2) and a categorical controller axis (2): 12 runs.
-const SPEC: &str = r#"
-base = "assets/scenarios/nominal.toml"
+/// (Its `base` is absolute: a spec file's paths are relative to its folder, here a scratch one.)
+const SPEC: &str = concat!(
+    "\nbase = \"",
+    env!("CARGO_MANIFEST_DIR"),
+    "/../assets/scenarios/nominal.toml\"",
+    r#"
 steps = 3
 [push]
 step = 0
@@ -43,7 +47,8 @@ values = [0.0, 0.5]
 [[axis]]
 field = "controller"
 values = ["ctpd", "ctpd-sat"]
-"#;
+"#
+);
 
 fn sweep(spec: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
     let o = walker()
@@ -360,8 +365,9 @@ fn a_whole_step_push_is_the_command_line_push() {
     let spec = dir.join("spec.toml");
     std::fs::write(
         &spec,
-        r#"
-base = "assets/scenarios/nominal.toml"
+        format!(
+            r#"
+base = "{}/assets/scenarios/nominal.toml"
 steps = 4
 [push]
 step = 0
@@ -373,6 +379,8 @@ values = [40.0, 10.0]
 field = "controller"
 values = ["ctpd-sat"]
 "#,
+            repo().display()
+        ),
     )
     .unwrap();
     let out = dir.join("out");

@@ -6,7 +6,10 @@
 #   kubectl apply -f deploy/kubernetes/merge-job.yaml
 #
 # The image is deploy/Dockerfile (the `walker` binary with the repository's assets in
-# /walker, its working directory). Shards go to a ReadWriteMany volume shared by the pods.
+# /walker, its working directory). The spec is mounted beside the shipped ones, at
+# /walker/assets/sweeps/job.toml, so that its paths (relative to its folder, as
+# `base = "../scenarios/nominal.toml"`) name the image's assets. Shards go to a
+# ReadWriteMany volume shared by the pods.
 # Keep `completions` and the N of `--shard` equal: a shard depends only on its index and N,
 # so a retried pod rewrites the same file, and a pod finding its shard finished exits at once.
 apiVersion: batch/v1
@@ -26,7 +29,7 @@ spec:
           image: walker:latest
           command: ["sh", "-c"]
           args:
-            - walker sweep /spec/spec.toml --out /data/sweep --shard "${JOB_COMPLETION_INDEX}/64"
+            - walker sweep /walker/assets/sweeps/job.toml --out /data/sweep --shard "${JOB_COMPLETION_INDEX}/64"
           env:
             - name: RAYON_NUM_THREADS
               value: "4"
@@ -38,7 +41,8 @@ spec:
               memory: 2Gi
           volumeMounts:
             - name: spec
-              mountPath: /spec
+              mountPath: /walker/assets/sweeps/job.toml
+              subPath: spec.toml
               readOnly: true
             - name: data
               mountPath: /data

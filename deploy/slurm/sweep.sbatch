@@ -3,9 +3,9 @@
 #
 #   sbatch --array=0-63 deploy/slurm/sweep.sbatch SPEC.toml OUT_DIR
 #
-# or deploy/slurm/submit.sh, which also queues the merge. Run from the repository root (the
-# spec's `base` and gait paths resolve from the working directory), on a file system that
-# every node shares. A task's shard depends only on its index and the array's size: rerunning
+# or deploy/slurm/submit.sh, which also queues the merge. Run from any folder (the spec's
+# `base` and gait paths resolve from the spec file's folder), on a file system that every
+# node shares. A task's shard depends only on its index and the array's size: rerunning
 # a failed task, or the whole array, rewrites nothing that is already finished.
 #SBATCH --job-name=walker-sweep
 #SBATCH --cpus-per-task=4

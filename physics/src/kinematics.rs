@@ -1,7 +1,7 @@
 //! Positions, velocities and Jacobians of the five-link walker, stance foot at the origin.
 //!
 //! Every point of the walker is a weighted sum of the unit vectors of the five absolute link
-//! angles (MODEL.md, thesis Fig. 2.1):
+//! angles (`docs/model.md`, thesis Fig. 2.1):
 //! `th5 = pi/2 + q5, th1 = th5 + q1, th2 = th5 + q2, th3 = th1 + q3, th4 = th2 + q4`,
 //! i.e. `th = A q + pi/2`, and a point is `p = sum_j w_j e(th_j)` with `e(a) = (cos a, sin a)`.
 //! Its Jacobian follows in closed form: `dp/dth_j = w_j e_perp(th_j)`, `dp/dq = (dp/dth) A`.

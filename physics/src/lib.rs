@@ -2,7 +2,7 @@
 //! Westervelt et al. (ch. 3): exact Lagrangian plant, an independent recursive Newton–Euler
 //! formulation, the rigid impact map, and a hybrid simulator.
 //!
-//! Conventions (binding; `docs/MODEL.md`): `q = (q1..q5)` = stance hip, swing hip (femur
+//! Conventions (binding; `docs/model.md`): `q = (q1..q5)` = stance hip, swing hip (femur
 //! relative to torso), stance knee, swing knee (tibia relative to femur), absolute torso
 //! angle from the upward vertical; stance foot at the origin, walking toward +x.
 

@@ -31,7 +31,7 @@ pub const POINTS: [(&str, Point); 11] = [
 ///
 /// `Model()` is RABBIT; `Model("params.toml")` reads a parameter file (the layout of
 /// `assets/params/rabbit.toml`); `Model({"torso": {...}, ...})` takes the same as a dict.
-/// Coordinates (thesis Fig. 2.1, MODEL.md): `q = (q1, q2, q3, q4, q5)`, hips q1 (stance) and
+/// Coordinates (thesis Fig. 2.1, `docs/model.md`): `q = (q1, q2, q3, q4, q5)`, hips q1 (stance) and
 /// q2 (swing) relative to the torso, knees q3, q4, torso angle q5 from the vertical; the
 /// stance foot at the origin. Torques `u` act on q1..q4 (N m).
 #[pyclass(module = "walker", name = "Model", frozen)]

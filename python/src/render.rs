@@ -60,12 +60,15 @@ pub fn render<'py>(
         )));
     }
     let exe = executable(walker)?;
-    let text = spec.to_toml().map_err(PyValueError::new_err)?;
     let dir = std::env::temp_dir().join(format!(
         "walker-render-{}-{}",
         std::process::id(),
         RENDERS.fetch_add(1, Ordering::Relaxed)
     ));
+    // Written to `dir/scenario.toml`: its paths as read from there.
+    let text = spec
+        .to_toml_at(&dir.join("scenario.toml"))
+        .map_err(PyValueError::new_err)?;
     let result = py.detach(|| render_in(&dir, &exe, &text, t, width, height, overlays));
     let _ = std::fs::remove_dir_all(&dir);
     let (w, h, rgb) = result?;

@@ -73,9 +73,17 @@ impl Scenario {
         to_python(py, &self.spec)
     }
 
-    /// The scenario as a TOML file `walker simulate` reads back to the same bits.
-    fn to_toml(&self) -> PyResult<String> {
-        self.spec.to_toml().map_err(PyValueError::new_err)
+    /// The scenario as a TOML file `walker simulate` reads back to the same bits. Its gait
+    /// and params paths are absolute, or, given the `path` it will be written to, relative to
+    /// that file's folder (absolute if the two share only the root): either way the file
+    /// names the same files from any working directory.
+    #[pyo3(signature = (path = None))]
+    fn to_toml(&self, path: Option<std::path::PathBuf>) -> PyResult<String> {
+        match path {
+            Some(p) => self.spec.to_toml_at(&p),
+            None => self.spec.to_toml_absolute(),
+        }
+        .map_err(PyValueError::new_err)
     }
 
     fn __getattr__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {

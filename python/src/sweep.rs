@@ -1,4 +1,4 @@
-//! Disturbance campaigns from Python (`walker.sweep`, `python/walker/sweep.py`): the pieces a
+//! Disturbance campaigns from Python (`walker.sweep`, `python/walker/sweeps.py`): the pieces a
 //! scheduler needs, over `walker_sim::sweep`. A spec is its TOML text (a dict is written as
 //! TOML first, so it is hashed and kept like a file); every call checks it and names the bad
 //! key in a `ValueError`. Runs detach from the interpreter.
@@ -22,12 +22,31 @@ fn plot_arg(plot: Option<(String, String)>) -> Option<(String, String)> {
     plot.map(|(x, y)| (x.trim().to_string(), y.trim().to_string()))
 }
 
-/// A spec dict as TOML text (what `walker sweep` reads from a file).
+/// A spec dict as TOML text (what `walker sweep` reads from a file), its paths anchored at
+/// the working directory.
 #[pyfunction]
 pub fn sweep_toml(spec: &Bound<'_, PyDict>) -> PyResult<String> {
     let value = toml_value(spec.as_any(), "")?;
     let text = toml::to_string(&value).map_err(value_error)?;
-    parse(&text)?;
+    sweep_anchor(&text, None)
+}
+
+/// Spec text checked, with `paths_from` set (`SweepSpec::anchored`): the folder of `file` if
+/// the text was read from that file (an error then names it), the working directory if not.
+/// The text then names the same files on any worker.
+#[pyfunction]
+#[pyo3(signature = (text, file = None))]
+pub fn sweep_anchor(text: &str, file: Option<PathBuf>) -> PyResult<String> {
+    let dir = file
+        .as_deref()
+        .and_then(std::path::Path::parent)
+        .unwrap_or(std::path::Path::new(""));
+    let named = |e: walker_sim::Error| match &file {
+        Some(f) => PyValueError::new_err(format!("{}: {e}", f.display())),
+        None => value_error(e),
+    };
+    let text = SweepSpec::anchored(text, dir).map_err(named)?;
+    SweepSpec::parse(&text).map_err(named)?;
     Ok(text)
 }
 

@@ -84,9 +84,9 @@ def test_the_kubernetes_indexed_job_command_writes_the_whole_table(tmp_path, wal
     mounts = {m["name"]: m["mountPath"] for m in container["volumeMounts"]}
     spec, data = spec_file(tmp_path), tmp_path / "data"
     # What a pod sees at its mount points, here.
-    local = script.replace(f"{mounts['spec']}/spec.toml", str(spec)).replace(
-        mounts["data"], str(data)
-    )
+    # The spec is mounted as one file (`subPath`) among the image's assets.
+    assert container["volumeMounts"][0]["subPath"] == "spec.toml"
+    local = script.replace(mounts["spec"], str(spec)).replace(mounts["data"], str(data))
     assert local != script
     for index in range(n):
         env = {**os.environ, "JOB_COMPLETION_INDEX": str(index), "PATH": f"{pathlib.Path(walker_bin).resolve().parent}:{os.environ['PATH']}"}

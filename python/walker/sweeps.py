@@ -6,8 +6,10 @@ With a Dask ``client``, each shard is one task: the worker runs it with the comp
 (``walker`` must be importable there, as it is on a ``LocalCluster``) and returns its Parquet
 bytes, which this process checks and writes into ``out``. No shared file system is needed.
 A shard's rows depend on its run indices alone, so the table equals the local run's whatever
-the cluster, the worker count or the order in which tasks finish. Paths in the spec (``base``,
-gait files) resolve from the worker's current directory, as they do for the command line.
+the cluster, the worker count or the order in which tasks finish. Paths in a spec file
+(``base``, gait files) resolve from the file's folder, and in a dict or TOML text from this
+process's current directory, as for the command line; the text sent to the workers carries
+that folder (``paths_from``), so a worker's current directory does not matter.
 """
 
 from __future__ import annotations
@@ -28,13 +30,13 @@ def _spec_text(spec: Any) -> str:
     if isinstance(spec, (str, os.PathLike)):
         path = os.fspath(spec)
         if "\n" in path or "=" in path:
-            _walker.sweep_plan(path, yes=True)  # TOML text: check it now
-            return path
+            return _walker.sweep_anchor(path)  # TOML text: paths from the current directory
         try:
             with open(path, encoding="utf-8") as f:
-                return f.read()
+                text = f.read()
         except OSError as e:
             raise ValueError(f"{path}: cannot read the sweep spec ({e.strerror})") from None
+        return _walker.sweep_anchor(text, path)  # paths from the file's folder
     raise TypeError(f"spec: a path, TOML text or a dict, not a {type(spec).__name__}")
 
 

@@ -1,5 +1,7 @@
 //! The inputs most operations share: a gait file and a parameter file, each optional (the
-//! thesis gait and RABBIT by default).
+//! thesis gait and RABBIT by default). These are paths given on the command line or from
+//! Python, relative to the working directory; a path named inside a scenario file is resolved
+//! from that file's folder when the scenario is loaded (`walker_control::scenario::paths`).
 
 use crate::error::Result;
 use std::path::Path;

@@ -3,7 +3,7 @@
 //!
 //! Each link's body frame has its origin at the link's proximal point (the hip for the torso
 //! and the femurs, the knee for the tibias) and its x-axis along the link's unit vector
-//! `e(th)` of MODEL.md, so the body's rotation angle is the absolute link angle `th`, and the
+//! `e(th)` of `docs/model.md`, so the body's rotation angle is the absolute link angle `th`, and the
 //! centre of mass sits at `(l_cm, 0)` in the body frame.
 
 use rapier2d_f64::prelude::*;

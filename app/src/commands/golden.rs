@@ -138,8 +138,9 @@ fn add(a: &AddArgs, root: &Path, out: &mut dyn Write) -> Result<()> {
         Some(rel) => rel,
         None => {
             scenario.name = a.name.clone();
-            let text = scenario.to_toml().map_err(anyhow::Error::msg)?;
-            walker_sim::files::write_atomic("scenario copy", &root.join(&copy), text.as_bytes())?;
+            let at = root.join(&copy);
+            let text = scenario.to_toml_at(&at).map_err(anyhow::Error::msg)?;
+            walker_sim::files::write_atomic("scenario copy", &at, text.as_bytes())?;
             copy
         }
     };

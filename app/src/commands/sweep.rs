@@ -84,9 +84,7 @@ pub fn sweep(a: &SweepArgs, out: &mut dyn Write) -> Result<()> {
     let (Some(path), Some(dir)) = (&a.spec, &a.out) else {
         bail!("walker sweep SPEC.toml --out DIR (or --merge DIR)");
     };
-    let text = walker_sim::physics::text::read_text(path)
-        .map_err(|m| anyhow::anyhow!("{}: {m}", path.display()))?;
-    let spec = SweepSpec::parse(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let spec = SweepSpec::load(path)?;
     let request = SweepRequest {
         spec,
         out: dir.clone(),

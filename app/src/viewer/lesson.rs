@@ -5,7 +5,7 @@
 //!
 //! ```toml
 //! title = "What a virtual constraint is"
-//! scenario = "assets/scenarios/push-40.toml"   # relative to the current folder
+//! scenario = "../scenarios/push-40.toml"   # relative to this lesson's folder
 //! overlay = "constraints"
 //! [[caption]]
 //! t = 0.0
@@ -19,6 +19,7 @@ use bevy_egui::egui;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use walker_sim::control::Scenario;
+use walker_sim::control::scenario::paths;
 
 /// The folder of the shipped lessons (the panel lists it).
 pub const DIR: &str = "assets/lessons";
@@ -30,7 +31,7 @@ pub const MAX_CAPTION: usize = 400;
 pub struct Lesson {
     pub path: PathBuf,
     pub title: String,
-    /// The scenario file, as the lesson names it.
+    /// The scenario file the lesson names, resolved from the lesson's folder.
     pub scenario_path: PathBuf,
     pub scenario: Scenario,
     pub overlays: Overlays,
@@ -69,8 +70,9 @@ impl Lesson {
         if file.title.trim().is_empty() {
             bail!("lesson {name}: title must not be empty");
         }
+        let scenario_path = paths::from_file(path, &file.scenario);
         let scenario =
-            Scenario::load(&file.scenario).with_context(|| format!("lesson {name}: scenario"))?;
+            Scenario::load(&scenario_path).with_context(|| format!("lesson {name}: scenario"))?;
         let overlays = match &file.overlay {
             Some(list) => {
                 Overlays::parse(list).with_context(|| format!("lesson {name}: overlay"))?
@@ -98,7 +100,7 @@ impl Lesson {
         Ok(Lesson {
             path: path.to_path_buf(),
             title: file.title,
-            scenario_path: file.scenario.clone(),
+            scenario_path,
             scenario,
             overlays,
             captions: file.caption,

@@ -430,7 +430,8 @@ impl Live {
     /// Writes [`Live::recording`] to `path` (atomically) and says so in the panel.
     pub fn save(&mut self, path: &Path) -> Result<()> {
         let scenario = self.recording();
-        let text = scenario.to_toml().map_err(anyhow::Error::msg)?;
+        // Its gait and params paths from the saved file: it replays from any folder.
+        let text = scenario.to_toml_at(path).map_err(anyhow::Error::msg)?;
         walker_sim::files::write_atomic("--record", path, text.as_bytes())?;
         self.notice = Some(format!(
             "saved {} ({} events, {:.3} s)",
@@ -456,7 +457,10 @@ impl Live {
         }
         let scenario =
             std::env::temp_dir().join(format!("walker-clip-{}.toml", std::process::id()));
-        let text = self.recording().to_toml().map_err(anyhow::Error::msg)?;
+        let text = self
+            .recording()
+            .to_toml_at(&scenario)
+            .map_err(anyhow::Error::msg)?;
         walker_sim::files::write_atomic("record GIF", &scenario, text.as_bytes())?;
         let exe = match &self.walker_exe {
             Some(p) => p.clone(),

@@ -75,10 +75,14 @@ impl GaitLibrary {
     }
 
     /// The position of the gait file `path` among the speeds, if it is one of them.
+    /// The same file named two ways (`assets/gaits/hzd-0.5.json` from a scenario, the library's
+    /// folder from the source tree) is the same gait.
     pub fn position(&self, path: Option<&Path>) -> Option<usize> {
-        self.speeds
-            .iter()
-            .position(|g| Some(g.path.as_path()) == path)
+        let path = path?;
+        let real = path.canonicalize().ok();
+        self.speeds.iter().position(|g| {
+            g.path == path || (real.is_some() && g.path.canonicalize().ok() == real)
+        })
     }
 
     /// The library gaits from the one after `from` to `to`, in order: a speed change one

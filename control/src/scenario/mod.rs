@@ -5,6 +5,7 @@
 pub mod event;
 pub mod layers;
 pub mod limits;
+pub mod paths;
 pub mod session;
 pub mod spec;
 

@@ -4,6 +4,7 @@
 use super::event::{self, Event, EventError};
 use super::layers::StrideSpec;
 use super::limits::MAX_TORSO_MASS_SCALE;
+use super::paths;
 use crate::controllers::lean::LeanSpec;
 use crate::controllers::mpc::MpcOptions;
 use crate::controllers::{self, BoxedController};
@@ -178,6 +179,20 @@ pub enum ScenarioError {
     Read { path: String, message: String },
     #[error("scenario file {path}: {message}")]
     Parse { path: String, message: String },
+    /// An error in the scenario file `path` (a value no run can use, a file it names).
+    #[error("{path}: {source}")]
+    InFile {
+        path: String,
+        source: Box<ScenarioError>,
+    },
+    #[error(
+        "{key}: no {what} file {path} (a relative path in a file is taken from that file's folder)"
+    )]
+    NoFile {
+        key: String,
+        what: &'static str,
+        path: String,
+    },
     #[error("{field} must be {expected} (got {value})")]
     Value {
         field: &'static str,
@@ -204,16 +219,61 @@ pub struct Setup {
 }
 
 impl Scenario {
+    /// Reads and checks the scenario file `path`. The gait and params files it names (and
+    /// the gait of a `gait` event) are relative to the file's folder ([`paths::from_file`]);
+    /// they are held resolved, so they read as from the working directory. An error names
+    /// the file: `assets/scenarios/push-40.toml: steps (--steps) must be ...`.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let name = || path.display().to_string();
         let text =
             walker_physics::text::read_text(path).map_err(|message| ScenarioError::Read {
-                path: path.display().to_string(),
+                path: name(),
                 message,
             })?;
-        Scenario::parse(&text).map_err(|message| ScenarioError::Parse {
-            path: path.display().to_string(),
+        let mut scenario = Scenario::parse(&text).map_err(|message| ScenarioError::Parse {
+            path: name(),
             message,
-        })
+        })?;
+        scenario.map_paths(|p| paths::from_file(path, p));
+        let in_file = |e: ScenarioError| ScenarioError::InFile {
+            path: name(),
+            source: Box::new(e),
+        };
+        scenario.validate().map_err(in_file)?;
+        for (key, what, file) in scenario.named_files() {
+            if !file.is_file() {
+                return Err(in_file(ScenarioError::NoFile {
+                    key,
+                    what,
+                    path: file.display().to_string(),
+                }));
+            }
+        }
+        Ok(scenario)
+    }
+
+    /// Every path the scenario names: its key (`gait`, `params`, `event[i].gait`), what it
+    /// holds, the path.
+    fn named_files(&self) -> Vec<(String, &'static str, &Path)> {
+        let mut out = Vec::new();
+        out.extend(self.gait.as_deref().map(|p| ("gait".into(), "gait", p)));
+        out.extend(self.params.as_deref().map(|p| ("params".into(), "parameter", p)));
+        for (i, e) in self.events.iter().enumerate() {
+            out.extend(e.gait.as_deref().map(|p| (format!("event[{i}].gait"), "gait", p)));
+        }
+        out
+    }
+
+    /// Replaces every path the scenario names (gait, params, the gaits of events).
+    fn map_paths(&mut self, f: impl Fn(&Path) -> PathBuf) {
+        for p in [&mut self.gait, &mut self.params].into_iter().flatten() {
+            *p = f(p);
+        }
+        for e in &mut self.events {
+            if let Some(g) = &mut e.gait {
+                *g = f(g).into_boxed_path();
+            }
+        }
     }
 
     /// Reads a scenario from TOML text; the message of an error names the key (and, in an
@@ -245,6 +305,24 @@ impl Scenario {
     /// back to the same bits (floats are written in shortest round-trip form).
     pub fn to_toml(&self) -> Result<String, String> {
         toml::to_string(self).map_err(|e| format!("cannot write the scenario as TOML: {e}"))
+    }
+
+    /// [`Scenario::to_toml`] for a file written at `file` (the window's *save run*, a
+    /// golden's copy): its paths are written so that the file names the same gait and params
+    /// files from wherever it is read ([`paths::for_file`]: relative to `file`'s folder, or
+    /// absolute when the two share only the root).
+    pub fn to_toml_at(&self, file: &Path) -> Result<String, String> {
+        let mut s = self.clone();
+        s.map_paths(|p| paths::for_file(file, p));
+        s.to_toml()
+    }
+
+    /// [`Scenario::to_toml`] with every path absolute: the text names the same files
+    /// wherever it is written or read on this machine.
+    pub fn to_toml_absolute(&self) -> Result<String, String> {
+        let mut s = self.clone();
+        s.map_paths(|p| std::path::absolute(p).map_or_else(|_| p.to_path_buf(), |a| paths::normalize(&a)));
+        s.to_toml()
     }
 
     /// Rejects values no run can use: NaN or infinite numbers, a non-positive mass scale,
@@ -437,5 +515,58 @@ impl Scenario {
             gait,
             nominal,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Change;
+
+    fn assets() -> PathBuf {
+        Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets")).to_path_buf()
+    }
+
+    /// The test's working directory is `control/`, which has no `assets/`: the shipped
+    /// scenario's `gait = "../gaits/hzd-0.5.json"` is found from the scenario's folder.
+    #[test]
+    fn a_scenario_file_names_its_files_from_its_folder() {
+        assert!(!Path::new("assets/gaits/hzd-0.5.json").exists());
+        let s = Scenario::load(&assets().join("scenarios/events.toml")).unwrap();
+        let gait = s.gait.clone().unwrap();
+        assert_eq!(gait, paths::normalize(&assets().join("gaits/hzd-0.5.json")));
+        assert!(gait.is_file());
+        assert_eq!(s.load_gait().unwrap().name, "hzd-0.5");
+    }
+
+    /// A scenario written elsewhere (the window's *save run*) names the same gait, params and
+    /// event gait files when read back from there.
+    #[test]
+    fn a_saved_scenario_names_the_same_files_from_where_it_is_saved() {
+        let dir = std::env::temp_dir().join(format!("walker-save-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("runs")).unwrap();
+        let mut s = Scenario::load(&assets().join("scenarios/events.toml")).unwrap();
+        s.params = Some(assets().join("params/rabbit-book.toml"));
+        let slow = assets().join("gaits/hzd-0.6.json");
+        s.events.push(Event::at(5.0, Change::Gait(slow.clone())));
+        // Saved beside the shipped scenarios: relative to the saved file.
+        let text = s.to_toml_at(&assets().join("scenarios/saved.toml")).unwrap();
+        let back = Scenario::parse(&text).unwrap();
+        assert_eq!(back.gait.as_deref(), Some(Path::new("../gaits/hzd-0.5.json")));
+        assert_eq!(back.params.as_deref(), Some(Path::new("../params/rabbit-book.toml")));
+        let event = back.events.last().unwrap().gait.as_deref();
+        assert_eq!(event, Some(Path::new("../gaits/hzd-0.6.json")));
+        // Saved in another folder, and read back from there.
+        let file = dir.join("runs/run.toml");
+        std::fs::write(&file, s.to_toml_at(&file).unwrap()).unwrap();
+        let read = Scenario::load(&file).unwrap();
+        let same = |a: Option<&Path>, b: &Path| {
+            a.unwrap().canonicalize().unwrap() == b.canonicalize().unwrap()
+        };
+        assert!(same(read.gait.as_deref(), &assets().join("gaits/hzd-0.5.json")));
+        assert!(same(read.params.as_deref(), &assets().join("params/rabbit-book.toml")));
+        assert!(same(read.events.last().unwrap().gait.as_deref(), &slow));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -2,7 +2,7 @@
 //! whose product (times the sampled points) is the list of runs.
 //!
 //! ```toml
-//! base = "assets/scenarios/nominal.toml"   # any scenario file; its fields are the defaults
+//! base = "../scenarios/nominal.toml"   # any scenario file, relative to this spec's folder
 //! steps = 15
 //! [push]                 # the swept push (added to the base's own pushes)
 //! step = 0
@@ -24,14 +24,23 @@
 //! n = 256
 //! seed = 1
 //! ```
+//!
+//! Paths in a spec (`base`, the values of a `gait` axis) are relative to the folder in its
+//! `paths_from` key. [`SweepSpec::load`] sets it to the spec file's folder, and
+//! [`SweepSpec::anchored`] to the working directory for a spec given inline; the text kept in
+//! the sweep's folder, in every shard and sent to a remote worker carries it, so it names the
+//! same files from any working directory.
 
 use crate::{Error, Result};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use walker_control::scenario::paths;
 use walker_control::Scenario;
 use walker_control::scenario::{PushSpec, StrideMode};
 
 /// Above this many runs a sweep needs `--yes` (about 35 core-days of 15-step MPC runs).
 pub const CONFIRM_ABOVE: u64 = 10_000_000;
+/// The key holding the folder a spec's relative paths resolve from.
+pub const PATHS_FROM: &str = "paths_from";
 /// No sweep is longer than this.
 pub const MAX_RUNS: u64 = 1_000_000_000_000;
 
@@ -193,6 +202,10 @@ impl SweptPush {
 /// A checked sweep spec.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepSpec {
+    /// The folder the spec's relative paths resolve from (`paths_from`; the working
+    /// directory without it).
+    pub paths_from: Option<PathBuf>,
+    /// The base scenario's file, resolved.
     pub base_path: PathBuf,
     pub base: Scenario,
     /// `None`: no swept push (no `[push]` table and no `push.*` axis).
@@ -201,6 +214,14 @@ pub struct SweepSpec {
     pub sampling: Option<Sampling>,
     /// The spec file's text: embedded in every shard and hashed for resuming.
     pub text: String,
+}
+
+/// `path` from the folder `paths_from` (the working directory if `None`).
+fn resolved(paths_from: Option<&Path>, path: &str) -> PathBuf {
+    match paths_from {
+        Some(dir) if Path::new(path).is_relative() => paths::normalize(&dir.join(path)),
+        _ => PathBuf::from(path),
+    }
 }
 
 fn input(message: String) -> Error {
@@ -216,10 +237,60 @@ fn number(v: &toml::Value) -> Option<f64> {
 }
 
 impl SweepSpec {
-    /// Reads and checks a spec; every error is one line naming the key.
+    /// Reads and checks the spec file `path`: its paths are relative to its folder (the text
+    /// is [`SweepSpec::anchored`] there). An error names the file.
+    pub fn load(path: &Path) -> Result<SweepSpec> {
+        let in_file = |m: String| input(format!("{}: {m}", path.display()));
+        let text = walker_physics::text::read_text(path).map_err(in_file)?;
+        let dir = path.parent().unwrap_or(Path::new(""));
+        SweepSpec::anchored(&text, dir)
+            .and_then(|t| SweepSpec::parse(&t))
+            .map_err(|e| in_file(e.to_string()))
+    }
+
+    /// `text` with `paths_from` set to the absolute folder `dir` (the working directory if
+    /// empty), unless it already has one: the spec then resolves its paths as from `dir`
+    /// wherever it is read.
+    pub fn anchored(text: &str, dir: &Path) -> Result<String> {
+        let table: toml::Table =
+            toml::from_str(text).map_err(|e| input(format!("sweep spec: {}", e.message())))?;
+        if table.contains_key(PATHS_FROM) {
+            return Ok(text.to_string());
+        }
+        let dir = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        };
+        let abs = std::path::absolute(dir)
+            .map(|d| paths::normalize(&d))
+            .map_err(|e| input(format!("{}: {e}", dir.display())))?;
+        let Some(abs) = abs.to_str() else {
+            return Err(input(format!(
+                "{}: the folder's name is not UTF-8 (a TOML string cannot hold it)",
+                abs.display()
+            )));
+        };
+        Ok(format!(
+            "{PATHS_FROM} = {}   # where the paths below resolve from\n{text}",
+            toml::Value::String(abs.to_string())
+        ))
+    }
+
+    /// Reads and checks a spec; every error is one line naming the key. Relative paths
+    /// resolve from `paths_from`, or from the working directory without it.
     pub fn parse(text: &str) -> Result<SweepSpec> {
         let mut table: toml::Table =
             toml::from_str(text).map_err(|e| input(format!("sweep spec: {}", e.message())))?;
+        let paths_from = match table.remove(PATHS_FROM) {
+            None => None,
+            Some(toml::Value::String(s)) => Some(PathBuf::from(s)),
+            Some(_) => {
+                return Err(input(format!(
+                    "{PATHS_FROM}: must be the path of a folder"
+                )));
+            }
+        };
         const KEYS: [&str; 5] = ["base", "steps", "push", "axis", "sample"];
         if let Some(k) = table.keys().find(|k| !KEYS.contains(&k.as_str())) {
             return Err(input(format!(
@@ -228,7 +299,7 @@ impl SweepSpec {
             )));
         }
         let base_path = match table.remove("base") {
-            Some(toml::Value::String(s)) => PathBuf::from(s),
+            Some(toml::Value::String(s)) => resolved(paths_from.as_deref(), &s),
             Some(_) => return Err(input("base: must be the path of a scenario file".into())),
             None => {
                 return Err(input(
@@ -303,6 +374,7 @@ impl SweepSpec {
             Some(_) => return Err(input("sample: must be a table (`[sample]`)".into())),
         };
         let spec = SweepSpec {
+            paths_from,
             base_path,
             base,
             push,
@@ -336,7 +408,7 @@ impl SweepSpec {
                             "off" | "on" => Ok(()),
                             _ => Err(format!("unknown lean `{name}` (off, on)")),
                         },
-                        _ => walker_control::gait::Gait::load(std::path::Path::new(name))
+                        _ => walker_control::gait::Gait::load(&spec.gait_path(name))
                             .map(|_| ())
                             .map_err(|e| e.to_string()),
                     };
@@ -457,7 +529,7 @@ impl SweepSpec {
                 Field::Dq5dot => s.dq5dot = x,
                 Field::Steps => s.steps = x as usize,
                 Field::Controller => s.controller = v.name().to_string(),
-                Field::Gait => s.gait = Some(PathBuf::from(v.name())),
+                Field::Gait => s.gait = Some(self.gait_path(v.name())),
                 Field::Stride => {
                     // Checked when the spec was read.
                     s.stride.mode = StrideMode::parse(v.name()).unwrap_or_default();
@@ -469,6 +541,11 @@ impl SweepSpec {
             s.push.push(p.spec());
         }
         s
+    }
+
+    /// The file of a `gait` axis value, resolved from `paths_from`.
+    pub fn gait_path(&self, value: &str) -> PathBuf {
+        resolved(self.paths_from.as_deref(), value)
     }
 
     /// A hash of the spec's text (FNV-1a, 64 bits): a shard written for another spec is not
