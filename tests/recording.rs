@@ -14,7 +14,7 @@ use std::path::PathBuf;
 use std::process::Command;
 use walker_app::viewer::live::Live;
 use walker_app::viewer::{Pointer, input_app};
-use walker_sim::control::Scenario;
+use walker_sim::control::{Change, Event, Scenario};
 use walker_sim::physics::{Outcome, Vec2 as V2};
 use walker_sim::run::{CSV_HEADER, csv_row};
 
@@ -75,24 +75,48 @@ fn record(name: &str, pull: V2, seconds: f64) -> (String, Outcome, PathBuf) {
     for _ in 0..15 {
         frame(&mut app, None, None);
     }
-    let s = live(&mut app).skeleton();
+    drag(&mut app, pull, 0.5);
+    walk_to(&mut app, seconds);
+    save(&mut app, name)
+}
+
+/// Presses on the torso (where it is shown: at a tick looked back at, the press branches the
+/// run there, and **run** then goes on from it), drags it by `pull` (m, relative to where it
+/// was grabbed) over `seconds` of frames, and lets go.
+fn drag(app: &mut App, pull: V2, seconds: f64) {
+    let s = live(app).skeleton();
     let grab = (s.hip + s.torso_top) / 2.0;
-    frame(&mut app, Some(grab), Some(ButtonState::Pressed));
+    frame(app, Some(grab), Some(ButtonState::Pressed));
     assert!(
-        live(&mut app).drag_anchor.is_some(),
+        live(app).drag_anchor.is_some(),
         "the press grabbed the torso"
     );
-    let frames = (0.5 * FPS) as usize;
+    if live(app).settings.paused {
+        assert!(
+            live(app).viewed().is_none(),
+            "the press went back to the present"
+        );
+        live(app).set_paused(false);
+    }
+    let frames = (seconds * FPS) as usize;
     for k in 1..=frames {
         let at = grab + pull * (k as f64 / frames as f64);
-        frame(&mut app, Some(at), None);
+        frame(app, Some(at), None);
     }
-    frame(&mut app, None, Some(ButtonState::Released));
-    assert!(live(&mut app).drag_anchor.is_none());
-    while live(&mut app).sim().time() < seconds && live(&mut app).outcome().is_none() {
-        frame(&mut app, None, None);
+    frame(app, None, Some(ButtonState::Released));
+    assert!(live(app).drag_anchor.is_none());
+}
+
+/// Frames until the run reaches `seconds` of simulated time (or ends).
+fn walk_to(app: &mut App, seconds: f64) {
+    while live(app).sim().time() < seconds && live(app).outcome().is_none() {
+        frame(app, None, None);
     }
-    let l = live(&mut app);
+}
+
+/// **save run**: the window's samples as CSV, its outcome, and the saved file.
+fn save(app: &mut App, name: &str) -> (String, Outcome, PathBuf) {
+    let mut l = live(app);
     let mut csv = String::from(CSV_HEADER);
     for s in &l.sim().trajectory.samples {
         csv_row(s, &mut csv);
@@ -101,7 +125,6 @@ fn record(name: &str, pull: V2, seconds: f64) -> (String, Outcome, PathBuf) {
         steps: l.sim().step(),
     });
     let path = scratch(name).join("run.toml");
-    let mut l = l;
     l.save(&path).unwrap();
     (csv, outcome, path)
 }
@@ -132,6 +155,13 @@ fn check_replay(name: &str, pull: V2, seconds: f64) -> Outcome {
         dragged > 20,
         "one push event per tick of the drag: {dragged}"
     );
+    replays_as_in_the_window(&window_csv, outcome, &path);
+    outcome
+}
+
+/// `walker simulate` on the file the window saved replays the window's run: the same samples
+/// at every tick (as CSV text), the same outcome.
+fn replays_as_in_the_window(window_csv: &str, outcome: Outcome, path: &PathBuf) {
     let csv_path = path.with_file_name("replay.csv");
     let report = simulate(&path, &csv_path);
     let replay_csv = std::fs::read_to_string(&csv_path).unwrap();
@@ -157,7 +187,6 @@ fn check_replay(name: &str, pull: V2, seconds: f64) -> Outcome {
         }
     }
     let _ = std::fs::remove_dir_all(path.parent().unwrap());
-    outcome
 }
 
 /// A backward pull of the torso that the controller cannot take: the replay falls for the same
@@ -176,6 +205,101 @@ fn a_recovered_shove_replays_step_for_step() {
         matches!(outcome, Outcome::Walked { steps } if steps >= 4),
         "{outcome:?}"
     );
+}
+
+/// The saved run's push events: time and force.
+fn pushes(path: &PathBuf) -> Vec<(f64, [f64; 2])> {
+    let s = Scenario::load(path).unwrap();
+    s.events
+        .iter()
+        .filter_map(|e| Some((e.t, e.push?)))
+        .collect()
+}
+
+/// Issue #25, point 9, as a user of the window hits it: drag the torso forward, then back,
+/// look back (pause, the timeline slider) to a tick between the two drags, grab the torso
+/// there and drag it again, run on, **save run**. The saved run keeps the first drag, drops
+/// the second and holds the third, and `walker simulate` replays the window's samples bit for
+/// bit. (The third drag's first input panicked the window: the branch had no events.)
+#[test]
+fn drags_after_a_rewind_past_one_replay_bit_for_bit() {
+    let mut app = walking_app();
+    walk_to(&mut app, 0.2);
+    drag(&mut app, V2::new(0.2, 0.0), 0.3);
+    walk_to(&mut app, 1.2);
+    let second = live(&mut app).sim().time();
+    drag(&mut app, V2::new(-0.2, 0.0), 0.3);
+    walk_to(&mut app, 2.2);
+    let back = 0.8;
+    {
+        let mut l = live(&mut app);
+        l.set_paused(true);
+        l.seek(back);
+        assert!(l.viewed().is_some());
+    }
+    drag(&mut app, V2::new(0.15, 0.05), 0.3);
+    walk_to(&mut app, 2.6);
+    let (csv, outcome, path) = save(&mut app, "rewound-drags");
+    assert_eq!(
+        outcome,
+        Outcome::Walked {
+            steps: live(&mut app).sim().step()
+        }
+    );
+    let pushed = pushes(&path);
+    let before = pushed.iter().filter(|(t, _)| *t < back).count();
+    assert!(before > 10, "the first drag is kept: {before} events");
+    assert!(
+        !pushed
+            .iter()
+            .any(|(t, f)| *t >= second && *t < back + 0.3 && f[0] < 0.0),
+        "the second drag (backward) is gone"
+    );
+    let after = pushed.iter().filter(|(t, _)| *t >= back).count();
+    assert!(after > 10, "the third drag is recorded: {after} events");
+    replays_as_in_the_window(&csv, outcome, &path);
+}
+
+/// The same with the opened scenario's own events: a rewind past its push and mass change
+/// keeps them in the saved run (they were gone from it), drops its later noise event with
+/// the rest of the future, and the saved run replays bit for bit.
+#[test]
+fn a_scenarios_own_events_survive_a_rewind_in_the_window() {
+    let scenario = Scenario {
+        controller: "ctpd".into(),
+        steps: 100_000,
+        events: vec![
+            Event::at(0.3, Change::Push(V2::new(30.0, 0.0))),
+            Event::at(0.45, Change::Push(V2::zeros())),
+            Event::at(0.6, Change::TorsoMassScale(1.15)),
+            Event::at(1.4, Change::NoisePercent(3.0)),
+        ],
+        ..Scenario::default()
+    };
+    let mut app = input_app(Live::new(scenario).unwrap(), FPS);
+    walk_to(&mut app, 2.0);
+    let back = 1.0;
+    {
+        let mut l = live(&mut app);
+        assert_eq!(l.settings.noise_percent, 3.0);
+        l.set_paused(true);
+        l.seek(back);
+    }
+    drag(&mut app, V2::new(0.1, 0.0), 0.3);
+    walk_to(&mut app, 2.4);
+    assert_eq!(
+        live(&mut app).settings.noise_percent,
+        0.0,
+        "the noise event is gone"
+    );
+    let (csv, outcome, path) = save(&mut app, "rewound-events");
+    let saved = Scenario::load(&path).unwrap();
+    let own: Vec<_> = saved.events.iter().filter(|e| e.t < back).collect();
+    assert_eq!(own.len(), 3, "{:?}", saved.events);
+    assert_eq!(own[2].torso_mass_scale, Some(1.15));
+    assert!(saved.events.iter().all(|e| e.noise_percent.is_none()));
+    assert!(saved.events.iter().filter(|e| e.t > back).count() > 10);
+    replays_as_in_the_window(&csv, outcome, &path);
 }
 
 /// The shipped scenario with every kind of event (push on and off, torso mass, noise, a

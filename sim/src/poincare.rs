@@ -9,7 +9,7 @@ use serde::Serialize;
 use std::fmt;
 use std::path::PathBuf;
 use walker_control::controllers::{self, mpc::MpcOptions};
-use walker_control::scenario::MAX_TORSO_MASS_SCALE;
+use walker_control::scenario::{MAX_TORSO_MASS_SCALE, PlantScale};
 use walker_control::stability::poincare::{Linearization, ReturnMap};
 use walker_physics::Model;
 
@@ -42,6 +42,8 @@ pub struct PoincareRequest {
     pub controller: String,
     /// Multiplies the plant's torso mass (the controller keeps the nominal model).
     pub torso_mass_scale: f64,
+    /// The plant's link scales (a scenario's `[plant]`, book §7.4.3), under the torso mass.
+    pub plant: PlantScale,
     pub gait: Option<PathBuf>,
     pub params: Option<PathBuf>,
     pub method: Method,
@@ -53,6 +55,7 @@ impl Default for PoincareRequest {
         PoincareRequest {
             controller: "ctpd".into(),
             torso_mass_scale: 1.0,
+            plant: PlantScale::default(),
             gait: None,
             params: None,
             method: Method::Both,
@@ -72,7 +75,7 @@ pub fn poincare(r: &PoincareRequest) -> Result<PoincareReport> {
     let gait = inputs::gait(r.gait.as_deref())?;
     let nominal = inputs::model(r.params.as_deref())?;
     controllers::build_with(&r.controller, &nominal, &gait, &r.mpc)?;
-    let plant = Model::new(nominal.params.with_torso_mass_scale(r.torso_mass_scale))?;
+    let plant = r.plant.model(nominal.params, r.torso_mass_scale)?;
     let factory =
         || controllers::build_with(&r.controller, &nominal, &gait, &r.mpc).expect("built above");
     let map = ReturnMap::new(plant, &factory);
@@ -212,5 +215,37 @@ impl fmt::Display for PoincareReport {
             writeln!(out, "max |J_variational - J_stencil| = {d:.2e}")?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The stride map is taken on the plant a run has: the `[plant]` link scales of book
+    /// §7.4.3 (which the window's **eigenvalues** passes on) move the fixed point, as the torso
+    /// mass does; they were left out.
+    #[test]
+    fn the_stride_map_is_taken_on_the_plant_of_the_run() {
+        let nominal = PoincareRequest {
+            method: Method::Variational,
+            ..PoincareRequest::default()
+        };
+        let scaled = PoincareRequest {
+            plant: PlantScale {
+                torso: 1.1,
+                femur: 0.9,
+                tibia: 1.1,
+            },
+            ..nominal.clone()
+        };
+        let (a, b) = (poincare(&nominal).unwrap(), poincare(&scaled).unwrap());
+        let moved = a
+            .fixed_point
+            .iter()
+            .zip(&b.fixed_point)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(moved > 1e-3, "the fixed point moved by {moved}");
     }
 }

@@ -202,6 +202,7 @@ pub fn poincare(a: &PoincareArgs, out: &mut dyn Write) -> Result<()> {
     let request = PoincareRequest {
         controller: a.controller.clone(),
         torso_mass_scale: a.torso_mass_scale,
+        plant: Default::default(),
         gait: a.gait.clone(),
         params: a.params.clone(),
         method: a.method.parse()?,

@@ -605,16 +605,7 @@ impl Live {
         let Some(snapshot) = self.snapshots.iter().rev().find(|s| s.sim.time() <= at) else {
             return;
         };
-        let mut branch = self.session.resume(snapshot, at);
-        let mut record = std::mem::take(&mut self.session.sim.trajectory);
-        record
-            .samples
-            .truncate(record.samples.partition_point(|s| s.t < at));
-        record
-            .impacts
-            .truncate(record.impacts.partition_point(|i| i.t <= at));
-        branch.sim.trajectory = record;
-        self.session = branch;
+        self.session.rewind(snapshot, at);
         self.snapshots.retain(|s| s.sim.time() <= at);
         self.trail.retain(|(t, _)| *t <= at);
         self.target = at;

@@ -63,6 +63,7 @@ fn eigenvalues(s: Scenario) -> Result<Eigen, String> {
     let request = PoincareRequest {
         controller: s.controller.clone(),
         torso_mass_scale: s.torso_mass_scale,
+        plant: s.plant,
         gait: s.gait.clone(),
         params: s.params.clone(),
         method: Method::Variational,

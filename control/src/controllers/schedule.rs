@@ -178,7 +178,12 @@ impl GaitSchedule {
 
     /// The name of the gait the schedule ends on.
     pub fn target(&self) -> &str {
-        self.queue.back().unwrap_or(&self.gait).name.as_str()
+        self.target_gait().name.as_str()
+    }
+
+    /// The gait the schedule ends on: the last one asked for, or the one it is on.
+    pub fn target_gait(&self) -> &Gait {
+        self.queue.back().unwrap_or(&self.gait)
     }
 
     /// The gait the controller follows now (during a transition step, the transition gait).

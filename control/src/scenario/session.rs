@@ -117,6 +117,15 @@ pub struct Session {
     armed: Vec<Armed>,
 }
 
+/// Whether `a` and `b` are the same gait, whatever their phase mode (a run's setting).
+fn same_gait(a: &Gait, b: &Gait) -> bool {
+    a.name == b.name
+        && a.alpha == b.alpha
+        && a.theta_plus == b.theta_plus
+        && a.theta_minus == b.theta_minus
+        && a.x_minus == b.x_minus
+}
+
 /// A push by phase (`[[push]] step, onset_phase, duration`) until it fires.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Armed {
@@ -164,11 +173,13 @@ fn stride_pi(spec: &StrideSpec, model: &Model, gait: &Gait) -> Result<StridePi, 
 /// Puts the stride-to-stride layers of `spec` on `schedule` (replacing any), around the gait
 /// it walks. `step_start`: when the step under way began, if it began at an impact the layer
 /// saw (a run's start); `None` mid-step, and a PI layer then first measures the next full step.
+/// `library`: the library's gaits, slowest first (read only for a library layer).
 fn install_stride(
     schedule: &mut GaitSchedule,
     spec: &StrideSpec,
     model: &Model,
     step_start: Option<f64>,
+    library: Vec<Gait>,
 ) -> Result<(), ScenarioError> {
     schedule.clear_stride();
     let gait = schedule.gait().clone();
@@ -177,13 +188,9 @@ fn install_stride(
         schedule.set_stride(stride_pi(spec, model, &gait)?.restarted(step_start));
     }
     if mode.library() {
-        let dir = library::default_dir();
-        let lib = GaitLibrary::scan(&dir);
         // The run's own gait is a candidate too: undisturbed, it stays on it.
-        let mut gaits: Vec<Gait> = lib
-            .speeds
-            .iter()
-            .filter_map(|g| Gait::load(&g.path).ok())
+        let mut gaits: Vec<Gait> = library
+            .into_iter()
             .filter(|g| g.name != gait.name)
             .collect();
         gaits.push(gait.clone());
@@ -191,7 +198,7 @@ fn install_stride(
             return Err(ScenarioError::Value {
                 field: "stride (--stride library)",
                 expected: "a gait library",
-                value: format!("none in {}/", dir.display()),
+                value: format!("none in {}/", library::default_dir().display()),
             });
         }
         let mut adapt = stride::LibraryAdaptation::new(model, gaits.clone());
@@ -236,7 +243,6 @@ impl Session {
             &setup.gait,
             &scenario.mpc,
         );
-        install_stride(&mut schedule, &scenario.stride, &setup.nominal, Some(0.0))?;
         schedule.set_lean(
             scenario
                 .lean
@@ -264,7 +270,9 @@ impl Session {
             noise_percent: scenario.noise_percent,
             stride_mode: scenario.stride.mode,
             gait_path: scenario.gait.clone(),
-            gaits: HashMap::new(),
+            gaits: (scenario.gait.iter())
+                .map(|p| (p.clone(), setup.gait.clone()))
+                .collect(),
             library: None,
             drive: Drive::Controller,
             armed: scenario
@@ -282,6 +290,7 @@ impl Session {
                 })
                 .collect(),
         };
+        session.install_stride(&scenario.stride, Some(0.0))?;
         session.check_events(&setup.gait)?;
         Ok(session)
     }
@@ -289,7 +298,6 @@ impl Session {
     /// Resolves every event that needs the disk or a model (gait files, library speeds,
     /// controllers with the scenario's `[mpc]` options) before the run starts.
     fn check_events(&mut self, gait: &Gait) -> Result<(), ScenarioError> {
-        let mut path = self.gait_path.clone();
         for (index, e) in self.events.clone().iter().enumerate() {
             let err = |field, message: String| {
                 ScenarioError::Event(EventError {
@@ -300,16 +308,13 @@ impl Session {
             };
             for change in e.changes() {
                 match &change {
-                    Change::Gait(_) | Change::Speed(_) => {
-                        let field = if matches!(change, Change::Gait(_)) {
-                            "gait"
-                        } else {
-                            "speed"
-                        };
-                        let paths = self
-                            .requested_paths(&change, path.as_deref())
-                            .map_err(|m| err(field, m))?;
-                        path = paths.last().cloned();
+                    Change::Gait(p) => {
+                        self.load(p).map_err(|m| err("gait", m))?;
+                    }
+                    Change::Speed(v) => {
+                        // Planned when it applies, from the gait walked then: every library
+                        // gait may be on the way.
+                        self.library_speed(*v).map_err(|m| err("speed", m))?;
                     }
                     Change::Controller(name) => {
                         controllers::build_with(name, &self.nominal, gait, &self.scenario.mpc)
@@ -321,8 +326,12 @@ impl Session {
                             mode: *mode,
                             ..self.scenario.stride.clone()
                         };
-                        let mut trial = self.controller.inner.clone();
-                        install_stride(&mut trial, &spec, &self.nominal, None)
+                        if mode.library() {
+                            // Read once, here, not by the trial only.
+                            self.library_gaits();
+                        }
+                        self.clone()
+                            .install_stride(&spec, None)
                             .map_err(|e| err("stride", e.to_string()))?;
                     }
                     _ => {}
@@ -332,37 +341,100 @@ impl Session {
         Ok(())
     }
 
-    /// The gait files a gait or speed change asks for, in order, from the gait file `from`;
-    /// each is loaded (and kept).
-    fn requested_paths(
+    /// Puts the stride-to-stride layers of `spec` on the controller ([`install_stride`]).
+    fn install_stride(
         &mut self,
-        change: &Change,
-        from: Option<&Path>,
-    ) -> Result<Vec<PathBuf>, String> {
-        let paths = match change {
-            Change::Gait(p) => vec![p.clone()],
-            Change::Speed(v) => {
-                let lib = self
-                    .library
-                    .get_or_insert_with(|| GaitLibrary::scan(&library::default_dir()));
-                let to = lib.at_speed(*v).ok_or_else(|| {
-                    format!(
-                        "no gait of {v} m/s in the library {}/ (speeds: {})",
-                        library::DEFAULT_DIR,
-                        lib.speed_list()
-                    )
-                })?;
-                lib.steps_between(lib.position(from), to)
-            }
-            _ => Vec::new(),
+        spec: &StrideSpec,
+        step_start: Option<f64>,
+    ) -> Result<(), ScenarioError> {
+        let library = if spec.mode.library() {
+            self.library_gaits()
+        } else {
+            Vec::new()
         };
-        for p in &paths {
-            if !self.gaits.contains_key(p) {
-                let gait = Gait::load(p).map_err(|e| e.to_string())?;
-                self.gaits.insert(p.clone(), gait);
-            }
+        install_stride(
+            &mut self.controller.inner,
+            spec,
+            &self.nominal,
+            step_start,
+            library,
+        )?;
+        self.stride_mode = spec.mode;
+        Ok(())
+    }
+
+    /// The library's gaits, slowest first, each loaded once and kept (so that the gait a
+    /// library layer chooses has a file, [`Session::gait_path`]).
+    fn library_gaits(&mut self) -> Vec<Gait> {
+        let lib = self.scanned_library().clone();
+        lib.speeds
+            .iter()
+            .filter_map(|g| self.load(&g.path).ok().cloned())
+            .collect()
+    }
+
+    /// The gait library of [`library::default_dir`], read once.
+    fn scanned_library(&mut self) -> &GaitLibrary {
+        self.library
+            .get_or_insert_with(|| GaitLibrary::scan(&library::default_dir()))
+    }
+
+    /// The gait file `path`, loaded once and kept.
+    fn load(&mut self, path: &Path) -> Result<&Gait, String> {
+        if !self.gaits.contains_key(path) {
+            let gait = Gait::load(path).map_err(|e| e.to_string())?;
+            self.gaits.insert(path.to_path_buf(), gait);
         }
-        Ok(paths)
+        Ok(&self.gaits[path])
+    }
+
+    /// The library gait of `speed` (its index among the library's speeds), with every
+    /// library gait loaded.
+    fn library_speed(&mut self, speed: f64) -> Result<usize, String> {
+        let lib = self.scanned_library().clone();
+        let to = lib.at_speed(speed).ok_or_else(|| {
+            format!(
+                "no gait of {speed} m/s in the library {}/ (speeds: {})",
+                library::DEFAULT_DIR,
+                lib.speed_list()
+            )
+        })?;
+        for g in &lib.speeds {
+            self.load(&g.path)?;
+        }
+        Ok(to)
+    }
+
+    /// The position among the library's speeds of the gait the walker is on (during a
+    /// transition step, the gait it is entering), if it is a library gait: whatever put it
+    /// there (the run's start, a request, the library layer).
+    fn walked_library_gait(&self) -> Option<usize> {
+        let walked = self.controller.inner.gait();
+        let lib = self.library.as_ref()?;
+        lib.speeds.iter().position(|g| {
+            self.gaits
+                .get(&g.path)
+                .is_some_and(|l| same_gait(l, walked))
+        })
+    }
+
+    /// The gait files a gait or speed change asks for, in order: a speed is planned one
+    /// library gait per step from the gait the walker is on (not from an earlier request's
+    /// target). Each is loaded (and kept).
+    fn requested_paths(&mut self, change: &Change) -> Result<Vec<PathBuf>, String> {
+        match change {
+            Change::Gait(p) => {
+                self.load(p)?;
+                Ok(vec![p.clone()])
+            }
+            Change::Speed(v) => {
+                let to = self.library_speed(*v)?;
+                let from = self.walked_library_gait();
+                let lib = self.library.as_ref().expect("scanned by library_speed");
+                Ok(lib.steps_between(from, to))
+            }
+            _ => Ok(Vec::new()),
+        }
     }
 
     /// The scenario the session runs, without its events ([`Session::events`]).
@@ -375,9 +447,19 @@ impl Session {
         self.held
     }
 
-    /// The gait file the controller ends on (`None`: the thesis gait).
+    /// The gait file the controller's schedule ends on, whatever chose it (the run's start, a
+    /// `gait` or `speed` request, the library layer); `None`: the thesis gait.
     pub fn gait_path(&self) -> Option<&Path> {
-        self.gait_path.as_deref()
+        let target = self.controller.inner.target_gait();
+        let holds = |p: &Path| self.gaits.get(p).is_some_and(|g| same_gait(g, target));
+        if let Some(p) = self.gait_path.as_deref().filter(|p| holds(p)) {
+            return Some(p);
+        }
+        let library = self.library.iter().flat_map(|l| &l.speeds);
+        library
+            .map(|g| g.path.as_path())
+            .chain(self.scenario.gait.as_deref())
+            .find(|p| holds(p))
     }
 
     /// The plant's torso-mass scale in force.
@@ -390,9 +472,13 @@ impl Session {
         self.noise_percent
     }
 
-    /// The stride-to-stride layer in force.
+    /// The stride-to-stride layer in force: a PI layer alone ends at a gait switch (its `α*`
+    /// is the gait it was put on), and then none is.
     pub fn stride_mode(&self) -> StrideMode {
-        self.stride_mode
+        match self.stride_mode {
+            StrideMode::Pi if self.controller.inner.stride().is_none() => StrideMode::Off,
+            mode => mode,
+        }
     }
 
     /// Whether the lean layer is on.
@@ -487,12 +573,19 @@ impl Session {
     }
 
     /// Applies `change` now (before the next tick, after the scheduled events due at it) and
-    /// adds it to the run's events at the tick's time: the window's inputs. An unreadable gait
-    /// or a missing library speed is an error and changes nothing.
+    /// adds it to the run's events at the tick's time: the window's inputs (once the run has
+    /// ended, it is not logged). An unreadable gait or a missing library speed is an error and
+    /// changes nothing.
     pub fn apply(&mut self, change: Change) -> Result<(), String> {
         self.apply_due();
         self.change(&change)?;
         let now = self.sim.time();
+        if self.sim.outcome().is_some() {
+            // The run has ended (a fall leaves the clock at the falling tick): the change
+            // cannot act on it, and logged at that time it would act on the falling tick of
+            // the replay.
+            return Ok(());
+        }
         if self.events.len() < MAX_LOGGED && self.log_full_at.is_none() {
             self.events.insert(self.next, Event::at(now, change));
             self.next += 1;
@@ -508,8 +601,11 @@ impl Session {
             Change::Residual(u) => self.drive = Drive::Residual(Torques::from(*u)),
             Change::Torques(u) => self.drive = Drive::Direct(Torques::from(*u)),
             Change::TorsoMassScale(v) => {
-                let params = self.nominal.params.with_torso_mass_scale(*v);
-                self.sim.plant = Model::new(params).map_err(|e| e.to_string())?;
+                self.sim.plant = self
+                    .scenario
+                    .plant
+                    .model(self.nominal.params, *v)
+                    .map_err(|e| e.to_string())?;
                 self.torso_mass_scale = *v;
             }
             Change::NoisePercent(v) => {
@@ -527,17 +623,15 @@ impl Session {
                     mode: *mode,
                     ..self.scenario.stride.clone()
                 };
-                install_stride(&mut self.controller.inner, &spec, &self.nominal, None)
+                self.install_stride(&spec, None)
                     .map_err(|e| e.to_string())?;
-                self.stride_mode = *mode;
             }
             Change::Lean(on) => {
                 let lean = on.then(|| Lean::new(&self.nominal, self.scenario.lean));
                 self.controller.inner.set_lean(lean);
             }
             Change::Gait(_) | Change::Speed(_) => {
-                let from = self.gait_path.clone();
-                let paths = self.requested_paths(change, from.as_deref())?;
+                let paths = self.requested_paths(change)?;
                 let gaits = paths.iter().map(|p| self.gaits[p].clone()).collect();
                 self.controller.inner.request_via(gaits);
                 self.gait_path = paths.last().cloned();
@@ -588,34 +682,54 @@ impl Session {
         }
     }
 
-    /// Branches the run at simulation time `at` from `snapshot` (taken at or before it, from
-    /// this run): the events before `at` are kept, every later one is discarded, and the
-    /// session is re-simulated from the snapshot up to the first tick at or after `at`.
-    /// Deterministic, so the state there is the one the run had.
-    pub fn resume(&self, snapshot: &Session, at: f64) -> Session {
+    /// Branches the run at simulation time `at` from `snapshot` (taken at or before `at`, from
+    /// this run or a branch it shares the past before `at` with): the run's events before
+    /// `at` are kept (the scenario's own and the window's inputs alike; and those the
+    /// snapshot had applied), every later one is discarded, the session is re-simulated from the snapshot up to the first tick at or
+    /// after `at`, and the samples and impacts recorded before `at` are kept. Deterministic,
+    /// so the state reached is the one the run had there, and [`Session::recording`] replays
+    /// the branch bit for bit.
+    pub fn rewind(&mut self, snapshot: &Session, at: f64) {
         let mut branch = snapshot.clone();
-        branch.events = self
-            .scenario
-            .events
-            .iter()
-            .take_while(|e| e.t < at)
-            .cloned()
-            .collect();
+        // The snapshot holds no events (one is kept every second); the run's own list has them
+        // all, the scenario's and the inputs in the order they applied. The snapshot had
+        // applied the first `snapshot.next`, at or before its time: those stay (an input at
+        // the very tick of the snapshot, before it was taken, among them).
+        assert!(
+            snapshot.next <= self.events.len(),
+            "a snapshot of another run: it applied {} events, this run has {}",
+            snapshot.next,
+            self.events.len()
+        );
+        let kept = self.events.partition_point(|e| e.t < at).max(snapshot.next);
+        branch.events = self.events[..kept].to_vec();
         branch.log_full_at = self.log_full_at.filter(|t| *t < at);
         while branch.sim.outcome().is_none() && branch.sim.time() < at {
             if branch.tick().is_some() {
                 break;
             }
         }
-        branch.sim.trajectory = Trajectory::default();
-        branch
+        // What was recorded before the branch's present (the tick it stands at is still to
+        // come, unless the run had fallen there, the fall's sample then being the last).
+        let (end, fell) = (branch.sim.time(), branch.sim.outcome().is_some());
+        let mut record = std::mem::take(&mut self.sim.trajectory);
+        record.samples.truncate(
+            record
+                .samples
+                .partition_point(|s| s.t < end || (fell && s.t == end)),
+        );
+        record
+            .impacts
+            .truncate(record.impacts.partition_point(|i| i.t <= end));
+        branch.sim.trajectory = record;
+        *self = branch;
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::spec::PushSpec;
+    use crate::scenario::spec::{PlantScale, PushSpec};
 
     fn samples(scenario: &Scenario) -> (Trajectory, Outcome) {
         Session::new(scenario, Timing::Latest).unwrap().run()
@@ -857,5 +971,276 @@ mod tests {
         assert!(recording.duration.unwrap() <= s.sim.time());
         assert!(recording.events.len() == MAX_LOGGED);
         assert!(std::mem::size_of::<Event>() * MAX_LOGGED <= 64 << 20);
+    }
+
+    /// Runs `s` to simulated time `t`.
+    fn run_to(s: &mut Session, t: f64) {
+        while s.sim.time() < t && s.tick().is_none() {}
+    }
+
+    /// The recording of `s` replays it: written as TOML, read back and run, the same samples
+    /// and impacts, bit for bit.
+    fn assert_replays(s: &Session) {
+        let recording = s.recording();
+        let back = Scenario::parse(&recording.to_toml().unwrap()).unwrap();
+        assert_eq!(back, recording);
+        let (replay, _) = samples(&back);
+        assert_eq!(replay.samples.len(), s.sim.trajectory.samples.len());
+        assert!(
+            replay.samples == s.sim.trajectory.samples,
+            "the replay differs from the run"
+        );
+        assert!(replay.impacts == s.sim.trajectory.impacts);
+    }
+
+    /// Issue #25, point 9, as the window hits it: a push at 0.5 s released at 0.6 s, a
+    /// snapshot at 1.0 s, the run to 2.0 s, back to 1.5 s, and a new push. The branch keeps
+    /// the two logged events (it had none, and the push panicked: "insertion index (is 2)
+    /// should be <= len (is 0)"), and the scenario's own events before the rewind point (its
+    /// noise at 0.3 s); the events after it (a scheduled mass change at 1.8 s, the inputs
+    /// after 1.5 s) are gone; the recording replays the branch bit for bit.
+    #[test]
+    fn a_rewind_keeps_the_events_before_it_and_takes_new_inputs() {
+        let scenario = Scenario {
+            steps: 1000,
+            seed: 4,
+            events: vec![
+                Event::at(0.3, Change::NoisePercent(4.0)),
+                Event::at(1.8, Change::TorsoMassScale(1.3)),
+            ],
+            ..Scenario::default()
+        };
+        let mut s = Session::new(&scenario, Timing::Latest).unwrap();
+        run_to(&mut s, 0.5);
+        s.apply(Change::Push(Vec2::new(30.0, 0.0))).unwrap();
+        run_to(&mut s, 0.6);
+        s.apply(Change::Push(Vec2::zeros())).unwrap();
+        run_to(&mut s, 1.0);
+        let snapshot = s.snapshot();
+        run_to(&mut s, 1.6);
+        s.apply(Change::Push(Vec2::new(-20.0, 0.0))).unwrap();
+        run_to(&mut s, 2.0);
+        assert_eq!(s.events().len(), 5);
+        assert_eq!(s.torso_mass_scale(), 1.3);
+        s.rewind(&snapshot, 1.5);
+        assert!(s.sim.time() >= 1.5 && s.sim.time() < 1.5 + 1.001e-3);
+        let kept: Vec<f64> = s.events().iter().map(|e| e.t).collect();
+        assert_eq!(kept.len(), 3, "{kept:?}");
+        assert!(kept[0] == 0.3 && kept[1] >= 0.5 && kept[2] >= 0.6 && kept[2] < 0.602);
+        assert_eq!(s.noise_percent(), 4.0);
+        assert_eq!(s.torso_mass_scale(), 1.0, "the mass event at 1.8 s is gone");
+        assert!(s.sim.trajectory.samples.last().unwrap().t < 1.5);
+        assert_eq!(s.sim.trajectory.samples.first().unwrap().t, 0.0);
+        s.apply(Change::Push(Vec2::new(25.0, 5.0))).unwrap();
+        run_to(&mut s, 1.7);
+        s.apply(Change::Push(Vec2::zeros())).unwrap();
+        run_to(&mut s, 2.5);
+        assert_eq!(s.events().len(), 5);
+        assert!(s.sim.outcome().is_none());
+        assert_replays(&s);
+    }
+
+    /// A snapshot taken at the tick of an input (after it applied) and a rewind to exactly
+    /// that tick: the input stays, since the snapshot's state holds it.
+    #[test]
+    fn a_rewind_to_a_snapshots_own_tick_keeps_what_it_applied() {
+        let mut s = Session::new(&Scenario::default(), Timing::Latest).unwrap();
+        run_to(&mut s, 0.4);
+        s.apply(Change::TorsoMassScale(1.4)).unwrap();
+        let snapshot = s.snapshot();
+        let at = s.sim.time();
+        run_to(&mut s, 0.9);
+        s.rewind(&snapshot, at);
+        assert_eq!(s.events().len(), 1);
+        assert_eq!(s.torso_mass_scale(), 1.4);
+        run_to(&mut s, 1.2);
+        assert_replays(&s);
+    }
+
+    /// Issue #25, point 10: the plant is built in one place, so a mass event (the window's
+    /// slider) keeps the `[plant]` link scales of book §7.4.3, the params file and the noise.
+    /// Before, `torso_mass_scale = 1.0` gave back the nominal plant (torso 12.0 kg, femur
+    /// 6.8 kg) of RABBIT's parameters, not the file's.
+    #[test]
+    fn a_mass_event_keeps_every_other_plant_setting() {
+        let params = PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../assets/params/rabbit-book.toml"
+        ));
+        let scenario = Scenario {
+            plant: PlantScale {
+                torso: 1.1,
+                femur: 0.9,
+                tibia: 1.1,
+            },
+            params: Some(params),
+            noise_percent: 3.0,
+            seed: 7,
+            ..Scenario::default()
+        };
+        let file = scenario.load_params().unwrap();
+        assert_ne!(
+            file,
+            walker_physics::Params::RABBIT,
+            "a params file of its own"
+        );
+        let mut s = Session::new(&scenario, Timing::Latest).unwrap();
+        let built = s.sim.plant.params;
+        assert_eq!(built.torso.mass, file.torso.mass * 1.1);
+        assert_eq!(built.femur.mass, file.femur.mass * 0.9);
+        run_to(&mut s, 0.2);
+        s.apply(Change::TorsoMassScale(1.0)).unwrap();
+        assert_eq!(s.sim.plant.params, built, "1.0 is the scenario's own plant");
+        s.apply(Change::TorsoMassScale(2.0)).unwrap();
+        let p = s.sim.plant.params;
+        assert_eq!(p.torso.mass, file.torso.mass * 1.1 * 2.0);
+        assert_eq!(p.torso.inertia, file.torso.inertia * 1.1);
+        let only_the_torso_mass = walker_physics::Params {
+            torso: walker_physics::params::Link {
+                mass: built.torso.mass * 2.0,
+                ..built.torso
+            },
+            ..built
+        };
+        assert_eq!(p, only_the_torso_mass);
+        assert_eq!(p.friction, file.friction, "the file's joint friction");
+        // The same plant as a scenario that starts with that mass.
+        let heavy = Scenario {
+            torso_mass_scale: 2.0,
+            ..scenario.clone()
+        };
+        assert_eq!(heavy.build().unwrap().sim.plant.params, p);
+        assert_eq!(s.noise_percent(), 3.0);
+        assert!(s.sim.disturbances.noise.is_some());
+        assert_eq!(
+            s.nominal().params,
+            file,
+            "the controller keeps the file's model"
+        );
+    }
+
+    fn library_gait(speed: &str) -> Option<PathBuf> {
+        Some(library::default_dir().join(format!("hzd-{speed}.json")))
+    }
+
+    /// The gaits walked, step by step (during a transition step, the gait entered), until
+    /// step `steps`; the run must not fall.
+    fn gaits_walked(s: &mut Session, steps: usize) -> Vec<String> {
+        let mut walked = vec![s.controller.inner.gait().name.clone()];
+        while s.sim.step() < steps {
+            assert!(s.tick().is_none(), "fell: {:?}", s.sim.outcome());
+            let now = &s.controller.inner.gait().name;
+            if walked.last() != Some(now) {
+                walked.push(now.clone());
+            }
+        }
+        walked
+    }
+
+    /// The library's names for the speeds, in order.
+    fn names(speeds: &[&str]) -> Vec<String> {
+        speeds.iter().map(|v| format!("hzd-{v}")).collect()
+    }
+
+    /// Issue #25, point 14: a speed request is planned from the gait being walked, not from
+    /// an earlier request's target. Two requests before the next impact: from `hzd-0.5`,
+    /// `speed 0.9` then `speed 0.6` walks 0.5 → 0.6 (it went to `hzd-0.8` first, three
+    /// library gaits in one step, then down); `1.2` then `1.1` walks up one library gait per
+    /// step (it jumped 0.5 → 1.1 in one).
+    #[test]
+    fn two_speed_requests_plan_the_second_from_the_gait_walked() {
+        let start = Scenario {
+            gait: library_gait("0.5"),
+            steps: 1000,
+            ..Scenario::default()
+        };
+        for (first, second, expected) in [
+            (0.9, 0.6, names(&["0.5", "0.6"])),
+            (
+                1.2,
+                1.1,
+                names(&["0.5", "0.6", "0.7", "0.8", "0.9", "1.0", "1.1"]),
+            ),
+        ] {
+            let mut s = Session::new(&start, Timing::Off).unwrap();
+            run_to(&mut s, 0.1);
+            s.apply(Change::Speed(first)).unwrap();
+            run_to(&mut s, 0.2);
+            s.apply(Change::Speed(second)).unwrap();
+            assert_eq!(s.sim.step(), 0, "both before the first impact");
+            let walked = gaits_walked(&mut s, 12);
+            assert_eq!(walked, expected, "{first} then {second}");
+            assert_eq!(s.gait_path(), library_gait(&format!("{second}")).as_deref());
+            // And as events in a scenario file: the same run.
+            let events = Scenario {
+                events: vec![
+                    Event::at(0.1, Change::Speed(first)),
+                    Event::at(0.2, Change::Speed(second)),
+                ],
+                ..start.clone()
+            };
+            let mut e = Session::new(&events, Timing::Off).unwrap();
+            assert_eq!(gaits_walked(&mut e, 12), expected);
+            assert!(e.sim.trajectory.samples == s.sim.trajectory.samples);
+        }
+    }
+
+    /// A request during a transition step plans from the gait the step enters: on the way
+    /// from 0.5 to 0.9, asking for 0.6 in the step 0.5 → 0.6 ends there.
+    #[test]
+    fn a_request_during_a_transition_plans_from_the_gait_it_enters() {
+        let mut s = Session::new(
+            &Scenario {
+                gait: library_gait("0.5"),
+                steps: 1000,
+                ..Scenario::default()
+            },
+            Timing::Off,
+        )
+        .unwrap();
+        s.apply(Change::Speed(0.9)).unwrap();
+        while s.sim.step() < 1 {
+            s.tick();
+        }
+        s.tick();
+        assert!(matches!(
+            s.controller.inner.phase(),
+            crate::controllers::schedule::Phase::Transition { ref to, .. } if to == "hzd-0.6"
+        ));
+        s.apply(Change::Speed(0.6)).unwrap();
+        assert_eq!(gaits_walked(&mut s, 10), names(&["0.6"]));
+        assert_eq!(s.gait_path(), library_gait("0.6").as_deref());
+    }
+
+    /// A PI layer alone ends at a gait switch (its α* was the old gait's), and the session
+    /// says so: `stride_mode()` was still `pi`. The library's own PI layers go on.
+    #[test]
+    fn a_gait_switch_that_ends_the_pi_layer_shows_in_the_stride_mode() {
+        for (mode, after) in [
+            (StrideMode::Pi, StrideMode::Off),
+            (StrideMode::LibraryPi, StrideMode::LibraryPi),
+        ] {
+            let mut s = Session::new(
+                &Scenario {
+                    gait: library_gait("0.5"),
+                    steps: 1000,
+                    stride: StrideSpec {
+                        mode,
+                        ..StrideSpec::default()
+                    },
+                    ..Scenario::default()
+                },
+                Timing::Off,
+            )
+            .unwrap();
+            run_to(&mut s, 0.1);
+            s.apply(Change::Speed(0.6)).unwrap();
+            assert_eq!(s.stride_mode(), mode, "until the switch");
+            gaits_walked(&mut s, 3);
+            assert_eq!(s.stride_mode(), after, "{mode:?}");
+            if mode == StrideMode::Pi {
+                assert!(s.controller.inner.stride().is_none());
+            }
+        }
     }
 }

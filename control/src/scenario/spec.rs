@@ -78,6 +78,24 @@ impl PlantScale {
     fn is_nominal(&self) -> bool {
         *self == PlantScale::default()
     }
+
+    /// The plant on the controller's `nominal` parameters (a run's `params` file): every
+    /// link's mass and inertia scaled by these (book §7.4.3), then the torso's mass by
+    /// `torso_mass_scale` (the run's, or the `torso_mass_scale` event's in force). The one
+    /// place a plant is built: [`Scenario::build`], the session's mass events (the window's
+    /// slider) and the stride map (`walker poincare`, the window's eigenvalues) all call it,
+    /// so a mass change keeps every other plant setting.
+    pub fn model(
+        &self,
+        nominal: Params,
+        torso_mass_scale: f64,
+    ) -> Result<Model, walker_physics::ParamsError> {
+        Model::new(
+            nominal
+                .with_link_scales(self.torso, self.femur, self.tibia)
+                .with_torso_mass_scale(torso_mass_scale),
+        )
+    }
 }
 
 /// Everything that defines one run.
@@ -421,11 +439,7 @@ impl Scenario {
         };
         let params = self.load_params()?;
         let nominal = Model::new(params)?;
-        let plant = Model::new(
-            params
-                .with_link_scales(self.plant.torso, self.plant.femur, self.plant.tibia)
-                .with_torso_mass_scale(self.torso_mass_scale),
-        )?;
+        let plant = self.plant.model(params, self.torso_mass_scale)?;
         let controller = controllers::build_with(&self.controller, &nominal, &gait, &self.mpc)?;
         let mut x0 = gait.x_minus;
         x0.q[4] += self.dq5;
