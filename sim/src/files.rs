@@ -3,18 +3,22 @@
 //! before the long work that fills it.
 //!
 //! - A regular file (or a new one) is written to a temporary file in the same folder, with a
-//!   short name (`.walker-PID-N.tmp`, well under `NAME_MAX` whatever the target's name), and
+//!   short random name (`.walker-<32 hex digits>.tmp`, well under `NAME_MAX` whatever the
+//!   target's name, created with `create_new`: unique across processes and hosts, even
+//!   processes with the same PID in different PID namespaces on one shared volume), and
 //!   renamed onto the target only when everything is written ([`Output::commit`]). Dropped
 //!   uncommitted (an error, a failed run), the temporary file is removed.
+//! - The writer holds an exclusive advisory lock (`flock`; on NFS, Linux maps it to a POSIX
+//!   lock, seen by every client) on its temporary file until it is published, so
+//!   [`clean_temporaries`] can tell a killed writer's leftover (no lock) from a live write.
 //! - A symlink is followed: the file it points to is replaced, the link stays.
 //! - A FIFO or a character device (`/dev/stdout`) is a stream: written directly.
 //! - A folder is refused.
 
 use crate::error::{Error, Result};
-use std::fs::{File, OpenOptions};
+use std::fs::{File, OpenOptions, TryLockError};
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Writes `contents` to `path` (see the module's rules). `what` names the input that chose
 /// the path (`--csv`, `--png`, ...) in the error.
@@ -60,12 +64,53 @@ pub fn check_writable(what: &str, path: &Path) -> Result<()> {
         return Err(fail(format!("{} is not a directory", dir.display())));
     }
     // Permission bits do not tell what root may write (or a read-only mount): try it.
-    let probe = dir.join(temporary_name());
-    File::create(&probe)
-        .map(|_| {
+    create_temporary(&dir)
+        .map(|(probe, _)| {
             let _ = std::fs::remove_file(&probe);
         })
         .map_err(|e| fail(format!("cannot write in {}: {e}", dir.display())))
+}
+
+/// Writes `contents` to `path` unless `path` already exists: the first of several processes
+/// creating it at once wins, atomically (the whole file appears under its name, or nothing
+/// changes), and the others find the winner's file. Returns whether this call created it.
+pub fn write_new(what: &str, path: &Path, contents: &[u8]) -> Result<bool> {
+    let fail = |e: &io::Error| write_error(what, path, e);
+    let dir = folder_of(path);
+    std::fs::create_dir_all(&dir).map_err(|e| fail(&e))?;
+    let (tmp, mut file) = create_temporary(&dir).map_err(|e| fail(&e))?;
+    let written = file.write_all(contents).and_then(|()| file.sync_all());
+    // A hard link fails if the name exists: the atomic "create if absent" of POSIX.
+    let linked = written.and_then(|()| std::fs::hard_link(&tmp, path));
+    let _ = std::fs::remove_file(&tmp);
+    match linked {
+        Ok(()) => Ok(true),
+        Err(e) if e.kind() == io::ErrorKind::AlreadyExists => Ok(false),
+        Err(e) => Err(fail(&e)),
+    }
+}
+
+/// Removes the temporary files in `dir` that no process is writing: a killed writer's (see
+/// the module's rules; a live writer holds its file's lock, and its file is kept). Returns
+/// how many it removed.
+pub fn clean_temporaries(dir: &Path) -> io::Result<usize> {
+    let mut removed = 0;
+    for entry in std::fs::read_dir(dir)? {
+        let path = entry?.path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if !(name.starts_with(".walker-") && name.ends_with(".tmp")) {
+            continue;
+        }
+        let Ok(file) = File::open(&path) else {
+            continue; // gone meanwhile: published or removed by its writer
+        };
+        if file.try_lock().is_ok() && same_file(&file, &path) {
+            // Locked by us: no writer holds it, and none can take it before it is gone.
+            let _ = std::fs::remove_file(&path);
+            removed += 1;
+        }
+    }
+    Ok(removed)
 }
 
 /// An output being written; see the module's rules. `commit` publishes it.
@@ -111,8 +156,7 @@ impl Output {
         }
         let dir = folder_of(&target);
         std::fs::create_dir_all(&dir).map_err(|e| fail(&e))?;
-        let temporary = dir.join(temporary_name());
-        let file = File::create(&temporary).map_err(|e| fail(&e))?;
+        let (temporary, file) = create_temporary(&dir).map_err(|e| fail(&e))?;
         Ok(Output {
             what: what.into(),
             path: path.into(),
@@ -164,14 +208,40 @@ fn write_error(what: &str, path: &Path, e: &io::Error) -> Error {
     }
 }
 
-/// `.walker-PID-N.tmp`: unique in this process, short whatever the target's name.
-fn temporary_name() -> String {
-    static NEXT: AtomicUsize = AtomicUsize::new(0);
-    format!(
-        ".walker-{}-{}.tmp",
-        std::process::id(),
-        NEXT.fetch_add(1, Ordering::Relaxed)
-    )
+/// A new temporary file in `dir`, `.walker-<128 random bits in hex>.tmp`, created with
+/// `create_new` (never an existing file, whoever made it) and locked (see the module's rules).
+fn create_temporary(dir: &Path) -> io::Result<(PathBuf, File)> {
+    for _ in 0..16 {
+        let mut bits = [0u8; 16];
+        getrandom::fill(&mut bits).map_err(|e| io::Error::other(e.to_string()))?;
+        let name: String = bits.iter().map(|b| format!("{b:02x}")).collect();
+        let path = dir.join(format!(".walker-{name}.tmp"));
+        let file = match OpenOptions::new().write(true).create_new(true).open(&path) {
+            Ok(f) => f,
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        };
+        // Between `open` and the lock, a cleaner may take the lock and remove the file: the
+        // lock then fails, or the name no longer leads to this file. Try another name.
+        match file.try_lock() {
+            Ok(()) if same_file(&file, &path) => return Ok((path, file)),
+            Ok(()) | Err(TryLockError::WouldBlock) => continue,
+            // No locks on this file system: written unlocked (never cleaned as stale).
+            Err(TryLockError::Error(_)) => return Ok((path, file)),
+        }
+    }
+    Err(io::Error::other(
+        "no unique temporary file name after 16 tries",
+    ))
+}
+
+/// Whether `path` still names the open `file` (same device and inode).
+fn same_file(file: &File, path: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (file.metadata(), std::fs::metadata(path)) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
+    }
 }
 
 fn folder_of(path: &Path) -> PathBuf {
@@ -203,6 +273,7 @@ fn resolve(path: &Path) -> io::Result<PathBuf> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::collections::HashSet;
 
     fn scratch(tag: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("walker-sim-files-{}-{tag}", std::process::id()));
@@ -293,6 +364,117 @@ mod tests {
         write_atomic("--csv", &long, b"x").unwrap();
         assert_eq!(std::fs::read(&long).unwrap(), b"x");
         assert_eq!(temporaries(&dir), 0);
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    /// The child of the test below: starts an output in `dir`, says so, and waits (for the
+    /// kill).
+    const WRITER: &str = "WALKER_FILES_TEST_WRITER";
+
+    #[test]
+    fn a_killed_writers_temporary_is_cleaned_and_a_live_ones_kept() {
+        use std::io::BufRead;
+        if let Ok(dir) = std::env::var(WRITER) {
+            let mut out = Output::create("--csv", &Path::new(&dir).join("run.csv")).unwrap();
+            out.write_all(b"partial").unwrap();
+            out.flush().unwrap();
+            println!("\nwriter-ready");
+            io::stdout().flush().unwrap();
+            std::thread::sleep(std::time::Duration::from_secs(120));
+            return;
+        }
+        let dir = scratch("killed");
+        let writer = || {
+            let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+                .args([
+                    "--exact",
+                    "files::tests::a_killed_writers_temporary_is_cleaned_and_a_live_ones_kept",
+                    "--nocapture",
+                    "--test-threads=1",
+                ])
+                .env(WRITER, &dir)
+                .stdout(std::process::Stdio::piped())
+                .spawn()
+                .unwrap();
+            let stdout = io::BufReader::new(child.stdout.take().unwrap());
+            // (libtest prints the test's name before it, on the same line.)
+            let said = stdout
+                .lines()
+                .map(|l| l.unwrap())
+                .any(|l| l.ends_with("writer-ready"));
+            assert!(said, "the writer did not start");
+            child
+        };
+        let mut killed = writer();
+        killed.kill().unwrap(); // SIGKILL: no destructor runs, its temporary file stays
+        killed.wait().unwrap();
+        let mut live = writer();
+        assert_eq!(temporaries(&dir), 2);
+        assert_eq!(
+            clean_temporaries(&dir).unwrap(),
+            1,
+            "the killed writer's only"
+        );
+        assert_eq!(temporaries(&dir), 1);
+        assert_eq!(
+            clean_temporaries(&dir).unwrap(),
+            0,
+            "the live writer's is kept"
+        );
+        live.kill().unwrap();
+        live.wait().unwrap();
+        assert_eq!(clean_temporaries(&dir).unwrap(), 1);
+        assert_eq!(temporaries(&dir), 0);
+        assert!(!dir.join("run.csv").exists());
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn of_writers_creating_one_file_at_once_the_first_wins_whole() {
+        let dir = scratch("new");
+        let path = dir.join("spec.toml");
+        let created: Vec<bool> = std::thread::scope(|s| {
+            let writers: Vec<_> = (0..8)
+                .map(|k| {
+                    let path = &path;
+                    s.spawn(move || {
+                        write_new(
+                            "--out",
+                            path,
+                            format!("writer {k}\n").repeat(1000).as_bytes(),
+                        )
+                        .unwrap()
+                    })
+                })
+                .collect();
+            writers.into_iter().map(|w| w.join().unwrap()).collect()
+        });
+        assert_eq!(created.iter().filter(|c| **c).count(), 1, "{created:?}");
+        let winner = created.iter().position(|c| *c).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(text, format!("writer {winner}\n").repeat(1000));
+        assert!(!write_new("--out", &path, b"late").unwrap());
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), text);
+        assert_eq!(temporaries(&dir), 0);
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn temporary_names_are_random_and_never_reused() {
+        let dir = scratch("names");
+        let names: HashSet<String> = (0..64)
+            .map(|_| {
+                let (p, _) = create_temporary(&dir).unwrap();
+                p.file_name().unwrap().to_string_lossy().into_owned()
+            })
+            .collect();
+        assert_eq!(names.len(), 64);
+        for n in &names {
+            // `.walker-` + 32 hex digits + `.tmp`: no PID in it (every pod of an indexed job
+            // is PID 1).
+            assert_eq!(n.len(), 8 + 32 + 4, "{n}");
+            assert!(!n.contains(&format!("-{}-", std::process::id())), "{n}");
+        }
         std::fs::remove_dir_all(dir).unwrap();
     }
 }
