@@ -34,6 +34,9 @@ use walker_control::scenario::{PushSpec, StrideMode};
 pub const CONFIRM_ABOVE: u64 = 10_000_000;
 /// No sweep is longer than this.
 pub const MAX_RUNS: u64 = 1_000_000_000_000;
+/// The longest Sobol sample: `sobol_burley`'s sequence has 2^16 points (its docs; past them
+/// the index wraps and points repeat).
+pub const SOBOL_MAX_POINTS: u64 = 1 << 16;
 
 /// What an axis sweeps.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -201,6 +204,8 @@ pub struct SweepSpec {
     pub sampling: Option<Sampling>,
     /// The spec file's text: embedded in every shard and hashed for resuming.
     pub text: String,
+    /// [`super::inputs::hash`], taken when the spec was read.
+    hash: String,
 }
 
 fn input(message: String) -> Error {
@@ -302,13 +307,14 @@ impl SweepSpec {
             Some(toml::Value::Table(t)) => Some(sampling(&t)?),
             Some(_) => return Err(input("sample: must be a table (`[sample]`)".into())),
         };
-        let spec = SweepSpec {
+        let mut spec = SweepSpec {
             base_path,
             base,
             push,
             axes,
             sampling,
             text: text.to_string(),
+            hash: String::new(),
         };
         spec.runs()?;
         for (i, a) in spec.axes.iter().enumerate() {
@@ -359,6 +365,7 @@ impl SweepSpec {
                     .map_err(|e| input(format!("axis[{i}] ({}): {e}", a.field.name())))?;
             }
         }
+        spec.hash = super::inputs::hash(&spec);
         Ok(spec)
     }
 
@@ -471,15 +478,11 @@ impl SweepSpec {
         s
     }
 
-    /// A hash of the spec's text (FNV-1a, 64 bits): a shard written for another spec is not
-    /// resumed.
+    /// A hash of the spec's text and of the files its runs read, taken when it was read
+    /// ([`super::inputs`]): a shard written for another spec, or before its base scenario or a
+    /// gait file changed, is not resumed.
     pub fn hash(&self) -> String {
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in self.text.bytes() {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-        format!("{h:016x}")
+        self.hash.clone()
     }
 }
 
@@ -697,6 +700,19 @@ fn sampling(t: &toml::Table) -> Result<Sampling> {
             )));
         }
     };
+    if method == Method::Sobol && n > SOBOL_MAX_POINTS {
+        return Err(input(format!(
+            "sample.n: a Sobol sample has at most {SOBOL_MAX_POINTS} points (2^16, the \
+             sequence's length; beyond it points repeat), got {n}: use method = \"random\", or \
+             sweep an axis on a grid"
+        )));
+    }
+    if method == Method::Sobol && seed > u64::from(u32::MAX) {
+        return Err(input(format!(
+            "sample.seed: a Sobol seed is at most {} (got {seed})",
+            u32::MAX
+        )));
+    }
     if let Some(k) = t
         .keys()
         .find(|k| !["method", "n", "seed"].contains(&k.as_str()))
