@@ -1,6 +1,8 @@
 //! `walker sweep`: the runs are the product of the axes, sharding does not change a row, a
-//! killed sweep resumes to the same table, the maps are drawn, a whole-step push is the
-//! command line's `--push`, and bad specs are refused in one line.
+//! killed sweep resumes to the same table (its writer's leftovers cleaned, a changed input
+//! noticed), shards started at once in separate PID namespaces keep their own runs, a comma in
+//! a CSV field survives, the maps are drawn, a whole-step push is the command line's `--push`,
+//! and bad specs are refused in one line.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -118,12 +120,12 @@ fn the_runs_are_the_product_and_shards_change_no_row() {
     // A map per controller and the page with both, over the two numeric axes.
     assert_eq!(
         report["summary"]["figures"],
-        serde_json::json!(["map-ctpd.png", "map-ctpd-sat.png", "comparison.png"])
+        serde_json::json!(["_map-ctpd.png", "_map-ctpd-sat.png", "_comparison.png"])
     );
     for (file, size) in [
-        ("map-ctpd.png", (900, 640)),
-        ("map-ctpd-sat.png", (900, 640)),
-        ("comparison.png", (1800, 640)),
+        ("_map-ctpd.png", (900, 640)),
+        ("_map-ctpd-sat.png", (900, 640)),
+        ("_comparison.png", (1800, 640)),
     ] {
         let png = image::open(parquet.join(file)).unwrap();
         assert_eq!((png.width(), png.height()), size, "{file}");
@@ -202,8 +204,8 @@ fn a_killed_sweep_resumes_to_the_same_table() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "csv") {
             let rows = std::fs::read_to_string(&p).unwrap().lines().count() - 1;
-            let mut meta = p.as_os_str().to_owned();
-            meta.push(".meta");
+            let name = p.file_name().unwrap().to_string_lossy();
+            let meta = p.with_file_name(format!("_{name}.meta"));
             // (Killed between the shard and its meta, a shard has none: it is run again.)
             let Ok(meta) = std::fs::read_to_string(&meta) else {
                 continue;
@@ -421,5 +423,250 @@ values = ["ctpd-sat"]
         rows[0].contains(",fell,") && rows[1].contains(",walked,"),
         "{rows:?}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The command that runs its arguments as PID 1 of a new PID namespace: `unshare` as root, or
+/// in a user namespace of its own. Without either the test fails saying so: it cannot pass
+/// without running what it tests.
+fn in_own_pid_namespace() -> Vec<&'static str> {
+    let ways = [
+        vec!["unshare", "--pid", "--fork", "--mount-proc"],
+        vec![
+            "unshare",
+            "--user",
+            "--map-root-user",
+            "--pid",
+            "--fork",
+            "--mount-proc",
+        ],
+    ];
+    let mut tried = Vec::new();
+    for way in ways {
+        let o = Command::new(way[0])
+            .args(&way[1..])
+            .args(["sh", "-c", "echo $$"])
+            .output();
+        match o {
+            Ok(o) if o.status.success() && o.stdout == b"1\n" => return way,
+            Ok(o) => tried.push(format!(
+                "`{}`: {}",
+                way.join(" "),
+                String::from_utf8_lossy(&o.stderr).trim()
+            )),
+            Err(e) => tried.push(format!("`{}`: {e}", way.join(" "))),
+        }
+    }
+    panic!(
+        "no PID namespaces here ({}): this test needs `unshare --pid` (util-linux) as root or \
+         with unprivileged user namespaces",
+        tried.join("; ")
+    );
+}
+
+/// Eight `walker sweep --shard i/8` on one folder, each PID 1 of its own PID namespace (as
+/// every pod of the shipped Kubernetes indexed job is), held at a barrier and released
+/// together: every shard succeeds, holds its own runs only, and the folder is the one-process
+/// sweep's table with its spec intact. (With temporary files named by PID, every trial failed:
+/// shards refused, `spec.toml` holding CSV rows, a shard holding another's runs.)
+#[test]
+fn shards_started_at_once_in_separate_pid_namespaces_keep_their_own_runs() {
+    let unshare = in_own_pid_namespace();
+    let dir = scratch("pidns");
+    let spec = dir.join("in.toml");
+    let text = SPEC.replace("count = 3", "count = 8"); // 32 runs, 4 per shard
+    std::fs::write(&spec, &text).unwrap();
+    let whole = dir.join("whole");
+    sweep(&spec, &whole, &["--csv", "--shards", "8", "--json"]);
+    let reference = table(&whole);
+    for trial in 0..3 {
+        let out = dir.join(format!("out-{trial}"));
+        let go = dir.join(format!("go-{trial}"));
+        let shards: Vec<_> = (0..8)
+            .map(|i| {
+                Command::new(unshare[0])
+                    .args(&unshare[1..])
+                    .args([
+                        "sh",
+                        "-c",
+                        r#"while [ ! -e "$1" ]; do sleep 0.002; done
+                           echo "pid $$"
+                           exec "$2" sweep "$3" --out "$4" --csv --shard "$5""#,
+                        "sh",
+                    ])
+                    .arg(&go)
+                    .arg(WALKER)
+                    .arg(&spec)
+                    .arg(&out)
+                    .arg(format!("{i}/8"))
+                    .current_dir(repo())
+                    .stdout(std::process::Stdio::piped())
+                    .stderr(std::process::Stdio::piped())
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
+        // All eight wait at the barrier; release them together.
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        std::fs::write(&go, "").unwrap();
+        for (i, shard) in shards.into_iter().enumerate() {
+            let o = shard.wait_with_output().unwrap();
+            let (stdout, stderr) = (
+                String::from_utf8_lossy(&o.stdout),
+                String::from_utf8_lossy(&o.stderr),
+            );
+            assert!(o.status.success(), "trial {trial}, shard {i}: {stderr}");
+            assert!(
+                stdout.starts_with("pid 1\n"),
+                "shard {i} not PID 1: {stdout}"
+            );
+        }
+        assert_eq!(
+            std::fs::read_to_string(out.join("_spec.toml")).unwrap(),
+            text
+        );
+        assert_eq!(table(&out), reference, "trial {trial}");
+        let merged = walker()
+            .args(["sweep", "--merge", "--json"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&merged.stderr);
+        assert!(merged.status.success(), "trial {trial}: {err}");
+        let names: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert!(
+            !names.iter().any(|n| n.ends_with(".tmp")),
+            "a temporary file is left: {names:?}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A gait file named `g,1.json`: the CSV shards quote the field, so the CSV sweep, its
+/// `--merge` and the Parquet sweep of the same spec agree (2 of 2 walked, both gaits named
+/// whole). Split by hand, the comma shifted every later column: 1 of 2 walked.
+#[test]
+fn a_comma_in_a_csv_field_survives_the_merge_and_the_summary() {
+    let dir = scratch("comma");
+    let gait = dir.join("g,1.json");
+    std::fs::copy(repo().join("assets/gaits/thesis.json"), &gait).unwrap();
+    let thesis = repo()
+        .join("assets/gaits/thesis.json")
+        .canonicalize()
+        .unwrap();
+    let spec = dir.join("in.toml");
+    std::fs::write(
+        &spec,
+        format!(
+            "base = \"assets/scenarios/nominal.toml\"\nsteps = 3\n[[axis]]\nfield = \"gait\"\n\
+             values = [{:?}, {:?}]\n[[axis]]\nfield = \"controller\"\nvalues = [\"ctpd-sat\"]\n",
+            gait.to_str().unwrap(),
+            thesis.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let report = |out: &Path, extra: &[&str]| -> serde_json::Value {
+        let o = sweep(&spec, out, &[extra, &["--json"]].concat());
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let csv = report(&dir.join("csv"), &["--csv"]);
+    let parquet = report(&dir.join("parquet"), &[]);
+    for r in [&csv, &parquet] {
+        assert_eq!(r["summary"]["runs"], 2);
+        assert_eq!(r["summary"]["walked"], 2, "{r}");
+        assert_eq!(
+            r["summary"]["walked_by"]["gait"],
+            serde_json::json!({ gait.to_str().unwrap(): 1.0, thesis.to_str().unwrap(): 1.0 })
+        );
+    }
+    let merged = walker()
+        .args(["sweep", "--merge", "--json"])
+        .arg(dir.join("csv"))
+        .output()
+        .unwrap();
+    assert!(merged.status.success());
+    let merged: serde_json::Value = serde_json::from_slice(&merged.stdout).unwrap();
+    assert_eq!(merged["walked"], 2, "{merged}");
+    assert_eq!(merged["walked_by"], csv["summary"]["walked_by"]);
+    // The field is quoted as RFC 4180 says, the row has as many cells as the header.
+    let shard = std::fs::read_to_string(dir.join("csv/shard-00000-of-00001.csv")).unwrap();
+    assert!(
+        shard.contains(&format!("0,\"{}\",ctpd-sat,walked,", gait.display())),
+        "{shard}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A resumed sweep removes the temporary file a killed writer left (no process holds its lock)
+/// and keeps one a live writer holds.
+#[test]
+fn a_resume_removes_a_killed_writers_temporary_and_keeps_a_held_one() {
+    let dir = scratch("stale");
+    let spec = dir.join("in.toml");
+    std::fs::write(&spec, SPEC).unwrap();
+    let out = dir.join("out");
+    sweep(&spec, &out, &["--csv", "--shards", "2"]);
+    let killed = out.join(".walker-0123456789abcdef0123456789abcdef.tmp");
+    std::fs::write(&killed, "0,-40,0,ctpd,wal").unwrap();
+    let held = out.join(".walker-fedcba9876543210fedcba9876543210.tmp");
+    let lock = std::fs::File::create(&held).unwrap();
+    lock.lock().unwrap();
+    let o = sweep(&spec, &out, &["--csv", "--shards", "2", "--json"]);
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(report["skipped"], serde_json::json!([0, 1]));
+    assert!(
+        !killed.exists(),
+        "the killed writer's temporary file is still there"
+    );
+    assert!(
+        held.exists(),
+        "a temporary file held by a live writer was removed"
+    );
+    drop(lock);
+    sweep(&spec, &out, &["--csv", "--shards", "2"]);
+    assert!(!held.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Resuming hashes the files the runs read, not only the spec's text: after the gait file or
+/// the base scenario changes, every shard runs again.
+#[test]
+fn a_resume_reruns_the_shards_after_the_base_or_a_gait_file_changed() {
+    let dir = scratch("inputs");
+    let gait = dir.join("gait.json");
+    std::fs::copy(repo().join("assets/gaits/thesis.json"), &gait).unwrap();
+    let base = dir.join("base.toml");
+    let base_text = format!(
+        "controller = \"ctpd\"\nsteps = 3\ngait = {:?}\n",
+        gait.to_str().unwrap()
+    );
+    std::fs::write(&base, &base_text).unwrap();
+    let spec = dir.join("in.toml");
+    std::fs::write(
+        &spec,
+        format!(
+            "base = {:?}\n[[axis]]\nfield = \"push.force\"\nvalues = [0.0, 20.0]\n",
+            base.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let ran = || -> usize {
+        let o = sweep(&spec, &out, &["--csv", "--shards", "2", "--json"]);
+        let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        report["ran"].as_array().unwrap().len()
+    };
+    assert_eq!(ran(), 2);
+    assert_eq!(ran(), 0, "nothing changed: all resumed");
+    let mut json = std::fs::read_to_string(&gait).unwrap();
+    json.push('\n');
+    std::fs::write(&gait, json).unwrap();
+    assert_eq!(ran(), 2, "the gait file changed");
+    assert_eq!(ran(), 0);
+    std::fs::write(&base, base_text.replace("steps = 3", "steps = 4")).unwrap();
+    assert_eq!(ran(), 2, "the base scenario changed");
     let _ = std::fs::remove_dir_all(&dir);
 }

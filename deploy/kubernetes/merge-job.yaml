@@ -1,4 +1,4 @@
-# Checks that every shard of the sweep is there and writes summary.json and the maps
+# Checks that every shard of the sweep is there and writes _summary.json and the maps
 # (`walker sweep --merge`); run it after deploy/kubernetes/sweep-job.yaml completes. It fails,
 # naming the missing shards, if some are not there.
 apiVersion: batch/v1

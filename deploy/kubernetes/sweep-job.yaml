@@ -9,6 +9,10 @@
 # /walker, its working directory). Shards go to a ReadWriteMany volume shared by the pods.
 # Keep `completions` and the N of `--shard` equal: a shard depends only on its index and N,
 # so a retried pod rewrites the same file, and a pod finding its shard finished exits at once.
+# Every pod is PID 1 in its own namespace: the shards' temporary files have random names
+# (created exclusively, locked while written), so pods on the shared volume never touch each
+# other's files; the first pod to write the folder's _spec.toml wins and the others check
+# theirs against it. The folder is a Parquet dataset as is (pandas.read_parquet("sweep")).
 apiVersion: batch/v1
 kind: Job
 metadata:

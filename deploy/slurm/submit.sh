@@ -1,5 +1,5 @@
 #!/bin/bash
-# Queues a sweep as a Slurm job array of SHARDS tasks, then its merge (summary.json and the
+# Queues a sweep as a Slurm job array of SHARDS tasks, then its merge (_summary.json and the
 # maps) once every task has succeeded:
 #
 #   deploy/slurm/submit.sh SPEC.toml OUT_DIR SHARDS

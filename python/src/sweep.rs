@@ -54,7 +54,7 @@ pub fn sweep_plan(text: &str, shards: Option<u64>, yes: bool) -> PyResult<(u64, 
     Ok((runs, n))
 }
 
-/// Makes `out` the folder of this sweep (`spec.toml`) and returns the shards of `n` still to
+/// Makes `out` the folder of this sweep (`_spec.toml`) and returns the shards of `n` still to
 /// run there (all of them in a new folder; a resumed sweep skips the finished ones).
 #[pyfunction]
 pub fn sweep_prepare(text: &str, out: PathBuf, n: u64) -> PyResult<Vec<u64>> {
@@ -86,7 +86,7 @@ pub fn sweep_store(text: &str, out: PathBuf, i: u64, n: u64, data: &[u8]) -> PyR
     sweep::store_shard(&out, &spec, i, n, data).map_err(value_error)
 }
 
-/// Checks that every run is in `out` and writes `summary.json` and the maps; returns the
+/// Checks that every run is in `out` and writes `_summary.json` and the maps; returns the
 /// summary.
 #[pyfunction]
 #[pyo3(signature = (out, plot = None))]

@@ -54,7 +54,7 @@ def test_the_local_run_is_the_command_line_table(tmp_path, cli_table):
     assert summary["runs"] == RUNS
     assert summary["walked"] == int((table["outcome"] == "walked").sum())
     assert set(summary["walked_by"]["controller"]) == {"ctpd-sat", "mpc-plus"}
-    assert summary["figures"] == ["map-ctpd-sat.png", "map-mpc-plus.png", "comparison.png"]
+    assert summary["figures"] == ["_map-ctpd-sat.png", "_map-mpc-plus.png", "_comparison.png"]
     for name in summary["figures"]:
         assert (tmp_path / "out" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -73,22 +73,40 @@ def test_a_dask_local_cluster_gives_the_same_table(tmp_path, cli_table):
     assert len(list((tmp_path / "dask").glob("shard-*-of-00005.parquet"))) == 5
 
 
-def test_pandas_polars_and_duckdb_read_the_folder_as_one_table(tmp_path):
+def test_pandas_pyarrow_polars_and_duckdb_read_the_folder_as_is(tmp_path):
+    """The sweep folder, unmodified (its spec, summary, maps and a killed writer's hidden
+    temporary file beside the shards), is one table for every dataset reader."""
+    import pyarrow.dataset as ds
+
     out = tmp_path / "out"
     walker.sweep(SPEC, out, shards=4)
-    pattern = str(out / "*.parquet")
+    (out / ".walker-0123456789abcdef0123456789abcdef.tmp").write_bytes(b"PAR1 half a shard")
+    names = sorted(p.name for p in out.iterdir())
+    assert names == [
+        ".walker-0123456789abcdef0123456789abcdef.tmp",
+        "_comparison.png",
+        "_map-ctpd-sat.png",
+        "_map-mpc-plus.png",
+        "_spec.toml",
+        "_summary.json",
+        *[f"shard-{i:05}-of-00004.parquet" for i in range(4)],
+    ]
     frame = walker.read_sweep(out)
-    polars = pl.read_parquet(pattern).sort("run")
-    duck = duckdb.sql(f"SELECT * FROM '{pattern}' ORDER BY run").df()
-    assert len(frame) == len(polars) == len(duck) == RUNS
-    assert list(polars.columns) == list(frame.columns) == list(duck.columns)
-    for col in ["run", "push.force", "push.onset_phase", "peak_torque_nm_1"]:
-        np.testing.assert_array_equal(polars[col].to_numpy(), frame[col].to_numpy())
-        np.testing.assert_array_equal(duck[col].to_numpy(), frame[col].to_numpy())
-    assert list(polars["outcome"]) == list(frame["outcome"]) == list(duck["outcome"])
-    # DuckDB answers the analyst's question straight from the files.
+    readers = {
+        "pandas": pd.read_parquet(out).sort_values("run").reset_index(drop=True),
+        "pyarrow": ds.dataset(out).to_table().to_pandas().sort_values("run").reset_index(drop=True),
+        "polars": pl.scan_parquet(f"{out}/**/*.parquet").sort("run").collect().to_pandas(),
+        "duckdb": duckdb.sql(f"SELECT * FROM read_parquet('{out}') ORDER BY run").df(),
+    }
+    for name, table in readers.items():
+        assert len(table) == RUNS, name
+        assert list(table.columns) == list(frame.columns), name
+        for col in ["run", "push.force", "push.onset_phase", "peak_torque_nm_1"]:
+            np.testing.assert_array_equal(table[col].to_numpy(), frame[col].to_numpy(), err_msg=name)
+        assert list(table["outcome"]) == list(frame["outcome"]), name
+    # DuckDB answers the analyst's question straight from the folder.
     walked = duckdb.sql(
-        f"SELECT controller, avg((outcome = 'walked')::INT) FROM '{pattern}' "
+        f"SELECT controller, avg((outcome = 'walked')::INT) FROM read_parquet('{out}') "
         "GROUP BY controller ORDER BY controller"
     ).fetchall()
     summary = frame.attrs["summary"]["walked_by"]["controller"]

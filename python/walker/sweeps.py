@@ -56,9 +56,11 @@ def _run_shard(i: int, text: str, n: int) -> tuple[int, bytes]:
 
 def read_sweep(out: str | os.PathLike[str]) -> Any:
     """The table of a finished sweep folder as a pandas DataFrame in run order (its summary in
-    ``.attrs["summary"]``). pandas cannot read the folder itself, since ``summary.json`` and
-    the maps sit beside the shards; polars (``pl.read_parquet("DIR/*.parquet")``) and DuckDB
-    (``FROM 'DIR/*.parquet'``) read the glob."""
+    ``.attrs["summary"]``). The folder is a Parquet dataset as is: every side file's name
+    starts with ``_`` (``_spec.toml``, ``_summary.json``, ``_map-*.png``) and every temporary
+    file's with ``.``, so ``pandas.read_parquet(DIR)``, ``pyarrow.dataset.dataset(DIR)`` and
+    DuckDB's ``read_parquet('DIR')`` read it directly, and polars reads
+    ``pl.scan_parquet("DIR/**/*.parquet")``. This adds the run order and the summary."""
     import json
 
     import pandas as pd
@@ -68,7 +70,7 @@ def read_sweep(out: str | os.PathLike[str]) -> Any:
     if not files:
         raise ValueError(f"{out}: holds no Parquet shards")
     table = pd.read_parquet(files).sort_values("run", kind="stable").reset_index(drop=True)
-    summary = os.path.join(out, "summary.json")
+    summary = os.path.join(out, "_summary.json")
     if os.path.exists(summary):
         with open(summary, encoding="utf-8") as f:
             table.attrs["summary"] = json.load(f)

@@ -10,7 +10,7 @@ use walker_sim::sweep::{self, SweepRequest, spec::SweepSpec};
 pub struct SweepArgs {
     /// The sweep spec (TOML: base scenario, swept push, axes; docs/sweeps.md).
     pub spec: Option<PathBuf>,
-    /// Folder of the shards and summary.json.
+    /// Folder of the shards, _summary.json and the maps (a Parquet dataset as is).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Run only shard I of N (0 <= I < N): a Slurm array task, a Kubernetes indexed job.
@@ -26,7 +26,7 @@ pub struct SweepArgs {
     /// Run a sweep of more than 10^7 runs.
     #[arg(long)]
     pub yes: bool,
-    /// Check that every run of the sweep in DIR is there and write DIR/summary.json and the
+    /// Check that every run of the sweep in DIR is there and write DIR/_summary.json and the
     /// maps.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["spec", "out", "shard", "csv"])]
     pub merge: Option<PathBuf>,
@@ -70,12 +70,13 @@ pub fn sweep(a: &SweepArgs, out: &mut dyn Write) -> Result<()> {
         } else {
             writeln!(
                 out,
-                "{}: all {} runs there ({} shards); {} walked ({:.1} %); wrote summary.json{}",
+                "{}: all {} runs there ({} shards); {} walked ({:.1} %); wrote {}{}",
                 dir.display(),
                 summary.runs,
                 summary.shards,
                 summary.walked,
                 100.0 * summary.fraction_walked,
+                sweep::SUMMARY_FILE,
                 figures_note(&summary)
             )?;
         }
@@ -133,7 +134,7 @@ pub fn sweep(a: &SweepArgs, out: &mut dyn Write) -> Result<()> {
             s.walked,
             s.runs,
             100.0 * s.fraction_walked,
-            dir.join("summary.json").display(),
+            dir.join(sweep::SUMMARY_FILE).display(),
             figures_note(s)
         )?,
         None => writeln!(

@@ -333,8 +333,8 @@ pub fn figures(
     for (name, heat) in &heatmaps {
         out.push(Figure {
             file: match slug(name).as_str() {
-                "" => "map.png".to_string(),
-                s => format!("map-{s}.png"),
+                "" => "_map.png".to_string(),
+                s => format!("_map-{s}.png"),
             },
             png: plot::heatmap_png(heat, w, h).map_err(bad)?,
         });
@@ -348,7 +348,7 @@ pub fn figures(
         let cols = (page.len() as f64).sqrt().ceil() as usize;
         let rows = page.len().div_ceil(cols);
         out.push(Figure {
-            file: "comparison.png".into(),
+            file: "_comparison.png".into(),
             png: plot::heatmaps_png(&page, cols, w * cols as u32, h * rows as u32).map_err(bad)?,
         });
     }

@@ -1,6 +1,9 @@
 //! Disturbance campaigns: `walker sweep SPEC.toml --out DIR` runs every point of a sweep spec
 //! ([`spec`]) and writes the rows ([`row`]) as shards ([`table`]): `DIR/shard-IIIII-of-NNNNN`
-//! `.parquet` (or `.csv`), then `DIR/summary.json`.
+//! `.parquet` (or `.csv`), then `DIR/_summary.json` and the maps. Every side file's name starts
+//! with `_` (`_spec.toml`, `_summary.json`, `_map-*.png`, a CSV shard's `_….meta`) and every
+//! temporary file's with `.`: dataset readers (pyarrow, so pandas; DuckDB) read the folder as
+//! one table.
 //!
 //! Shard `I` of `N` holds the runs `I, I + N, I + 2N, ...` (interleaved, so neighbouring,
 //! similar-cost runs spread over the shards); a run's row depends on its index alone, never on
@@ -11,9 +14,12 @@
 //! writes the summary.
 
 pub mod figures;
+pub mod inputs;
 pub mod row;
 pub mod spec;
 pub mod table;
+#[cfg(test)]
+mod tests;
 
 use crate::report::SCHEMA_VERSION;
 use crate::{Error, Result};
@@ -30,6 +36,10 @@ pub use table::Point;
 pub const RUNS_PER_SHARD: u64 = 2048;
 /// The most shards of a sweep (five digits in the file names).
 pub const MAX_SHARDS: u64 = 99_999;
+/// The spec, kept in the folder for `--merge` and resuming.
+pub const SPEC_FILE: &str = "_spec.toml";
+/// What [`merge`] writes.
+pub const SUMMARY_FILE: &str = "_summary.json";
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -70,7 +80,7 @@ pub struct SweepReport {
     pub summary: Option<SweepSummary>,
 }
 
-/// `DIR/summary.json`.
+/// `DIR/_summary.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SweepSummary {
     pub schema_version: u32,
@@ -83,7 +93,7 @@ pub struct SweepSummary {
     pub walked_by: BTreeMap<String, BTreeMap<String, f64>>,
     pub shards: u64,
     /// The maps written beside it ([`figures`]): one per value of the categorical axes, and
-    /// `comparison.png` when there are several.
+    /// `_comparison.png` when there are several.
     pub figures: Vec<String>,
 }
 
@@ -149,21 +159,34 @@ fn check_folder(out: &Path) -> Result<()> {
     }
     std::fs::create_dir_all(out)
         .map_err(|e| Error::Input(format!("--out {}: cannot create it ({e})", out.display())))?;
-    crate::files::check_writable("--out", &out.join("summary.json"))
+    crate::files::check_writable("--out", &out.join(SUMMARY_FILE))
 }
 
-/// Makes `out` the folder of `spec`'s sweep: creates it and keeps the spec there as
-/// `spec.toml`; refuses a folder that holds another sweep.
+/// Makes `out` the folder of `spec`'s sweep: creates it, removes the temporary files of killed
+/// writers (files no process holds), and keeps the spec there as [`SPEC_FILE`]; refuses a
+/// folder that holds another sweep. Safe when many shards start at once on one shared folder:
+/// the first to write the spec wins, atomically, and the others check theirs against it.
 pub fn prepare(out: &Path, spec: &SweepSpec) -> Result<()> {
     check_folder(out)?;
-    let kept = out.join("spec.toml");
+    if out.join("spec.toml").is_file() && !out.join(SPEC_FILE).exists() {
+        return Err(Error::Input(format!(
+            "--out {}: holds a sweep of an older layout (spec.toml); choose another folder",
+            out.display()
+        )));
+    }
+    crate::files::clean_temporaries(out)
+        .map_err(|e| Error::Input(format!("--out {}: {e}", out.display())))?;
+    let kept = out.join(SPEC_FILE);
+    if crate::files::write_new("--out", &kept, spec.text.as_bytes())? {
+        return Ok(());
+    }
     match std::fs::read_to_string(&kept) {
         Ok(text) if text == spec.text => Ok(()),
         Ok(_) => Err(Error::Input(format!(
-            "--out {}: holds another sweep (its spec.toml differs); choose another folder",
+            "--out {}: holds another sweep (its {SPEC_FILE} differs); choose another folder",
             out.display()
         ))),
-        Err(_) => crate::files::write_atomic("--out", &kept, spec.text.as_bytes()),
+        Err(e) => Err(Error::Input(format!("{}: {e}", kept.display()))),
     }
 }
 
@@ -227,7 +250,7 @@ pub fn store_shard(out: &Path, spec: &SweepSpec, i: u64, n: u64, bytes: &[u8]) -
 }
 
 /// Runs the sweep (all its shards on all cores, or the one asked for) and, when every shard
-/// is there, writes `summary.json`.
+/// is there, writes [`SUMMARY_FILE`].
 pub fn sweep(r: &SweepRequest, progress: &(dyn Fn(Progress) + Sync)) -> Result<SweepReport> {
     let started = std::time::Instant::now();
     let (runs, n) = check(r)?;
@@ -285,11 +308,15 @@ pub fn sweep(r: &SweepRequest, progress: &(dyn Fn(Progress) + Sync)) -> Result<S
     })
 }
 
-/// The sweep's table, read back from `dir` (its `spec.toml` and shard files): every row in run
-/// order, with the spec and the shard count. Fails naming what is missing.
+/// The sweep's table, read back from `dir` (its [`SPEC_FILE`] and shard files): every row in
+/// run order, with the spec and the shard count. Fails naming what is missing.
 pub fn read_back(dir: &Path) -> Result<(SweepSpec, u64, Vec<Point>)> {
-    let text = std::fs::read_to_string(dir.join("spec.toml"))
-        .map_err(|e| Error::Input(format!("{}: no sweep here (spec.toml: {e})", dir.display())))?;
+    let text = std::fs::read_to_string(dir.join(SPEC_FILE)).map_err(|e| {
+        Error::Input(format!(
+            "{}: no sweep here ({SPEC_FILE}: {e})",
+            dir.display()
+        ))
+    })?;
     let spec = SweepSpec::parse(&text)?;
     let runs = spec.runs()?;
     let mut shard_files: BTreeMap<u64, Vec<(u64, PathBuf)>> = BTreeMap::new();
@@ -334,11 +361,22 @@ pub fn read_back(dir: &Path) -> Result<(SweepSpec, u64, Vec<Point>)> {
     }
     let mut rows = Vec::new();
     for (i, path) in files {
-        if table::finished(path).map(|f| f.1) != Some(spec.hash()) {
-            return Err(Error::Input(format!(
-                "{}: not a finished shard of this sweep",
-                path.display()
-            )));
+        match table::finished(path) {
+            Some((_, hash)) if hash == spec.hash() => {}
+            Some((_, hash)) => {
+                return Err(Error::Input(format!(
+                    "{}: written for other inputs (hash {hash}, now {}: the spec, its base \
+                     scenario or a gait file changed since); rerun its shard",
+                    path.display(),
+                    spec.hash()
+                )));
+            }
+            None => {
+                return Err(Error::Input(format!(
+                    "{}: not a finished shard of this sweep",
+                    path.display()
+                )));
+            }
         }
         let mut shard = if path.extension().is_some_and(|e| e == "csv") {
             table::csv_points(path, &spec)?
@@ -384,7 +422,7 @@ pub fn read_back(dir: &Path) -> Result<(SweepSpec, u64, Vec<Point>)> {
     Ok((spec, n, rows))
 }
 
-/// Checks that every run of the sweep in `dir` is there and writes `dir/summary.json` and the
+/// Checks that every run of the sweep in `dir` is there and writes `dir/_summary.json` and the
 /// maps over the axes `plot` (default: the first two numeric axes; [`figures`]).
 pub fn merge(dir: &Path, plot: Option<(&str, &str)>) -> Result<SweepSummary> {
     let (spec, shards, points) = read_back(dir)?;
@@ -425,6 +463,6 @@ pub fn merge(dir: &Path, plot: Option<(&str, &str)>) -> Result<SweepSummary> {
         figures: figures.into_iter().map(|f| f.file).collect(),
     };
     let json = serde_json::to_string_pretty(&summary).expect("serialisable") + "\n";
-    crate::files::write_atomic("summary", &dir.join("summary.json"), json.as_bytes())?;
+    crate::files::write_atomic("summary", &dir.join(SUMMARY_FILE), json.as_bytes())?;
     Ok(summary)
 }

@@ -135,17 +135,14 @@ pub fn parquet_bytes(spec: &SweepSpec, shard: &str, rows: &[Row]) -> Result<Vec<
     Ok(bytes)
 }
 
-/// Writes `rows` to `path` as CSV (same columns; empty fields for nulls), and beside it
-/// `path.meta` with the hash and the row count (what the Parquet metadata holds).
+/// Writes `rows` to `path` as CSV (RFC 4180 by the `csv` crate: a field holding a comma, a
+/// quote or a line break is quoted; same columns; empty fields for nulls), and beside it
+/// [`meta_path`] with the hash and the row count (what the Parquet metadata holds).
 pub fn write_csv(spec: &SweepSpec, shard: &str, rows: &[Row], path: &Path) -> Result<()> {
-    let schema = schema(spec);
-    let mut out = schema
-        .fields()
-        .iter()
-        .map(|f| f.name().as_str())
-        .collect::<Vec<_>>()
-        .join(",");
-    out.push('\n');
+    let fail = |e: csv::Error| io(path, e);
+    let mut out = csv::Writer::from_writer(Vec::new());
+    out.write_record(schema(spec).fields().iter().map(|f| f.name().as_str()))
+        .map_err(fail)?;
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
     for r in rows {
         let mut cells = vec![r.run.to_string()];
@@ -163,10 +160,10 @@ pub fn write_csv(spec: &SweepSpec, shard: &str, rows: &[Row], path: &Path) -> Re
         cells.push(opt(r.mean_speed_mps));
         cells.push(opt(r.energy_per_m_j));
         cells.push(r.fallback_ticks.to_string());
-        out.push_str(&cells.join(","));
-        out.push('\n');
+        out.write_record(&cells).map_err(fail)?;
     }
-    crate::files::write_atomic("--out", path, out.as_bytes())?;
+    let bytes = out.into_inner().map_err(|e| io(path, e))?;
+    crate::files::write_atomic("--out", path, &bytes)?;
     let meta = format!(
         "{HASH_KEY}={}\n{SHARD_KEY}={shard}\nrows={}\n",
         spec.hash(),
@@ -175,10 +172,23 @@ pub fn write_csv(spec: &SweepSpec, shard: &str, rows: &[Row], path: &Path) -> Re
     crate::files::write_atomic("--out", &meta_path(path), meta.as_bytes())
 }
 
+/// The side file of a CSV shard, `_NAME.meta` beside it: its leading `_` makes dataset readers
+/// (pyarrow, so pandas) skip it.
 pub fn meta_path(path: &Path) -> std::path::PathBuf {
-    let mut p = path.as_os_str().to_owned();
-    p.push(".meta");
-    p.into()
+    let name = path.file_name().map_or("".into(), |n| n.to_string_lossy());
+    path.with_file_name(format!("_{name}.meta"))
+}
+
+/// A CSV file's header and records (the `csv` crate: quoted fields as written).
+fn csv_records(path: &Path) -> Result<(csv::StringRecord, Vec<csv::StringRecord>)> {
+    let bad = |e: csv::Error| io(path, e);
+    let mut reader = csv::Reader::from_path(path).map_err(bad)?;
+    let header = reader.headers().map_err(bad)?.clone();
+    let records = reader
+        .records()
+        .collect::<std::result::Result<Vec<_>, _>>()
+        .map_err(bad)?;
+    Ok((header, records))
 }
 
 /// The rows and spec hash of a finished shard file, if it is one (Parquet or CSV).
@@ -202,8 +212,8 @@ pub fn finished(path: &Path) -> Option<(u64, String)> {
                 .map(str::to_string)
         };
         let rows: u64 = get("rows")?.parse().ok()?;
-        let lines = std::fs::read_to_string(path).ok()?.lines().count() as u64;
-        (lines == rows + 1).then_some((rows, get(HASH_KEY)?))
+        let records = csv_records(path).ok()?.1.len() as u64;
+        (records == rows).then_some((rows, get(HASH_KEY)?))
     }
 }
 
@@ -285,13 +295,11 @@ pub fn parquet_points(path: &Path, spec: &SweepSpec) -> Result<Vec<Point>> {
 /// The points of a CSV shard file.
 pub fn csv_points(path: &Path, spec: &SweepSpec) -> Result<Vec<Point>> {
     let bad = |e: String| Error::Input(format!("{}: {e}", path.display()));
-    let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let (header, records) = csv_records(path)?;
     let col = |name: &str| {
         header
             .iter()
-            .position(|h| *h == name)
+            .position(|h| h == name)
             .ok_or_else(|| bad(format!("no column `{name}`")))
     };
     let (run, outcome) = (col("run")?, col("outcome")?);
@@ -300,10 +308,10 @@ pub fn csv_points(path: &Path, spec: &SweepSpec) -> Result<Vec<Point>> {
         .iter()
         .map(|a| Ok((col(a.field.name())?, a.field.categorical())))
         .collect::<Result<Vec<_>>>()?;
-    lines
-        .map(|line| {
-            let cells: Vec<&str> = line.split(',').collect();
-            let cell = |i: usize| cells.get(i).copied().ok_or_else(|| bad("short row".into()));
+    records
+        .iter()
+        .map(|cells| {
+            let cell = |i: usize| cells.get(i).ok_or_else(|| bad("short row".into()));
             let number = |i: usize| {
                 let c = cell(i)?;
                 c.parse::<f64>()
