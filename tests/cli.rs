@@ -290,3 +290,114 @@ fn json_reports_keep_their_fields_and_carry_a_schema_version() {
         ["cost", "kd", "kp", "max_abs_eigenvalue"]
     );
 }
+
+/// The cells of `walker basin --json ARGS` on a 3x3 grid (3 steps).
+fn basin_cells(args: &[&str]) -> serde_json::Value {
+    let grid = ["basin", "--json", "--grid", "3x3", "--steps", "3"];
+    let run = walker(&[&grid[..], args].concat());
+    assert_eq!(run.code, 0, "basin {args:?}: {}", run.stderr);
+    let report = run.json();
+    serde_json::json!([report["controller"], report["cells"]])
+}
+
+/// `walker basin --scenario FILE` sweeps around the scenario, as the other commands that run
+/// one take it: its controller and plant error (`heavy-torso`: ctpd, torso x2) give the cells
+/// of the same settings given as flags; a flag overrides the file; a push in the file acts in
+/// every cell; without `--scenario` the default stays ctpd-sat on the nominal plant.
+#[test]
+fn basin_takes_a_scenario_and_flags_override_it() {
+    let heavy = repo().join("assets/scenarios/heavy-torso.toml");
+    let heavy = heavy.to_str().unwrap();
+    let from_file = basin_cells(&["--scenario", heavy]);
+    let as_flags = basin_cells(&["--controller", "ctpd", "--torso-mass-scale", "2"]);
+    assert_eq!(from_file, as_flags);
+    assert_eq!(from_file[0], "ctpd");
+    let overridden = basin_cells(&["--scenario", heavy, "--controller", "ctpd-sat"]);
+    assert_eq!(
+        overridden,
+        basin_cells(&["--controller", "ctpd-sat", "--torso-mass-scale", "2"])
+    );
+    assert_ne!(overridden, from_file, "--controller overrides the file");
+    let default = basin_cells(&[]);
+    assert_eq!(default[0], "ctpd-sat");
+    assert_eq!(default, basin_cells(&["--controller", "ctpd-sat"]));
+    // The 40 N push of `push-40` in step 0 changes which cells walk 3 steps.
+    let push = repo().join("assets/scenarios/push-40.toml");
+    let pushed = basin_cells(&["--scenario", push.to_str().unwrap()]);
+    assert_ne!(pushed[1], basin_cells(&["--controller", "ctpd"])[1]);
+    walker_tests::refused(
+        &["basin", "--scenario", "no/such/scenario.toml"],
+        "no/such/scenario.toml",
+    );
+}
+
+/// `--png -` writes the figure to stdout (the report to stderr), for the heatmap of `basin`
+/// and the zero-dynamics figure; with `--json` (or another `-`) it is refused in one line.
+#[test]
+fn png_dash_writes_the_figure_to_stdout() {
+    for args in [
+        &["zero-dynamics", "--png", "-"][..],
+        &["basin", "--grid", "2x2", "--steps", "1", "--png", "-"][..],
+    ] {
+        let (code, out, err) = walker_tests::walker_bytes(args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        assert!(out.starts_with(b"\x89PNG\r\n\x1a\n"), "{args:?}: not a PNG");
+        // The IHDR chunk, first: its width and height.
+        assert_eq!(&out[12..16], b"IHDR", "{args:?}");
+        let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+        let (w, h) = (be(&out[16..20]), be(&out[20..24]));
+        assert!(w >= 400 && h >= 300, "{args:?}: {w}x{h}");
+        assert_eq!(
+            &out[out.len() - 8..out.len() - 4],
+            b"IEND",
+            "{args:?}: a whole PNG"
+        );
+        assert!(!err.is_empty(), "{args:?}: the report goes to stderr");
+        assert!(!std::path::Path::new("-").exists(), "no file named -");
+    }
+    walker_tests::refused(
+        &["zero-dynamics", "--png", "-", "--json"],
+        "--png - and --json would both write to stdout",
+    );
+    walker_tests::refused(
+        &["basin", "--png", "-", "--csv", "-"],
+        "--csv - and --png - would both write to stdout",
+    );
+}
+
+/// The samples say where a push acts: the CSV keeps its columns (a reader by position or by
+/// name reads what it read) and adds `push_hip_x, push_hip_y` at the end, the part of
+/// `push_x, push_y` at the hip.
+#[test]
+fn csv_samples_carry_the_push_at_the_hip() {
+    let scenario = scratch("hip-push.toml");
+    std::fs::write(
+        &scenario,
+        "steps = 1\n[[push]]\nforce = 40.0\nvertical = -5.0\nstep = 0\nat = \"hip\"\n\n\
+         [[push]]\nforce = 10.0\nstep = 0\n",
+    )
+    .unwrap();
+    let csv = scratch("hip-push.csv");
+    let run = walker(&[
+        "simulate",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let old = "t,step,stance_leg,stance_foot_x,q1,q2,q3,q4,q5,dq1,dq2,dq3,dq4,dq5,u1,u2,u3,u4,\
+               grf_t,grf_n,push_x,push_y";
+    assert_eq!(header[..22].join(","), old);
+    assert_eq!(header[22..], ["push_hip_x", "push_hip_y"]);
+    let row: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(row[20..], [50.0, -5.0, 40.0, -5.0]);
+}

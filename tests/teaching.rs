@@ -4,7 +4,7 @@
 use walker_sim::control::Scenario;
 use walker_sim::control::scenario::PushSpec;
 use walker_sim::physics::energy::step_energies;
-use walker_sim::physics::{HybridSim, SimConfig};
+use walker_sim::physics::{HybridSim, PushPoint, SimConfig};
 
 /// Runs `scenario` with the controller sampled every `period` seconds.
 fn run_at(scenario: &Scenario, period: f64) -> walker_sim::physics::Trajectory {
@@ -25,9 +25,18 @@ fn run_at(scenario: &Scenario, period: f64) -> walker_sim::physics::Trajectory {
     trajectory
 }
 
-/// Runs the thesis gait under ctpd for six steps with a 40 N push in step 1, at the given
-/// control period, and returns the worst |residual| / |motor work| over the steps.
+/// Runs the thesis gait under ctpd for six steps with a 40 N push in step 1 (on the torso's
+/// centre of mass), at the given control period, and returns the worst |residual| / |motor
+/// work| over the steps.
 fn worst_balance(period: f64) -> (f64, Vec<walker_sim::physics::energy::StepEnergy>) {
+    worst_balance_at(period, PushPoint::TorsoCom)
+}
+
+/// [`worst_balance`] with the push at `at`.
+fn worst_balance_at(
+    period: f64,
+    at: PushPoint,
+) -> (f64, Vec<walker_sim::physics::energy::StepEnergy>) {
     let scenario = Scenario {
         steps: 6,
         push: vec![PushSpec {
@@ -36,6 +45,7 @@ fn worst_balance(period: f64) -> (f64, Vec<walker_sim::physics::energy::StepEner
             step: Some(1),
             start: None,
             end: None,
+            at,
             ..PushSpec::default()
         }],
         ..Scenario::default()
@@ -82,6 +92,44 @@ fn the_energy_balance_of_each_step_closes() {
     // Second order: halving the period quarters it.
     assert!(finer < worst / 3.0, "{finer:.2e} vs {worst:.2e}");
     println!("worst residual / motor work: {worst:.2e} at 1 ms, {finer:.2e} at 0.5 ms");
+}
+
+/// A push at the hip is counted at the hip: the 40 N hip push of step 1 does its work on the
+/// hip's displacement, and that step closes like the others (to 0.1 % of the motor work; it
+/// was multiplied by the torso's displacement and left 0.49 J, 2 % of the motor work).
+#[test]
+fn a_hip_push_is_counted_at_the_hip() {
+    let (worst, steps) = worst_balance_at(1e-3, PushPoint::Hip);
+    let residuals: Vec<f64> = steps.iter().map(|e| e.residual().abs()).collect();
+    let others = residuals
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| *k != 1)
+        .map(|(_, r)| *r)
+        .fold(0.0, f64::max);
+    assert!(steps[1].push_work > 1.0, "{:?}", steps[1]);
+    assert!(
+        worst < 1e-3,
+        "worst residual {worst:.2e} of the motor work: {residuals:?}"
+    );
+    assert!(
+        residuals[1] < 3.0 * others.max(1e-3),
+        "the hip-push step leaves {:.3} J, the others at most {others:.3} J",
+        residuals[1]
+    );
+    // The hip and the torso's centre of mass move differently: the same push on the torso
+    // does other work.
+    let (_, torso) = worst_balance_at(1e-3, PushPoint::TorsoCom);
+    assert!(
+        (torso[1].push_work - steps[1].push_work).abs() > 0.05,
+        "torso {:.3} J, hip {:.3} J",
+        torso[1].push_work,
+        steps[1].push_work
+    );
+    println!(
+        "hip push: work {:.3} J, residual {:.2e} J (others at most {others:.2e} J)",
+        steps[1].push_work, residuals[1]
+    );
 }
 
 /// The worst gap, over the outputs and the 150 ms after a push, between the recorded

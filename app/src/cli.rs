@@ -132,10 +132,10 @@ fn dispatch(cli: Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32> {
             report.rows.extend(crate::viewer::bench_animation(b.quick)?);
             write!(out, "{report}").map_err(Into::into)
         }
-        Some(Command::ZeroDynamics(z)) => analyses::zero_dynamics(&z, out),
+        Some(Command::ZeroDynamics(z)) => analyses::zero_dynamics(&z, out, err),
         Some(Command::StrideDirection(d)) => analyses::stride_direction(&d, out),
         Some(Command::Poincare(p)) => analyses::poincare(&p, out),
-        Some(Command::Basin(b)) => analyses::basin(&b, out),
+        Some(Command::Basin(b)) => analyses::basin(&b, out, err),
         Some(Command::TunePd(t)) => analyses::tune_pd(&t, out),
         Some(Command::Sweep(s)) => crate::commands::sweep::sweep(&s, out),
         Some(Command::Window(w)) => window::window(&w, out),

@@ -1,13 +1,16 @@
 //! The energy balance of a walk, step by step. Along a stance phase the mechanical energy
 //! `E = K + V` (thesis (2.9): `K = 1/2 q'ᵀ D(q) q'`, `V` the links' weight above the stance
 //! foot) changes by the motors' work, less what the viscous joint friction dissipates, plus
-//! the work of pushes on the torso; the stance foot does no work (it does not move). At the
+//! the work of the pushes, each at the point it acts on (the torso's centre of mass, or the
+//! hip); the stance foot does no work (it does not move). At the
 //! impact the kinetic energy drops (the rigid impact of thesis (2.18) is inelastic at the
 //! landing foot); the relabelling keeps it.
 //!
 //! From a recorded trajectory: the torque and the push are held over each 1 ms control
 //! period, so their work over a period is exact from the states at its ends
-//! (`u · Δq_(1..4)`, `F · Δp_torso`); the friction loss `∫ q'ᵀ F q' dt` is integrated by
+//! (`u · Δq_(1..4)`, and `F_torso · Δp_torso + F_hip · Δp_hip`: a force held constant does
+//! the work `F · Δp` of the displacement of its own point of application, the
+//! generalised force `J_pᵀ F` of thesis (2.12) integrated along the motion); the friction loss `∫ q'ᵀ F q' dt` is integrated by
 //! the trapezoid rule over the same periods. What is left, [`StepEnergy::residual`], is the
 //! integration error of the simulation and of that quadrature: it shrinks with the period.
 
@@ -28,7 +31,7 @@ pub struct StepEnergy {
     pub motor_work: f64,
     /// `∫ q'ᵀ F q' dt` (positive: dissipated).
     pub friction_loss: f64,
-    /// `∫ F_push · v_torso dt`.
+    /// `∫ (F_torso · v_torso + F_hip · v_hip) dt`, each push at its own point.
     pub push_work: f64,
     /// Kinetic energy lost in the impact that ends the step, `K(x-) - K(x+)`.
     pub impact_loss: f64,
@@ -58,7 +61,12 @@ pub fn step_energy(
     imp: &ImpactEvent,
 ) -> Option<StepEnergy> {
     let torso = model.geometry.com[Link::Torso as usize];
-    let torso_at = |x: &State| Pose::new(&x.q).position(&torso);
+    let hip = model.geometry.hip;
+    // The points the pushes act at, relative to the stance foot (which does not move).
+    let points = |x: &State| {
+        let pose = Pose::new(&x.q);
+        (pose.position(&torso), pose.position(&hip))
+    };
     let from = trajectory.samples.partition_point(|s| s.step < imp.step);
     let to = trajectory.samples.partition_point(|s| s.step <= imp.step);
     let samples = &trajectory.samples[from..to];
@@ -88,7 +96,8 @@ pub fn step_energy(
         };
         let dq = x1.q - s.state.q;
         e.motor_work += (0..4).map(|j| s.u[j] * dq[j]).sum::<f64>();
-        e.push_work += s.push.dot(&(torso_at(&x1) - torso_at(&s.state)));
+        let ((torso0, hip0), (torso1, hip1)) = (points(&s.state), points(&x1));
+        e.push_work += s.push_torso().dot(&(torso1 - torso0)) + s.push_hip.dot(&(hip1 - hip0));
         e.friction_loss +=
             0.5 * (t1 - s.t) * (model.friction_power(&s.state.dq) + model.friction_power(&x1.dq));
     }

@@ -289,6 +289,7 @@ impl HybridSim {
             u,
             grf,
             push,
+            push_hip: ext.hip,
             fallback,
         });
         if !(x.is_finite() && u.iter().all(|v| v.is_finite()) && ddq.iter().all(|v| v.is_finite()))

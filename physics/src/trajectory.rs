@@ -43,8 +43,12 @@ pub struct Sample {
     pub u: Torques,
     /// Stance-foot ground reaction (thesis 3.55).
     pub grf: Reaction,
-    /// External force on the torso centre of mass, N.
+    /// Every external force on the walker, N: their sum (what the ground balances, the CSV's
+    /// `push_x, push_y`).
     pub push: Vec2,
+    /// The part of [`Sample::push`] that acts at the hip (`[[push]] at = "hip"`), N; the rest
+    /// acts at the torso's centre of mass.
+    pub push_hip: Vec2,
     /// The controller's method failed this tick and its fallback law supplied `u`.
     pub fallback: bool,
 }
@@ -154,6 +158,11 @@ pub struct Trajectory {
 }
 
 impl Sample {
+    /// The part of [`Sample::push`] that acts at the torso's centre of mass, N.
+    pub fn push_torso(&self) -> Vec2 {
+        self.push - self.push_hip
+    }
+
     /// Actuator power `u_i q_i'` (W) of joints 1..4 (the relative joint rates are the
     /// actuator rates, so this is the mechanical power of each motor; thesis ch. 5).
     pub fn power(&self) -> [f64; 4] {
@@ -178,11 +187,15 @@ impl Trajectory {
         peak
     }
 
-    /// Drops samples older than `t` (a long interactive run keeps a rolling window); impact
-    /// events are kept.
-    pub fn forget_before(&mut self, t: f64) {
+    /// Drops samples older than `t` (a long interactive run keeps a rolling window), and the
+    /// impacts older than `t` but the last `impacts_before` of them (what a view of the steps
+    /// before needs: the start of the first step still sampled, the last ζ- of a stride map).
+    /// What is kept no longer grows with the run.
+    pub fn forget_before(&mut self, t: f64, impacts_before: usize) {
         let keep_from = self.samples.partition_point(|s| s.t < t);
         self.samples.drain(..keep_from);
+        let older = self.impacts.partition_point(|i| i.t < t);
+        self.impacts.drain(..older.saturating_sub(impacts_before));
     }
 
     /// Statistics of every completed step (those that ended in an impact).

@@ -162,7 +162,8 @@ pub fn scenario_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Spec> {
 }
 
 /// One finished run: the report `walker simulate --json` prints, and every 1 kHz sample as
-/// arrays (`t (n,)`, `q, dq (n, 5)`, `u (n, 4)`, `grf, push (n, 2)`, `stance_leg (n,)` 1 or 2,
+/// arrays (`t (n,)`, `q, dq (n, 5)`, `u (n, 4)`, `grf, push (n, 2)` (every external force's
+/// sum), `push_hip (n, 2)` (the part of `push` at the hip), `stance_leg (n,)` 1 or 2,
 /// `step (n,)`, `stance_foot_x (n,)`, `fallback (n,)`).
 #[pyclass(module = "walker", name = "RunResult", frozen)]
 pub struct RunResult {
@@ -180,6 +181,8 @@ pub struct RunResult {
     grf: Py<PyAny>,
     #[pyo3(get)]
     push: Py<PyAny>,
+    #[pyo3(get)]
+    push_hip: Py<PyAny>,
     #[pyo3(get)]
     stance_leg: Py<PyAny>,
     #[pyo3(get)]
@@ -199,7 +202,8 @@ impl RunResult {
     }
 
     /// The samples as one table, a column per number (`t, q1..q5, dq1..dq5, u1..u4, grf_t,
-    /// grf_n, push_x, push_y, stance_leg, step, stance_foot_x, fallback`): a pandas
+    /// grf_n, push_x, push_y, stance_leg, step, stance_foot_x, fallback, push_hip_x,
+    /// push_hip_y`): a pandas
     /// DataFrame, or polars with `library="polars"`. Either must be installed.
     #[pyo3(signature = (library = "pandas"))]
     fn dataframe<'py>(&self, py: Python<'py>, library: &str) -> PyResult<Bound<'py, PyAny>> {
@@ -223,6 +227,9 @@ impl RunResult {
         columns.set_item("step", self.step.bind(py))?;
         columns.set_item("stance_foot_x", self.stance_foot_x.bind(py))?;
         columns.set_item("fallback", self.fallback.bind(py))?;
+        for (name, i) in [("push_hip_x", 0), ("push_hip_y", 1)] {
+            columns.set_item(name, self.push_hip.bind(py).get_item((py.Ellipsis(), i))?)?;
+        }
         let module = match library {
             "pandas" | "polars" => py.import(library).map_err(|_| {
                 pyo3::exceptions::PyImportError::new_err(format!(
@@ -294,6 +301,7 @@ pub fn simulate(
         u: matrix(4, &|s| s.u.as_slice().to_vec()),
         grf: matrix(2, &|s| vec![s.grf.tangential, s.grf.normal]),
         push: matrix(2, &|s| vec![s.push.x, s.push.y]),
+        push_hip: matrix(2, &|s| vec![s.push_hip.x, s.push_hip.y]),
         stance_leg: samples
             .iter()
             .map(|s| leg_number(s.stance_leg))

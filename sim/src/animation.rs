@@ -8,8 +8,12 @@
 //! frame is cropped to the rectangle that changed: the panel's static text costs nothing after
 //! the first frame, and the palette is spent on what moves (the walker, the plot lines). A
 //! frame with at most 255 distinct colours in its changed region gets them exactly. Delays
-//! are whole centiseconds (the format's unit): each frame's is rounded so that the total after
-//! frame k is `k / fps` to the nearest centisecond (4 cs each at 25 fps).
+//! are whole centiseconds (the format's unit): frame k starts at `k / fps` rounded to the
+//! centisecond, and shows until the next frame written, so the delays add up to the clip's
+//! duration (4 cs each at 25 fps; 3, 3, 4 cs at 30 fps). Browsers show a delay under 2 cs as
+//! 10 cs, so no frame is shown for less than 2 cs: above 50 fps, a frame that would start
+//! less than 2 cs after the one before is dropped and that one shows longer (at 100 fps every
+//! other frame is kept, at 1000 fps every twentieth), and the GIF plays in real time.
 //!
 //! **APNG** keeps every colour exactly (no palette), at a larger size; its delay is `1/fps` as
 //! an exact fraction.
@@ -65,7 +69,13 @@ pub struct Animation {
 enum Encoder {
     Gif {
         encoder: gif::Encoder<Output>,
+        /// The last frame kept (what the next one is drawn over).
         previous: Option<Vec<u8>>,
+        /// The last frame kept, encoded, and its start (cs): written when the next one is
+        /// kept (its delay then known) or at the end.
+        pending: Option<(gif::Frame<'static>, i64)>,
+        /// Frames dropped to keep time.
+        dropped: u32,
     },
     Apng {
         writer: png::Writer<Shared>,
@@ -93,10 +103,12 @@ impl Write for Shared {
     }
 }
 
-/// A frame's delay (cs) such that the delays up to frame `k` add up to `k / fps` rounded.
-pub fn gif_delay_cs(k: u32, fps: f64) -> u16 {
-    let at = |k: u32| (k as f64 * 100.0 / fps).round() as i64;
-    (at(k + 1) - at(k)).clamp(1, u16::MAX as i64) as u16
+/// The shortest delay a GIF frame is given (cs): browsers show 0 and 1 cs as 10 cs.
+pub const GIF_MIN_DELAY_CS: i64 = 2;
+
+/// When frame `k` of an animation at `fps` starts, in whole centiseconds (rounded).
+pub fn gif_start_cs(k: u32, fps: f64) -> i64 {
+    (k as f64 * 100.0 / fps).round() as i64
 }
 
 /// `1/fps` as a fraction `num/den` of seconds with both in `u16` (APNG's frame delay).
@@ -147,6 +159,8 @@ impl Animation {
                 Encoder::Gif {
                     encoder,
                     previous: None,
+                    pending: None,
+                    dropped: 0,
                 }
             }
             Format::Apng => {
@@ -178,9 +192,17 @@ impl Animation {
         })
     }
 
-    /// Frames encoded so far.
+    /// Frames pushed so far.
     pub fn frames(&self) -> u32 {
         self.frames
+    }
+
+    /// Frames dropped so far to keep time (a GIF above 50 fps; never an APNG).
+    pub fn dropped(&self) -> u32 {
+        match &self.encoder {
+            Encoder::Gif { dropped, .. } => *dropped,
+            Encoder::Apng { .. } => 0,
+        }
     }
 
     /// Frames encoded per second of encoding time.
@@ -197,12 +219,27 @@ impl Animation {
                 rgba.len()
             ));
         }
-        let start = Instant::now();
+        let begin = Instant::now();
         let k = self.frames;
         match &mut self.encoder {
-            Encoder::Gif { encoder, previous } => {
-                let frame = gif_frame(rgba, previous.as_deref(), w, h, gif_delay_cs(k, self.fps));
-                encoder.write_frame(&frame).map_err(|e| e.to_string())?;
+            Encoder::Gif {
+                encoder,
+                previous,
+                pending,
+                dropped,
+            } => {
+                let start = gif_start_cs(k, self.fps);
+                if let Some((frame, from)) = pending.as_mut() {
+                    if start - *from < GIF_MIN_DELAY_CS {
+                        *dropped += 1;
+                        self.frames += 1;
+                        self.busy += begin.elapsed();
+                        return Ok(());
+                    }
+                    frame.delay = (start - *from).min(u16::MAX as i64) as u16;
+                    encoder.write_frame(frame).map_err(|e| e.to_string())?;
+                }
+                *pending = Some((gif_frame(rgba, previous.as_deref(), w, h), start));
                 match previous {
                     Some(p) => p.copy_from_slice(rgba),
                     None => *previous = Some(rgba.to_vec()),
@@ -216,7 +253,7 @@ impl Animation {
                 writer.write_image_data(&rgb).map_err(|e| e.to_string())?;
             }
         }
-        self.busy += start.elapsed();
+        self.busy += begin.elapsed();
         self.frames += 1;
         Ok(())
     }
@@ -229,7 +266,19 @@ impl Animation {
             message,
         };
         let out = match self.encoder {
-            Encoder::Gif { encoder, .. } => {
+            Encoder::Gif {
+                mut encoder,
+                pending,
+                ..
+            } => {
+                // The last frame shows until the end of the clip (at least 1 cs).
+                if let Some((mut frame, from)) = pending {
+                    let end = gif_start_cs(self.frames, self.fps);
+                    frame.delay = (end - from).clamp(1, u16::MAX as i64) as u16;
+                    encoder
+                        .write_frame(&frame)
+                        .map_err(|e| fail(e.to_string()))?;
+                }
                 encoder.into_inner().map_err(|e| fail(e.to_string()))?
             }
             Encoder::Apng { writer, out } => {
@@ -251,13 +300,8 @@ type IndexOf = dyn Fn([u8; 3]) -> u8;
 
 /// One GIF frame: the rectangle that differs from `previous`, quantised to a local palette,
 /// unchanged pixels transparent.
-fn gif_frame(
-    rgba: &[u8],
-    previous: Option<&[u8]>,
-    w: usize,
-    h: usize,
-    delay: u16,
-) -> gif::Frame<'static> {
+/// Its delay is set when it is written.
+fn gif_frame(rgba: &[u8], previous: Option<&[u8]>, w: usize, h: usize) -> gif::Frame<'static> {
     let px = |i: usize| [rgba[4 * i], rgba[4 * i + 1], rgba[4 * i + 2]];
     let changed = |i: usize| previous.is_none_or(|p| p[4 * i..4 * i + 3] != rgba[4 * i..4 * i + 3]);
     // The changed rectangle.
@@ -275,7 +319,6 @@ fn gif_frame(
     if x0 >= x1 {
         // Nothing changed: one transparent pixel holds the delay.
         return gif::Frame {
-            delay,
             width: 1,
             height: 1,
             transparent: Some(TRANSPARENT),
@@ -337,7 +380,6 @@ fn gif_frame(
         })
         .collect();
     gif::Frame {
-        delay,
         dispose: gif::DisposalMethod::Keep,
         transparent: Some(TRANSPARENT),
         left: x0 as u16,
@@ -406,11 +448,81 @@ impl ColourSet {
 mod tests {
     use super::*;
 
+    /// A frame `k` of `w`x`h` that differs from every other (a bar moving down the rows).
+    fn moving_bar(k: u32, w: u32, h: u32) -> Vec<u8> {
+        let mut v = vec![40u8; (w * h * 4) as usize];
+        let row = (k % h) as usize;
+        for x in 0..w as usize {
+            let i = (row * w as usize + x) * 4;
+            v[i..i + 4].copy_from_slice(&[250, (k % 251) as u8, 10, 255]);
+        }
+        v
+    }
+
+    /// The delays (cs) of the GIF of `n` frames at `fps`, as decoded, and the frames dropped.
+    fn gif_delays(n: u32, fps: f64) -> (Vec<u16>, u32) {
+        let dir = std::env::temp_dir().join(format!("walker-delays-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(format!("{n}-{fps}.gif"));
+        let (w, h) = (16u32, 12u32);
+        let mut a = Animation::create("--gif", &path, Format::Gif, (w, h), fps, n).unwrap();
+        for k in 0..n {
+            a.push(&moving_bar(k, w, h)).unwrap();
+        }
+        let dropped = a.dropped();
+        assert_eq!(a.frames(), n);
+        a.finish().unwrap();
+        let mut d = gif::DecodeOptions::new()
+            .read_info(std::fs::File::open(&path).unwrap())
+            .unwrap();
+        let mut delays = Vec::new();
+        while let Some(f) = d.read_next_frame().unwrap() {
+            delays.push(f.delay);
+        }
+        std::fs::remove_file(&path).unwrap();
+        (delays, dropped)
+    }
+
+    /// A GIF plays at the speed it says: its delays add up to the clip's duration within
+    /// 1 cs at every frame rate (30 fps is 3.33 cs a frame: 3, 3, 4), no frame is shown for
+    /// less than 2 cs (browsers would show it for 10), and above 50 fps frames are dropped to
+    /// keep time (they were each given 1 cs: 200 fps played at half speed, 1000 fps ten times
+    /// slow).
     #[test]
-    fn gif_delays_add_up_to_the_frame_times() {
-        assert!((0..250).all(|k| gif_delay_cs(k, 25.0) == 4));
-        let total: u32 = (0..300).map(|k| gif_delay_cs(k, 30.0) as u32).sum();
-        assert_eq!(total, 1000);
+    fn gif_delays_add_up_to_the_clip_duration() {
+        for (n, fps) in [
+            (250, 25.0),
+            (300, 30.0),
+            (100, 29.97),
+            (7, 30.0),
+            (300, 60.0),
+            (200, 100.0),
+            (401, 200.0),
+            (1000, 1000.0),
+            (3, 1000.0),
+            (95, 10.0),
+        ] {
+            let (delays, dropped) = gif_delays(n, fps);
+            let total: i64 = delays.iter().map(|&d| d as i64).sum();
+            let clip = n as f64 * 100.0 / fps;
+            assert!(
+                (total as f64 - clip).abs() <= 1.0,
+                "{n} frames at {fps} fps: {total} cs for a clip of {clip:.2} cs"
+            );
+            assert_eq!(delays.len() as u32 + dropped, n, "{fps} fps");
+            let last = delays.len() - 1;
+            assert!(
+                delays[..last].iter().all(|&d| d >= 2),
+                "{fps} fps: {delays:?}"
+            );
+            assert_eq!(dropped == 0, fps <= 50.0, "{fps} fps: {dropped} dropped");
+        }
+        let (delays, _) = gif_delays(300, 30.0);
+        assert_eq!(&delays[..3], &[3, 4, 3]);
+        assert!(delays.iter().all(|&d| d == 3 || d == 4));
+        let (delays, dropped) = gif_delays(1000, 1000.0);
+        assert_eq!((delays.len(), dropped), (50, 950));
+        assert!(delays.iter().all(|&d| d == 2));
         assert_eq!(apng_delay(25.0), (1, 25));
         assert_eq!(apng_delay(29.97), (100, 2997));
     }

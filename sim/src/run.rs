@@ -211,8 +211,10 @@ impl fmt::Display for RunReport {
     }
 }
 
-/// The columns of the samples' CSV (`--csv`).
-pub const CSV_HEADER: &str = "t,step,stance_leg,stance_foot_x,q1,q2,q3,q4,q5,dq1,dq2,dq3,dq4,dq5,u1,u2,u3,u4,grf_t,grf_n,push_x,push_y\n";
+/// The columns of the samples' CSV (`--csv`). `push_x, push_y` are every external force's
+/// sum; `push_hip_x, push_hip_y` the part of it at the hip (the rest acts at the torso's
+/// centre of mass). New columns come last, so a reader by position keeps working.
+pub const CSV_HEADER: &str = "t,step,stance_leg,stance_foot_x,q1,q2,q3,q4,q5,dq1,dq2,dq3,dq4,dq5,u1,u2,u3,u4,grf_t,grf_n,push_x,push_y,push_hip_x,push_hip_y\n";
 
 /// Appends one sample's CSV row to `out`.
 pub fn csv_row(s: &Sample, out: &mut String) {
@@ -229,8 +231,8 @@ pub fn csv_row(s: &Sample, out: &mut String) {
     }
     let _ = writeln!(
         out,
-        ",{},{},{},{}",
-        s.grf.tangential, s.grf.normal, s.push.x, s.push.y
+        ",{},{},{},{},{},{}",
+        s.grf.tangential, s.grf.normal, s.push.x, s.push.y, s.push_hip.x, s.push_hip.y
     );
 }
 

@@ -19,14 +19,21 @@ impl CliRun {
 
 /// Runs `walker <args>` with the repository root as the base of relative paths.
 pub fn walker(args: &[&str]) -> CliRun {
-    let (mut out, mut err) = (Vec::new(), Vec::new());
-    let argv = std::iter::once("walker").chain(args.iter().copied());
-    let code = walker_app::cli::run(argv, &mut out, &mut err);
+    let (code, out, stderr) = walker_bytes(args);
     CliRun {
         code,
         stdout: String::from_utf8(out).expect("utf-8 stdout"),
-        stderr: String::from_utf8(err).expect("utf-8 stderr"),
+        stderr,
     }
+}
+
+/// [`walker`] for a command that writes bytes to stdout (`--png -`): the exit code, stdout
+/// as it is, and stderr.
+pub fn walker_bytes(args: &[&str]) -> (i32, Vec<u8>, String) {
+    let (mut out, mut err) = (Vec::new(), Vec::new());
+    let argv = std::iter::once("walker").chain(args.iter().copied());
+    let code = walker_app::cli::run(argv, &mut out, &mut err);
+    (code, out, String::from_utf8(err).expect("utf-8 stderr"))
 }
 
 /// Runs `args`; it must be refused: exit 2, one line on stderr containing `needle`, no

@@ -51,7 +51,8 @@ pub struct ZeroDynamicsArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
-    /// Plot V_zero(θ) and ρ(ζ) with its fixed point to this PNG.
+    /// Plot V_zero(θ) and ρ(ζ) with its fixed point to this PNG, or to stdout with `-` (the
+    /// report then goes to stderr).
     #[arg(long)]
     pub png: Option<PathBuf>,
 }
@@ -82,18 +83,24 @@ pub struct PoincareArgs {
 
 #[derive(Args, Debug)]
 pub struct BasinArgs {
-    /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus.
-    #[arg(long, default_value = "ctpd-sat")]
-    pub controller: String,
-    /// Gait file (default: the thesis gait).
+    /// Scenario file (assets/scenarios/*.toml): its controller, gait, parameters, plant
+    /// error, pushes, noise, layers and offsets (the swept offsets add to its own); the flags
+    /// below override it. Its `steps` is not used: `--steps` says when a run counts as walking.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus (default: the scenario's, else
+    /// ctpd-sat).
+    #[arg(long)]
+    pub controller: Option<String>,
+    /// Gait file (default: the scenario's, else the thesis gait).
     #[arg(long)]
     pub gait: Option<PathBuf>,
-    /// Parameter file (default: RABBIT).
+    /// Parameter file (default: the scenario's, else RABBIT).
     #[arg(long)]
     pub params: Option<PathBuf>,
-    /// Multiplies the plant's torso mass, in (0, 50].
-    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
-    pub torso_mass_scale: f64,
+    /// Multiplies the plant's torso mass, in (0, 50] (default: the scenario's, else 1).
+    #[arg(long, allow_hyphen_values = true)]
+    pub torso_mass_scale: Option<f64>,
     /// Grid points along q5 x along q5', from 2x2 to 1000x1000.
     #[arg(long, default_value = "21x21", allow_hyphen_values = true)]
     pub grid: String,
@@ -106,10 +113,10 @@ pub struct BasinArgs {
     /// Steps after which a run counts as walking, 1..=1000.
     #[arg(long, allow_hyphen_values = true, default_value_t = 6)]
     pub steps: usize,
-    /// Heatmap PNG.
+    /// Heatmap PNG, or stdout with `-` (the report then goes to stderr).
     #[arg(long)]
     pub png: Option<PathBuf>,
-    /// Every cell as CSV.
+    /// Every cell as CSV, or stdout with `-` (the report then goes to stderr).
     #[arg(long)]
     pub csv: Option<PathBuf>,
     /// Print one JSON object.
@@ -120,6 +127,35 @@ pub struct BasinArgs {
     pub pinned_foot: bool,
     #[command(flatten)]
     pub mpc: MpcFlags,
+}
+
+impl BasinArgs {
+    /// The scenario swept: `--scenario` (or the default with `ctpd-sat`), the flags over it.
+    pub fn scenario(&self) -> Result<Scenario> {
+        let mut s = match &self.scenario {
+            Some(path) => Scenario::load(path)?,
+            None => Scenario {
+                controller: "ctpd-sat".into(),
+                ..Scenario::default()
+            },
+        };
+        if let Some(c) = &self.controller {
+            s.controller = c.clone();
+        }
+        if let Some(g) = &self.gait {
+            s.gait = Some(g.clone());
+        }
+        if let Some(p) = &self.params {
+            s.params = Some(p.clone());
+        }
+        if let Some(x) = self.torso_mass_scale {
+            s.torso_mass_scale = x;
+        }
+        s.pinned_stance_foot |= self.pinned_foot;
+        s.mpc = self.mpc.options(&s.mpc)?;
+        s.validate()?;
+        Ok(s)
+    }
 }
 
 #[derive(Args, Debug)]
@@ -155,24 +191,71 @@ fn print<R: serde::Serialize + std::fmt::Display>(
     Ok(())
 }
 
-/// Writes a figure for `--png`.
-fn write_png(path: &Path, png: walker_sim::Result<Vec<u8>>) -> Result<()> {
-    let png = png.map_err(|e| anyhow::anyhow!("--png {}: {e}", path.display()))?;
-    Ok(files::write_atomic("--png", path, &png)?)
+/// Where an analysis writes an output (`--png`, `--csv`): a file, or stdout with `-`.
+enum Sink<'a> {
+    File(&'a Path),
+    Stdout,
+}
+
+impl<'a> Sink<'a> {
+    fn of(path: &'a Path) -> Sink<'a> {
+        if path.as_os_str() == "-" {
+            Sink::Stdout
+        } else {
+            Sink::File(path)
+        }
+    }
+}
+
+/// The outputs of an analysis, checked before it runs: every file writable, and stdout
+/// claimed by at most one of them and `--json` (one line naming both otherwise). Returns
+/// whether an output goes to stdout (the report then goes to stderr).
+fn check_outputs(outputs: &[(&str, &Option<PathBuf>)], json: bool) -> Result<bool> {
+    let mut on_stdout: Vec<&str> = Vec::new();
+    for (what, path) in outputs {
+        match path.as_deref().map(Sink::of) {
+            Some(Sink::File(p)) => files::check_writable(what, p)?,
+            Some(Sink::Stdout) => on_stdout.push(what),
+            None => {}
+        }
+    }
+    if json && let Some(a) = on_stdout.first() {
+        bail!("{a} - and --json would both write to stdout; give {a} a file name");
+    }
+    if let [a, b, ..] = on_stdout.as_slice() {
+        bail!("{a} - and {b} - would both write to stdout; give {a} a file name");
+    }
+    Ok(!on_stdout.is_empty())
+}
+
+/// Writes an output for `what` (`--png`, `--csv`): atomically to its file, or to stdout.
+fn write_output(
+    what: &str,
+    path: &Path,
+    bytes: walker_sim::Result<Vec<u8>>,
+    out: &mut dyn Write,
+) -> Result<()> {
+    let bytes = bytes.map_err(|e| anyhow::anyhow!("{what} {}: {e}", path.display()))?;
+    match Sink::of(path) {
+        Sink::File(p) => Ok(files::write_atomic(what, p, &bytes)?),
+        Sink::Stdout => {
+            out.write_all(&bytes)?;
+            Ok(out.flush()?)
+        }
+    }
 }
 
 /// `walker zero-dynamics`.
-pub fn zero_dynamics(a: &ZeroDynamicsArgs, out: &mut dyn Write) -> Result<()> {
+pub fn zero_dynamics(a: &ZeroDynamicsArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
     let gait = walker_sim::inputs::gait(a.gait.as_deref())?;
     let model = walker_sim::inputs::model(a.params.as_deref())?;
-    if let Some(path) = &a.png {
-        files::check_writable("--png", path)?;
-    }
+    let report_to_stderr = check_outputs(&[("--png", &a.png)], a.json)?;
     let (zd, report) = walker_sim::zero_dynamics::analyse(&model, &gait)?;
     if let Some(path) = &a.png {
-        write_png(path, walker_sim::zero_dynamics::figure_png(&zd, &gait.name))?;
+        let png = walker_sim::zero_dynamics::figure_png(&zd, &gait.name);
+        write_output("--png", path, png, out)?;
     }
-    print(&report, a.json, out)
+    print(&report, a.json, if report_to_stderr { err } else { out })
 }
 
 /// `walker stride-direction`.
@@ -211,7 +294,7 @@ pub fn poincare(a: &PoincareArgs, out: &mut dyn Write) -> Result<()> {
 }
 
 /// `walker basin`.
-pub fn basin(a: &BasinArgs, out: &mut dyn Write) -> Result<()> {
+pub fn basin(a: &BasinArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
     let (nx, ny) = parse_dims(&a.grid, "--grid", "41x41")?;
     let spec = BasinSpec {
         q5_range: parse_pair(&a.q5_range, "--q5-range")?,
@@ -220,20 +303,8 @@ pub fn basin(a: &BasinArgs, out: &mut dyn Write) -> Result<()> {
         ny,
         steps: a.steps,
     };
-    let scenario = Scenario {
-        controller: a.controller.clone(),
-        gait: a.gait.clone(),
-        params: a.params.clone(),
-        torso_mass_scale: a.torso_mass_scale,
-        pinned_stance_foot: a.pinned_foot,
-        mpc: a.mpc.options(&Default::default())?,
-        ..Scenario::default()
-    };
-    for (what, path) in [("--csv", &a.csv), ("--png", &a.png)] {
-        if let Some(path) = path {
-            files::check_writable(what, path)?;
-        }
-    }
+    let scenario = a.scenario()?;
+    let report_to_stderr = check_outputs(&[("--csv", &a.csv), ("--png", &a.png)], a.json)?;
     let bar = indicatif::ProgressBar::new((nx * ny) as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -244,16 +315,14 @@ pub fn basin(a: &BasinArgs, out: &mut dyn Write) -> Result<()> {
     let (basin, report) = walker_sim::basin::basin(&scenario, &spec, &|| bar.inc(1))?;
     bar.finish_and_clear();
     if let Some(path) = &a.csv {
-        files::write_atomic(
-            "--csv",
-            path,
-            walker_sim::basin::cells_csv(&basin).as_bytes(),
-        )?;
+        let csv = walker_sim::basin::cells_csv(&basin).into_bytes();
+        write_output("--csv", path, Ok(csv), out)?;
     }
     if let Some(path) = &a.png {
-        write_png(path, walker_sim::basin::figure_png(&basin, &a.controller))?;
+        let png = walker_sim::basin::figure_png(&basin, &scenario.controller);
+        write_output("--png", path, png, out)?;
     }
-    print(&report, a.json, out)
+    print(&report, a.json, if report_to_stderr { err } else { out })
 }
 
 /// `walker tune-pd`: each sweep on stderr as it is found (not with `--json`).

@@ -158,11 +158,17 @@ pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
     for a in &report.animations {
         writeln!(
             out,
-            "wrote {} {} ({} frames, {width}x{height}, {} fps); rendered {:.1} frames/s, encoded {:.1} frames/s",
+            "wrote {} {} ({} frames, {width}x{height}, {} fps{}); rendered {:.1} frames/s, encoded {:.1} frames/s",
             a.format.name(),
             a.path.display(),
             a.frames,
             h.fps / h.every as f64,
+            match a.dropped {
+                0 => String::new(),
+                n => format!(
+                    "; {n} frames dropped to keep time, a GIF frame showing for at least 2 cs"
+                ),
+            },
             report.fps,
             a.encode_fps,
         )?;

@@ -36,6 +36,8 @@ pub struct Written {
     pub path: PathBuf,
     pub format: Format,
     pub frames: u32,
+    /// Of them, frames dropped to keep time (a GIF frame shows for at least 2 cs).
+    pub dropped: u32,
     /// Frames encoded per second of the encoder's own time.
     pub encode_fps: f64,
 }
@@ -191,7 +193,7 @@ fn write_frames(
         return;
     }
     for (path, format, a) in animations {
-        let (frames, encode_fps) = (a.frames(), a.encode_fps());
+        let (frames, dropped, encode_fps) = (a.frames(), a.dropped(), a.encode_fps());
         let result = a.finish();
         let mut r = report.lock();
         match result {
@@ -199,6 +201,7 @@ fn write_frames(
                 path,
                 format,
                 frames,
+                dropped,
                 encode_fps,
             }),
             Err(e) => r.error = Some(e.to_string()),

@@ -133,22 +133,229 @@ pub struct ActiveLesson(pub Option<Lesson>);
 #[derive(Resource, Debug, Clone, Default)]
 pub struct LessonFiles(pub Vec<(PathBuf, String)>);
 
-/// The caption of simulated time `t`, across the top of the scene right of the fall
-/// banner's place (the left-hand teaching views sit below that place, the stride map lower
-/// right; only the energy view shares the top right).
-pub fn caption(ctx: &egui::Context, lesson: &Lesson, t: f64, scene_width: f32) {
-    let Some(text) = lesson.caption_at(t) else {
-        return;
-    };
-    let left = 372.0;
-    let width = (scene_width - left - 32.0).max(200.0);
-    egui::Area::new("lesson-caption".into())
-        .fixed_pos(egui::pos2(left, 16.0))
+/// Left edge of the caption's places at the top: right of the fall banner's place (it is
+/// 340 px wide at 16 px from the scene's left, frame included).
+const CAPTION_LEFT: f32 = 372.0;
+/// Space between the caption and the scene's edge or a view.
+const GAP: f32 = 16.0;
+/// The narrowest caption worth reading (px of text).
+const MIN_CAPTION_WIDTH: f32 = 200.0;
+/// The caption's text size.
+const CAPTION_SIZE: f32 = 15.0;
+
+/// The caption of simulated time `t` in the scene (`scene` from the top left of the window
+/// to the panels), where it covers none of the teaching views (`views`, their rectangles
+/// this frame) nor the fall banner's place. Returns the rectangle it covers.
+pub fn caption(
+    ctx: &egui::Context,
+    lesson: &Lesson,
+    t: f64,
+    scene: egui::Vec2,
+    views: &[egui::Rect],
+) -> Option<egui::Rect> {
+    let text = lesson.caption_at(t)?;
+    let frame = egui::Frame::popup(&ctx.global_style());
+    let place = caption_place(ctx, &frame, &lesson.title, text, scene, views);
+    let shown = egui::Area::new("lesson-caption".into())
+        .fixed_pos(place.min)
         .show(ctx, |ui| {
-            egui::Frame::popup(ui.style()).show(ui, |ui| {
-                ui.set_width(width);
+            frame.show(ui, |ui| {
+                ui.set_width(place.width() - frame.total_margin().sum().x);
                 ui.label(egui::RichText::new(&lesson.title).small().strong());
-                ui.label(egui::RichText::new(text).size(15.0));
+                ui.label(egui::RichText::new(text).size(CAPTION_SIZE));
             });
         });
+    Some(shown.response.rect)
+}
+
+/// Where the caption goes: the first of these places that covers no view and fits in the
+/// scene, with the height its text takes at that width: across the top, right of the
+/// banner's place; at the top, between that place and the views on the right; across the
+/// bottom of the scene; at the bottom, between the views' columns. When none is free, the
+/// one that covers the least of the views.
+fn caption_place(
+    ctx: &egui::Context,
+    frame: &egui::Frame,
+    title: &str,
+    text: &str,
+    scene: egui::Vec2,
+    views: &[egui::Rect],
+) -> egui::Rect {
+    let margin = frame.total_margin().sum();
+    let style = ctx.global_style();
+    let small = egui::TextStyle::Small.resolve(&style);
+    let spacing = style.spacing.item_spacing.y;
+    let height = |width: f32| {
+        let measure = |s: &str, font: egui::FontId| {
+            ctx.fonts_mut(|f| f.layout(s.to_string(), font, egui::Color32::WHITE, width))
+                .size()
+                .y
+        };
+        let body = measure(text, egui::FontId::proportional(CAPTION_SIZE));
+        margin.y + measure(title, small.clone()) + spacing + body
+    };
+    // Between `x0` and the nearest view edge right of it, over the rows `rows`.
+    let right_of = |x0: f32, rows: egui::Rangef| {
+        views
+            .iter()
+            .filter(|v| v.left() >= x0 && v.y_range().intersects(rows))
+            .map(|v| v.left() - GAP)
+            .fold(scene.x - GAP, f32::min)
+    };
+    let left_of = |x1: f32, rows: egui::Rangef| {
+        views
+            .iter()
+            .filter(|v| v.right() <= x1 && v.y_range().intersects(rows))
+            .map(|v| v.right() + GAP)
+            .fold(GAP, f32::max)
+    };
+    let top = |x0: f32, x1: f32| {
+        let h = height((x1 - x0 - margin.x).max(MIN_CAPTION_WIDTH));
+        egui::Rect::from_min_size(egui::pos2(x0, GAP), egui::vec2(x1 - x0, h))
+    };
+    let bottom = |x0: f32, x1: f32| {
+        let h = height((x1 - x0 - margin.x).max(MIN_CAPTION_WIDTH));
+        egui::Rect::from_min_max(
+            egui::pos2(x0, scene.y - GAP - h),
+            egui::pos2(x1, scene.y - GAP),
+        )
+    };
+    let whole_top = top(CAPTION_LEFT, scene.x - GAP);
+    let top_between = top(CAPTION_LEFT, right_of(CAPTION_LEFT, whole_top.y_range()));
+    let top_between = top(CAPTION_LEFT, right_of(CAPTION_LEFT, top_between.y_range()));
+    let whole_bottom = bottom(GAP, scene.x - GAP);
+    let centre = scene.x / 2.0;
+    let rows = whole_bottom.y_range();
+    let bottom_between = bottom(left_of(centre, rows), right_of(centre, rows));
+    let rows = bottom_between.y_range();
+    let bottom_between = bottom(left_of(centre, rows), right_of(centre, rows));
+    let covered = |r: &egui::Rect| -> f32 {
+        views
+            .iter()
+            .map(|v| v.intersect(*r))
+            .filter(|i| i.is_positive())
+            .map(|i| i.area())
+            .sum()
+    };
+    let places = [whole_top, top_between, whole_bottom, bottom_between];
+    let usable = |r: &egui::Rect| r.width() - margin.x >= MIN_CAPTION_WIDTH;
+    places
+        .iter()
+        .find(|r| usable(r) && r.min.y >= 0.0 && r.max.y <= scene.y && covered(r) == 0.0)
+        .or_else(|| {
+            places
+                .iter()
+                .filter(|r| usable(r))
+                .min_by(|a, b| covered(a).total_cmp(&covered(b)))
+        })
+        .copied()
+        .unwrap_or(whole_top)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::viewer::live::Live;
+    use crate::viewer::teach;
+
+    /// The shipped lessons' titles, views and captions (their scenarios aside: the views'
+    /// sizes do not depend on them).
+    fn shipped() -> Vec<Lesson> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(DIR);
+        let lessons: Vec<Lesson> = walker_sim::physics::text::files_in(&dir, "toml")
+            .into_iter()
+            .map(|path| {
+                let text = std::fs::read_to_string(&path).unwrap();
+                let file: LessonFile = toml::from_str(&text).unwrap();
+                Lesson {
+                    title: file.title,
+                    scenario_path: file.scenario,
+                    scenario: Scenario::default(),
+                    overlays: file
+                        .overlay
+                        .as_deref()
+                        .map_or(Ok(Overlays::default()), Overlays::parse)
+                        .unwrap(),
+                    captions: file.caption,
+                    path,
+                }
+            })
+            .collect();
+        assert!(lessons.len() >= 3);
+        lessons
+    }
+
+    /// The views' rectangles and the caption's, after a few frames of egui laid out at
+    /// `w`x`h` as the window does (the side and bottom panels take 330 and 270 px).
+    fn layout(
+        live: &Live,
+        lesson: &Lesson,
+        overlays: &Overlays,
+        t: f64,
+        (w, h): (f32, f32),
+    ) -> (Vec<egui::Rect>, egui::Rect) {
+        let ctx = egui::Context::default();
+        let input = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(
+                egui::Pos2::ZERO,
+                egui::vec2(w, h),
+            )),
+            ..Default::default()
+        };
+        let scene = egui::vec2(w - 330.0, h - 270.0);
+        let (mut views, mut shown) = (Vec::new(), None);
+        for _ in 0..3 {
+            let _ = ctx.run_ui(input.clone(), |ui| {
+                views = teach::windows(ui.ctx(), live, overlays, scene.x, None);
+                shown = caption(ui.ctx(), lesson, t, scene, &views);
+            });
+        }
+        (views, shown.expect("a caption at t"))
+    }
+
+    /// A lesson's caption covers no teaching view: every caption of every shipped lesson,
+    /// with the lesson's own view, with every view, and with each view alone, in the window's
+    /// 1280x720 and at 1920x1080 and 1024x640. (It sat at a fixed place across the top right,
+    /// over the energy view and at smaller sizes over the stride map.)
+    #[test]
+    fn a_caption_covers_no_view() {
+        let mut live = Live::new(Scenario {
+            steps: 100_000,
+            ..Scenario::default()
+        })
+        .unwrap();
+        live.run_for(1.5);
+        let every = Overlays::parse("all").unwrap();
+        let single = [
+            "constraints",
+            "zero-dynamics",
+            "stride-map",
+            "impact",
+            "energy",
+        ]
+        .map(|v| Overlays::parse(v).unwrap());
+        for lesson in shipped() {
+            let sets = [&[lesson.overlays, every][..], &single[..]].concat();
+            for overlays in &sets {
+                for size in [(1280.0, 720.0), (1920.0, 1080.0), (1024.0, 640.0)] {
+                    for c in &lesson.captions {
+                        let (views, cap) = layout(&live, &lesson, overlays, c.t, size);
+                        for v in &views {
+                            let overlap = v.intersect(cap);
+                            assert!(
+                                !overlap.is_positive(),
+                                "{} at t = {} ({size:?}, {overlays:?}): the caption {cap:?} covers the view {v:?}",
+                                lesson.title,
+                                c.t
+                            );
+                        }
+                        assert!(
+                            cap.left() >= 0.0 && cap.right() <= size.0 - 330.0,
+                            "{cap:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
 }

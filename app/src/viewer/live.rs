@@ -1,6 +1,7 @@
 //! The live simulation behind the window: a scenario turned into a simulator, the settings a
 //! user changes, and a clock that only simulation time drives.
 
+use super::twin::Twin;
 use anyhow::Result;
 use bevy::prelude::Resource;
 use std::collections::VecDeque;
@@ -12,7 +13,7 @@ use walker_sim::control::controllers::schedule::Phase;
 use walker_sim::control::scenario::{StrideMode, StrideSpec};
 use walker_sim::control::{Change, Scenario, Session, Timing};
 use walker_sim::physics::kinematics::Skeleton;
-use walker_sim::physics::{HybridSim, Leg, Outcome, Sample, Vec2};
+use walker_sim::physics::{External, HybridSim, Leg, Outcome, Sample, Vec2};
 
 /// Seconds of history the plots and the trail show.
 pub const HISTORY_S: f64 = 6.0;
@@ -99,6 +100,9 @@ impl Settings {
 
 /// Seconds of simulated time the timeline keeps (the window can rewind this far).
 pub const TIMELINE_S: f64 = 30.0;
+/// Impacts kept from before the oldest sample: the stride map's last ζ- (it shows
+/// [`super::teach::STRIDE_MAP_STEPS`]) and the start of the first step still sampled.
+pub const IMPACTS_BEFORE: usize = super::teach::STRIDE_MAP_STEPS + 1;
 /// Simulated seconds between the timeline's snapshots: a rewind re-simulates at most this
 /// much from the snapshot before it.
 pub const SNAPSHOT_EVERY_S: f64 = 1.0;
@@ -141,7 +145,7 @@ pub struct Live {
     /// Simulated time at which the run ended.
     ended_at: Option<f64>,
     /// The rapier twin driven by its own instance of the controller, when shown.
-    pub ghost: Option<walker_sim::twin::floating::Ghost>,
+    pub ghost: Option<Twin>,
     /// Snapshots of the session every [`SNAPSHOT_EVERY_S`] over the last [`TIMELINE_S`].
     snapshots: VecDeque<Session>,
     /// While paused, the simulated time shown (a recorded tick's); `None` is the present.
@@ -220,9 +224,9 @@ impl Live {
         let mut c = self.session.controller.inner.clone();
         // The twin's own controller starts afresh on the gait being followed.
         if c.switch_controller(&self.settings.controller).is_ok() {
-            self.ghost = Some(walker_sim::twin::floating::Ghost::new(
+            self.ghost = Some(Twin::new(
                 &self.sim().plant,
-                Box::new(c),
+                c,
                 self.sim().state(),
                 self.sim().stance_foot_x(),
                 self.sim().time(),
@@ -336,6 +340,7 @@ impl Live {
             Ok(()) => {
                 self.error = None;
                 self.sync_settings();
+                self.follow_requests();
                 true
             }
             Err(e) => {
@@ -683,17 +688,22 @@ impl Live {
             .map_or(self.sim().stance_leg(), |s| s.stance_leg)
     }
 
-    /// The force on the torso at the tick shown, less the mouse spring's (drawn as a spring):
-    /// the scenario's pushes, the panel's button and recorded pushes.
-    pub fn push_shown(&self) -> Vec2 {
+    /// The forces on the walker at the tick shown, by the point they act at, less the mouse
+    /// spring's (drawn as a spring): the scenario's pushes (on the torso's centre of mass or
+    /// the hip), the panel's button and recorded pushes (on the torso).
+    pub fn push_shown(&self) -> External {
         match self.viewed() {
-            Some(s) => s.push,
+            Some(s) => External {
+                torso: s.push_torso(),
+                hip: s.push_hip,
+            },
             None => {
-                self.sim()
+                let mut e = self
+                    .sim()
                     .disturbances
-                    .push_at(self.sim().time(), self.sim().step())
-                    + self.session.held_push()
-                    - self.drag
+                    .external_at(self.sim().time(), self.sim().step());
+                e.torso += self.session.held_push() - self.drag;
+                e
             }
         }
     }
@@ -768,17 +778,27 @@ impl Live {
                 self.reset();
             }
         }
-        let now = self.sim().time();
+        self.forget_past(self.sim().time());
+    }
+
+    /// Forgets what lies behind the timeline at simulated time `now`: the samples and the
+    /// trail (but the plots' [`HISTORY_S`] before its start), the snapshots, and the impacts
+    /// but the [`IMPACTS_BEFORE`] before the samples kept. However long the walk, the window
+    /// keeps about [`TIMELINE_S`] + [`HISTORY_S`] of it.
+    fn forget_past(&mut self, now: f64) {
         self.trail
             .retain(|(t, _)| *t >= now - TIMELINE_S - HISTORY_S);
         while self.snapshots.len() > 1 && self.snapshots[1].sim.time() <= now - TIMELINE_S {
             self.snapshots.pop_front();
         }
-        let oldest = self.timeline().0;
+        // The oldest snapshot is at most a second older than the timeline (the floor holds
+        // the bound whatever the snapshots).
+        let oldest = self.timeline().0.min(now - TIMELINE_S);
+        let keep = oldest.max(now - TIMELINE_S - SNAPSHOT_EVERY_S) - HISTORY_S;
         self.session
             .sim
             .trajectory
-            .forget_before(oldest.min(now - TIMELINE_S) - HISTORY_S);
+            .forget_before(keep, IMPACTS_BEFORE);
     }
 
     /// `n` control ticks (the panel then shows what the events set).
@@ -815,11 +835,20 @@ impl Live {
         }
         self.session.tick();
         self.compute = self.session.controller.last();
+        self.follow_requests();
         self.tick_ghost(self.sim().time());
         let t = self.sim().time();
         if self.trail.last().is_none_or(|(tl, _)| t - tl >= 0.02) {
             let hip = self.skeleton().hip;
             self.trail.push((t, hip));
+        }
+    }
+
+    /// The twin is asked for the gaits the session was asked for (the speed selector, a
+    /// `speed` or `gait` event), and switches at its own impacts.
+    fn follow_requests(&mut self) {
+        if let Some(twin) = self.ghost.as_mut() {
+            twin.follow(&self.session.controller.inner);
         }
     }
 
@@ -849,6 +878,7 @@ impl Live {
 mod tests {
     use super::*;
     use walker_sim::physics::Controller;
+    use walker_sim::physics::trajectory::ImpactEvent;
 
     fn live(controller: &str) -> Live {
         Live::new(Scenario {
@@ -1103,8 +1133,136 @@ mod tests {
         assert!(l.snapshots.len() <= 32, "{}", l.snapshots.len());
         let samples = l.sim().trajectory.samples.len();
         assert!(samples < 38_000, "{samples}");
+        // About two steps a second: the timeline's, and a few before it; not all 180.
+        let impacts = l.sim().trajectory.impacts.len();
+        assert!(impacts <= 90 + IMPACTS_BEFORE, "{impacts}");
         l.seek(0.0);
         assert!((l.view_time() - oldest).abs() < 2e-3);
+    }
+
+    /// A day in the window, through its own structures: an impact every 0.5 s of simulated
+    /// time (a sample every 10 ms, a trail point every 20 ms) for 24 h, the window forgetting
+    /// as it does after each frame. What it keeps stays under a bound that does not grow
+    /// with the walk (every impact was kept: 172 800 of them, 40 MB a day).
+    #[test]
+    fn a_day_of_walking_keeps_a_bounded_history() {
+        let mut l = live("ctpd");
+        l.run_for(0.6);
+        let imp = l.sim().trajectory.impacts[0];
+        let sample = l.sim().trajectory.samples[0];
+        let t0 = l.sim().time();
+        let per_window = ((TIMELINE_S + SNAPSHOT_EVERY_S + HISTORY_S) / 0.5).ceil() as usize + 2;
+        let bound = per_window + IMPACTS_BEFORE;
+        let mut most = 0;
+        for k in 1..=(24 * 3600 * 2) {
+            let t = t0 + k as f64 * 0.5;
+            let traj = &mut l.session.sim.trajectory;
+            for j in 0..50 {
+                let ts = t - 0.5 + j as f64 * 0.01;
+                traj.samples.push(Sample { t: ts, ..sample });
+                if j % 2 == 0 {
+                    l.trail.push((ts, Vec2::zeros()));
+                }
+            }
+            l.session
+                .sim
+                .trajectory
+                .impacts
+                .push(ImpactEvent { t, step: k, ..imp });
+            l.forget_past(t);
+            most = most.max(l.sim().trajectory.impacts.len());
+        }
+        let traj = &l.sim().trajectory;
+        assert!(most <= bound, "{most} impacts kept (bound {bound})");
+        assert!(
+            most >= per_window - 4,
+            "the timeline's impacts are kept: {most}"
+        );
+        assert_eq!(traj.impacts.last().unwrap().step, 24 * 3600 * 2);
+        let bytes = most * std::mem::size_of::<ImpactEvent>()
+            + traj.samples.len() * std::mem::size_of::<Sample>()
+            + l.trail.len() * std::mem::size_of::<(f64, Vec2)>();
+        assert!(bytes < 1 << 20, "{bytes} bytes kept after a day");
+        assert!(traj.samples.len() <= 3800, "{}", traj.samples.len());
+        assert!(l.trail.len() <= 1850, "{}", l.trail.len());
+        println!("after a simulated day: {most} impacts at most, {bytes} bytes of history");
+    }
+
+    /// The twin follows a speed switch: the gait requested from the selector takes over at
+    /// the twin's own impacts, through the transition step, as it does for the analytic
+    /// walker; the twin keeps walking beside it (it stayed on the old gait and drifted away).
+    #[test]
+    fn the_twin_follows_a_speed_switch() {
+        let mut l = Live::new(Scenario {
+            controller: "ctpd".into(),
+            gait: Some(PathBuf::from(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../assets/gaits/hzd-0.7.json"
+            ))),
+            steps: 100_000,
+            ..Scenario::default()
+        })
+        .unwrap();
+        l.set_twin(true);
+        l.run_for(1.0);
+        let twin = || Phase::Steady("hzd-0.7".into());
+        assert_eq!(l.ghost.as_ref().unwrap().phase(), twin());
+        l.request_speed(0.8);
+        assert!(
+            matches!(l.ghost.as_ref().unwrap().phase(), Phase::Pending { .. }),
+            "{:?}",
+            l.ghost.as_ref().unwrap().phase()
+        );
+        l.run_for(4.0);
+        assert_eq!(l.gait_phase(), Phase::Steady("hzd-0.8".into()));
+        let d = l.divergence().unwrap();
+        assert_eq!(
+            l.ghost.as_ref().unwrap().phase(),
+            Phase::Steady("hzd-0.8".into())
+        );
+        assert!(d.twin_fell.is_none(), "{d:?}");
+        assert!(d.twin_steps + 1 >= d.analytic_steps, "{d:?}");
+        assert!(d.hip_x.abs() < 0.05, "{d:?}");
+    }
+
+    /// A push at the hip is shown at the hip, live and when looking back, and the samples
+    /// carry where it acts; a push on the torso stays at the torso.
+    #[test]
+    fn a_hip_push_is_shown_where_it_acts() {
+        use walker_sim::control::scenario::PushSpec;
+        use walker_sim::physics::PushPoint;
+        let push = |at| PushSpec {
+            force: 30.0,
+            vertical: -10.0,
+            step: Some(0),
+            at,
+            ..PushSpec::default()
+        };
+        let mut l = Live::new(Scenario {
+            push: vec![push(PushPoint::Hip), push(PushPoint::TorsoCom)],
+            steps: 100_000,
+            ..Scenario::default()
+        })
+        .unwrap();
+        l.run_for(0.2);
+        let f = Vec2::new(30.0, -10.0);
+        assert_eq!(l.push_shown().hip, f);
+        assert_eq!(l.push_shown().torso, f);
+        let s = *l.sim().trajectory.samples.last().unwrap();
+        assert_eq!((s.push, s.push_hip), (f * 2.0, f));
+        assert_eq!(s.push_torso(), f);
+        l.seek(0.1);
+        assert_eq!(l.push_shown().hip, f);
+        l.set_paused(false);
+        let only_hip = Live::new(Scenario {
+            push: vec![push(PushPoint::Hip)],
+            steps: 100_000,
+            ..Scenario::default()
+        });
+        let mut l = only_hip.unwrap();
+        l.run_for(0.2);
+        assert_eq!(l.push_shown().hip, f);
+        assert_eq!(l.push_shown().torso, Vec2::zeros());
     }
 
     /// A run made in the window replays the same in `simulate` (a session run to its end) and

@@ -12,6 +12,7 @@ mod resources;
 mod scene;
 mod stability;
 pub mod teach;
+pub mod twin;
 
 use anyhow::{Context, Result, bail};
 use bevy::app::ScheduleRunnerPlugin;

@@ -88,15 +88,19 @@ pub fn panels(
         .exact_size(layout.bottom_panel)
         .resizable(false)
         .show(&mut root, |ui| plots(ui, live));
-    super::teach::windows(
+    let scene = egui::vec2(
+        layout.width - layout.side_panel,
+        layout.height - layout.bottom_panel,
+    );
+    let views = super::teach::windows(
         ctx,
         live,
         &teach.overlays,
-        layout.width - layout.side_panel,
+        scene.x,
         stability.max_abs_eigenvalue(),
     );
     if let Some(l) = &teach.lesson.0 {
-        super::lesson::caption(ctx, l, live.view_time(), layout.width - layout.side_panel);
+        super::lesson::caption(ctx, l, live.view_time(), scene, &views);
     }
     if let Some(outcome) = live.outcome().filter(|_| live.viewed().is_none()) {
         banner(ctx, live, outcome);
@@ -111,9 +115,11 @@ fn status(ui: &mut egui::Ui, live: &Live, headless: bool) {
     let last_speed = impacts.iter().rev().take(2).collect::<Vec<_>>();
     let speed = match last_speed.as_slice() {
         [b, a] => format!("{:.3} m/s", b.step_vector.x / (b.t - a.t)),
-        [b] => format!("{:.3} m/s", b.step_vector.x / b.t),
+        [b] if b.step == 0 => format!("{:.3} m/s", b.step_vector.x / b.t),
         _ => "—".into(),
     };
+    // The window forgets old impacts: the count is the last one's step.
+    let steps = impacts.last().map_or(0, |i| i.step + 1);
     let compute = if headless {
         "— (headless)".into()
     } else {
@@ -124,7 +130,7 @@ fn status(ui: &mut egui::Ui, live: &Live, headless: bool) {
         ui.monospace(format!("{t:.3} s"));
         ui.end_row();
         ui.label("steps");
-        ui.monospace(format!("{}", impacts.len()));
+        ui.monospace(format!("{steps}"));
         ui.end_row();
         ui.label("speed (last step)");
         ui.monospace(speed);
@@ -695,17 +701,18 @@ fn plots(ui: &mut egui::Ui, live: &Live) {
             ("speed m/s", c[3]),
         ];
         small_plot(ui, "steps", "per step:", &series, size, |p| {
-            let mut prev = 0.0;
+            // The steps the window keeps (its timeline's), each timed from the impact before
+            // (the first step from t = 0).
             let shown = live.view_time();
-            let rows: Vec<[f64; 4]> = live
-                .sim()
-                .trajectory
-                .impacts
-                .iter()
-                .take_while(|imp| imp.t <= shown)
-                .map(|imp| {
-                    let d = imp.t - prev;
-                    prev = imp.t;
+            let impacts = &live.sim().trajectory.impacts;
+            let impacts = &impacts[..impacts.partition_point(|imp| imp.t <= shown)];
+            let start = impacts.first().filter(|i| i.step == 0).map(|_| 0.0);
+            let starts = start.into_iter().chain(impacts.iter().map(|i| i.t));
+            let ends = impacts.iter().skip(usize::from(start.is_none()));
+            let rows: Vec<[f64; 4]> = starts
+                .zip(ends)
+                .map(|(from, imp)| {
+                    let d = imp.t - from;
                     [imp.step as f64, imp.step_vector.x, d, imp.step_vector.x / d]
                 })
                 .collect();

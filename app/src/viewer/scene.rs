@@ -499,17 +499,18 @@ fn draw_gizmos(
         let grf = Vec2::new(sample.grf.tangential as f32, sample.grf.normal as f32);
         arrow(&mut thick, foot, grf, GRF_SCALE, GRF_COLOR);
     }
-    // Pushes acting now (scenario, panel button, recorded ones); the mouse spring is drawn
-    // below.
+    // Pushes acting now (scenario, panel button, recorded ones), each at the point it acts
+    // at; the mouse spring is drawn below.
     let push = live.push_shown();
-    let (com, _) = live.torso_com();
-    arrow(
-        &mut thick,
-        v2(com),
-        Vec2::new(push.x as f32, push.y as f32),
-        PUSH_SCALE,
-        PUSH_COLOR,
-    );
+    for (at, f) in [(v2(live.torso_com().0), push.torso), (v2(s.hip), push.hip)] {
+        arrow(
+            &mut thick,
+            at,
+            Vec2::new(f.x as f32, f.y as f32),
+            PUSH_SCALE,
+            PUSH_COLOR,
+        );
+    }
     if let Some(anchor) = live.drag_anchor {
         let (com, _) = live.torso_com();
         let (a, b) = (v2(com), v2(anchor));

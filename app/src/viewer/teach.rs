@@ -148,6 +148,9 @@ pub fn existence_bound(zd: &ZeroDynamics) -> Vec<[f64; 2]> {
         .collect()
 }
 
+/// The steps the stride map shows (the last ζ- before the tick shown).
+pub const STRIDE_MAP_STEPS: usize = 12;
+
 /// `(θ, ζ)` of a state: `θ = c q` (thesis (3.2)) and `ζ = σ²/2` with σ the momentum conjugate
 /// to θ on `model` (3.13).
 pub fn phase_point(model: &Model, x: &State) -> [f64; 2] {
@@ -269,45 +272,56 @@ const WIDTH: f32 = 310.0;
 const POINTS: usize = 150;
 
 /// The views' windows in the scene's upper corners: the constraints on the left (below the
-/// fall banner's place), the energy on the right; the walker stays in the middle.
+/// fall banner's place), the energy on the right; the walker stays in the middle. Returns
+/// the rectangles they cover (a lesson's caption keeps clear of them).
 pub fn windows(
     ctx: &egui::Context,
     live: &Live,
     overlays: &Overlays,
     scene_width: f32,
     eigenvalue: Option<f64>,
-) {
+) -> Vec<egui::Rect> {
     let samples = live.history_shown();
     let stride = (samples.len() / POINTS).max(1);
     let thinned: Vec<Sample> = samples.iter().step_by(stride).copied().collect();
+    let mut shown = Vec::new();
     if overlays.constraints {
-        view(ctx, "virtual constraints", egui::pos2(16.0, 84.0), |ui| {
-            constraints(ui, live, &thinned)
-        });
+        shown.extend(view(
+            ctx,
+            "virtual constraints",
+            egui::pos2(16.0, 84.0),
+            |ui| constraints(ui, live, &thinned),
+        ));
     }
     let right = scene_width - WIDTH - 32.0;
     if overlays.energy {
-        view(ctx, "energy", egui::pos2(right, 16.0), |ui| {
+        shown.extend(view(ctx, "energy", egui::pos2(right, 16.0), |ui| {
             energy(ui, live, &thinned)
-        });
+        }));
     }
     if overlays.zero_dynamics || overlays.stride_map {
         let zd = zero_dynamics(live);
         if overlays.zero_dynamics {
-            view(ctx, "zero dynamics", egui::pos2(16.0, 272.0), |ui| {
+            shown.extend(view(ctx, "zero dynamics", egui::pos2(16.0, 272.0), |ui| {
                 zero_dynamics_view(ui, live, &zd, &thinned)
-            });
+            }));
         }
         if overlays.stride_map {
-            view(ctx, "stride map", egui::pos2(right, 226.0), |ui| {
+            shown.extend(view(ctx, "stride map", egui::pos2(right, 226.0), |ui| {
                 stride_map_view(ui, live, &zd, eigenvalue)
-            });
+            }));
         }
     }
+    shown
 }
 
-/// A fixed window at `at`.
-fn view(ctx: &egui::Context, title: &str, at: egui::Pos2, body: impl FnOnce(&mut egui::Ui)) {
+/// A fixed window at `at`; the rectangle it covers.
+fn view(
+    ctx: &egui::Context,
+    title: &str,
+    at: egui::Pos2,
+    body: impl FnOnce(&mut egui::Ui),
+) -> Option<egui::Rect> {
     // No shadow: a blurred shadow is many translucent pixels for a CPU rasteriser.
     let frame = egui::Frame::window(&ctx.global_style()).shadow(egui::Shadow::NONE);
     egui::Window::new(title)
@@ -319,7 +333,8 @@ fn view(ctx: &egui::Context, title: &str, at: egui::Pos2, body: impl FnOnce(&mut
         .show(ctx, |ui| {
             ui.set_width(WIDTH);
             body(ui)
-        });
+        })
+        .map(|r| r.response.rect)
 }
 
 fn plot(ui: &mut egui::Ui, id: &str, lines: Vec<(String, egui::Color32, Vec<[f64; 2]>)>) {
@@ -426,7 +441,7 @@ fn stride_map_view(ui: &mut egui::Ui, live: &Live, zd: &ZeroDynamics, eigenvalue
         .take_while(|i| i.t <= t)
         .count()
         .min(measured.len());
-    let measured = &measured[measured.len().saturating_sub(12).min(shown)..shown];
+    let measured = &measured[measured.len().saturating_sub(STRIDE_MAP_STEPS).min(shown)..shown];
     let (lo, hi) = measured
         .iter()
         .chain([zd.zeta_star].iter())

@@ -51,6 +51,9 @@ pub struct GaitSchedule {
     lean: Option<Lean>,
     /// The lean last applied to `inner`'s coefficients, rad.
     leaning: f64,
+    /// Requests made so far ([`GaitSchedule::request_via`]) and the gaits of the last one,
+    /// for a second walker that must follow the same requests (the window's twin).
+    requests: (u64, Vec<Gait>),
     inner: BoxedController,
 }
 
@@ -87,6 +90,7 @@ impl GaitSchedule {
             adapt: None,
             lean: None,
             leaning: 0.0,
+            requests: (0, Vec::new()),
         }
     }
 
@@ -155,7 +159,13 @@ impl GaitSchedule {
     pub fn request_via(&mut self, via: Vec<Gait>) {
         // The run's phase mode carries over to every gait it switches to.
         let phase = self.gait.phase;
+        self.requests = (self.requests.0 + 1, via.clone());
         self.queue = via.into_iter().map(|g| Gait { phase, ..g }).collect();
+    }
+
+    /// How many requests were made so far, and the gaits of the last one as asked for.
+    pub fn last_request(&self) -> (u64, &[Gait]) {
+        (self.requests.0, &self.requests.1)
     }
 
     pub fn phase(&self) -> Phase {
