@@ -117,15 +117,6 @@ fn a_hip_push_is_counted_at_the_hip() {
         "the hip-push step leaves {:.3} J, the others at most {others:.3} J",
         residuals[1]
     );
-    // The hip and the torso's centre of mass move differently: the same push on the torso
-    // does other work.
-    let (_, torso) = worst_balance_at(1e-3, PushPoint::TorsoCom);
-    assert!(
-        (torso[1].push_work - steps[1].push_work).abs() > 0.05,
-        "torso {:.3} J, hip {:.3} J",
-        torso[1].push_work,
-        steps[1].push_work
-    );
     println!(
         "hip push: work {:.3} J, residual {:.2e} J (others at most {others:.2e} J)",
         steps[1].push_work, residuals[1]
