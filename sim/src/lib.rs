@@ -17,6 +17,7 @@
 //! | stride-to-stride PI direction (book 7.27–7.28) | [`stride::directions`] | [`stride::StrideReport`] |
 //! | the gait library | [`library::GaitLibrary::scan`] | |
 //! | the performance table | [`bench::bench`] | [`bench::BenchReport`] |
+//! | a frame of a run (the window's scene, on the CPU) | [`picture::frames`], [`picture::draw`] | [`picture::Frame`] (+ PNG) |
 //!
 //! ```
 //! use walker_sim::Scenario;
@@ -43,6 +44,7 @@ pub mod error;
 pub mod files;
 pub mod inputs;
 pub use walker_control::gait::library;
+pub mod picture;
 pub mod poincare;
 pub mod report;
 pub mod run;
