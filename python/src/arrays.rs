@@ -26,11 +26,13 @@ impl<const N: usize> Rows<N> {
 
 /// Reads `obj` (anything `numpy.asarray` takes) as vectors of length `N`.
 pub fn rows<const N: usize>(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Rows<N>> {
-    // A contiguous float64 array is read as it is (the common case, and the cheap one).
+    // A contiguous, aligned float64 array is read as it is (the common case, and the cheap
+    // one); `as_slice` refuses a misaligned one, which is copied below.
     if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>()
         && arr.is_c_contiguous()
+        && let Ok(flat) = arr.readonly().as_slice()
     {
-        return checked(name, arr);
+        return checked(name, arr.shape(), flat);
     }
     let np = obj.py().import("numpy")?;
     let arr = np
@@ -44,30 +46,32 @@ pub fn rows<const N: usize>(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Rows
             dtype.str()?
         )));
     }
-    let arr = np.call_method1("ascontiguousarray", (arr, "float64"))?;
+    // float64, C-contiguous and aligned: a copy unless it already is (a buffer at an odd
+    // offset, a memmap, a strided view, another dtype).
+    let arr = np.call_method1("require", (arr, "float64", vec!["C", "A"]))?;
     let arr = arr
         .cast::<PyArrayDyn<f64>>()
         .map_err(|e| PyTypeError::new_err(format!("{name}: {e}")))?;
-    checked(name, arr)
+    let readonly = arr.readonly();
+    let flat = readonly
+        .as_slice()
+        .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
+    checked(name, arr.shape(), flat)
 }
 
-/// The rows of a contiguous float64 array, after the shape, size and finiteness checks.
-fn checked<const N: usize>(name: &str, arr: &Bound<'_, PyArrayDyn<f64>>) -> PyResult<Rows<N>> {
-    let shape = arr.shape().to_vec();
-    let batched = match shape.as_slice() {
+/// The rows of a contiguous float64 array of `shape`, after the shape, size and finiteness
+/// checks.
+fn checked<const N: usize>(name: &str, shape: &[usize], flat: &[f64]) -> PyResult<Rows<N>> {
+    let batched = match shape {
         [n] if *n == N => false,
         [_, n] if *n == N => true,
         _ => {
             return Err(PyValueError::new_err(format!(
                 "{name}: expected shape ({N},) or (n, {N}), got {}",
-                shape_text(&shape)
+                shape_text(shape)
             )));
         }
     };
-    let readonly = arr.readonly();
-    let flat = readonly
-        .as_slice()
-        .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
     let n = flat.len() / N;
     if n > MAX_ROWS {
         return Err(PyValueError::new_err(format!(

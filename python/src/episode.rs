@@ -127,6 +127,13 @@ impl Episode {
         }
     }
 
+    /// The walker now as a `height x width x 3` uint8 RGB frame (the window's scene, drawn
+    /// in this process; `walker.render` of the recording at this time gives the same pixels).
+    #[pyo3(signature = (width = 640, height = 480))]
+    fn render<'py>(&self, py: Python<'py>, width: u32, height: u32) -> PyResult<Bound<'py, PyAny>> {
+        crate::render::session_frame(py, &self.session, width, height)
+    }
+
     /// `(q (5), dq (5), s, stance leg (1 or 2), push (2))`: the state, the phase s of the
     /// followed gait (0 at the step's start, 1 at its designed end; thesis 3.2), the stance
     /// leg, and the push on the torso during the last tick (N).

@@ -30,3 +30,13 @@ def test_env_step(benchmark):
     env.reset(seed=0)
     obs, *_ = benchmark(env.step, np.zeros(4))
     assert obs.shape == (14,)
+
+
+def test_env_render_640x480(benchmark):
+    # A frame of the environment as RecordVideo takes it: the walker now, drawn in-process.
+    env = PushRecoveryEnv(action="residual", controller="ctpd-sat", render_mode="rgb_array", render_size=(640, 480))
+    env.reset(seed=0, options={"push": {"force": 40.0, "start": 0.0, "end": 1.0}})
+    for _ in range(50):
+        env.step(np.zeros(4))
+    frame = benchmark(env.render)
+    assert frame.shape == (480, 640, 3)

@@ -159,15 +159,55 @@ def test_an_episode_is_a_scenario_the_command_line_replays(tmp_path, walker_bin)
     assert episode.outcome == ("fell" if terminated else "walked")
 
 
-def test_rgb_array_frames_come_from_the_headless_renderer(walker_bin, monkeypatch):
-    monkeypatch.setenv("WALKER_BIN", walker_bin)
-    env = PushRecoveryEnv(action="residual", controller="ctpd-sat", render_mode="rgb_array", render_size=(320, 180))
-    env.reset(seed=0)
-    for _ in range(30):
-        env.step(np.zeros(4))
-    frame = env.render()
-    assert frame.shape == (180, 320, 3) and frame.dtype == np.uint8
-    assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 20  # a drawing, not a blank
-    same = walker.render(env.recording(), env.episode.time, width=320, height=180)
-    np.testing.assert_array_equal(frame, same)  # deterministic
-    check_env(env)  # with its render check
+@pytest.mark.parametrize(
+    "kwargs, options, end",
+    [
+        # A hard pull fells it: terminated.
+        ({}, {"push": {"force": -300.0, "vertical": 0.0, "start": 0.1, "end": 0.6}}, "fell"),
+        # The scenario's own end (duration 1 s) before max_time (3 s): truncated there.
+        ({"scenario": {"duration": 1.0}, "max_time": 3.0}, {"push": {"force": 0.0, "start": 0.0, "end": 0.1}}, "scenario"),
+        # max_time first: truncated.
+        ({"max_time": 0.5}, {"push": {"force": 0.0, "start": 0.0, "end": 0.1}}, "max_time"),
+    ],
+    ids=["fell", "scenario-duration", "max-time"],
+)
+def test_every_end_of_the_run_ends_the_episode(kwargs, options, end):
+    env = PushRecoveryEnv(action="residual", controller="ctpd-sat", **kwargs)
+    env.reset(seed=0, options=options)
+    for k in range(400):
+        _, reward, terminated, truncated, info = env.step(np.zeros(4))
+        if terminated or truncated:
+            break
+    assert terminated or truncated, f"no end after {k + 1} steps, time {info['time']}"
+    assert (terminated, truncated) == (end == "fell", end != "fell")
+    assert info["end"] == end
+    if end == "fell":
+        assert info["fall_reason"] and info["time"] < 1.0
+    elif end == "scenario":
+        assert env.episode.outcome == "walked"
+        assert info["time"] == pytest.approx(1.0, abs=2e-3) and k + 1 == 100
+    else:
+        assert env.episode.outcome is None
+        assert info["time"] == pytest.approx(0.5, abs=1e-6) and k + 1 == 50
+
+
+def test_reset_seeds_the_input_noise_too():
+    env = PushRecoveryEnv(action="residual", controller="ctpd-sat", scenario={"noise_percent": 5.0})
+    push = {"push": {"force": 0.0, "start": 0.0, "end": 0.1}}  # the same push each time
+
+    def trace(seed):
+        obs, _ = env.reset(seed=seed, options=push)
+        out = [obs]
+        for _ in range(20):
+            obs, *_ = env.step(np.zeros(4))
+            out.append(obs)
+        return np.array(out)
+
+    a, b, c = trace(1), trace(1), trace(2)
+    np.testing.assert_array_equal(a, b)
+    assert np.abs(a - c).max() > 1e-6, "seeds 1 and 2 gave the same noisy run"
+    # Without noise the seed has nothing to change.
+    quiet = PushRecoveryEnv(action="residual", controller="ctpd-sat")
+    o1, _ = quiet.reset(seed=1, options=push)
+    o2, _ = quiet.reset(seed=2, options=push)
+    np.testing.assert_array_equal(o1, o2)

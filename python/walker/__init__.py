@@ -10,8 +10,8 @@ command line's to the bit.
 - :class:`Scenario`, :func:`simulate`: the scenario files of ``walker simulate``.
 - :func:`zero_dynamics`, :func:`poincare`, :func:`basin`, :func:`optimize_gait`,
   :func:`crosscheck`: the analyses, returning the reports of ``walker <command> --json``.
-- :func:`render`: a frame of a scenario at a time (the window's view) from the headless
-  renderer of the ``walker`` command line, as an RGB array.
+- :func:`render`: frames of a scenario at given times (the window's scene: ground, walker,
+  pushes where they act, the end banner), drawn in this process, as RGB arrays.
 - :func:`sweep`, :func:`read_sweep`: disturbance campaigns (``walker sweep``), here on all
   cores or as shards on a Dask cluster, returned as a pandas DataFrame.
 - :class:`Episode`: a run stepped from Python; :mod:`walker.envs` builds the Gymnasium

@@ -14,11 +14,20 @@ pushed on the torso at a random moment; the agent keeps it walking.
   up, 180 backward), onset uniform in ``push_onset`` (s), duration uniform in
   ``push_duration`` (s).
 - **Reward** per step: the hip's forward progress (m) minus ``torque_cost`` times the sum of
-  squared torques times the step's duration; a fall terminates the episode (``terminated``),
-  ``max_time`` truncates it.
+  squared torques times the step's duration.
+- **Ends**: every end of the run ends the episode. A fall terminates it (``terminated``, the
+  reason in ``info["fall_reason"]``); ``max_time``, or the scenario's own end when it comes
+  first (its ``duration``), truncates it (``truncated``, ``info["end"]`` says which).
+- **Randomness**: ``reset(seed=s)`` seeds all of it: the push, and the scenario's input
+  noise (``noise_percent``), whose seed is drawn from the same generator.
 - Each environment step holds the action for ``frame_skip`` ticks of 1 ms; a changed action
   is logged as a ``residual``/``torques`` event, so :meth:`PushRecoveryEnv.recording` is a
-  scenario file that replays the episode, and ``render_mode="rgb_array"`` renders it.
+  scenario file that replays the episode.
+- ``render_mode="rgb_array"``: :meth:`PushRecoveryEnv.render` draws the walker now in this
+  process (the window's scene: ground, walker, trail, ground reaction, the push where it
+  acts, the end banner; ``walker.picture`` in Rust), ``render_size`` pixels, so Gymnasium's
+  ``RecordVideo`` works without the ``walker`` command line. ``metadata["render_fps"]`` is
+  the environment's step rate (``1000 / frame_skip``): a recorded video plays in real time.
 
 The simulation is ``walker.Episode``, the ``Session`` that ``walker simulate`` runs, so the
 residual environment with a zero action is ``mpc-plus``'s own run, bit for bit.
@@ -33,7 +42,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ._walker import OBSERVATION_LEN, Episode, Scenario, render
+from ._walker import OBSERVATION_LEN, Episode, Scenario
 
 __all__ = ["PushRecoveryEnv"]
 
@@ -68,7 +77,7 @@ class PushRecoveryEnv(gym.Env):
         push_duration: tuple[float, float] = (0.05, 0.3),
         torque_cost: float = 1e-4,
         render_mode: str | None = None,
-        render_size: tuple[int, int] = (640, 360),
+        render_size: tuple[int, int] = (640, 480),
     ) -> None:
         if action not in ("torque", "residual"):
             raise ValueError(f"action: unknown {action!r} (torque, residual)")
@@ -93,7 +102,15 @@ class PushRecoveryEnv(gym.Env):
         self.max_time = float(max_time)
         self.torque_cost = float(torque_cost)
         self.render_mode = render_mode
-        self.render_size = render_size
+        try:
+            w, h = (int(v) for v in render_size)
+        except (TypeError, ValueError):
+            raise ValueError(f"render_size: expected (width, height) in pixels, got {render_size!r}") from None
+        if not (16 <= w <= 8192 and 16 <= h <= 8192):
+            raise ValueError(f"render_size: each side must be 16 to 8192 pixels, got {render_size!r}")
+        self.render_size = (w, h)
+        # Real time: one environment step is frame_skip ms.
+        self.metadata = {**type(self).metadata, "render_fps": 1000.0 / frame_skip}
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBSERVATION_LEN,), dtype=np.float64)
         self.action_space = spaces.Box(-MOTOR_LIMITS, MOTOR_LIMITS, dtype=np.float64)
         self.episode: Episode | None = None
@@ -115,7 +132,10 @@ class PushRecoveryEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         push = (options or {}).get("push") or self._draw_push()
-        self.scenario = self.base.replace(push=[push])
+        # The input noise from the same generator (drawn after the push, so a seed's push
+        # stays what it was).
+        noise_seed = int(self.np_random.integers(0, 2**62))
+        self.scenario = self.base.replace(push=[push], seed=noise_seed)
         drive = "residual" if self.action_mode == "residual" else "direct"
         self.episode = Episode(self.scenario, drive)
         return self.episode.observation(), self._info()
@@ -131,18 +151,29 @@ class PushRecoveryEnv(gym.Env):
         dt = self.frame_skip * 1e-3
         u = self.episode.torques
         reward = (self.episode.hip_x - before) - self.torque_cost * float(np.dot(u, u)) * dt
+        # Every end of the run ends the episode: a fall terminates it; the scenario's own end
+        # (its duration) and max_time truncate it.
         terminated = self.episode.outcome == "fell"
-        truncated = not terminated and self.episode.time >= self.max_time
+        truncated = not terminated and (self.episode.outcome == "walked" or self.episode.time >= self.max_time)
         return self.episode.observation(), float(reward), terminated, truncated, self._info()
 
     def _info(self) -> dict[str, Any]:
         e = self.episode
         assert e is not None
+        if e.outcome == "fell":
+            end = "fell"
+        elif e.outcome == "walked":
+            end = "scenario"
+        elif e.time >= self.max_time:
+            end = "max_time"
+        else:
+            end = None
         return {
             "time": e.time,
             "steps": e.steps,
             "hip_x": e.hip_x,
             "fall_reason": e.fall_reason,
+            "end": end,
             "push": self.scenario.push[0] if self.scenario is not None else None,
         }
 
@@ -154,12 +185,11 @@ class PushRecoveryEnv(gym.Env):
         return self.episode.recording()
 
     def render(self):
-        """The window's view now (``render_mode="rgb_array"``), from the headless renderer of
-        the ``walker`` command line (``$WALKER_BIN`` or the ``PATH``); it replays the
-        episode's recording up to now, so a frame costs a renderer start (about a second
-        on a CPU renderer). For a video, render the recording once: ``walker headless
-        --scenario rec.toml --gif run.gif``."""
+        """The walker now (``render_mode="rgb_array"``): a ``(height, width, 3)`` uint8 RGB
+        frame of ``render_size``, drawn in this process (about a millisecond at 640x480; no
+        ``walker`` command line needed). For the full window look (panels, plots), render
+        the recording with ``walker headless --scenario rec.toml``."""
         if self.render_mode != "rgb_array" or self.episode is None:
             return None
         w, h = self.render_size
-        return render(self.episode.recording(), self.episode.time, width=w, height=h)
+        return self.episode.render(w, h)

@@ -23,13 +23,20 @@ __all__ = ["read_sweep", "sweep"]
 
 
 def _spec_text(spec: Any) -> str:
+    """The spec's TOML text. An ``os.PathLike`` is a path; a ``str`` is a path when it names
+    a file, TOML text when it holds a line break or an ``=`` and does not end in ``.toml``
+    (``"runs = 3"``), and a path otherwise (``"run=1/spec.toml"``)."""
     if isinstance(spec, dict):
         return _walker.sweep_toml(spec)
+    if isinstance(spec, str) and not os.path.isfile(spec):
+        inline = "\n" in spec or ("=" in spec and not spec.rstrip().endswith(".toml"))
+        if inline:
+            _walker.sweep_plan(spec, yes=True)  # TOML text: check it now
+            return spec
     if isinstance(spec, (str, os.PathLike)):
         path = os.fspath(spec)
-        if "\n" in path or "=" in path:
-            _walker.sweep_plan(path, yes=True)  # TOML text: check it now
-            return path
+        if isinstance(path, bytes):
+            path = os.fsdecode(path)
         try:
             with open(path, encoding="utf-8") as f:
                 return f.read()

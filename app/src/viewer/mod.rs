@@ -6,6 +6,7 @@ mod headless;
 mod input;
 pub mod lesson;
 pub mod live;
+mod palette;
 mod panel;
 mod plot;
 mod resources;

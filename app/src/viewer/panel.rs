@@ -2,6 +2,7 @@
 //! banner over the scene.
 
 use super::live::{self, Live};
+use super::palette::color32;
 use super::plot::{finite, fixed, legend};
 use super::resources::{GaitFiles, Headless, Layout};
 use bevy::prelude::*;
@@ -12,6 +13,7 @@ use walker_sim::control::controllers::ctpd::THESIS_LIMITS;
 use walker_sim::control::controllers::schedule::Phase;
 use walker_sim::control::scenario::StrideMode;
 use walker_sim::physics::{Outcome, Sample};
+use walker_sim::picture::palette;
 
 const JOINT_COLORS: [egui::Color32; 5] = [
     egui::Color32::from_rgb(215, 60, 50),
@@ -733,9 +735,9 @@ fn banner(ctx: &egui::Context, live: &mut Live, outcome: Outcome) {
                 ui.set_width(340.0);
                 ui.vertical_centered(|ui| {
                     let color = if outcome.walked() {
-                        egui::Color32::from_rgb(40, 140, 60)
+                        color32(palette::BANNER_WALKED)
                     } else {
-                        LIMIT_COLOR
+                        color32(palette::BANNER_FELL)
                     };
                     ui.label(egui::RichText::new(text).size(18.0).color(color).strong());
                     if ui.button("⟲ reset").clicked() {

@@ -3,6 +3,7 @@
 //! trail, the stance ground-reaction arrow, push and drag arrows. The camera follows the hip.
 
 use super::live::Live;
+use super::palette::color;
 use super::resources::{Layout, OffscreenTarget};
 use bevy::camera::visibility::RenderLayers;
 use bevy::camera::{CameraOutputMode, RenderTarget, Viewport};
@@ -10,24 +11,25 @@ use bevy::core_pipeline::tonemapping::Tonemapping;
 use bevy::prelude::*;
 use bevy_egui::PrimaryEguiContext;
 use walker_sim::physics::Leg;
+use walker_sim::picture::palette;
 
 /// Pixels per metre.
 pub const PX_PER_M: f32 = 210.0;
 
-pub const LEG1_COLOR: Color = Color::srgb(0.85, 0.22, 0.20);
-pub const LEG2_COLOR: Color = Color::srgb(0.20, 0.42, 0.85);
-const TORSO_COLOR: Color = Color::srgb(0.50, 0.52, 0.57);
-const JOINT_COLOR: Color = Color::srgb(0.14, 0.14, 0.17);
-const GROUND_COLOR: Color = Color::srgb(0.25, 0.25, 0.28);
-const GROUND_FILL: Color = Color::srgb(0.86, 0.82, 0.74);
-const GRF_COLOR: Color = Color::srgb(0.10, 0.60, 0.30);
-const PUSH_COLOR: Color = Color::srgb(0.95, 0.55, 0.05);
-const DRAG_COLOR: Color = Color::srgb(0.60, 0.20, 0.75);
+pub const LEG1_COLOR: Color = color(palette::LEG1);
+pub const LEG2_COLOR: Color = color(palette::LEG2);
+const TORSO_COLOR: Color = color(palette::TORSO);
+const JOINT_COLOR: Color = color(palette::JOINT);
+const GROUND_COLOR: Color = color(palette::GROUND);
+const GROUND_FILL: Color = color(palette::GROUND_FILL);
+const GRF_COLOR: Color = color(palette::GRF);
+const PUSH_COLOR: Color = color(palette::PUSH);
+const DRAG_COLOR: Color = color(palette::DRAG);
 /// The rapier twin's ghost: translucent, so the analytic walker shows through.
-const TWIN_COLOR: Color = Color::srgba(0.0, 0.62, 0.60, 0.8);
-const SKY_COLOR: Color = Color::srgb(0.93, 0.95, 0.97);
+const TWIN_COLOR: Color = color(palette::TWIN);
+const SKY_COLOR: Color = color(palette::SKY);
 /// egui's dark panel fill (`Visuals::dark().panel_fill`, grey 27): the panels draw none.
-const PANEL_COLOR: Color = Color::srgb_u8(27, 27, 27);
+const PANEL_COLOR: Color = color(palette::PANEL);
 
 /// Metres of arrow per newton.
 const GRF_SCALE: f32 = 0.0012;
@@ -360,12 +362,12 @@ fn arrow(g: &mut Gizmos<ThickGizmos>, from: Vec2, force: Vec2, scale: f32, color
 /// The `impact` view: velocities (m per m/s) and the impulse (m per N s).
 const VELOCITY_SCALE: f32 = 0.25;
 const IMPULSE_SCALE: f32 = 0.03;
-const IMPACT_PRE_COLOR: Color = Color::srgb(0.55, 0.55, 0.6);
-const IMPACT_POST_COLOR: Color = Color::srgb(0.1, 0.1, 0.12);
-const IMPULSE_COLOR: Color = Color::srgb(0.6, 0.2, 0.75);
+const IMPACT_PRE_COLOR: Color = color(palette::IMPACT_PRE);
+const IMPACT_POST_COLOR: Color = color(palette::IMPACT_POST);
+const IMPULSE_COLOR: Color = color(palette::IMPULSE);
 
 /// The desired pose's outline (the `constraints` teaching view).
-const DESIRED_COLOR: Color = Color::srgba(0.1, 0.1, 0.12, 0.85);
+const DESIRED_COLOR: Color = color(palette::DESIRED);
 
 fn draw_gizmos(
     live: Res<Live>,

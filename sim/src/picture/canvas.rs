@@ -217,20 +217,12 @@ impl Canvas<'_> {
             }
             .draw_centred(self.pixmap, cx, cy);
         }
-        let (a, b) = (
-            Vec2::new(f64::from(x0), 0.0),
-            Vec2::new(f64::from(x1), 0.0),
-        );
+        let (a, b) = (Vec2::new(f64::from(x0), 0.0), Vec2::new(f64::from(x1), 0.0));
         self.line(a, b, THICK, palette::GROUND);
         for k in (x0 / 0.1).floor() as i64..=(x1 / 0.1).ceil() as i64 {
             let x = f64::from(k as f32 * 0.1);
             let len = if k.rem_euclid(5) == 0 { 0.06 } else { 0.03 };
-            self.line(
-                Vec2::new(x, 0.0),
-                Vec2::new(x, -len),
-                THIN,
-                palette::GROUND,
-            );
+            self.line(Vec2::new(x, 0.0), Vec2::new(x, -len), THIN, palette::GROUND);
         }
     }
 
@@ -288,7 +280,10 @@ impl Canvas<'_> {
     /// A ring around the stance foot and a small pin into the ground.
     fn stance_marker(&mut self, foot: Vec2, c: Rgba) {
         self.ring(foot, 0.045, THIN, c);
-        let (l, r) = (foot + Vec2::new(-0.04, -0.07), foot + Vec2::new(0.04, -0.07));
+        let (l, r) = (
+            foot + Vec2::new(-0.04, -0.07),
+            foot + Vec2::new(0.04, -0.07),
+        );
         self.line(l, r, THIN, c);
         self.line(l, foot, THIN, c);
         self.line(r, foot, THIN, c);

@@ -97,7 +97,10 @@ pub fn frames(scenario: &Scenario, times: &[f64], width: u32, height: u32) -> Re
         advance_to(&mut session, times[i]);
         out[i] = Some(draw(&Scene::of_session(&session), width, height)?);
     }
-    Ok(out.into_iter().map(|f| f.expect("every time drawn")).collect())
+    Ok(out
+        .into_iter()
+        .map(|f| f.expect("every time drawn"))
+        .collect())
 }
 
 /// Ticks `session` until its time reaches `t` (to a nanosecond) or its run ends, as `walker
@@ -159,14 +162,23 @@ mod tests {
         let session = session_at(&Scenario::default(), 0.3);
         let scene = Scene::of_session(&session);
         let f = draw(&scene, W, H).unwrap();
-        assert_eq!((f.width, f.height, f.rgb.len()), (W, H, (W * H * 3) as usize));
+        assert_eq!(
+            (f.width, f.height, f.rgb.len()),
+            (W, H, (W * H * 3) as usize)
+        );
         let s = &scene.skeleton;
         assert_eq!(pixel(&f, 5, 5), rgb(palette::SKY));
         assert_eq!(pixel(&f, 5, H - 3), rgb(palette::GROUND_FILL));
         // The ground line, 4 px of the window (about 4.3 px here) around y = 0.88 H.
-        assert_eq!(pixel(&f, 3, (0.88 * H as f64).round() as u32), rgb(palette::GROUND));
+        assert_eq!(
+            pixel(&f, 3, (0.88 * H as f64).round() as u32),
+            rgb(palette::GROUND)
+        );
         let mid = |a: Vec2, b: Vec2| (a + b) * 0.5;
-        assert_eq!(pixel_at(&f, &scene, mid(s.hip, s.torso_top)), rgb(palette::TORSO));
+        assert_eq!(
+            pixel_at(&f, &scene, mid(s.hip, s.torso_top)),
+            rgb(palette::TORSO)
+        );
         assert_eq!(pixel_at(&f, &scene, s.hip), rgb(palette::JOINT));
         // Leg 1 in stance at t = 0.3 s (step 0), in front of leg 2.
         assert_eq!(scene.stance_leg, walker_physics::Leg::One);
@@ -184,7 +196,11 @@ mod tests {
         let up = s.stance_foot + Vec2::new(0.0, 0.15);
         assert!(count_near(&f, at(&scene, up), 4, palette::GRF) > 0);
         assert!(scene.pushes.is_empty() && scene.outcome.is_none());
-        assert_eq!(f, draw(&scene, W, H).unwrap(), "the same scene, the same pixels");
+        assert_eq!(
+            f,
+            draw(&scene, W, H).unwrap(),
+            "the same scene, the same pixels"
+        );
     }
 
     fn pixel_at(f: &Frame, scene: &Scene, p: Vec2) -> [u8; 3] {
@@ -208,7 +224,10 @@ mod tests {
             let session = session_at(&scenario, 0.2);
             let scene = Scene::of_session(&session);
             let s = &scene.skeleton;
-            let (hip, com) = (s.hip, s.com[walker_physics::kinematics::Link::Torso as usize]);
+            let (hip, com) = (
+                s.hip,
+                s.com[walker_physics::kinematics::Link::Torso as usize],
+            );
             let expected = if point == PushPoint::Hip { hip } else { com };
             assert_eq!(scene.pushes.len(), 1, "{drawn_from}");
             assert_eq!(scene.pushes[0].at, expected, "{drawn_from}");
@@ -244,7 +263,10 @@ mod tests {
             panic!("assets/scenarios/fall.toml falls: {:?}", scene.outcome);
         };
         assert!(time < 0.5, "{time}");
-        assert_eq!(scene.grf, None, "no ground reaction after the end, as in the window");
+        assert_eq!(
+            scene.grf, None,
+            "no ground reaction after the end, as in the window"
+        );
         let f = draw(&scene, W, H).unwrap();
         // The box at 16 px of the window from the corner (17 px here), grey 27 inside.
         assert_eq!(pixel(&f, 24, 24), rgb(palette::BANNER_FILL));
@@ -288,9 +310,13 @@ mod tests {
 
     #[test]
     fn a_png_holds_the_frame() {
-        let f = frames(&Scenario::default(), &[0.2], 32, 24).unwrap().remove(0);
+        let f = frames(&Scenario::default(), &[0.2], 32, 24)
+            .unwrap()
+            .remove(0);
         let png = f.png();
-        let mut reader = png::Decoder::new(std::io::Cursor::new(png)).read_info().unwrap();
+        let mut reader = png::Decoder::new(std::io::Cursor::new(png))
+            .read_info()
+            .unwrap();
         let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         let info = reader.next_frame(&mut buf).unwrap();
         assert_eq!((info.width, info.height), (32, 24));
