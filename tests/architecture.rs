@@ -545,11 +545,16 @@ fn every_cited_file_exists() {
         let text = std::fs::read_to_string(&file).unwrap_or_default();
         let name = relative(&root, &file);
         if text.contains(&outside) {
-            missing.push(format!("{name}: cites `{outside}/...`, outside the repository"));
+            missing.push(format!(
+                "{name}: cites `{outside}/...`, outside the repository"
+            ));
         }
         for path in cited_paths(&text, &tops) {
             checked += 1;
-            if !root.join(&path).exists() && !NOT_CITATIONS.iter().any(|(p, _)| *p == path) {
+            let listed = NOT_CITATIONS
+                .iter()
+                .any(|(p, _)| *p == path.trim_end_matches('/'));
+            if !root.join(&path).exists() && !listed {
                 missing.push(format!("{name}: cites {path}"));
             }
         }
@@ -562,7 +567,10 @@ fn every_cited_file_exists() {
             }
         }
     }
-    assert!(checked > 500, "only {checked} citations found: is the scanner blind?");
+    assert!(
+        checked > 500,
+        "only {checked} citations found: is the scanner blind?"
+    );
     assert!(missing.is_empty(), "{}", missing.join("\n"));
     println!("{checked} citations checked");
 }
@@ -639,11 +647,11 @@ fn markdown_links(text: &str) -> Vec<String> {
 #[test]
 fn the_citation_scanner_finds_paths_and_skips_templates() {
     let tops = ["docs".to_string(), "assets".to_string()];
-    let text = "see `docs/model.md`, assets/gaits/ and docs/x.md. Not ../docs/y.md, \
+    let text = "see `docs/model.md`, assets/gaits/ and docs/cli.md. Not ../docs/y.md, \
                 assets/gaits/hzd-{v}.json, screenshots/NAME.png, docs/NAME.md, mydocs/z.md";
     assert_eq!(
         cited_paths(text, &tops),
-        ["docs/model.md", "assets/gaits/", "docs/x.md"]
+        ["docs/model.md", "assets/gaits/", "docs/cli.md"]
     );
     let md = "[a](model.md) [b](../README.md#top) [c](https://x.org/a) [d](#here) [e](x.md \"t\")";
     assert_eq!(markdown_links(md), ["model.md", "../README.md"]);

@@ -249,7 +249,8 @@ fn a_tree_of_files_resolves_inside_itself() {
         "resume",
     );
     let again: serde_json::Value = serde_json::from_str(&again).unwrap();
-    assert_eq!(again["ran"], 0, "{again}");
+    assert_eq!(again["ran"], serde_json::json!([]), "{again}");
+    assert_eq!(again["skipped"], serde_json::json!([0]), "{again}");
     let merged = ok(
         &walker_in(
             &std::env::temp_dir(),
@@ -280,10 +281,17 @@ fn value_errors_name_the_file() {
     let cases = [
         (
             vec!["simulate".as_ref(), "--scenario".as_ref(), bad.as_os_str()],
-            format!("{}: steps (--steps) must be between 1 and 100000", bad.display()),
+            format!(
+                "{}: steps (--steps) must be between 1 and 100000",
+                bad.display()
+            ),
         ),
         (
-            vec!["simulate".as_ref(), "--scenario".as_ref(), missing.as_os_str()],
+            vec![
+                "simulate".as_ref(),
+                "--scenario".as_ref(),
+                missing.as_os_str(),
+            ],
             format!(
                 "{}: gait: no gait file {}",
                 missing.display(),
@@ -309,7 +317,10 @@ fn value_errors_name_the_file() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{err}");
         assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-        assert!(err.contains(needle.as_str()), "{err:?} should hold {needle:?}");
+        assert!(
+            err.contains(needle.as_str()),
+            "{err:?} should hold {needle:?}"
+        );
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -80,9 +80,9 @@ impl GaitLibrary {
     pub fn position(&self, path: Option<&Path>) -> Option<usize> {
         let path = path?;
         let real = path.canonicalize().ok();
-        self.speeds.iter().position(|g| {
-            g.path == path || (real.is_some() && g.path.canonicalize().ok() == real)
-        })
+        self.speeds
+            .iter()
+            .position(|g| g.path == path || (real.is_some() && g.path.canonicalize().ok() == real))
     }
 
     /// The library gaits from the one after `from` to `to`, in order: a speed change one

@@ -6,8 +6,8 @@
 use std::path::{Component, Path, PathBuf};
 
 /// `path` as named by the file `file`: relative to `file`'s folder, or as is if absolute.
-/// `..` and `.` are folded away where they can be (`assets/scenarios/../gaits/x.json` is
-/// `assets/gaits/x.json`), so a path reads as it would from the working directory.
+/// `..` and `.` are folded away where they can be (`assets/scenarios/../gaits/hzd-0.5.json`
+/// is `assets/gaits/hzd-0.5.json`), so a path reads as it would from the working directory.
 pub fn from_file(file: &Path, path: &Path) -> PathBuf {
     match file.parent() {
         Some(dir) if path.is_relative() => normalize(&dir.join(path)),
@@ -82,8 +82,8 @@ mod tests {
             Path::new("assets/gaits/hzd-0.5.json")
         );
         assert_eq!(
-            from_file(f, Path::new("./x.json")),
-            Path::new("assets/scenarios/x.json")
+            from_file(f, Path::new("./fall.toml")),
+            Path::new("assets/scenarios/fall.toml")
         );
         assert_eq!(from_file(f, Path::new("/g/x.json")), Path::new("/g/x.json"));
         // A file in the working directory, naming a path above it.
@@ -100,7 +100,7 @@ mod tests {
         let cwd = std::env::current_dir().unwrap();
         let gait = Path::new("assets/gaits/hzd-0.5.json");
         // Saved beside the checkout's scenarios: relative, and it resolves to the same file.
-        let saved = Path::new("assets/scenarios/run.toml");
+        let saved = Path::new("assets/scenarios/nominal.toml");
         let written = for_file(saved, gait);
         assert_eq!(written, Path::new("../gaits/hzd-0.5.json"));
         assert_eq!(from_file(saved, &written), gait);

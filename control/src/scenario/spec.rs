@@ -257,9 +257,17 @@ impl Scenario {
     fn named_files(&self) -> Vec<(String, &'static str, &Path)> {
         let mut out = Vec::new();
         out.extend(self.gait.as_deref().map(|p| ("gait".into(), "gait", p)));
-        out.extend(self.params.as_deref().map(|p| ("params".into(), "parameter", p)));
+        out.extend(
+            self.params
+                .as_deref()
+                .map(|p| ("params".into(), "parameter", p)),
+        );
         for (i, e) in self.events.iter().enumerate() {
-            out.extend(e.gait.as_deref().map(|p| (format!("event[{i}].gait"), "gait", p)));
+            out.extend(
+                e.gait
+                    .as_deref()
+                    .map(|p| (format!("event[{i}].gait"), "gait", p)),
+            );
         }
         out
     }
@@ -321,7 +329,9 @@ impl Scenario {
     /// wherever it is written or read on this machine.
     pub fn to_toml_absolute(&self) -> Result<String, String> {
         let mut s = self.clone();
-        s.map_paths(|p| std::path::absolute(p).map_or_else(|_| p.to_path_buf(), |a| paths::normalize(&a)));
+        s.map_paths(|p| {
+            std::path::absolute(p).map_or_else(|_| p.to_path_buf(), |a| paths::normalize(&a))
+        });
         s.to_toml()
     }
 
@@ -521,7 +531,7 @@ impl Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::Change;
+    use event::Change;
 
     fn assets() -> PathBuf {
         Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets")).to_path_buf()
@@ -551,10 +561,18 @@ mod tests {
         let slow = assets().join("gaits/hzd-0.6.json");
         s.events.push(Event::at(5.0, Change::Gait(slow.clone())));
         // Saved beside the shipped scenarios: relative to the saved file.
-        let text = s.to_toml_at(&assets().join("scenarios/saved.toml")).unwrap();
+        let text = s
+            .to_toml_at(&assets().join("scenarios/saved.toml"))
+            .unwrap();
         let back = Scenario::parse(&text).unwrap();
-        assert_eq!(back.gait.as_deref(), Some(Path::new("../gaits/hzd-0.5.json")));
-        assert_eq!(back.params.as_deref(), Some(Path::new("../params/rabbit-book.toml")));
+        assert_eq!(
+            back.gait.as_deref(),
+            Some(Path::new("../gaits/hzd-0.5.json"))
+        );
+        assert_eq!(
+            back.params.as_deref(),
+            Some(Path::new("../params/rabbit-book.toml"))
+        );
         let event = back.events.last().unwrap().gait.as_deref();
         assert_eq!(event, Some(Path::new("../gaits/hzd-0.6.json")));
         // Saved in another folder, and read back from there.
@@ -564,8 +582,14 @@ mod tests {
         let same = |a: Option<&Path>, b: &Path| {
             a.unwrap().canonicalize().unwrap() == b.canonicalize().unwrap()
         };
-        assert!(same(read.gait.as_deref(), &assets().join("gaits/hzd-0.5.json")));
-        assert!(same(read.params.as_deref(), &assets().join("params/rabbit-book.toml")));
+        assert!(same(
+            read.gait.as_deref(),
+            &assets().join("gaits/hzd-0.5.json")
+        ));
+        assert!(same(
+            read.params.as_deref(),
+            &assets().join("params/rabbit-book.toml")
+        ));
         assert!(same(read.events.last().unwrap().gait.as_deref(), &slow));
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -33,8 +33,8 @@
 
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
-use walker_control::scenario::paths;
 use walker_control::Scenario;
+use walker_control::scenario::paths;
 use walker_control::scenario::{PushSpec, StrideMode};
 
 /// Above this many runs a sweep needs `--yes` (about 35 core-days of 15-step MPC runs).
@@ -286,9 +286,7 @@ impl SweepSpec {
             None => None,
             Some(toml::Value::String(s)) => Some(PathBuf::from(s)),
             Some(_) => {
-                return Err(input(format!(
-                    "{PATHS_FROM}: must be the path of a folder"
-                )));
+                return Err(input(format!("{PATHS_FROM}: must be the path of a folder")));
             }
         };
         const KEYS: [&str; 5] = ["base", "steps", "push", "axis", "sample"];
