@@ -208,14 +208,11 @@ fn write_error(what: &str, path: &Path, e: &io::Error) -> Error {
     }
 }
 
-/// A new temporary file in `dir`, `.walker-<128 random bits in hex>.tmp`, created with
+/// A new temporary file in `dir`, `.walker-<128 random bits in hex>.tmp` ([`random`]), created with
 /// `create_new` (never an existing file, whoever made it) and locked (see the module's rules).
 fn create_temporary(dir: &Path) -> io::Result<(PathBuf, File)> {
     for _ in 0..16 {
-        let mut bits = [0u8; 16];
-        getrandom::fill(&mut bits).map_err(|e| io::Error::other(e.to_string()))?;
-        let name: String = bits.iter().map(|b| format!("{b:02x}")).collect();
-        let path = dir.join(format!(".walker-{name}.tmp"));
+        let path = dir.join(format!(".walker-{:016x}{:016x}.tmp", random(), random()));
         let file = match OpenOptions::new().write(true).create_new(true).open(&path) {
             Ok(f) => f,
             Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
@@ -233,6 +230,18 @@ fn create_temporary(dir: &Path) -> io::Result<(PathBuf, File)> {
     Err(io::Error::other(
         "no unique temporary file name after 16 tries",
     ))
+}
+
+/// 64 random bits: SipHash under the 128-bit key std draws from the OS's random source for
+/// each process (`RandomState`, a fresh key for every call), of this process's id and the
+/// time. No two processes, hosts or PID namespaces share a key.
+fn random() -> u64 {
+    use std::hash::{BuildHasher, Hasher};
+    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+    h.write_u32(std::process::id());
+    let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH);
+    h.write_u128(now.map_or(0, |d| d.as_nanos()));
+    h.finish()
 }
 
 /// Whether `path` still names the open `file` (same device and inode).

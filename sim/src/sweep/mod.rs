@@ -13,6 +13,7 @@
 //! Kubernetes indexed job, a Dask task; `--merge DIR` checks that every run is there and
 //! writes the summary.
 
+pub mod csv;
 pub mod figures;
 pub mod inputs;
 pub mod row;

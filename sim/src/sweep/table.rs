@@ -1,8 +1,9 @@
 //! A shard's rows as a file: Apache Parquet (the `parquet`/`arrow` crates, snappy pages, the
-//! spec embedded as key-value metadata) or CSV. Both are written to a temporary file and
+//! spec embedded as key-value metadata) or CSV ([`super::csv`]). Both are written to a temporary file and
 //! renamed, so a killed sweep leaves no partial shard. Read back as [`Point`]s for the summary
 //! and the maps.
 
+use super::csv;
 use super::row::Row;
 use super::spec::{SweepSpec, Value, Values};
 use crate::{Error, Result};
@@ -135,14 +136,17 @@ pub fn parquet_bytes(spec: &SweepSpec, shard: &str, rows: &[Row]) -> Result<Vec<
     Ok(bytes)
 }
 
-/// Writes `rows` to `path` as CSV (RFC 4180 by the `csv` crate: a field holding a comma, a
-/// quote or a line break is quoted; same columns; empty fields for nulls), and beside it
+/// Writes `rows` to `path` as CSV (RFC 4180, [`super::csv`]: a field holding a comma, a quote
+/// or a line break is quoted; same columns; empty fields for nulls), and beside it
 /// [`meta_path`] with the hash and the row count (what the Parquet metadata holds).
 pub fn write_csv(spec: &SweepSpec, shard: &str, rows: &[Row], path: &Path) -> Result<()> {
-    let fail = |e: csv::Error| io(path, e);
-    let mut out = csv::Writer::from_writer(Vec::new());
-    out.write_record(schema(spec).fields().iter().map(|f| f.name().as_str()))
-        .map_err(fail)?;
+    let mut out = String::new();
+    let header: Vec<String> = schema(spec)
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect();
+    csv::write_record(&mut out, &header);
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
     for r in rows {
         let mut cells = vec![r.run.to_string()];
@@ -160,10 +164,9 @@ pub fn write_csv(spec: &SweepSpec, shard: &str, rows: &[Row], path: &Path) -> Re
         cells.push(opt(r.mean_speed_mps));
         cells.push(opt(r.energy_per_m_j));
         cells.push(r.fallback_ticks.to_string());
-        out.write_record(&cells).map_err(fail)?;
+        csv::write_record(&mut out, &cells);
     }
-    let bytes = out.into_inner().map_err(|e| io(path, e))?;
-    crate::files::write_atomic("--out", path, &bytes)?;
+    crate::files::write_atomic("--out", path, out.as_bytes())?;
     let meta = format!(
         "{HASH_KEY}={}\n{SHARD_KEY}={shard}\nrows={}\n",
         spec.hash(),
@@ -179,16 +182,12 @@ pub fn meta_path(path: &Path) -> std::path::PathBuf {
     path.with_file_name(format!("_{name}.meta"))
 }
 
-/// A CSV file's header and records (the `csv` crate: quoted fields as written).
-fn csv_records(path: &Path) -> Result<(csv::StringRecord, Vec<csv::StringRecord>)> {
-    let bad = |e: csv::Error| io(path, e);
-    let mut reader = csv::Reader::from_path(path).map_err(bad)?;
-    let header = reader.headers().map_err(bad)?.clone();
-    let records = reader
-        .records()
-        .collect::<std::result::Result<Vec<_>, _>>()
-        .map_err(bad)?;
-    Ok((header, records))
+/// A CSV file's header and records ([`super::csv::parse`]).
+fn csv_records(path: &Path) -> Result<(Vec<String>, Vec<Vec<String>>)> {
+    let text = std::fs::read_to_string(path).map_err(|e| io(path, e))?;
+    let mut records = csv::parse(&text).map_err(|e| io(path, e))?.into_iter();
+    let header = records.next().unwrap_or_default();
+    Ok((header, records.collect()))
 }
 
 /// The rows and spec hash of a finished shard file, if it is one (Parquet or CSV).
@@ -311,7 +310,12 @@ pub fn csv_points(path: &Path, spec: &SweepSpec) -> Result<Vec<Point>> {
     records
         .iter()
         .map(|cells| {
-            let cell = |i: usize| cells.get(i).ok_or_else(|| bad("short row".into()));
+            let cell = |i: usize| {
+                cells
+                    .get(i)
+                    .map(String::as_str)
+                    .ok_or_else(|| bad("short row".into()))
+            };
             let number = |i: usize| {
                 let c = cell(i)?;
                 c.parse::<f64>()
