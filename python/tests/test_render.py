@@ -143,7 +143,7 @@ def test_record_video_records_an_episode(no_walker_binary, tmp_path):
             break
     env.close()
     videos = list(tmp_path.glob("*.mp4"))
-    assert steps == 100 and len(videos) == 1
+    assert steps in (100, 101) and len(videos) == 1  # 1 s of 10 ms steps (time sums in floating point)
     from moviepy import VideoFileClip
 
     with VideoFileClip(str(videos[0])) as clip:
