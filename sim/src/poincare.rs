@@ -11,7 +11,6 @@ use std::path::PathBuf;
 use walker_control::controllers::{self, mpc::MpcOptions};
 use walker_control::scenario::{MAX_TORSO_MASS_SCALE, PlantScale};
 use walker_control::stability::poincare::{Linearization, ReturnMap};
-use walker_physics::Model;
 
 /// How the Jacobian is computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
