@@ -527,7 +527,7 @@ fn shards_started_at_once_in_separate_pid_namespaces_keep_their_own_runs() {
         );
         assert_eq!(table(&out), reference, "trial {trial}");
         let merged = walker()
-            .args(["sweep", "--merge", "--json"])
+            .args(["sweep", "--json", "--merge"])
             .arg(&out)
             .output()
             .unwrap();
@@ -583,7 +583,7 @@ fn a_comma_in_a_csv_field_survives_the_merge_and_the_summary() {
         );
     }
     let merged = walker()
-        .args(["sweep", "--merge", "--json"])
+        .args(["sweep", "--json", "--merge"])
         .arg(dir.join("csv"))
         .output()
         .unwrap();
