@@ -521,8 +521,9 @@ mod tests {
         assert_eq!(&delays[..3], &[3, 4, 3]);
         assert!(delays.iter().all(|&d| d == 3 || d == 4));
         let (delays, dropped) = gif_delays(1000, 1000.0);
-        assert_eq!((delays.len(), dropped), (50, 950));
-        assert!(delays.iter().all(|&d| d == 2));
+        // Frame 995 starts at 100 cs, the clip's end: shown for 1 cs (the clip 1 cs long).
+        assert_eq!((delays.len(), dropped), (51, 949));
+        assert!(delays[..50].iter().all(|&d| d == 2) && delays[50] == 1);
         assert_eq!(apng_delay(25.0), (1, 25));
         assert_eq!(apng_delay(29.97), (100, 2997));
     }
