@@ -337,3 +337,36 @@ fn large_speed_changes_need_one_library_step_per_step() {
         assert!((last - to).abs() < 0.005 * to, "{from} → {to}: {last} m/s");
     }
 }
+
+/// Issue #25: designed with the friction cone at μ = 0.5 (`scripts/gait-library`), every
+/// library gait walks 20 steps from its fixed point under saturated computed torque and under
+/// the improved MPC with the ground's cone (μ = 0.6) enforced, inside the thesis' torque
+/// limits. Designed at 0.6 exactly, all but `hzd-0.5` and `hzd-1.1` slipped under `ctpd`.
+#[test]
+#[ignore = "needs the library regenerated at mu 0.5 by scripts/gait-library (not yet run)"]
+fn library_gaits_walk_with_friction_enforced_inside_the_limits() {
+    for v in ["0.5", "0.6", "0.7", "0.8", "0.9", "1.0", "1.1", "1.2"] {
+        let path = repo().join(format!("assets/gaits/hzd-{v}.json"));
+        let g = Gait::load(&path).unwrap();
+        let ratio = g.stats.as_ref().unwrap()["max_friction_ratio"]
+            .as_f64()
+            .unwrap();
+        assert!(ratio <= 0.5 + 5e-3, "{v}: designed at μ = 0.5, {ratio}");
+        for controller in ["ctpd-sat", "mpc-plus"] {
+            let r = simulate(&[
+                "--gait",
+                path.to_str().unwrap(),
+                "--controller",
+                controller,
+                "--steps",
+                "20",
+                "--enforce-friction",
+            ]);
+            assert!(walked(&r), "{v} {controller}: {}", r["fall"]);
+            for (i, limit) in [75.0, 75.0, 50.0, 50.0].iter().enumerate() {
+                let peak = r["peak_abs_torque_nm"][i].as_f64().unwrap();
+                assert!(peak <= limit + 1e-9, "{v} {controller}: q{} {peak}", i + 1);
+            }
+        }
+    }
+}

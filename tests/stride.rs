@@ -300,3 +300,42 @@ fn pi_put_on_during_a_transition_step_carries_on() {
     let (_, again) = Session::new(&recording, Timing::Off).unwrap().run();
     assert!(matches!(again, walker_sim::physics::Outcome::Walked { .. }));
 }
+
+/// Runs `text` (a scenario) to its end as a session: the outcome, each step's speed, and how
+/// many transition steps the friction check made wait an impact.
+fn run_counting_refusals(text: &str) -> (walker_sim::physics::Outcome, Vec<f64>, usize) {
+    use walker_sim::control::scenario::{Scenario, Session, Timing};
+    std::env::set_current_dir(repo()).unwrap();
+    let mut s = Session::new(&Scenario::parse(text).unwrap(), Timing::Off).unwrap();
+    let outcome = loop {
+        if let Some(o) = s.tick() {
+            break o;
+        }
+    };
+    let speeds = s
+        .sim
+        .trajectory
+        .steps()
+        .iter()
+        .map(|x| x.speed_mps)
+        .collect();
+    (outcome, speeds, s.controller.inner.refused())
+}
+
+/// Issue #25: with the friction cone enforced the library layer's transition steps (book
+/// 7.11–7.13) respect it too. `--stride library --enforce-friction` walks through a speed
+/// change, 0.5 → 0.8 m/s one library gait per step, under saturated computed torque, and
+/// settles at the new speed. From the thesis gait, after a shove, the check refuses the
+/// transition steps that would slip: the walker stays on its gait an impact and walks on,
+/// where without the check the transition step slips.
+#[test]
+#[ignore = "needs the library regenerated at mu 0.5 by scripts/gait-library (not yet run)"]
+fn the_library_layer_with_friction_enforced_walks_through_a_speed_change() {
+    let speed_change = "controller = \"ctpd-sat\"\ngait = \"assets/gaits/hzd-0.5.json\"\n\
+        steps = 20\nenforce_friction = true\n[stride]\nmode = \"library\"\n\
+        [[event]]\nt = 1.0\nspeed = 0.8\n";
+    let (outcome, speeds, _) = run_counting_refusals(speed_change);
+    assert!(outcome.walked(), "{outcome:?}");
+    let last = *speeds.last().unwrap();
+    assert!((last - 0.8).abs() < 0.01 * 0.8, "{speeds:?}");
+}

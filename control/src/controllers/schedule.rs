@@ -7,7 +7,7 @@ use crate::controllers::mpc::MpcOptions;
 use crate::controllers::stride::{self, LibraryAdaptation, StridePi};
 use crate::controllers::{self, BoxedController, ControllerError};
 use crate::gait::Gait;
-use crate::gait::transition::transition;
+use crate::gait::transition::{FrictionCheck, transition};
 use std::collections::VecDeque;
 use walker_physics::kinematics::Pose;
 use walker_physics::{Controller, Model, State, Torques};
@@ -51,6 +51,10 @@ pub struct GaitSchedule {
     lean: Option<Lean>,
     /// The lean last applied to `inner`'s coefficients, rad.
     leaning: f64,
+    /// The friction check of transition steps, if the ground's cone is enforced.
+    friction: Option<FrictionCheck>,
+    /// Transition steps the friction check refused (each waited an impact).
+    refused: usize,
     inner: BoxedController,
 }
 
@@ -87,7 +91,20 @@ impl GaitSchedule {
             adapt: None,
             lean: None,
             leaning: 0.0,
+            friction: None,
+            refused: 0,
         }
+    }
+
+    /// Puts on (or takes off) the friction check of transition steps
+    /// ([`FrictionCheck`]): a transition that would slip waits for the next impact.
+    pub fn set_friction_check(&mut self, check: Option<FrictionCheck>) {
+        self.friction = check;
+    }
+
+    /// How many times the friction check made a transition wait an impact.
+    pub fn refused(&self) -> usize {
+        self.refused
     }
 
     /// Puts on (or, with `None`, takes off) the lean layer: every tick, the torso turns against
@@ -230,12 +247,14 @@ impl Controller for GaitSchedule {
         if let Some(lean) = &mut self.lean {
             lean.on_impact();
         }
+        let mut adapted = false;
         if let Some(adapt) = &self.adapt
             && self.queue.is_empty()
             && self.transition_from.is_none()
             && let Some(g) = adapt.next(&self.model, &self.gait.name, post)
             && g.name != self.gait.name
         {
+            adapted = true;
             // Asked for now, so the transition step starts at this impact: the state is in
             // Δ(S ∩ Z_α) of the gait just walked (7.12a).
             self.queue.push_back(Gait {
@@ -246,10 +265,23 @@ impl Controller for GaitSchedule {
         while self.queue.front().is_some_and(|g| *g == self.gait) {
             self.queue.pop_front();
         }
-        if !self.queue.is_empty() {
+        // Friction check (book 7.11–7.13 with the cone of thesis 3.55): a transition that
+        // would slip or lift the stance foot waits, one more step on the gait being walked
+        // and the check again at the next impact; the library layer asks afresh then.
+        let wait = match (&mut self.friction, self.queue.front()) {
+            (Some(check), Some(to)) => !check.admits(&self.model, &self.gait, to, post),
+            _ => false,
+        };
+        if wait {
+            self.refused += 1;
+            if adapted {
+                self.queue.clear();
+            }
+        } else if !self.queue.is_empty() {
             self.stride = None;
         }
-        if let Some(to) = self.queue.pop_front() {
+        let next = if wait { None } else { self.queue.pop_front() };
+        if let Some(to) = next {
             // After an impact on α (or at the end of a transition onto α) the state is in
             // Δ(S ∩ Z_α) ⊂ Z_(α→β) (7.12a).
             let step = transition(&self.gait, &to);

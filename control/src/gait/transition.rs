@@ -8,6 +8,11 @@
 
 use crate::gait::Gait;
 use crate::gait::bezier::{Alpha, DEGREE};
+use crate::gait::hzd::{OutputDynamics, conjugate_momentum, on_manifold};
+use std::collections::HashMap;
+use walker_physics::kinematics::Pose;
+use walker_physics::{Model, Reaction, State};
+
 /// The transition gait `(α→β)` of book (7.11) and (7.13), all of degree M = 6.
 pub fn transition(a: &Gait, b: &Gait) -> Gait {
     let (ta_p, ta_m) = (a.theta_plus, a.theta_minus);
@@ -33,6 +38,207 @@ pub fn transition(a: &Gait, b: &Gait) -> Gait {
         source: Some("transition gait, book (7.11)–(7.13)".into()),
         stats: None,
         phase: a.phase,
+    }
+}
+
+/// Phase intervals at which [`StanceForces`] samples a step (the design's, thesis §3.5.3).
+pub const FRICTION_SAMPLES: usize = 40;
+
+/// A step of a gait on its zero dynamics, as a function of the momentum σ+ it starts with:
+/// the stance foot's ground reaction along it, for the friction check of transition steps.
+///
+/// On Z the state at phase θ is `(q(θ), λ(θ) θ')` and the input is u* (thesis 3.5). The
+/// dynamics are quadratic in the rates, the joints' viscous friction linear, so u* and the
+/// stance reaction of thesis (3.55) are exactly `a(θ) θ'² + b(θ) θ' + c(θ)`; the three
+/// coefficients come from θ' = −1, 0, 1. Along the step `ζ = σ²/2` follows
+/// `ζ(θ) = ζ+ − V_zero(θ)` (thesis 3.46–3.48) and `θ' = σ / I(θ)` (3.19, 3.24), so the whole
+/// step's forces follow from σ+ without integrating anything.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StanceForces {
+    /// I(θ) at the samples (3.19).
+    inertia: Vec<f64>,
+    /// V_zero(θ) at the samples (3.46), V_zero(θ+) = 0.
+    v_zero: Vec<f64>,
+    /// `[a, b, c]` of F_T and of F_N at the samples, N.
+    tangential: Vec<[f64; 3]>,
+    normal: Vec<[f64; 3]>,
+    /// σ+/σ- of the impact that ends the step (3.27).
+    delta: f64,
+}
+
+/// One step predicted by [`StanceForces::step`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PredictedStep {
+    /// The largest `|F_T / F_N|` along the step (infinite where F_N ≤ 0: the foot lifts).
+    pub friction_ratio: f64,
+    /// σ- at the end of the step, and σ+ after its impact (3.27).
+    pub sigma_minus: f64,
+    pub sigma_plus_next: f64,
+}
+
+impl StanceForces {
+    /// Samples `gait`'s step on `model` at [`FRICTION_SAMPLES`] intervals; `None` where u* is
+    /// undefined (a singular decoupling matrix).
+    pub fn new(model: &Model, gait: &Gait) -> Option<StanceForces> {
+        let (tp, tm) = (gait.theta_plus, gait.theta_minus);
+        let k = FRICTION_SAMPLES;
+        let h = (tm - tp) / k as f64;
+        let mg = model.total_mass() * model.params.gravity;
+        let mut forces = StanceForces {
+            inertia: Vec::with_capacity(k + 1),
+            v_zero: Vec::with_capacity(k + 1),
+            tangential: Vec::with_capacity(k + 1),
+            normal: Vec::with_capacity(k + 1),
+            delta: 0.0,
+        };
+        let mut last = 0.0;
+        for j in 0..=k {
+            let (q, lambda) = on_manifold(gait, tp + h * j as f64);
+            let inertia = -(model.mass_matrix(&q) * lambda)[4];
+            // κ2 = m g x_cm (3.23); V_zero = −∫ I κ2 dθ (3.46), by the trapezoidal rule.
+            let kappa = mg * Pose::new(&q).position(model.first_moments()).x / model.total_mass();
+            let v = match j {
+                0 => 0.0,
+                _ => forces.v_zero[j - 1] - 0.5 * h * (inertia * kappa + last),
+            };
+            last = inertia * kappa;
+            let at = |rate: f64| {
+                let x = State::new(q, lambda * rate);
+                let u = OutputDynamics::new(model, gait, &x).u_star();
+                u.iter()
+                    .all(|v| v.is_finite())
+                    .then(|| model.ground_reaction(&x, &u, None))
+            };
+            let (back, still, ahead) = (at(-1.0)?, at(0.0)?, at(1.0)?);
+            let fit = |f: fn(&Reaction) -> f64| {
+                let (m, c, p) = (f(&back), f(&still), f(&ahead));
+                [0.5 * (p + m) - c, 0.5 * (p - m), c]
+            };
+            forces.inertia.push(inertia);
+            forces.v_zero.push(v);
+            forces.tangential.push(fit(|r| r.tangential));
+            forces.normal.push(fit(|r| r.normal));
+        }
+        let (q, lambda) = on_manifold(gait, tm);
+        let pre = State::new(q, lambda);
+        let post = model.impact(&pre).post;
+        forces.delta = conjugate_momentum(model, &post) / conjugate_momentum(model, &pre);
+        Some(forces)
+    }
+
+    /// The step from the post-impact momentum `sigma_plus`, or `None` if it is not completed
+    /// (ζ reaches zero before θ-: the walker falls back, 3.53).
+    pub fn step(&self, sigma_plus: f64) -> Option<PredictedStep> {
+        let zeta_plus = 0.5 * sigma_plus * sigma_plus;
+        let mut ratio = 0.0f64;
+        let mut sigma = sigma_plus;
+        for j in 0..self.inertia.len() {
+            let zeta = zeta_plus - self.v_zero[j];
+            if !(zeta > 0.0 && sigma_plus > 0.0) {
+                return None;
+            }
+            sigma = (2.0 * zeta).sqrt();
+            let rate = sigma / self.inertia[j];
+            let eval = |[a, b, c]: [f64; 3]| (a * rate + b) * rate + c;
+            let (ft, fnn) = (eval(self.tangential[j]), eval(self.normal[j]));
+            ratio = ratio.max(if fnn > 0.0 {
+                (ft / fnn).abs()
+            } else {
+                f64::INFINITY
+            });
+        }
+        Some(PredictedStep {
+            friction_ratio: ratio,
+            sigma_minus: sigma,
+            sigma_plus_next: self.delta * sigma,
+        })
+    }
+}
+
+/// A step's forces, cached by the gait's coefficients and phase range (a gait file's name
+/// need not be unique).
+type GaitKey = Vec<u64>;
+
+fn key(gait: &Gait) -> GaitKey {
+    gait.alpha
+        .iter()
+        .chain([&gait.theta_plus, &gait.theta_minus])
+        .map(|v| v.to_bits())
+        .collect()
+}
+
+/// β's steps after a transition are followed until σ+ changes by less than this, relatively
+/// (the restricted map contracts by δ² ≈ 0.65 a step, 3.49: a few dozen steps).
+const SETTLED: f64 = 1e-4;
+const MAX_FOLLOWED_STEPS: usize = 60;
+
+/// The friction check of the transition steps of book (7.11)–(7.13): a transition `(α→β)`
+/// started at an impact is admitted if, on the zero dynamics, neither its step nor β's steps
+/// after it (from where it ends to β's fixed point, 3.49) need more than `limit · μ` of the
+/// friction cone or lift the stance foot. The forces of every gait checked are kept, so a
+/// repeated check costs one pass over [`FRICTION_SAMPLES`] phases per step followed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrictionCheck {
+    /// The ground's friction coefficient.
+    pub mu: f64,
+    /// The fraction of μ a predicted step may use ([`FrictionCheck::LIMIT`]).
+    pub limit: f64,
+    forces: HashMap<GaitKey, Option<StanceForces>>,
+}
+
+impl FrictionCheck {
+    /// The fraction of μ a predicted step may use by default: the controllers are not on Z
+    /// exactly (tracking errors, the 1 kHz hold), so the check keeps a margin.
+    pub const LIMIT: f64 = 0.9;
+
+    /// The check for a ground of friction coefficient `mu`, with [`FrictionCheck::LIMIT`].
+    pub fn new(mu: f64) -> FrictionCheck {
+        FrictionCheck {
+            mu,
+            limit: FrictionCheck::LIMIT,
+            forces: HashMap::new(),
+        }
+    }
+
+    fn forces(&mut self, model: &Model, gait: &Gait) -> Option<&StanceForces> {
+        self.forces
+            .entry(key(gait))
+            .or_insert_with(|| StanceForces::new(model, gait))
+            .as_ref()
+    }
+
+    /// The largest `|F_T / F_N|` predicted from the post-impact momentum `sigma_plus` of α
+    /// for one step on `(α→β)` and then β's steps to its fixed point (infinite if the stance
+    /// foot lifts or a step is not completed).
+    pub fn predicted(&mut self, model: &Model, from: &Gait, to: &Gait, sigma_plus: f64) -> f64 {
+        let step = transition(from, to);
+        let Some(first) = self.forces(model, &step).and_then(|f| f.step(sigma_plus)) else {
+            return f64::INFINITY;
+        };
+        let mut worst = first.friction_ratio;
+        let mut sigma = first.sigma_plus_next;
+        let Some(on) = self.forces(model, to) else {
+            return f64::INFINITY;
+        };
+        for _ in 0..MAX_FOLLOWED_STEPS {
+            let Some(s) = on.step(sigma) else {
+                return f64::INFINITY;
+            };
+            worst = worst.max(s.friction_ratio);
+            let settled = (s.sigma_plus_next - sigma).abs() <= SETTLED * sigma.abs();
+            sigma = s.sigma_plus_next;
+            if settled {
+                break;
+            }
+        }
+        worst
+    }
+
+    /// Whether the transition `(α→β)` may start at this impact, `post` being the state after
+    /// it (on α's manifold, 7.12a).
+    pub fn admits(&mut self, model: &Model, from: &Gait, to: &Gait, post: &State) -> bool {
+        let sigma = conjugate_momentum(model, post);
+        self.predicted(model, from, to, sigma) <= self.limit * self.mu
     }
 }
 
@@ -68,5 +274,59 @@ mod tests {
         let end = Outputs::new(&b, &State::new(q, lambda));
         assert!(end.y.norm() < 1e-9, "y_β = {}", end.y);
         assert!(end.dy.norm() < 1e-9, "y'_β = {}", end.dy);
+    }
+
+    /// The forces predicted from σ+ at a gait's own fixed point are the design's: the largest
+    /// friction ratio its `stats` carry (400 samples against these 40) and σ+ again after the
+    /// step's impact (3.50).
+    #[test]
+    fn predicted_steps_at_the_fixed_point_are_the_designed_orbit() {
+        let m = Model::rabbit();
+        for v in ["0.5", "0.8", "1.2"] {
+            let g = library(v);
+            let sigma = conjugate_momentum(&m, &m.impact(&g.x_minus).post);
+            let step = StanceForces::new(&m, &g).unwrap().step(sigma).unwrap();
+            let designed = g.stats.as_ref().unwrap()["max_friction_ratio"]
+                .as_f64()
+                .unwrap();
+            assert!(
+                (step.friction_ratio - designed).abs() < 0.01,
+                "{v}: {} vs {designed}",
+                step.friction_ratio
+            );
+            assert!(
+                (step.sigma_plus_next - sigma).abs() < 1e-3 * sigma,
+                "{v}: σ+ {sigma} → {}",
+                step.sigma_plus_next
+            );
+        }
+    }
+
+    /// One library speed per step is admitted from each gait's fixed point; 1.0 → 0.7 m/s in
+    /// one transition, which lifts the stance foot on the slow gait (tests/gait_design.rs),
+    /// is refused.
+    #[test]
+    #[ignore = "needs the library regenerated at mu 0.5 by scripts/gait-library (not yet run)"]
+    fn the_check_admits_library_steps_and_refuses_a_lift_off() {
+        let m = Model::rabbit();
+        let mut check = FrictionCheck::new(0.6);
+        let speeds = ["0.5", "0.6", "0.7", "0.8", "0.9", "1.0", "1.1", "1.2"];
+        for w in speeds.windows(2) {
+            for (a, b) in [(w[0], w[1]), (w[1], w[0])] {
+                let (a, b) = (library(a), library(b));
+                let post = m.impact(&a.x_minus).post;
+                let sigma = conjugate_momentum(&m, &post);
+                let worst = check.predicted(&m, &a, &b, sigma);
+                assert!(
+                    check.admits(&m, &a, &b, &post),
+                    "{} → {}: {worst}",
+                    a.name,
+                    b.name
+                );
+            }
+        }
+        let (a, b) = (library("1.0"), library("0.7"));
+        let post = m.impact(&a.x_minus).post;
+        assert!(!check.admits(&m, &a, &b, &post));
     }
 }

@@ -14,6 +14,7 @@ use crate::controllers::{self};
 use crate::gait::Gait;
 use crate::gait::library::{self, GaitLibrary};
 use crate::gait::phase;
+use crate::gait::transition::FrictionCheck;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use walker_physics::kinematics::Pose;
@@ -237,6 +238,12 @@ impl Session {
             &scenario.mpc,
         );
         install_stride(&mut schedule, &scenario.stride, &setup.nominal, Some(0.0))?;
+        // Where the ground's cone is enforced, the transition steps respect it too.
+        schedule.set_friction_check(
+            scenario
+                .enforce_friction
+                .then(|| FrictionCheck::new(scenario.sim_config().mu)),
+        );
         schedule.set_lean(
             scenario
                 .lean
