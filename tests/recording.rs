@@ -89,7 +89,9 @@ fn drag(app: &mut App, pull: V2, seconds: f64) {
     frame(app, Some(grab), Some(ButtonState::Pressed));
     assert!(
         live(app).drag_anchor.is_some(),
-        "the press grabbed the torso"
+        "the press at {grab:?} grabbed the torso (t = {} s, outcome {:?})",
+        live(app).sim().time(),
+        live(app).outcome()
     );
     if live(app).settings.paused {
         assert!(
@@ -228,7 +230,7 @@ fn drags_after_a_rewind_past_one_replay_bit_for_bit() {
     drag(&mut app, V2::new(0.2, 0.0), 0.3);
     walk_to(&mut app, 1.2);
     let second = live(&mut app).sim().time();
-    drag(&mut app, V2::new(-0.2, 0.0), 0.3);
+    drag(&mut app, V2::new(-0.2, 0.0), 0.3); // pulls it over: the rewind undoes the fall
     walk_to(&mut app, 2.2);
     let back = 0.8;
     {
@@ -325,7 +327,7 @@ fn every_kind_of_event_runs_and_reruns_to_the_same_bits() {
     let pushed: Vec<f64> = csvs[0]
         .lines()
         .skip(1)
-        .filter(|l| l.ends_with(",35,0"))
+        .filter(|l| l.ends_with(",35,0,0,0")) // push_x, push_y, then the hip part
         .map(|l| l.split(',').next().unwrap().parse().unwrap())
         .collect();
     assert!(
@@ -341,7 +343,12 @@ fn every_kind_of_event_runs_and_reruns_to_the_same_bits() {
     let without = dir.join("without-speed.toml");
     std::fs::write(
         &without,
-        text.replace("[[event]]\nt = 4.0\nspeed = 0.7\n", ""),
+        // Written elsewhere: its gait named from the repository, not from its own folder.
+        text.replace("[[event]]\nt = 4.0\nspeed = 0.7\n", "")
+            .replace(
+                "\"../gaits/",
+                &format!("\"{}/assets/gaits/", repo().display()),
+            ),
     )
     .unwrap();
     let slower = simulate(&without, &dir.join("without.csv"));

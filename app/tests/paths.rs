@@ -113,7 +113,7 @@ fn every_shipped_file_loads_from_another_folder() {
         );
         ok(&o, &s.display().to_string());
         // The copy kept with the shards says where its paths resolve from.
-        let kept = std::fs::read_to_string(out.join("spec.toml")).unwrap();
+        let kept = std::fs::read_to_string(out.join("_spec.toml")).unwrap();
         let from = format!(
             "paths_from = {}",
             toml::Value::String(repo().join("assets/sweeps").display().to_string())

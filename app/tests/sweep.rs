@@ -529,9 +529,11 @@ fn shards_started_at_once_in_separate_pid_namespaces_keep_their_own_runs() {
                 "shard {i} not PID 1: {stdout}"
             );
         }
-        assert_eq!(
-            std::fs::read_to_string(out.join("_spec.toml")).unwrap(),
-            text
+        // The spec as every shard keeps it: anchored at its folder, then its text.
+        let kept = std::fs::read_to_string(out.join("_spec.toml")).unwrap();
+        assert!(
+            kept.starts_with("paths_from = ") && kept.ends_with(&text),
+            "{kept}"
         );
         assert_eq!(table(&out), reference, "trial {trial}");
         let merged = walker()
@@ -569,8 +571,12 @@ fn a_comma_in_a_csv_field_survives_the_merge_and_the_summary() {
     std::fs::write(
         &spec,
         format!(
-            "base = \"assets/scenarios/nominal.toml\"\nsteps = 3\n[[axis]]\nfield = \"gait\"\n\
+            "base = {:?}\nsteps = 3\n[[axis]]\nfield = \"gait\"\n\
              values = [{:?}, {:?}]\n[[axis]]\nfield = \"controller\"\nvalues = [\"ctpd-sat\"]\n",
+            repo()
+                .join("assets/scenarios/nominal.toml")
+                .to_str()
+                .unwrap(),
             gait.to_str().unwrap(),
             thesis.to_str().unwrap()
         ),

@@ -52,7 +52,7 @@ def test_a_sweep_spec_file_names_its_base_from_its_folder(tmp_path, monkeypatch)
     spec.write_text('base = "../scenarios/slow.toml"\n[[axis]]\nfield = "seed"\nvalues = [1, 2]\n')
     table = walker.sweep(spec, tmp_path / "out")
     assert len(table) == 2 and (table["outcome"] == "walked").all()
-    kept = (tmp_path / "out" / "spec.toml").read_text()
+    kept = (tmp_path / "out" / "_spec.toml").read_text()
     assert kept.startswith(f'paths_from = "{tmp_path / "specs"}"')
     # The same spec as text resolves from the current directory.
     with pytest.raises(ValueError, match="base"):

@@ -101,7 +101,13 @@ pub fn clean_temporaries(dir: &Path) -> io::Result<usize> {
         if !(name.starts_with(".walker-") && name.ends_with(".tmp")) {
             continue;
         }
-        let Ok(file) = File::open(&path) else {
+        // Opened for writing (never created or truncated): on NFS, Linux turns `flock` into a
+        // POSIX lock, and an exclusive one needs a file open for writing.
+        let Ok(file) = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(&path)
+        else {
             continue; // gone meanwhile: published or removed by its writer
         };
         if file.try_lock().is_ok() && same_file(&file, &path) {

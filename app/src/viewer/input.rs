@@ -61,7 +61,10 @@ pub fn drag_torso(
     let Some(world) = pointer.world else {
         return;
     };
-    if buttons.just_pressed(MouseButton::Left) && !pointer.over_ui && live.outcome().is_none() {
+    // A fallen walker can be grabbed at a tick looked back at, before the fall: the press
+    // branches the run there.
+    let grabbable = live.outcome().is_none() || live.viewed().is_some();
+    if buttons.just_pressed(MouseButton::Left) && !pointer.over_ui && grabbable {
         let s = live.skeleton();
         if distance_to_segment(world, s.hip, s.torso_top) < GRAB_RADIUS {
             live.set_drag(Some(world));

@@ -100,9 +100,12 @@ impl Settings {
 
 /// Seconds of simulated time the timeline keeps (the window can rewind this far).
 pub const TIMELINE_S: f64 = 30.0;
-/// Impacts kept from before the oldest sample: the stride map's last ζ- (it shows
-/// [`super::teach::STRIDE_MAP_STEPS`]) and the start of the first step still sampled.
-pub const IMPACTS_BEFORE: usize = super::teach::STRIDE_MAP_STEPS + 1;
+/// The steps the teaching view's stride map shows (the last ζ- before the tick shown). It is
+/// defined here, with the history that must hold them, and the view reads it from here.
+pub const STRIDE_MAP_STEPS: usize = 12;
+/// Impacts kept from before the oldest sample: the stride map's last ζ- and the start of the
+/// first step still sampled.
+pub const IMPACTS_BEFORE: usize = STRIDE_MAP_STEPS + 1;
 /// Simulated seconds between the timeline's snapshots: a rewind re-simulates at most this
 /// much from the snapshot before it.
 pub const SNAPSHOT_EVERY_S: f64 = 1.0;

@@ -213,10 +213,8 @@ fn speed_selector(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles) {
     }
     let target = live.settings.gait.clone();
     let label = |v: f64| format!("{v:.1} m/s");
-    let current = gaits
-        .speeds
-        .iter()
-        .position(|g| Some(&g.path) == target.as_ref());
+    // By file, not by spelling: a scenario's gait is named from its own folder.
+    let current = gaits.position(target.as_deref());
     let selected = current.map_or("—".to_string(), |i| label(gaits.speeds[i].speed));
     let mut pick = None;
     egui::ComboBox::from_label("speed (at next impact)")

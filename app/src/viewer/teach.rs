@@ -10,7 +10,7 @@
 //!   of the last step ([`walker_sim::physics::energy`]): motor work, friction, pushes, the
 //!   impact's loss, and the residual of the balance.
 
-use super::live::Live;
+use super::live::{Live, STRIDE_MAP_STEPS};
 use super::plot::{finite, fixed, legend};
 use anyhow::{Result, bail};
 use bevy::prelude::Resource;
@@ -147,9 +147,6 @@ pub fn existence_bound(zd: &ZeroDynamics) -> Vec<[f64; 2]> {
         .map(|(t, v)| [*t, zd.v_zero_max - v])
         .collect()
 }
-
-/// The steps the stride map shows (the last ζ- before the tick shown).
-pub const STRIDE_MAP_STEPS: usize = 12;
 
 /// `(θ, ζ)` of a state: `θ = c q` (thesis (3.2)) and `ζ = σ²/2` with σ the momentum conjugate
 /// to θ on `model` (3.13).

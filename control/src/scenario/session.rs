@@ -667,7 +667,7 @@ impl Session {
     }
 
     /// A copy of the session without its samples and its events (the timeline keeps one every
-    /// second; [`Session::resume`] gives the events back).
+    /// second; [`Session::rewind`] takes the events from the run it branches).
     pub fn snapshot(&self) -> Session {
         Session {
             sim: self.sim.clone_without_record(),

@@ -197,11 +197,13 @@ pub enum ScenarioError {
     Read { path: String, message: String },
     #[error("scenario file {path}: {message}")]
     Parse { path: String, message: String },
-    /// An error in the scenario file `path` (a value no run can use, a file it names).
-    #[error("{path}: {source}")]
+    /// An error in the scenario file `path` (a value no run can use, a file it names). The
+    /// inner error is part of the message, not a `source`: printers that walk the chain would
+    /// say it twice.
+    #[error("{path}: {inner}")]
     InFile {
         path: String,
-        source: Box<ScenarioError>,
+        inner: Box<ScenarioError>,
     },
     #[error(
         "{key}: no {what} file {path} (a relative path in a file is taken from that file's folder)"
@@ -255,7 +257,7 @@ impl Scenario {
         scenario.map_paths(|p| paths::from_file(path, p));
         let in_file = |e: ScenarioError| ScenarioError::InFile {
             path: name(),
-            source: Box::new(e),
+            inner: Box::new(e),
         };
         scenario.validate().map_err(in_file)?;
         for (key, what, file) in scenario.named_files() {

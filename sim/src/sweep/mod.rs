@@ -15,7 +15,6 @@
 
 pub mod csv;
 pub mod figures;
-pub mod inputs;
 pub mod row;
 pub mod spec;
 pub mod table;

@@ -217,7 +217,7 @@ pub struct SweepSpec {
     pub sampling: Option<Sampling>,
     /// The spec file's text: embedded in every shard and hashed for resuming.
     pub text: String,
-    /// [`super::inputs::hash`], taken when the spec was read.
+    /// [`input_hash`], taken when the spec was read.
     hash: String,
 }
 
@@ -435,7 +435,7 @@ impl SweepSpec {
                     .map_err(|e| input(format!("axis[{i}] ({}): {e}", a.field.name())))?;
             }
         }
-        spec.hash = super::inputs::hash(&spec);
+        spec.hash = input_hash(&spec);
         Ok(spec)
     }
 
@@ -554,7 +554,7 @@ impl SweepSpec {
     }
 
     /// A hash of the spec's text and of the files its runs read, taken when it was read
-    /// ([`super::inputs`]): a shard written for another spec, or before its base scenario or a
+    /// ([`input_hash`]): a shard written for another spec, or before its base scenario or a
     /// gait file changed, is not resumed.
     pub fn hash(&self) -> String {
         self.hash.clone()
@@ -797,4 +797,61 @@ fn sampling(t: &toml::Table) -> Result<Sampling> {
         )));
     }
     Ok(Sampling { method, n, seed })
+}
+
+// What a sweep's rows depend on besides its spec text: the files its runs read (the base
+// scenario, every gait file, the parameter file). Their bytes go into the spec's hash, so a
+// resumed sweep reruns the shards written before one of them changed.
+
+/// The files the runs of `spec` read, as the runs open them, each once, in a fixed order.
+pub fn input_files(spec: &SweepSpec) -> Vec<PathBuf> {
+    let mut files = vec![spec.base_path.clone()];
+    files.extend(spec.base.gait.clone());
+    files.extend(spec.base.params.clone());
+    // The gait files its `[[event]] gait = ...` switch to. (The library a `speed` event or a
+    // library stride layer reads is not hashed: a changed library gait is not noticed.)
+    files.extend(
+        spec.base
+            .events
+            .iter()
+            .filter_map(|e| e.gait.as_deref().map(PathBuf::from)),
+    );
+    for (i, a) in spec.axes.iter().enumerate() {
+        if let (Field::Gait, Values::Names(names)) = (a.field, &a.values) {
+            let mut point = spec.point(0);
+            for name in names {
+                point[i] = Value::Name(name.clone());
+                files.extend(spec.scenario(&point).gait);
+            }
+        }
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    files.retain(|f| seen.insert(f.clone()));
+    files
+}
+
+/// FNV-1a (64 bits) of the spec's text and of each input file's path and bytes (a file that
+/// cannot be read hashes as absent): the hash every shard carries.
+fn input_hash(spec: &SweepSpec) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    eat(spec.text.as_bytes());
+    for f in input_files(spec) {
+        eat(b"\0");
+        eat(f.as_os_str().as_encoded_bytes());
+        match std::fs::read(&f) {
+            Ok(bytes) => {
+                eat(b"\0");
+                eat(&(bytes.len() as u64).to_le_bytes());
+                eat(&bytes);
+            }
+            Err(_) => eat(b"\0absent"),
+        }
+    }
+    format!("{h:016x}")
 }
