@@ -10,7 +10,7 @@
 use bevy::input::ButtonState;
 use bevy::input::mouse::MouseButtonInput;
 use bevy::prelude::*;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 use walker_app::viewer::live::Live;
 use walker_app::viewer::{Pointer, input_app};
@@ -165,7 +165,7 @@ fn check_replay(name: &str, pull: V2, seconds: f64) -> Outcome {
 /// at every tick (as CSV text), the same outcome.
 fn replays_as_in_the_window(window_csv: &str, outcome: Outcome, path: &PathBuf) {
     let csv_path = path.with_file_name("replay.csv");
-    let report = simulate(&path, &csv_path);
+    let report = simulate(path, &csv_path);
     let replay_csv = std::fs::read_to_string(&csv_path).unwrap();
     let (w, r): (Vec<_>, Vec<_>) = (window_csv.lines().collect(), replay_csv.lines().collect());
     if let Some(i) = w.iter().zip(&r).position(|(a, b)| a != b) {
@@ -210,7 +210,7 @@ fn a_recovered_shove_replays_step_for_step() {
 }
 
 /// The saved run's push events: time and force.
-fn pushes(path: &PathBuf) -> Vec<(f64, [f64; 2])> {
+fn pushes(path: &Path) -> Vec<(f64, [f64; 2])> {
     let s = Scenario::load(path).unwrap();
     s.events
         .iter()
