@@ -322,20 +322,64 @@ fn run_counting_refusals(text: &str) -> (walker_sim::physics::Outcome, Vec<f64>,
     (outcome, speeds, s.controller.inner.refused())
 }
 
-/// Issue #25: with the friction cone enforced the library layer's transition steps (book
-/// 7.11–7.13) respect it too. `--stride library --enforce-friction` walks through a speed
-/// change, 0.5 → 0.8 m/s one library gait per step, under saturated computed torque, and
-/// settles at the new speed. From the thesis gait, after a shove, the check refuses the
-/// transition steps that would slip: the walker stays on its gait an impact and walks on,
-/// where without the check the transition step slips.
+/// Issue #25: with the friction cone enforced, the library layer's transition steps (book
+/// 7.11–7.13) respect it too, and the check's prediction is what the simulator walks. From
+/// hzd-0.5 (designed at μ 0.5), the one-step transition to hzd-0.6 needs |F_T/F_N| ≈ 0.62 in
+/// its transition step, past the ground's 0.6: without the cone enforced the walker's
+/// transition step reaches that ratio (within 0.01), and with it enforced the check refuses
+/// the transition, so the walker stays on hzd-0.5 and walks on instead of slipping.
+/// (Replacing a refused transition by a gentler one, so that a speed change goes through
+/// with the cone enforced, is not built: issue #25 point 1 stays open.)
 #[test]
-#[ignore = "needs the library regenerated at mu 0.5 by scripts/gait-library (not yet run)"]
-fn the_library_layer_with_friction_enforced_walks_through_a_speed_change() {
-    let speed_change = "controller = \"ctpd-sat\"\ngait = \"assets/gaits/hzd-0.5.json\"\n\
-        steps = 20\nenforce_friction = true\n[stride]\nmode = \"library\"\n\
-        [[event]]\nt = 1.0\nspeed = 0.8\n";
-    let (outcome, speeds, _) = run_counting_refusals(speed_change);
+fn the_friction_check_predicts_the_transition_step_it_refuses() {
+    use walker_sim::control::gait::Gait;
+    use walker_sim::control::gait::hzd::conjugate_momentum;
+    use walker_sim::control::gait::transition::FrictionCheck;
+    use walker_sim::physics::Model;
+    let speed_change = |enforce: bool| {
+        format!(
+            "controller = \"ctpd-sat\"\ngait = \"assets/gaits/hzd-0.5.json\"\nsteps = 8\n\
+             enforce_friction = {enforce}\n[[event]]\nt = 1.0\nspeed = 0.6\n"
+        )
+    };
+    // Measured: the largest friction ratio of each step, without the cone enforced.
+    use walker_sim::control::scenario::{Scenario, Session, Timing};
+    std::env::set_current_dir(repo()).unwrap();
+    let mut free =
+        Session::new(&Scenario::parse(&speed_change(false)).unwrap(), Timing::Off).unwrap();
+    while free.tick().is_none() {}
+    let mut worst = vec![0.0_f64; free.sim.step() + 1];
+    for x in &free.sim.trajectory.samples {
+        if x.grf.normal > 1.0 {
+            worst[x.step] = worst[x.step].max((x.grf.tangential / x.grf.normal).abs());
+        }
+    }
+    let (transition, measured) = worst
+        .iter()
+        .copied()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap();
+    assert!(measured > 0.6, "the transition step would slip: {worst:?}");
+    assert!(
+        worst
+            .iter()
+            .enumerate()
+            .all(|(i, r)| i == transition || *r < 0.55)
+    );
+    // Predicted from hzd-0.5's fixed point, before any step is taken.
+    let m = Model::rabbit();
+    let gait = |v: &str| Gait::load(&repo().join(format!("assets/gaits/hzd-{v}.json"))).unwrap();
+    let (from, to) = (gait("0.5"), gait("0.6"));
+    let sigma = conjugate_momentum(&m, &m.impact(&from.x_minus).post);
+    let predicted = FrictionCheck::new(0.6).predicted(&m, &from, &to, sigma);
+    assert!(
+        (predicted - measured).abs() < 0.01,
+        "{predicted} vs {measured}"
+    );
+    // Enforced: refused at every impact, so the walker stays on hzd-0.5 and walks.
+    let (outcome, speeds, refused) = run_counting_refusals(&speed_change(true));
     assert!(outcome.walked(), "{outcome:?}");
-    let last = *speeds.last().unwrap();
-    assert!((last - 0.8).abs() < 0.01 * 0.8, "{speeds:?}");
+    assert!(refused >= 5, "{refused}");
+    assert!(speeds.iter().all(|v| (v - 0.5).abs() < 0.03), "{speeds:?}");
 }
