@@ -86,6 +86,30 @@ pub fn write_new(what: &str, path: &Path, contents: &[u8]) -> Result<bool> {
     match linked {
         Ok(()) => Ok(true),
         Err(e) if e.kind() == io::ErrorKind::AlreadyExists => Ok(false),
+        // A file system without hard links (some FUSE and SMB mounts: link(2) gives EPERM or
+        // EOPNOTSUPP): the name itself is created exclusively. The first writer still wins,
+        // but a reader racing it may see the file partly written.
+        Err(e)
+            if matches!(
+                e.kind(),
+                io::ErrorKind::PermissionDenied | io::ErrorKind::Unsupported
+            ) =>
+        {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(path)
+            {
+                Ok(mut f) => {
+                    f.write_all(contents)
+                        .and_then(|()| f.sync_all())
+                        .map_err(|e| fail(&e))?;
+                    Ok(true)
+                }
+                Err(e) if e.kind() == io::ErrorKind::AlreadyExists => Ok(false),
+                Err(e) => Err(fail(&e)),
+            }
+        }
         Err(e) => Err(fail(&e)),
     }
 }
