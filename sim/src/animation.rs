@@ -69,10 +69,14 @@ pub struct Animation {
 enum Encoder {
     Gif {
         encoder: gif::Encoder<Output>,
-        /// The last frame kept (what the next one is drawn over).
+        /// The last frame written (what the pending one is drawn over).
+        written: Option<Vec<u8>>,
+        /// The pending frame's pixels (what the next one is drawn over once it is written).
         previous: Option<Vec<u8>>,
-        /// The last frame kept, encoded, and its start (cs): written when the next one is
-        /// kept (its delay then known) or at the end.
+        /// The last frame kept, encoded, and its start (cs): written when the next one comes
+        /// at least [`GIF_MIN_DELAY_CS`] later (its delay then known) or at the end. A frame
+        /// that comes sooner takes its place (and its start): the newest picture is kept,
+        /// so a clip's last frames (a fall's banner) are never the ones dropped.
         pending: Option<(gif::Frame<'static>, i64)>,
         /// Frames dropped to keep time.
         dropped: u32,
@@ -158,6 +162,7 @@ impl Animation {
                     .map_err(|e| fail(e.to_string()))?;
                 Encoder::Gif {
                     encoder,
+                    written: None,
                     previous: None,
                     pending: None,
                     dropped: 0,
@@ -224,22 +229,27 @@ impl Animation {
         match &mut self.encoder {
             Encoder::Gif {
                 encoder,
+                written,
                 previous,
                 pending,
                 dropped,
             } => {
                 let start = gif_start_cs(k, self.fps);
-                if let Some((frame, from)) = pending.as_mut() {
-                    if start - *from < GIF_MIN_DELAY_CS {
+                let from = match pending.take() {
+                    // Too soon after the pending frame: this newer picture replaces it.
+                    Some((_, from)) if start - from < GIF_MIN_DELAY_CS => {
                         *dropped += 1;
-                        self.frames += 1;
-                        self.busy += begin.elapsed();
-                        return Ok(());
+                        from
                     }
-                    frame.delay = (start - *from).min(u16::MAX as i64) as u16;
-                    encoder.write_frame(frame).map_err(|e| e.to_string())?;
-                }
-                *pending = Some((gif_frame(rgba, previous.as_deref(), w, h), start));
+                    Some((mut frame, from)) => {
+                        frame.delay = (start - from).min(u16::MAX as i64) as u16;
+                        encoder.write_frame(&frame).map_err(|e| e.to_string())?;
+                        std::mem::swap(written, previous);
+                        start
+                    }
+                    None => start,
+                };
+                *pending = Some((gif_frame(rgba, written.as_deref(), w, h), from));
                 match previous {
                     Some(p) => p.copy_from_slice(rgba),
                     None => *previous = Some(rgba.to_vec()),
@@ -521,11 +531,57 @@ mod tests {
         assert_eq!(&delays[..3], &[3, 4, 3]);
         assert!(delays.iter().all(|&d| d == 3 || d == 4));
         let (delays, dropped) = gif_delays(1000, 1000.0);
-        // Frame 995 starts at 100 cs, the clip's end: shown for 1 cs (the clip 1 cs long).
+        // One frame every 2 cs, each the newest picture of its slot; frame 995 starts at
+        // 100 cs, the clip's end, and is shown 1 cs (the clip is 1 cs longer than 99).
         assert_eq!((delays.len(), dropped), (51, 949));
         assert!(delays[..50].iter().all(|&d| d == 2) && delays[50] == 1);
         assert_eq!(apng_delay(25.0), (1, 25));
         assert_eq!(apng_delay(29.97), (100, 2997));
+    }
+
+    /// Frames dropped to keep time are the older ones of a slot, never the clip's last: at
+    /// 1000 fps the GIF ends on the last picture pushed (a fall's banner, say).
+    #[test]
+    fn a_fast_gif_ends_on_the_last_frame_pushed() {
+        let dir = std::env::temp_dir().join(format!("walker-last-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("last.gif");
+        let (w, h, n) = (16u32, 12u32, 1000u32);
+        let mut a = Animation::create("--gif", &path, Format::Gif, (w, h), 1000.0, n).unwrap();
+        for k in 0..n {
+            a.push(&moving_bar(k, w, h)).unwrap();
+        }
+        a.finish().unwrap();
+        let mut options = gif::DecodeOptions::new();
+        options.set_color_output(gif::ColorOutput::RGBA);
+        let mut d = options
+            .read_info(std::fs::File::open(&path).unwrap())
+            .unwrap();
+        // The last frame drawn holds the last picture's bar (row 999 % 12, its own colour).
+        let mut last = None;
+        while let Some(f) = d.read_next_frame().unwrap() {
+            last = Some((
+                f.top as u32,
+                f.width as u32,
+                f.height as u32,
+                f.buffer.to_vec(),
+            ));
+        }
+        let (top, fw, fh, buffer) = last.unwrap();
+        let row = (n - 1) % h;
+        assert!(
+            (top..top + fh).contains(&row),
+            "the last frame does not reach row {row}"
+        );
+        let bar = [250u8, ((n - 1) % 251) as u8, 10];
+        let at = ((row - top) * fw * 4) as usize;
+        let px = &buffer[at..at + 4];
+        assert!(
+            px[3] != 0 && px.iter().zip(bar).all(|(a, b)| a.abs_diff(b) <= 8),
+            "the GIF's last picture is not frame {}: {px:?}",
+            n - 1
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     /// A synthetic animation (a moving gradient square of 320 colours over a static
