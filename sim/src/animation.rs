@@ -469,6 +469,15 @@ mod tests {
         v
     }
 
+    /// A decoder of the GIF at `path` that gives every frame as RGBA.
+    fn rgba_decoder(path: &Path) -> gif::Decoder<std::fs::File> {
+        let mut options = gif::DecodeOptions::new();
+        options.set_color_output(gif::ColorOutput::RGBA);
+        options
+            .read_info(std::fs::File::open(path).unwrap())
+            .unwrap()
+    }
+
     /// The delays (cs) of the GIF of `n` frames at `fps`, as decoded, and the frames dropped.
     fn gif_delays(n: u32, fps: f64) -> (Vec<u16>, u32) {
         let dir = std::env::temp_dir().join(format!("walker-delays-{}", std::process::id()));
@@ -552,11 +561,7 @@ mod tests {
             a.push(&moving_bar(k, w, h)).unwrap();
         }
         a.finish().unwrap();
-        let mut options = gif::DecodeOptions::new();
-        options.set_color_output(gif::ColorOutput::RGBA);
-        let mut d = options
-            .read_info(std::fs::File::open(&path).unwrap())
-            .unwrap();
+        let mut d = rgba_decoder(&path);
         // The last frame drawn holds the last picture's bar (row 999 % 12, its own colour).
         let mut last = None;
         while let Some(f) = d.read_next_frame().unwrap() {
@@ -615,11 +620,7 @@ mod tests {
         }
         assert!(!path.exists(), "nothing before finish");
         a.finish().unwrap();
-        let mut options = gif::DecodeOptions::new();
-        options.set_color_output(gif::ColorOutput::RGBA);
-        let mut d = options
-            .read_info(std::fs::File::open(&path).unwrap())
-            .unwrap();
+        let mut d = rgba_decoder(&path);
         let mut canvas = vec![0u8; (w * h * 4) as usize];
         let mut k = 0;
         while let Some(f) = d.read_next_frame().unwrap() {

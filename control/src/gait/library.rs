@@ -26,6 +26,9 @@ pub fn default_dir() -> PathBuf {
 pub struct LibraryGait {
     pub speed: f64,
     pub path: PathBuf,
+    /// `path` with links and `..` resolved, taken when the library was read (for
+    /// [`GaitLibrary::position`], which the window asks every frame).
+    pub real: Option<PathBuf>,
     /// `stats.walk_check_20_steps`: controller → `walked 20 steps` or how it fell.
     pub walk_check: Option<serde_json::Value>,
 }
@@ -52,6 +55,7 @@ impl GaitLibrary {
                 speed.is_finite().then(|| LibraryGait {
                     speed,
                     path: p.clone(),
+                    real: p.canonicalize().ok(),
                     walk_check: stats.get("walk_check_20_steps").cloned(),
                 })
             })
@@ -79,10 +83,13 @@ impl GaitLibrary {
     /// folder from the source tree) is the same gait.
     pub fn position(&self, path: Option<&Path>) -> Option<usize> {
         let path = path?;
-        let real = path.canonicalize().ok();
+        if let Some(i) = self.speeds.iter().position(|g| g.path == path) {
+            return Some(i);
+        }
+        let real = path.canonicalize().ok()?;
         self.speeds
             .iter()
-            .position(|g| g.path == path || (real.is_some() && g.path.canonicalize().ok() == real))
+            .position(|g| g.real.as_ref() == Some(&real))
     }
 
     /// The library gaits from the one after `from` to `to`, in order: a speed change one
