@@ -331,6 +331,21 @@ fn basin_takes_a_scenario_and_flags_override_it() {
     );
 }
 
+/// A saved recording ends with `duration` (the time it was saved at): `walker basin
+/// --scenario` on it walks every cell its `--steps`, as without it (the duration ended each
+/// cell early and counted it as walked: 24 % of a 5x5 grid instead of 4 %).
+#[test]
+fn basin_cells_walk_their_steps_whatever_the_scenarios_duration() {
+    let dir = scratch("basin-duration");
+    std::fs::create_dir_all(&dir).unwrap();
+    let saved = dir.join("saved.toml");
+    std::fs::write(&saved, "controller = \"ctpd\"\nduration = 0.3\n").unwrap();
+    assert_eq!(
+        basin_cells(&["--scenario", saved.to_str().unwrap()]),
+        basin_cells(&["--controller", "ctpd"])
+    );
+}
+
 /// `--png -` writes the figure to stdout (the report to stderr), for the heatmap of `basin`
 /// and the zero-dynamics figure; with `--json` (or another `-`) it is refused in one line.
 #[test]

@@ -47,9 +47,10 @@ fn app_with(live: Live, layout: Layout, overlays: Overlays, lesson: Option<lesso
         .insert_resource(lesson::ActiveLesson(lesson))
         .insert_resource(lesson::LessonFiles(lesson::scan(Path::new(lesson::DIR))))
         .insert_resource(layout)
-        .insert_resource(GaitFiles(GaitLibrary::scan(Path::new(
-            walker_sim::library::DEFAULT_DIR,
-        ))))
+        // The folder the session reads its library from too (speed events, the library layer).
+        .insert_resource(GaitFiles(GaitLibrary::scan(
+            &walker_sim::library::default_dir(),
+        )))
         .init_resource::<stability::Stability>()
         .init_resource::<FrameClock>();
     app

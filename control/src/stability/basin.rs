@@ -104,6 +104,9 @@ impl Basin {
                     dq5: base.dq5 + dq5,
                     dq5dot: base.dq5dot + dq5dot,
                     steps: spec.steps,
+                    // A cell walks `steps` steps: a base's `duration` (every saved recording
+                    // has one) would end it early and count it as walked.
+                    duration: None,
                     ..base.clone()
                 };
                 let cell = match Session::with_gait(&scenario, gait.clone(), Timing::Off) {

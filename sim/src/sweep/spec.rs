@@ -518,6 +518,9 @@ impl SweepSpec {
     /// The scenario of one point.
     pub fn scenario(&self, point: &[Value]) -> Scenario {
         let mut s = self.base.clone();
+        // A run walks the spec's steps: a base's `duration` (every saved recording has one)
+        // would end it early as walked.
+        s.duration = None;
         let mut push = self.push;
         for (a, v) in self.axes.iter().zip(point) {
             let x = v.number();
