@@ -339,13 +339,14 @@ fn large_speed_changes_need_one_library_step_per_step() {
 }
 
 /// Issue #25: designed with the friction cone at μ = 0.5 (`scripts/gait-library`), every
-/// library gait walks 20 steps from its fixed point under saturated computed torque with the
-/// ground's cone (μ = 0.6) enforced, inside the thesis' torque limits (designed at 0.6
-/// exactly, all but `hzd-1.1` slipped under `ctpd`). The improved MPC walks the gaits up to
-/// 0.7 m/s so; from 0.8 m/s on it slips at a landing (step 10 at 0.8 m/s, step 1 at 1.2),
-/// with or without the cone enforced and with the old library too: it shortens the steps to
-/// about 0.34 m at the torque limits, and a short step lands steeply (issue #25 point 1 stays
-/// open for it).
+/// library gait walks 20 steps from its fixed point, ending within 3 % of its speed (ctpd-sat
+/// settles at 0.514 on hzd-0.5), with the ground's cone (μ = 0.6)
+/// enforced, inside the thesis' torque limits, under saturated computed torque and under the
+/// improved MPC (designed at 0.6 exactly, all but `hzd-1.1` slipped under `ctpd`). The MPC
+/// takes u* as its inner input on the library gaits (`--mpc-inner u-star`, thesis §4.4's
+/// other choice): with the thesis' ũ = u it runs away from every library gait's speed
+/// (hzd-0.6 settles at 0.756 m/s, hzd-0.8 climbs to 1.12 m/s and slips in step 10;
+/// `docs/predictive-control.md#library-gaits`).
 #[test]
 fn library_gaits_walk_with_friction_enforced_inside_the_limits() {
     for v in ["0.5", "0.6", "0.7", "0.8", "0.9", "1.0", "1.1", "1.2"] {
@@ -355,23 +356,30 @@ fn library_gaits_walk_with_friction_enforced_inside_the_limits() {
             .as_f64()
             .unwrap();
         assert!(ratio <= 0.5 + 5e-3, "{v}: designed at μ = 0.5, {ratio}");
-        let fast = v.parse::<f64>().unwrap() >= 0.8;
-        let controllers: &[&str] = if fast {
-            &["ctpd-sat"]
-        } else {
-            &["ctpd-sat", "mpc-plus"]
-        };
-        for &controller in controllers {
-            let r = simulate(&[
+        for controller in [&["ctpd-sat"][..], &["mpc-plus", "--mpc-inner", "u-star"]] {
+            let mut args = vec![
                 "--gait",
                 path.to_str().unwrap(),
-                "--controller",
-                controller,
                 "--steps",
                 "20",
                 "--enforce-friction",
-            ]);
+                "--controller",
+            ];
+            args.extend(controller);
+            let r = simulate(&args);
+            let controller = controller.join(" ");
+            let speeds: Vec<f64> = r["steps"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|s| s["speed_mps"].as_f64().unwrap())
+                .collect();
             assert!(walked(&r), "{v} {controller}: {}", r["fall"]);
+            let (last, speed) = (speeds[19], v.parse::<f64>().unwrap());
+            assert!(
+                (last - speed).abs() < 0.03 * speed,
+                "{v} {controller}: {speeds:?}"
+            );
             for (i, limit) in [75.0, 75.0, 50.0, 50.0].iter().enumerate() {
                 let peak = r["peak_abs_torque_nm"][i].as_f64().unwrap();
                 assert!(peak <= limit + 1e-9, "{v} {controller}: q{} {peak}", i + 1);

@@ -302,8 +302,8 @@ fn pi_put_on_during_a_transition_step_carries_on() {
 }
 
 /// Runs `text` (a scenario) to its end as a session: the outcome, each step's speed, and how
-/// many transition steps the friction check made wait an impact.
-fn run_counting_refusals(text: &str) -> (walker_sim::physics::Outcome, Vec<f64>, usize) {
+/// many transition steps the friction check made wait an impact and how many it replaced.
+fn run_counting_refusals(text: &str) -> (walker_sim::physics::Outcome, Vec<f64>, usize, usize) {
     use walker_sim::control::scenario::{Scenario, Session, Timing};
     std::env::set_current_dir(repo()).unwrap();
     let mut s = Session::new(&Scenario::parse(text).unwrap(), Timing::Off).unwrap();
@@ -319,17 +319,17 @@ fn run_counting_refusals(text: &str) -> (walker_sim::physics::Outcome, Vec<f64>,
         .iter()
         .map(|x| x.speed_mps)
         .collect();
-    (outcome, speeds, s.controller.inner.refused())
+    let schedule = &s.controller.inner;
+    (outcome, speeds, schedule.refused(), schedule.replaced())
 }
 
 /// Issue #25: with the friction cone enforced, the library layer's transition steps (book
 /// 7.11–7.13) respect it too, and the check's prediction is what the simulator walks. From
 /// hzd-0.5 (designed at μ 0.5), the one-step transition to hzd-0.6 needs |F_T/F_N| ≈ 0.62 in
 /// its transition step, past the ground's 0.6: without the cone enforced the walker's
-/// transition step reaches that ratio (within 0.01), and with it enforced the check refuses
-/// the transition, so the walker stays on hzd-0.5 and walks on instead of slipping.
-/// (Replacing a refused transition by a gentler one, so that a speed change goes through
-/// with the cone enforced, is not built: issue #25 point 1 stays open.)
+/// transition step reaches that ratio (within 0.01). With it enforced the check replaces the
+/// book's step by a gentler one (other middle columns, `FrictionCheck::gentle`), and the
+/// walker goes through to hzd-0.6 without slipping.
 #[test]
 fn the_friction_check_predicts_the_transition_step_it_refuses() {
     use walker_sim::control::gait::Gait;
@@ -338,7 +338,7 @@ fn the_friction_check_predicts_the_transition_step_it_refuses() {
     use walker_sim::physics::Model;
     let speed_change = |enforce: bool| {
         format!(
-            "controller = \"ctpd-sat\"\ngait = \"assets/gaits/hzd-0.5.json\"\nsteps = 8\n\
+            "controller = \"ctpd-sat\"\ngait = \"assets/gaits/hzd-0.5.json\"\nsteps = 14\n\
              enforce_friction = {enforce}\n[[event]]\nt = 1.0\nspeed = 0.6\n"
         )
     };
@@ -377,9 +377,67 @@ fn the_friction_check_predicts_the_transition_step_it_refuses() {
         (predicted - measured).abs() < 0.01,
         "{predicted} vs {measured}"
     );
-    // Enforced: refused at every impact, so the walker stays on hzd-0.5 and walks.
-    let (outcome, speeds, refused) = run_counting_refusals(&speed_change(true));
+    // Enforced: the transition is replaced, once, and the walker reaches 0.6 m/s.
+    let (outcome, speeds, refused, replaced) = run_counting_refusals(&speed_change(true));
     assert!(outcome.walked(), "{outcome:?}");
-    assert!(refused >= 5, "{refused}");
-    assert!(speeds.iter().all(|v| (v - 0.5).abs() < 0.03), "{speeds:?}");
+    assert_eq!((refused, replaced), (0, 1));
+    let last = speeds.last().unwrap();
+    assert!((last - 0.6).abs() < 0.01, "{speeds:?}");
+}
+
+/// Issue #25: `--stride library --enforce-friction` walks through speed changes, the gait
+/// layer's own (a 20 N shove through step 0 of hzd-0.5: it climbs the library and comes
+/// back down), and so do requested ones (`speed` events, several library gaits away, up and
+/// down, one transition step per library gait),
+/// under saturated computed torque and under the improved MPC (with u* as its inner input:
+/// `docs/predictive-control.md#library-gaits`), every step inside the cone and the limits.
+#[test]
+fn the_library_layer_walks_through_speed_changes_with_friction_enforced() {
+    let gait = |v: &str| repo().join(format!("assets/gaits/hzd-{v}.json"));
+    let shoved = simulate(&[
+        "--gait",
+        gait("0.5").to_str().unwrap(),
+        "--controller",
+        "ctpd-sat",
+        "--stride",
+        "library",
+        "--enforce-friction",
+        "--push",
+        "20",
+        "--push-step",
+        "0",
+        "--steps",
+        "20",
+    ]);
+    assert_eq!(shoved["outcome"], "walked", "{}", shoved["fall"]);
+    let speeds: Vec<f64> = shoved["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["speed_mps"].as_f64().unwrap())
+        .collect();
+    assert!(speeds[1] > 0.9, "{speeds:?}");
+    assert!((speeds[19] - 0.6).abs() < 0.02, "{speeds:?}");
+    for (controller, inner, from, to) in [
+        ("ctpd-sat", "", "0.5", 1.0),
+        ("mpc-plus", "[mpc]\ninner = \"u-star\"\n", "0.8", 0.5),
+        ("mpc-plus", "[mpc]\ninner = \"u-star\"\n", "0.8", 1.0),
+    ] {
+        let text = format!(
+            "controller = \"{controller}\"\ngait = \"assets/gaits/hzd-{from}.json\"\nsteps = 16\n\
+             enforce_friction = true\n{inner}\
+             [[event]]\nt = 1.0\nspeed = {to}\n"
+        );
+        let (outcome, speeds, refused, replaced) = run_counting_refusals(&text);
+        assert!(outcome.walked(), "{controller} {from} → {to}: {outcome:?}");
+        let last = speeds.last().unwrap();
+        assert!(
+            (last - to).abs() < 0.02 * to,
+            "{controller} {from} → {to}: {speeds:?}"
+        );
+        assert!(
+            replaced + refused > 0,
+            "{controller} {from} → {to}: no transition checked"
+        );
+    }
 }

@@ -60,7 +60,8 @@ pub enum Sensitivity {
 }
 
 /// The input term of the cost.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum InputWeight {
     /// `ũ_k^T R ũ_k` (4.8).
     Torque,
@@ -99,6 +100,8 @@ pub struct MpcSettings {
     pub inner: InnerInput,
     pub sensitivity: Sensitivity,
     pub input_weight: InputWeight,
+    /// With [`InputWeight::Power`], the floor on each joint's rate factor `q'_i²` (thesis: 1).
+    pub power_floor: f64,
     pub through_impact: bool,
     /// Friction coefficient of the cone rows, if enforced.
     pub friction_cone: Option<f64>,
@@ -127,6 +130,7 @@ impl MpcSettings {
             inner: InnerInput::Zero,
             sensitivity: Sensitivity::Thesis,
             input_weight: InputWeight::Torque,
+            power_floor: 1.0,
             through_impact: false,
             friction_cone: None,
             min_normal_force: 0.0,
@@ -184,6 +188,9 @@ impl MpcSettings {
         if self.r.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
             return Err("input weights must be finite and positive".into());
         }
+        if !(self.power_floor.is_finite() && self.power_floor > 0.0) {
+            return Err(format!("power floor {} must be positive", self.power_floor));
+        }
         if !(self.min_normal_force.is_finite() && self.min_normal_force >= 0.0) {
             return Err(format!(
                 "minimum normal force {} must be finite and >= 0",
@@ -217,6 +224,21 @@ pub struct MpcOptions {
     pub friction_cone: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub qp: Option<QpMethod>,
+    /// `torque` (4.8) or `power` (5.1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub input_weight: Option<InputWeight>,
+    /// The floor on the power weight's rate factor.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub power_floor: Option<f64>,
+    /// Multiplies every input weight `R_i`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub input_weight_scale: Option<f64>,
+    /// Multiplies the error weights `Q` and `Qf`, one factor per coordinate (q1..q5, q1'..q5').
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error_weight_scale: Option<[f64; 10]>,
+    /// N; the contact rows' floor on the predicted normal force.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_normal_force: Option<f64>,
 }
 
 impl MpcOptions {
@@ -254,6 +276,30 @@ impl MpcOptions {
         }
         if let Some(v) = self.qp {
             s.solver = v;
+        }
+        if let Some(v) = self.input_weight {
+            s.input_weight = v;
+        }
+        if let Some(v) = self.power_floor {
+            s.power_floor = v;
+        }
+        if let Some(k) = self.input_weight_scale {
+            if !(k.is_finite() && k > 0.0) {
+                return Err(format!("input weight scale {k} must be positive"));
+            }
+            s.r = s.r.map(|r| r * k);
+        }
+        if let Some(k) = self.error_weight_scale {
+            if k.iter().any(|k| !(k.is_finite() && *k >= 0.0)) {
+                return Err("error weight scales must be finite and >= 0".into());
+            }
+            for i in 0..10 {
+                s.q[i] *= k[i];
+                s.qf[i] *= k[i];
+            }
+        }
+        if let Some(v) = self.min_normal_force {
+            s.min_normal_force = v;
         }
         s.validate()?;
         Ok(s)
@@ -452,7 +498,7 @@ impl Mpc {
             for i in 0..4 {
                 let factor = match s.input_weight {
                     InputWeight::Torque => 1.0,
-                    InputWeight::Power => (x0.dq[i] * x0.dq[i]).max(1.0),
+                    InputWeight::Power => (x0.dq[i] * x0.dq[i]).max(s.power_floor),
                 };
                 m[(4 * k + i, 4 * k + i)] += s.r[i] * factor;
             }

@@ -58,6 +58,8 @@ pub struct GaitSchedule {
     friction: Option<FrictionCheck>,
     /// Transition steps the friction check refused (each waited an impact).
     refused: usize,
+    /// Transition steps the friction check replaced by a gentler one.
+    replaced: usize,
     inner: BoxedController,
 }
 
@@ -97,6 +99,7 @@ impl GaitSchedule {
             requests: (0, Vec::new()),
             friction: None,
             refused: 0,
+            replaced: 0,
         }
     }
 
@@ -109,6 +112,11 @@ impl GaitSchedule {
     /// How many times the friction check made a transition wait an impact.
     pub fn refused(&self) -> usize {
         self.refused
+    }
+
+    /// Transition steps the friction check replaced by [`FrictionCheck::gentle`]'s.
+    pub fn replaced(&self) -> usize {
+        self.replaced
     }
 
     /// Puts on (or, with `None`, takes off) the lean layer: every tick, the torso turns against
@@ -281,12 +289,23 @@ impl Controller for GaitSchedule {
             self.queue.pop_front();
         }
         // Friction check (book 7.11–7.13 with the cone of thesis 3.55): a transition that
-        // would slip or lift the stance foot waits, one more step on the gait being walked
-        // and the check again at the next impact; the library layer asks afresh then.
+        // would slip or lift the stance foot is replaced by one with other middle columns
+        // that does not ([`FrictionCheck::gentle`]); if there is none it waits, one more step
+        // on the gait being walked and the check again at the next impact; the library layer
+        // asks afresh then.
+        let mut gentle = None;
         let wait = match (&mut self.friction, self.queue.front()) {
-            (Some(check), Some(to)) => !check.admits(&self.model, &self.gait, to, post),
+            (Some(check), Some(to)) => {
+                if check.admits(&self.model, &self.gait, to, post) {
+                    false
+                } else {
+                    gentle = check.gentle(&self.model, &self.gait, to, post);
+                    gentle.is_none()
+                }
+            }
             _ => false,
         };
+        self.replaced += usize::from(gentle.is_some());
         if wait {
             self.refused += 1;
             if adapted {
@@ -299,7 +318,7 @@ impl Controller for GaitSchedule {
         if let Some(to) = next {
             // After an impact on α (or at the end of a transition onto α) the state is in
             // Δ(S ∩ Z_α) ⊂ Z_(α→β) (7.12a).
-            let step = transition(&self.gait, &to);
+            let step = gentle.unwrap_or_else(|| transition(&self.gait, &to));
             self.transition_from = Some(self.gait.name.clone());
             self.rebuild(&step);
             self.gait = to;

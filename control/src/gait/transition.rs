@@ -211,27 +211,19 @@ impl FrictionCheck {
     /// for one step on `(α→β)` and then β's steps to its fixed point (infinite if the stance
     /// foot lifts or a step is not completed).
     pub fn predicted(&mut self, model: &Model, from: &Gait, to: &Gait, sigma_plus: f64) -> f64 {
-        let step = transition(from, to);
-        let Some(first) = self.forces(model, &step).and_then(|f| f.step(sigma_plus)) else {
+        self.predicted_through(model, &transition(from, to), to, sigma_plus)
+    }
+
+    /// [`FrictionCheck::predicted`] for the transition step `step` (any gait from α's
+    /// post-impact manifold onto β's, such as [`FrictionCheck::gentle`]'s).
+    fn predicted_through(&mut self, model: &Model, step: &Gait, to: &Gait, sigma: f64) -> f64 {
+        let Some(first) = self.forces(model, step).and_then(|f| f.step(sigma)) else {
             return f64::INFINITY;
         };
-        let mut worst = first.friction_ratio;
-        let mut sigma = first.sigma_plus_next;
-        let Some(on) = self.forces(model, to) else {
-            return f64::INFINITY;
-        };
-        for _ in 0..MAX_FOLLOWED_STEPS {
-            let Some(s) = on.step(sigma) else {
-                return f64::INFINITY;
-            };
-            worst = worst.max(s.friction_ratio);
-            let settled = (s.sigma_plus_next - sigma).abs() <= SETTLED * sigma.abs();
-            sigma = s.sigma_plus_next;
-            if settled {
-                break;
-            }
+        match self.forces(model, to) {
+            Some(on) => followed(&first, on),
+            None => f64::INFINITY,
         }
-        worst
     }
 
     /// Whether the transition `(α→β)` may start at this impact, `post` being the state after
@@ -240,7 +232,103 @@ impl FrictionCheck {
         let sigma = conjugate_momentum(model, post);
         self.predicted(model, from, to, sigma) <= self.limit * self.mu
     }
+
+    /// A transition step from α to β that this check admits from `post`, in place of the
+    /// book's when that one would slip; `None` if none is found.
+    ///
+    /// (7.12) fixes only the first two columns (α's start: the step begins on Z_α's
+    /// post-impact set) and the last two (β's end: it ends on S ∩ Z_β). The middle ones are
+    /// free; the book takes their average (7.13) as one simple choice. Here they move away
+    /// from that average, one coefficient at a time by a shrinking step (a compass search,
+    /// deterministic), each move kept only if it lowers the predicted friction ratio, until
+    /// the step and β's steps after it are predicted inside `limit · μ`. The swing foot keeps
+    /// at least half of the book step's clearance in mid-step, so the search cannot buy
+    /// friction with a scuff.
+    pub fn gentle(&mut self, model: &Model, from: &Gait, to: &Gait, post: &State) -> Option<Gait> {
+        let sigma = conjugate_momentum(model, post);
+        let book = transition(from, to);
+        let on = self.forces(model, to)?.clone();
+        let floor = 0.5 * clearance(model, &book);
+        let target = self.limit * self.mu;
+        let score = |g: &Gait| -> f64 {
+            if clearance(model, g) < floor {
+                return f64::INFINITY;
+            }
+            StanceForces::new(model, g)
+                .and_then(|f| f.step(sigma))
+                .map_or(f64::INFINITY, |first| followed(&first, &on))
+        };
+        let mut best = book;
+        let mut worst = score(&best);
+        let mut evaluations = 0;
+        let mut size = GENTLE_FIRST_MOVE;
+        'search: while worst > target && size >= GENTLE_LAST_MOVE {
+            let mut moved = false;
+            for k in 2..=DEGREE - 2 {
+                for i in 0..4 {
+                    for sign in [1.0, -1.0] {
+                        if evaluations == GENTLE_EVALUATIONS {
+                            break 'search;
+                        }
+                        evaluations += 1;
+                        let mut g = best.clone();
+                        g.alpha[(i, k)] += sign * size;
+                        let r = score(&g);
+                        if r < worst {
+                            (best, worst, moved) = (g, r, true);
+                            break;
+                        }
+                    }
+                }
+            }
+            if !moved {
+                size *= 0.5;
+            }
+        }
+        (worst <= target).then(|| Gait {
+            name: format!("{} ⇢ {}", from.name, to.name),
+            source: Some("transition gait, book (7.11)–(7.12), middle columns for friction".into()),
+            ..best
+        })
+    }
 }
+
+/// The largest friction ratio of `first` and of β's steps after it, followed on β's zero
+/// dynamics (`on`) until σ+ settles (infinite if one is not completed).
+fn followed(first: &PredictedStep, on: &StanceForces) -> f64 {
+    let mut worst = first.friction_ratio;
+    let mut sigma = first.sigma_plus_next;
+    for _ in 0..MAX_FOLLOWED_STEPS {
+        let Some(s) = on.step(sigma) else {
+            return f64::INFINITY;
+        };
+        worst = worst.max(s.friction_ratio);
+        let settled = (s.sigma_plus_next - sigma).abs() <= SETTLED * sigma.abs();
+        sigma = s.sigma_plus_next;
+        if settled {
+            break;
+        }
+    }
+    worst
+}
+
+/// The lowest height of the swing foot over the middle of a step (its phase 0.2–0.8), m.
+fn clearance(model: &Model, gait: &Gait) -> f64 {
+    let (tp, tm) = (gait.theta_plus, gait.theta_minus);
+    (4..=16)
+        .map(|j| {
+            let (q, _) = on_manifold(gait, tp + (tm - tp) * j as f64 / 20.0);
+            Pose::new(&q).position(&model.geometry.swing_foot).y
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The compass search of [`FrictionCheck::gentle`]: its first and last move of a Bézier
+/// coefficient (rad), and how many candidate steps it predicts at most (each is one
+/// [`StanceForces`] sampling, about a third of a millisecond here).
+const GENTLE_FIRST_MOVE: f64 = 0.04;
+const GENTLE_LAST_MOVE: f64 = 0.0025;
+const GENTLE_EVALUATIONS: usize = 600;
 
 #[cfg(test)]
 mod tests {
@@ -313,5 +401,30 @@ mod tests {
         let (a, b) = (library("1.0"), library("0.7"));
         let post = m.impact(&a.x_minus).post;
         assert!(!check.admits(&m, &a, &b, &post));
+    }
+
+    /// Issue #25: the book's transition 0.5 → 0.6 m/s needs 0.62 of the cone (μ 0.6); the
+    /// gentle one keeps (7.12)'s first two and last two columns, moves only the middle ones,
+    /// and is predicted inside the check's 0.9 μ, its swing foot still clear of the ground.
+    #[test]
+    fn a_gentle_transition_keeps_the_end_columns_and_fits_the_cone() {
+        let m = Model::rabbit();
+        let mut check = FrictionCheck::new(0.6);
+        let (a, b) = (library("0.5"), library("0.6"));
+        let post = m.impact(&a.x_minus).post;
+        assert!(!check.admits(&m, &a, &b, &post));
+        let book = transition(&a, &b);
+        let gentle = check
+            .gentle(&m, &a, &b, &post)
+            .expect("a gentle transition");
+        for k in [0, 1, DEGREE - 1, DEGREE] {
+            assert_eq!(gentle.alpha.column(k), book.alpha.column(k), "column {k}");
+        }
+        assert!((gentle.alpha.clone() - book.alpha.clone()).norm() > 1e-3);
+        let sigma = conjugate_momentum(&m, &post);
+        let ratio = check.predicted_through(&m, &gentle, &b, sigma);
+        assert!(ratio <= 0.9 * 0.6, "{ratio}");
+        assert!(clearance(&m, &gentle) >= 0.5 * clearance(&m, &book));
+        assert!(clearance(&m, &book) > 0.01, "{}", clearance(&m, &book));
     }
 }
