@@ -173,6 +173,96 @@ fn mpc_plus_survives_every_thesis_disturbance_inside_the_limits() {
     assert_eq!(v["outcome"], "walked", "{}", v["fall"]);
 }
 
+/// Issue #25 point 2, beyond the thesis: `power-plus` is to `power` what `mpc-plus` is to
+/// `mpc` (the contact rows, the swing-hip weight ×10), with the power weight of (5.1)
+/// normalised to the gait (each joint's `max(q'_i², 1)` divided by its mean over the nominal
+/// step: 2.29, 2.96, 1.38, 1.93). It walks the thesis gait and rejects the 20 N push inside
+/// the limits, and it shows the thesis' chapter 5–6 claims against `mpc-plus`:
+/// - lower peak hip power: one undisturbed step 87 W against 100 W (thesis Fig. 5.1: 67 W
+///   against 83 W); two steps under the 20 N push 190 W against 237 W (Fig. 5.2: 145 W
+///   against 221 W);
+/// - slower convergence after that push (Figs. 5.4–5.5, 11 steps against 5): every step's
+///   duration within 1 % of the controller's own undisturbed one from step 18 on, against
+///   step 13;
+/// - a stride map that contracts more slowly (Table 6.1, thesis' power 0.78 and 0.84 with
+///   the torso ×2): 0.772 and 0.822, against `mpc-plus`'s 0.673 and 0.729;
+/// - a smaller basin (Fig. 6.1): 31 of 225 cells of the 15 × 15 grid walk 6 steps, against
+///   34 (41 × 41 in `docs/`: 14.6 % against 16.1 %).
+#[test]
+fn power_plus_walks_and_shows_the_thesis_power_optimal_claims() {
+    let run = |c: &str, args: &[&str]| {
+        let mut all = vec!["--controller", c];
+        all.extend_from_slice(args);
+        simulate(&all)
+    };
+    // Walks, undisturbed and through the push, inside the limits.
+    assert_walked_within_limits(&run("power-plus", &["--steps", "15"]), 15);
+    let pushed = |c: &str| run(c, &["--steps", "40", "--push", "20", "--push-step", "0"]);
+    let (pp, mp) = (pushed("power-plus"), pushed("mpc-plus"));
+    assert_walked_within_limits(&pp, 40);
+    assert_walked_within_limits(&mp, 40);
+    // Peak hip power.
+    let one = |c: &str| peak_hip_power(&run(c, &["--steps", "1"]), 1);
+    let (p1, m1) = (one("power-plus"), one("mpc-plus"));
+    assert!(
+        (p1 - 87.4).abs() < 2.0 && (m1 - 99.5).abs() < 2.0,
+        "{p1} vs {m1} W"
+    );
+    let (p2, m2) = (peak_hip_power(&pp, 2), peak_hip_power(&mp, 2));
+    assert!(
+        (p2 - 189.7).abs() < 4.0 && (m2 - 237.2).abs() < 4.0,
+        "{p2} vs {m2} W"
+    );
+    // Convergence after the push, against each controller's own undisturbed steps.
+    let converged = |c: &str, pushed: &serde_json::Value| {
+        let own = run(c, &["--steps", "40"]);
+        let reference = own["steps"][39]["duration_s"].as_f64().unwrap();
+        let d: Vec<f64> = pushed["steps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["duration_s"].as_f64().unwrap())
+            .collect();
+        (0..d.len())
+            .find(|&i| {
+                d[i..]
+                    .iter()
+                    .all(|x| (x - reference).abs() <= 0.01 * reference)
+            })
+            .unwrap()
+    };
+    assert_eq!(
+        (converged("power-plus", &pp), converged("mpc-plus", &mp)),
+        (18, 13)
+    );
+    // Stride map.
+    let lambda = |c: &str, scale: &str| {
+        let run = walker(&[
+            "poincare",
+            "--json",
+            "--method",
+            "variational",
+            "--controller",
+            c,
+            "--torso-mass-scale",
+            scale,
+        ]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        run.json()["max_abs_eigenvalue"].as_f64().unwrap()
+    };
+    let (light, heavy) = (lambda("power-plus", "1"), lambda("power-plus", "2"));
+    assert!((light - 0.772).abs() < 2e-3, "{light}");
+    assert!((heavy - 0.822).abs() < 2e-3, "{heavy}");
+    assert!(light > lambda("mpc-plus", "1") && heavy > lambda("mpc-plus", "2"));
+    // Basin.
+    let basin = |c: &str| {
+        let run = walker(&["basin", "--json", "--grid", "15x15", "--controller", c]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        (run.json()["fraction_walked"].as_f64().unwrap() * 225.0).round()
+    };
+    assert_eq!((basin("power-plus"), basin("mpc-plus")), (31.0, 34.0));
+}
+
 /// thesis Table 6.1: the MPC's stride map contracts faster than computed torque's (0.71 vs
 /// 0.75; here 0.682 vs 0.751). With the plant's torso doubled the thesis finds 0.66 (MPC)
 /// against 0.94 (computed torque); here 0.730 against 0.863: the MPC is the less affected,

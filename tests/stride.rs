@@ -162,7 +162,7 @@ fn library_adaptation_follows_the_state_one_gait_per_impact() {
 fn the_stride_loop_slope_is_the_zero_dynamics_delta_squared() {
     use walker_sim::control::Gait;
     use walker_sim::control::controllers::stride::direction;
-    use walker_sim::control::stability::zero_dynamics::ZeroDynamics;
+    use walker_sim::control::gait::zero_dynamics::ZeroDynamics;
     let model = walker_sim::physics::Model::rabbit();
     for v in ["0.5", "0.8", "1.2"] {
         let gait = Gait::load(&repo().join(format!("assets/gaits/hzd-{v}.json"))).unwrap();

@@ -231,7 +231,7 @@ fn the_constraints_view_plots_the_outputs_and_they_decay_as_the_gains_say() {
 fn the_zero_dynamics_views_draw_the_hzd_and_the_walk_converges_onto_it() {
     use walker_app::viewer::teach::{ZD_SAMPLES, cobweb, orbit, phase_point, zeta_minus};
     use walker_sim::control::Gait;
-    use walker_sim::control::stability::zero_dynamics::ZeroDynamics;
+    use walker_sim::control::gait::zero_dynamics::ZeroDynamics;
     use walker_sim::physics::Model;
     // A designed gait: its x- lies on its own constraint surface (the thesis gait's rounded
     // coefficients put it 0.004 rad off, and its walk settles 1.5 % of ζ* below the orbit).

@@ -21,7 +21,7 @@ pub struct RunArgs {
     /// Parameter file (default: RABBIT, assets/params/rabbit.toml).
     #[arg(long)]
     params: Option<PathBuf>,
-    /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus.
+    /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus | power-plus.
     #[arg(long)]
     pub controller: Option<String>,
     /// Steps to walk, 1..=100000.

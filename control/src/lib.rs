@@ -26,5 +26,5 @@ pub use controllers::mpc::{Mpc, MpcSettings};
 pub use controllers::{BoxedController, CONTROLLERS, ControllerInfo};
 pub use gait::Gait;
 pub use gait::hzd::OutputDynamics;
+pub use gait::zero_dynamics::ZeroDynamics;
 pub use scenario::{Change, Event, Scenario, Session, Setup, Timing};
-pub use stability::zero_dynamics::ZeroDynamics;

@@ -6,8 +6,8 @@ use crate::report::{SCHEMA_VERSION, range};
 use serde::Serialize;
 use std::fmt;
 use walker_control::gait::Gait;
+use walker_control::gait::zero_dynamics::ZeroDynamics;
 use walker_control::stability::figures;
-use walker_control::stability::zero_dynamics::ZeroDynamics;
 use walker_physics::Model;
 
 /// Phase samples of the zero-dynamics integrals.

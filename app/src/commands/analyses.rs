@@ -59,7 +59,7 @@ pub struct ZeroDynamicsArgs {
 
 #[derive(Args, Debug)]
 pub struct PoincareArgs {
-    /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus.
+    /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus | power-plus.
     #[arg(long, default_value = "ctpd")]
     pub controller: String,
     /// Multiplies the plant's torso mass, in (0, 50] (the controller keeps the nominal model).
@@ -88,7 +88,7 @@ pub struct BasinArgs {
     /// below override it. Its `steps` is not used: `--steps` says when a run counts as walking.
     #[arg(long)]
     pub scenario: Option<PathBuf>,
-    /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus (default: the scenario's, else
+    /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus | power-plus (default: the scenario's, else
     /// ctpd-sat).
     #[arg(long)]
     pub controller: Option<String>,

@@ -20,7 +20,7 @@ use nalgebra::SVector;
 use walker_sim::control::Gait;
 use walker_sim::control::gait::hzd::conjugate_momentum;
 use walker_sim::control::gait::hzd::{Outputs, on_manifold};
-use walker_sim::control::stability::zero_dynamics::ZeroDynamics;
+use walker_sim::control::gait::zero_dynamics::ZeroDynamics;
 use walker_sim::physics::energy::{StepEnergy, step_energy};
 use walker_sim::physics::kinematics::{Pose, Skeleton};
 use walker_sim::physics::trajectory::ImpactEvent;

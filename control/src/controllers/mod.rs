@@ -49,6 +49,10 @@ pub const CONTROLLERS: &[ControllerInfo] = &[
         name: "mpc-plus",
         summary: "MPC with friction-cone and contact rows and a re-tuned swing-hip weight (beyond the thesis)",
     },
+    ControllerInfo {
+        name: "power-plus",
+        summary: "power-optimal MPC with mpc-plus's rows and weight, its power weight normalised to the gait (beyond the thesis)",
+    },
 ];
 
 /// A controller that cannot be built: an unknown name, or predictive-controller options it
@@ -115,6 +119,7 @@ pub fn build_with(
         "mpc" => MpcSettings::thesis(),
         "power" => MpcSettings::power(),
         "mpc-plus" => MpcSettings::plus(),
+        "power-plus" => MpcSettings::power_plus(),
         _ => {
             return Err(ControllerError::Name {
                 name: name.into(),

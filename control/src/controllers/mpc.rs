@@ -27,11 +27,14 @@
 //!   velocity Jacobian;
 //! - `friction_cone`: rows keeping the predicted stance force in the cone (linear in `ũ_k`);
 //! - [`InputWeight::Power`]: the input weight of joint i scaled by its present rate squared,
-//!   floored at 1 (5.1).
+//!   floored at 1 (5.1);
+//! - [`InputWeight::NormalisedPower`]: the same, divided by the factor's mean over the gait's
+//!   nominal step (`power-plus`).
 
 use crate::controllers::ctpd::{ComputedTorque, Gains, saturate};
 use crate::controllers::qp::{self, Qp, QpError, QpSolution};
-use crate::gait::hzd::Outputs;
+use crate::gait::hzd::{Outputs, on_manifold};
+use crate::gait::zero_dynamics::ZeroDynamics;
 use crate::gait::{Gait, phase, phase_rate};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -67,6 +70,11 @@ pub enum InputWeight {
     Torque,
     /// `(ũ_k · q'_0)^T R (ũ_k · q'_0)`, each joint's factor `q'_i²` floored at 1 (5.1).
     Power,
+    /// (5.1) with each joint's factor divided by its time average over the gait's periodic
+    /// orbit ([`mean_rate_factors`]): on the nominal step the input term then costs on
+    /// average what (4.8)'s does, and the rates only move that cost from slow instants to
+    /// fast ones (`power-plus`).
+    NormalisedPower,
 }
 
 /// Which QP method solves (4.11).
@@ -143,6 +151,20 @@ impl MpcSettings {
         MpcSettings {
             input_weight: InputWeight::Power,
             ..MpcSettings::thesis()
+        }
+    }
+
+    /// The power-optimal controller that walks (`power-plus`): `mpc-plus`'s two changes (the
+    /// contact rows, the swing-hip weight ×10) on [`MpcSettings::power`], and the power
+    /// weight normalised to the gait ([`InputWeight::NormalisedPower`]). (5.1) as written
+    /// weights each input by `q'_i²` ≥ 1 with the same R as (4.8), so on the nominal step the
+    /// input term costs 1.4–3.0 times (4.8)'s (the hips' means are 2.29 and 2.96): the swing
+    /// leg lags, the steps shorten, and a short step lands outside the cone
+    /// (`docs/predictive-control.md#power-plus`).
+    pub fn power_plus() -> MpcSettings {
+        MpcSettings {
+            input_weight: InputWeight::NormalisedPower,
+            ..MpcSettings::plus()
         }
     }
 
@@ -306,6 +328,33 @@ impl MpcOptions {
     }
 }
 
+/// The time average of each joint's rate factor `max(q'_i², floor)` (5.1) over one step of
+/// `gait`'s periodic orbit on its zero dynamics: on Z `q' = λ(θ) θ'` with `θ' = σ / I(θ)`
+/// and `σ = sqrt(2 (δ² ζ* − V_zero(θ)))` (thesis 3.19, 3.24, 3.48–3.50), and `dt = dθ / θ'`.
+/// Ones where the orbit does not exist (3.53).
+pub fn mean_rate_factors(model: &Model, gait: &Gait, floor: f64) -> [f64; 4] {
+    const SAMPLES: usize = 201;
+    let zd = ZeroDynamics::new(model, gait, SAMPLES);
+    if !zd.exists {
+        return [1.0; 4];
+    }
+    let mut integral = [0.0; 4];
+    let mut time = 0.0;
+    for j in 0..SAMPLES {
+        let sigma = (2.0 * (zd.delta_zero_sq * zd.zeta_star - zd.v_zero[j])).sqrt();
+        let rate = sigma / zd.inertia[j];
+        let (_, lambda) = on_manifold(gait, zd.theta[j]);
+        // Trapezoidal weights in θ, times dt/dθ = 1/θ'.
+        let (lo, hi) = (j.saturating_sub(1), (j + 1).min(SAMPLES - 1));
+        let dt = 0.5 * (zd.theta[hi] - zd.theta[lo]) / rate;
+        for (i, sum) in integral.iter_mut().enumerate() {
+            *sum += dt * (lambda[i] * rate).powi(2).max(floor);
+        }
+        time += dt;
+    }
+    integral.map(|s| s / time)
+}
+
 /// The desired state on the gait at the phase of `x` (thesis 4.15): the actuated joints from the
 /// Bézier curves, the torso from `theta = c q^d` and `theta' = c q^d'`.
 pub fn desired_state(gait: &Gait, x: &State) -> State {
@@ -347,6 +396,8 @@ pub struct Mpc {
     fell_back: bool,
     /// The last QP's iterations (active-set changes or interior-point iterations).
     pub last_iterations: usize,
+    /// The divisors of [`InputWeight::NormalisedPower`] (ones otherwise).
+    rate_factor_means: [f64; 4],
 }
 
 impl Mpc {
@@ -357,6 +408,10 @@ impl Mpc {
             Gains::thesis(),
             Some(settings.limits),
         );
+        let rate_factor_means = match settings.input_weight {
+            InputWeight::NormalisedPower => mean_rate_factors(&model, &gait, settings.power_floor),
+            InputWeight::Torque | InputWeight::Power => [1.0; 4],
+        };
         Mpc {
             model,
             gait,
@@ -365,6 +420,7 @@ impl Mpc {
             warm: None,
             fell_back: false,
             last_iterations: 0,
+            rate_factor_means,
         }
     }
 
@@ -498,7 +554,9 @@ impl Mpc {
             for i in 0..4 {
                 let factor = match s.input_weight {
                     InputWeight::Torque => 1.0,
-                    InputWeight::Power => (x0.dq[i] * x0.dq[i]).max(s.power_floor),
+                    InputWeight::Power | InputWeight::NormalisedPower => {
+                        (x0.dq[i] * x0.dq[i]).max(s.power_floor) / self.rate_factor_means[i]
+                    }
                 };
                 m[(4 * k + i, 4 * k + i)] += s.r[i] * factor;
             }
@@ -591,6 +649,17 @@ impl Controller for Mpc {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The power weight's means over the thesis gait's orbit, from its zero dynamics, are what
+    /// a simulated step under computed torque gives (the time average of `max(q'_i², 1)` over
+    /// steps 1 and 2 of `walker simulate --controller ctpd --csv`: 2.289, 2.972, 1.380, 1.930).
+    #[test]
+    fn the_power_weights_means_are_the_simulated_steps() {
+        let means = mean_rate_factors(&Model::rabbit(), &Gait::thesis(), 1.0);
+        for (m, simulated) in means.iter().zip([2.289, 2.972, 1.380, 1.930]) {
+            assert!((m - simulated).abs() < 0.02, "{means:?}");
+        }
+    }
 
     fn states() -> Vec<State> {
         let m = Model::rabbit();

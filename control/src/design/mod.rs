@@ -13,7 +13,7 @@
 //!   exist by construction.
 //!
 //! **Evaluation on the zero dynamics.** On Z the walker is the one-degree-of-freedom system of
-//! [`crate::stability::zero_dynamics`]. On the periodic orbit `ζ(θ) = δ² ζ* - V_zero(θ)` (3.48–3.50),
+//! [`crate::gait::zero_dynamics`]. On the periodic orbit `ζ(θ) = δ² ζ* - V_zero(θ)` (3.48–3.50),
 //! so at each of `K + 1` phases the state is `(q(θ), λ(θ) θ')` with `θ' = sqrt(2 ζ) / I(θ)`,
 //! and the input is `u*` (3.5); no time integration is needed.
 //!
@@ -34,8 +34,8 @@ use crate::gait::bezier::{Alpha, DEGREE};
 use crate::gait::hzd::OutputDynamics;
 use crate::gait::hzd::conjugate_momentum;
 use crate::gait::hzd::on_manifold;
+use crate::gait::zero_dynamics::ZeroDynamics;
 use crate::gait::{Gait, phase};
-use crate::stability::zero_dynamics::ZeroDynamics;
 use nalgebra::DVector;
 use nlp::{Evaluation, Problem, SqpSettings, Status};
 use walker_physics::kinematics::{Point, Pose};

@@ -6,6 +6,7 @@ pub mod bezier;
 pub mod hzd;
 pub mod library;
 pub mod transition;
+pub mod zero_dynamics;
 
 use crate::gait::bezier::{Alpha, DEGREE};
 use serde::{Deserialize, Serialize};

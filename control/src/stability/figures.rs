@@ -2,9 +2,9 @@
 //! gait (V_zero(θ) and the restricted Poincaré map, thesis 3.46–3.50) and the basin of
 //! attraction (thesis Fig. 6.1).
 
+use crate::gait::zero_dynamics::ZeroDynamics;
 use crate::stability::basin::Basin;
 use crate::stability::plot::{self, Heatmap, Marker, Panel, PlotError, Series};
-use crate::stability::zero_dynamics::ZeroDynamics;
 
 const BLUE: (u8, u8, u8) = (40, 90, 200);
 const RED: (u8, u8, u8) = (200, 60, 50);

@@ -1,7 +1,7 @@
 //! Stability analysis of the closed loop and of a gait's zero dynamics (thesis ch. 3 and 6,
 //! book ch. 4–5), and the figures that show them:
-//! - [`zero_dynamics`]: the hybrid zero dynamics of a gait, δ², V_zero, ζ*, existence and
-//!   stability (thesis 3.19–3.53);
+//! - [`crate::gait::zero_dynamics`] (a gait's own, so it lives with the gaits): the hybrid
+//!   zero dynamics of a gait, δ², V_zero, ζ*, existence and stability (thesis 3.19–3.53);
 //! - [`poincare`]: the stride-to-stride map, its fixed point and Jacobian, by the thesis'
 //!   stencil (6.2)–(6.3) and by the variational equations;
 //! - [`basin`]: the basin of attraction over torso offsets (thesis 6.1);
@@ -13,4 +13,3 @@ pub mod figures;
 pub mod plot;
 pub mod poincare;
 pub mod tune;
-pub mod zero_dynamics;
