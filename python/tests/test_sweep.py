@@ -98,6 +98,16 @@ def test_pandas_pyarrow_polars_and_duckdb_read_the_folder_as_is(tmp_path):
         "polars": pl.scan_parquet(f"{out}/**/*.parquet").sort("run").collect().to_pandas(),
         "duckdb": duckdb.sql(f"SELECT * FROM read_parquet('{out}') ORDER BY run").df(),
     }
+    # polars 2.2 expands a bare `DIR/**` to no file at all, even in a folder of the shards
+    # alone (which it reads given the folder), so no layout of ours could serve `DIR/**`;
+    # the glob `DIR/**/*.parquet` is what polars' own error message asks for.
+    shards_only = tmp_path / "shards-only"
+    shards_only.mkdir()
+    for shard in out.glob("shard-*.parquet"):
+        (shards_only / shard.name).write_bytes(shard.read_bytes())
+    assert pl.scan_parquet(shards_only).collect().height == RUNS
+    with pytest.raises(Exception, match="expanded paths were empty"):
+        pl.scan_parquet(f"{shards_only}/**").collect()
     for name, table in readers.items():
         assert len(table) == RUNS, name
         assert list(table.columns) == list(frame.columns), name
