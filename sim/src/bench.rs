@@ -470,6 +470,22 @@ fn stride_rows(batches: usize, target: f64, model: &Model) -> Result<Vec<(String
         per_impact,
         "target < 5 µs; nothing per tick".into(),
     ));
+    // The friction check's gentle transition (0.5 → 0.6 m/s from hzd-0.5's fixed point, where
+    // the book's step needs 0.62 of μ 0.6): a fresh check each time, so the search is timed
+    // whole, as at the first impact that asks for it.
+    let faster = Gait::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/gaits/hzd-0.6.json"
+    )))?;
+    let search = median_seconds(batches.min(5), target, || {
+        let mut check = walker_control::gait::transition::FrictionCheck::new(0.6);
+        black_box(check.gentle(model, &gait, &faster, black_box(&post)));
+    });
+    rows.push((
+        "gentle transition search at an impact (0.5 → 0.6 m/s, μ 0.6)".into(),
+        search,
+        "once per refused transition; the book's own step is checked first".into(),
+    ));
     // The lean layer acts every tick: the same controller without and with it.
     let mid = State::new(gait.x_minus.q, gait.x_minus.dq * 0.9);
     let tick_cost = |lean: bool| {
