@@ -386,38 +386,45 @@ fn the_friction_check_predicts_the_transition_step_it_refuses() {
 }
 
 /// Issue #25: `--stride library --enforce-friction` walks through speed changes, the gait
-/// layer's own (a 20 N shove through step 0 of hzd-0.5: it climbs the library and comes
-/// back down), and so do requested ones (`speed` events, several library gaits away, up and
-/// down, one transition step per library gait),
-/// under saturated computed torque and under the improved MPC (with u* as its inner input:
-/// `docs/predictive-control.md#library-gaits`), every step inside the cone and the limits.
+/// layer's own (a 10 N push through step 0 of hzd-0.5, which slips in step 1 without the
+/// layer: with it the walker climbs to hzd-0.7 and walks on at 0.70 m/s), and so do
+/// requested ones (`speed` events, several library gaits away, up and down, one transition
+/// step per library gait), under saturated computed torque and under the improved MPC (with
+/// u* as its inner input: `docs/predictive-control.md#library-gaits`), every step inside the
+/// cone and the limits.
 #[test]
 fn the_library_layer_walks_through_speed_changes_with_friction_enforced() {
-    let gait = |v: &str| repo().join(format!("assets/gaits/hzd-{v}.json"));
-    let shoved = simulate(&[
-        "--gait",
-        gait("0.5").to_str().unwrap(),
-        "--controller",
-        "ctpd-sat",
-        "--stride",
-        "library",
-        "--enforce-friction",
-        "--push",
-        "20",
-        "--push-step",
-        "0",
-        "--steps",
-        "20",
-    ]);
+    let gait = repo().join("assets/gaits/hzd-0.5.json");
+    let pushed = |layer: &str| {
+        simulate(&[
+            "--gait",
+            gait.to_str().unwrap(),
+            "--controller",
+            "ctpd-sat",
+            "--stride",
+            layer,
+            "--enforce-friction",
+            "--push",
+            "10",
+            "--push-step",
+            "0",
+            "--steps",
+            "20",
+        ])
+    };
+    let alone = pushed("off");
+    assert_eq!(
+        (
+            alone["fall"]["step"].as_u64(),
+            alone["fall"]["reason"].as_str()
+        ),
+        (Some(1), Some("slip"))
+    );
+    let shoved = pushed("library");
     assert_eq!(shoved["outcome"], "walked", "{}", shoved["fall"]);
-    let speeds: Vec<f64> = shoved["steps"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s["speed_mps"].as_f64().unwrap())
-        .collect();
-    assert!(speeds[1] > 0.9, "{speeds:?}");
-    assert!((speeds[19] - 0.6).abs() < 0.02, "{speeds:?}");
+    let speeds = rates(&shoved);
+    assert!(speeds[1] > 0.75, "{speeds:?}");
+    assert!((speeds[19] - 0.7).abs() < 0.01, "{speeds:?}");
     for (controller, inner, from, to) in [
         ("ctpd-sat", "", "0.5", 1.0),
         ("mpc-plus", "[mpc]\ninner = \"u-star\"\n", "0.8", 0.5),
@@ -439,5 +446,37 @@ fn the_library_layer_walks_through_speed_changes_with_friction_enforced() {
             replaced + refused > 0,
             "{controller} {from} → {to}: no transition checked"
         );
+    }
+}
+
+/// Issue #25 (review): every request between two library speeds walks 20 steps under
+/// saturated computed torque with the cone enforced, all 56 of them. A gentle step must fit
+/// the motors too, so none lands early off the next gait's orbit (before that check, every
+/// request from 1.2 m/s slipped in the step after the transition). Where no gentle step
+/// exists, between 1.1 and 1.2 m/s either way (at most 0.9 of the cone and of the motors),
+/// the transition waits and the walker stays on its gait; every other target is reached (within 5 % after 20 steps: ctpd-sat settles at
+/// 0.514 m/s on hzd-0.5, and comes down from 1.0 m/s to 0.521).
+#[test]
+fn every_library_speed_request_walks_with_friction_enforced() {
+    let speeds = ["0.5", "0.6", "0.7", "0.8", "0.9", "1.0", "1.1", "1.2"];
+    for from in speeds {
+        for to in speeds.into_iter().filter(|to| *to != from) {
+            let text = format!(
+                "controller = \"ctpd-sat\"\ngait = \"assets/gaits/hzd-{from}.json\"\n\
+                 steps = 20\nenforce_friction = true\n[[event]]\nt = 1.0\nspeed = {to}\n"
+            );
+            let (outcome, speeds, _, _) = run_counting_refusals(&text);
+            assert!(outcome.walked(), "{from} → {to}: {outcome:?}");
+            let ends = match (from, to) {
+                ("1.2", _) => 1.2,
+                (_, "1.2") => 1.1,
+                _ => to.parse::<f64>().unwrap(),
+            };
+            let last = speeds.last().unwrap();
+            assert!(
+                (last - ends).abs() < 0.05 * ends,
+                "{from} → {to}: {speeds:?}"
+            );
+        }
     }
 }

@@ -478,7 +478,8 @@ fn stride_rows(batches: usize, target: f64, model: &Model) -> Result<Vec<(String
         "/../assets/gaits/hzd-0.6.json"
     )))?;
     let search = median_seconds(batches.min(5), target, || {
-        let mut check = walker_control::gait::transition::FrictionCheck::new(0.6);
+        let mut check = walker_control::gait::transition::FrictionCheck::new(0.6)
+            .with_motors(Torques::from(walker_control::THESIS_LIMITS));
         black_box(check.gentle(model, &gait, &faster, black_box(&post)));
     });
     rows.push((

@@ -88,6 +88,9 @@ pub enum QpMethod {
     Clarabel,
 }
 
+/// The largest floor on the predicted normal force a user may ask for, N.
+pub const MAX_NORMAL_FORCE: f64 = 3000.0;
+
 /// Everything that defines one predictive controller.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MpcSettings {
@@ -213,9 +216,12 @@ impl MpcSettings {
         if !(self.power_floor.is_finite() && self.power_floor > 0.0) {
             return Err(format!("power floor {} must be positive", self.power_floor));
         }
-        if !(self.min_normal_force.is_finite() && self.min_normal_force >= 0.0) {
+        // More than ten times RABBIT's weight could never be met: every QP would fail.
+        if !(self.min_normal_force.is_finite()
+            && (0.0..=MAX_NORMAL_FORCE).contains(&self.min_normal_force))
+        {
             return Err(format!(
-                "minimum normal force {} must be finite and >= 0",
+                "minimum normal force {} must be in 0..={MAX_NORMAL_FORCE} N",
                 self.min_normal_force
             ));
         }
@@ -315,13 +321,20 @@ impl MpcOptions {
             if k.iter().any(|k| !(k.is_finite() && *k >= 0.0)) {
                 return Err("error weight scales must be finite and >= 0".into());
             }
-            for i in 0..10 {
-                s.q[i] *= k[i];
-                s.qf[i] *= k[i];
+            for (i, k) in k.iter().enumerate() {
+                s.q[i] *= k;
+                s.qf[i] *= k;
             }
         }
         if let Some(v) = self.min_normal_force {
             s.min_normal_force = v;
+        }
+        // Options that the resulting controller would not use are refused, not ignored.
+        if self.min_normal_force.is_some() && s.friction_cone.is_none() {
+            return Err("min_normal_force needs the contact rows (friction_cone > 0)".into());
+        }
+        if self.power_floor.is_some() && s.input_weight == InputWeight::Torque {
+            return Err("power_floor needs a power input weight (input_weight)".into());
         }
         s.validate()?;
         Ok(s)

@@ -11,7 +11,7 @@ use crate::gait::bezier::{Alpha, DEGREE};
 use crate::gait::hzd::{OutputDynamics, conjugate_momentum, on_manifold};
 use std::collections::HashMap;
 use walker_physics::kinematics::Pose;
-use walker_physics::{Model, Reaction, State};
+use walker_physics::{Model, Reaction, State, Torques};
 
 /// The transition gait `(α→β)` of book (7.11) and (7.13), all of degree M = 6.
 pub fn transition(a: &Gait, b: &Gait) -> Gait {
@@ -62,6 +62,8 @@ pub struct StanceForces {
     /// `[a, b, c]` of F_T and of F_N at the samples, N.
     tangential: Vec<[f64; 3]>,
     normal: Vec<[f64; 3]>,
+    /// `[a, b, c]` of each joint's u* at the samples, N m.
+    torques: Vec<[[f64; 3]; 4]>,
     /// σ+/σ- of the impact that ends the step (3.27).
     delta: f64,
 }
@@ -71,6 +73,8 @@ pub struct StanceForces {
 pub struct PredictedStep {
     /// The largest `|F_T / F_N|` along the step (infinite where F_N ≤ 0: the foot lifts).
     pub friction_ratio: f64,
+    /// The largest `|u*_i|` along the step, N m.
+    pub peak_torque: [f64; 4],
     /// σ- at the end of the step, and σ+ after its impact (3.27).
     pub sigma_minus: f64,
     pub sigma_plus_next: f64,
@@ -89,6 +93,7 @@ impl StanceForces {
             v_zero: Vec::with_capacity(k + 1),
             tangential: Vec::with_capacity(k + 1),
             normal: Vec::with_capacity(k + 1),
+            torques: Vec::with_capacity(k + 1),
             delta: 0.0,
         };
         let mut last = 0.0;
@@ -107,17 +112,20 @@ impl StanceForces {
                 let u = OutputDynamics::new(model, gait, &x).u_star();
                 u.iter()
                     .all(|v| v.is_finite())
-                    .then(|| model.ground_reaction(&x, &u, None))
+                    .then(|| (model.ground_reaction(&x, &u, None), u))
             };
             let (back, still, ahead) = (at(-1.0)?, at(0.0)?, at(1.0)?);
-            let fit = |f: fn(&Reaction) -> f64| {
+            let fit = |f: &dyn Fn(&(Reaction, Torques)) -> f64| {
                 let (m, c, p) = (f(&back), f(&still), f(&ahead));
                 [0.5 * (p + m) - c, 0.5 * (p - m), c]
             };
             forces.inertia.push(inertia);
             forces.v_zero.push(v);
-            forces.tangential.push(fit(|r| r.tangential));
-            forces.normal.push(fit(|r| r.normal));
+            forces.tangential.push(fit(&|(r, _)| r.tangential));
+            forces.normal.push(fit(&|(r, _)| r.normal));
+            forces
+                .torques
+                .push(std::array::from_fn(|i| fit(&|(_, u)| u[i])));
         }
         let (q, lambda) = on_manifold(gait, tm);
         let pre = State::new(q, lambda);
@@ -131,6 +139,7 @@ impl StanceForces {
     pub fn step(&self, sigma_plus: f64) -> Option<PredictedStep> {
         let zeta_plus = 0.5 * sigma_plus * sigma_plus;
         let mut ratio = 0.0f64;
+        let mut peak_torque = [0.0f64; 4];
         let mut sigma = sigma_plus;
         for j in 0..self.inertia.len() {
             let zeta = zeta_plus - self.v_zero[j];
@@ -146,9 +155,13 @@ impl StanceForces {
             } else {
                 f64::INFINITY
             });
+            for (peak, u) in peak_torque.iter_mut().zip(&self.torques[j]) {
+                *peak = peak.max(eval(*u).abs());
+            }
         }
         Some(PredictedStep {
             friction_ratio: ratio,
+            peak_torque,
             sigma_minus: sigma,
             sigma_plus_next: self.delta * sigma,
         })
@@ -183,7 +196,12 @@ pub struct FrictionCheck {
     pub mu: f64,
     /// The fraction of μ a predicted step may use ([`FrictionCheck::LIMIT`]).
     pub limit: f64,
+    /// The motors' torque limits, N m: a gentle step ([`FrictionCheck::gentle`]) needs at
+    /// most `limit` of each on the zero dynamics. `None`: not checked.
+    pub motors: Option<Torques>,
     forces: HashMap<GaitKey, Option<StanceForces>>,
+    /// [`FrictionCheck::gentle`]'s searches, by the pair and the σ+ bucket searched from.
+    gentle: HashMap<(GaitKey, GaitKey, i64), Option<Gait>>,
 }
 
 impl FrictionCheck {
@@ -196,7 +214,17 @@ impl FrictionCheck {
         FrictionCheck {
             mu,
             limit: FrictionCheck::LIMIT,
+            motors: None,
             forces: HashMap::new(),
+            gentle: HashMap::new(),
+        }
+    }
+
+    /// The check with the motors' torque limits for [`FrictionCheck::gentle`]'s steps.
+    pub fn with_motors(self, motors: Torques) -> FrictionCheck {
+        FrictionCheck {
+            motors: Some(motors),
+            ..self
         }
     }
 
@@ -240,12 +268,52 @@ impl FrictionCheck {
     /// post-impact set) and the last two (β's end: it ends on S ∩ Z_β). The middle ones are
     /// free; the book takes their average (7.13) as one simple choice. Here they move away
     /// from that average, one coefficient at a time by a shrinking step (a compass search,
-    /// deterministic), each move kept only if it lowers the predicted friction ratio, until
-    /// the step and β's steps after it are predicted inside `limit · μ`. The swing foot keeps
-    /// at least half of the book step's clearance in mid-step, so the search cannot buy
-    /// friction with a scuff.
+    /// deterministic), each move kept only if it lowers the predicted friction ratio, and the
+    /// search stops as soon as the step and β's steps after it are predicted inside
+    /// `limit · μ`. A candidate must also keep u* inside `limit` of the motors' limits along
+    /// its step (a step the motors cannot follow lands early, off β's orbit), and the swing
+    /// foot at least half of the book step's clearance in mid-step (no friction bought with a
+    /// scuff).
+    ///
+    /// The search starts from σ+ rounded to a 1 % bucket, so its answer depends on the pair
+    /// and the bucket only and is kept: a walker that repeats an impact near a fixed point
+    /// searches once. The answer is then checked from the exact σ+.
     pub fn gentle(&mut self, model: &Model, from: &Gait, to: &Gait, post: &State) -> Option<Gait> {
         let sigma = conjugate_momentum(model, post);
+        if !(sigma.is_finite() && sigma > 0.0) {
+            return None;
+        }
+        let bucket = (sigma.ln() / SIGMA_BUCKET).round();
+        let cache = (key(from), key(to), bucket as i64);
+        let found = match self.gentle.get(&cache) {
+            Some(found) => found.clone(),
+            None => {
+                let found = self.search(model, from, to, (bucket * SIGMA_BUCKET).exp());
+                self.gentle.insert(cache, found.clone());
+                found
+            }
+        }?;
+        let on = self.forces(model, to)?.clone();
+        let fits = StanceForces::new(model, &found)
+            .and_then(|f| f.step(sigma))
+            .is_some_and(|first| {
+                self.fits(&first) && followed(&first, &on) <= self.limit * self.mu
+            });
+        fits.then_some(found)
+    }
+
+    /// Whether a predicted step's torques fit `limit` of the motors.
+    fn fits(&self, step: &PredictedStep) -> bool {
+        self.motors.is_none_or(|motors| {
+            step.peak_torque
+                .iter()
+                .zip(motors.iter())
+                .all(|(u, m)| *u <= self.limit * m)
+        })
+    }
+
+    /// [`FrictionCheck::gentle`]'s compass search from σ+ = `sigma`.
+    fn search(&mut self, model: &Model, from: &Gait, to: &Gait, sigma: f64) -> Option<Gait> {
         let book = transition(from, to);
         let on = self.forces(model, to)?.clone();
         let floor = 0.5 * clearance(model, &book);
@@ -254,20 +322,21 @@ impl FrictionCheck {
             if clearance(model, g) < floor {
                 return f64::INFINITY;
             }
-            StanceForces::new(model, g)
-                .and_then(|f| f.step(sigma))
-                .map_or(f64::INFINITY, |first| followed(&first, &on))
+            match StanceForces::new(model, g).and_then(|f| f.step(sigma)) {
+                Some(first) if self.fits(&first) => followed(&first, &on),
+                _ => f64::INFINITY,
+            }
         };
         let mut best = book;
         let mut worst = score(&best);
         let mut evaluations = 0;
         let mut size = GENTLE_FIRST_MOVE;
-        'search: while worst > target && size >= GENTLE_LAST_MOVE {
+        'search: while size >= GENTLE_LAST_MOVE {
             let mut moved = false;
             for k in 2..=DEGREE - 2 {
                 for i in 0..4 {
                     for sign in [1.0, -1.0] {
-                        if evaluations == GENTLE_EVALUATIONS {
+                        if worst <= target || evaluations == GENTLE_EVALUATIONS {
                             break 'search;
                         }
                         evaluations += 1;
@@ -329,6 +398,8 @@ fn clearance(model: &Model, gait: &Gait) -> f64 {
 const GENTLE_FIRST_MOVE: f64 = 0.04;
 const GENTLE_LAST_MOVE: f64 = 0.0025;
 const GENTLE_EVALUATIONS: usize = 600;
+/// The width of [`FrictionCheck::gentle`]'s σ+ buckets, in ln σ+ (1 %).
+const SIGMA_BUCKET: f64 = 0.01;
 
 #[cfg(test)]
 mod tests {
@@ -409,7 +480,7 @@ mod tests {
     #[test]
     fn a_gentle_transition_keeps_the_end_columns_and_fits_the_cone() {
         let m = Model::rabbit();
-        let mut check = FrictionCheck::new(0.6);
+        let mut check = FrictionCheck::new(0.6).with_motors(Torques::new(75.0, 75.0, 50.0, 50.0));
         let (a, b) = (library("0.5"), library("0.6"));
         let post = m.impact(&a.x_minus).post;
         assert!(!check.admits(&m, &a, &b, &post));
@@ -420,10 +491,12 @@ mod tests {
         for k in [0, 1, DEGREE - 1, DEGREE] {
             assert_eq!(gentle.alpha.column(k), book.alpha.column(k), "column {k}");
         }
-        assert!((gentle.alpha.clone() - book.alpha.clone()).norm() > 1e-3);
+        assert!((gentle.alpha - book.alpha).norm() > 1e-3);
         let sigma = conjugate_momentum(&m, &post);
         let ratio = check.predicted_through(&m, &gentle, &b, sigma);
         assert!(ratio <= 0.9 * 0.6, "{ratio}");
+        let step = StanceForces::new(&m, &gentle).unwrap().step(sigma).unwrap();
+        assert!(check.fits(&step), "{:?}", step.peak_torque);
         assert!(clearance(&m, &gentle) >= 0.5 * clearance(&m, &book));
         assert!(clearance(&m, &book) > 0.01, "{}", clearance(&m, &book));
     }

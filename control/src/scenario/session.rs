@@ -244,12 +244,11 @@ impl Session {
             &setup.gait,
             &scenario.mpc,
         );
-        // Where the ground's cone is enforced, the transition steps respect it too.
-        schedule.set_friction_check(
-            scenario
-                .enforce_friction
-                .then(|| FrictionCheck::new(scenario.sim_config().mu)),
-        );
+        // Where the ground's cone is enforced, the transition steps respect it too (and a
+        // gentler step replacing one that would slip, the motors' limits).
+        schedule.set_friction_check(scenario.enforce_friction.then(|| {
+            FrictionCheck::new(scenario.sim_config().mu).with_motors(Torques::from(MOTOR_LIMITS))
+        }));
         schedule.set_lean(
             scenario
                 .lean
