@@ -695,6 +695,55 @@ fn bad_scenario_files_are_refused_naming_the_field() {
             "horizon",
         ),
         (
+            toml(
+                "mpc-floor.toml",
+                "controller = \"power-plus\"\n[mpc]\npower_floor = 0.0\n",
+            ),
+            "power floor 0 must be positive",
+        ),
+        (
+            toml(
+                "mpc-floor-torque.toml",
+                "controller = \"mpc\"\n[mpc]\npower_floor = 2.0\n",
+            ),
+            "power_floor needs a power input weight",
+        ),
+        (
+            toml(
+                "mpc-normal.toml",
+                "controller = \"mpc-plus\"\n[mpc]\nmin_normal_force = 1e9\n",
+            ),
+            "minimum normal force 1000000000 must be in 0..=3000 N",
+        ),
+        (
+            toml(
+                "mpc-normal-rows.toml",
+                "controller = \"mpc\"\n[mpc]\nmin_normal_force = 50.0\n",
+            ),
+            "min_normal_force needs the contact rows",
+        ),
+        (
+            toml(
+                "mpc-weight.toml",
+                "controller = \"mpc\"\n[mpc]\ninput_weight = \"bogus\"\n",
+            ),
+            "unknown variant `bogus`",
+        ),
+        (
+            toml(
+                "mpc-scale.toml",
+                "controller = \"mpc\"\n[mpc]\nerror_weight_scale = [1.0, 2.0]\n",
+            ),
+            "expected an array of length 10",
+        ),
+        (
+            toml(
+                "mpc-input-scale.toml",
+                "controller = \"mpc\"\n[mpc]\ninput_weight_scale = -1.0\n",
+            ),
+            "input weight scale -1 must be positive",
+        ),
+        (
             toml("gait.toml", "gait = \"/nonexistent/gait.json\"\n"),
             "gait file",
         ),
