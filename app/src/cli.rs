@@ -54,6 +54,8 @@ enum Command {
     Golden(GoldenArgs),
     /// The analytic plant against its rapier2d multibody twins, each metric with its tolerance.
     Crosscheck(CrosscheckArgs),
+    /// The walker in a browser: an HTTP + WebSocket server, one simulation per tab.
+    Serve(crate::commands::serve::ServeArgs),
     /// HZD gait design (thesis 3.66): SQP over the Bézier coefficients; --out gait.json.
     /// Exit code 1 when the design is infeasible or does not converge.
     Optimize(Box<OptimizeArgs>),
@@ -142,6 +144,7 @@ fn dispatch(cli: Cli, out: &mut dyn Write, err: &mut dyn Write) -> Result<i32> {
         Some(Command::Headless(h)) => window::headless(&h, out),
         Some(Command::Golden(g)) => golden::golden(&g, out),
         Some(Command::Crosscheck(c)) => analyses::crosscheck(&c, out),
+        Some(Command::Serve(s)) => crate::commands::serve::serve(&s, out),
         Some(Command::Optimize(o)) => {
             return Ok(if optimize::optimize(&o, out, err)? {
                 0

@@ -6,4 +6,5 @@ mod args;
 pub mod cli;
 mod commands;
 pub mod goldens;
+pub mod serve;
 pub mod viewer;

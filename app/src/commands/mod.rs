@@ -4,6 +4,7 @@
 pub mod analyses;
 pub mod golden;
 pub mod optimize;
+pub mod serve;
 pub mod simulate;
 pub mod sweep;
 pub mod window;

@@ -1,0 +1,221 @@
+//! `walker serve`: the walker in a browser. The binary serves one page (plain HTML and
+//! JavaScript drawing with Canvas2D, nothing fetched from elsewhere) and runs one simulation
+//! per browser tab in the server, each a [`crate::viewer::live::Live`], the model behind the
+//! window: the same mouse spring, push button, sliders, selectors, pause and timeline. The
+//! page talks to its session over a WebSocket ([`websocket`], [`protocol`]).
+//!
+//! Safe by default: it binds to 127.0.0.1 unless told otherwise, and says when it is reachable
+//! from the network; it serves three fixed paths and reads no file a message names; every
+//! message is validated, the size of one is capped and a flood is rate-limited
+//! ([`protocol`]); the sessions are capped by `--max-sessions`, and so are the connections
+//! waiting for their request.
+
+pub mod protocol;
+pub mod session;
+pub mod websocket;
+
+use anyhow::{Context, Result};
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Duration;
+use walker_sim::control::Scenario;
+
+/// The page and its script, compiled into the binary.
+const INDEX_HTML: &str = include_str!("../../web/index.html");
+const WALKER_JS: &str = include_str!("../../web/walker.js");
+
+/// The largest request head read (bytes).
+const MAX_REQUEST: usize = 8 * 1024;
+
+/// What `walker serve` was asked for.
+#[derive(Debug, Clone)]
+pub struct Options {
+    pub bind: SocketAddr,
+    pub scenario: Scenario,
+    pub max_sessions: usize,
+}
+
+/// Counts what is open at once; [`Slot`] gives a place back when dropped.
+#[derive(Debug, Default)]
+struct Counter(AtomicUsize);
+
+pub(crate) struct Slot(Arc<Counter>);
+
+impl Counter {
+    fn take(self: &Arc<Self>, cap: usize) -> Option<Slot> {
+        let mut n = self.0.load(Ordering::SeqCst);
+        loop {
+            if n >= cap {
+                return None;
+            }
+            match self
+                .0
+                .compare_exchange(n, n + 1, Ordering::SeqCst, Ordering::SeqCst)
+            {
+                Ok(_) => return Some(Slot(self.clone())),
+                Err(now) => n = now,
+            }
+        }
+    }
+}
+
+impl Drop for Slot {
+    fn drop(&mut self) {
+        self.0.0.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+/// Binds, prints the URL, and serves until killed.
+pub fn serve(options: Options, out: &mut dyn Write) -> Result<()> {
+    let listener = TcpListener::bind(options.bind)
+        .with_context(|| format!("--bind {}: cannot listen", options.bind))?;
+    let addr = listener.local_addr()?;
+    writeln!(out, "walker serve: open http://{addr}/ in a browser")?;
+    if addr.ip().is_loopback() {
+        writeln!(
+            out,
+            "only this machine can connect (--bind 0.0.0.0:{} for a class on the network)",
+            addr.port()
+        )?;
+    } else {
+        writeln!(
+            out,
+            "reachable from the network: anyone who can reach this machine at port {} can open a session",
+            addr.port()
+        )?;
+    }
+    writeln!(out, "at most {} sessions at once", options.max_sessions)?;
+    // Serving goes on if nobody reads the output any more.
+    let _ = out.flush();
+    let sessions = Arc::new(Counter::default());
+    let connections = Arc::new(Counter::default());
+    let options = Arc::new(options);
+    for stream in listener.incoming() {
+        let Ok(stream) = stream else { continue };
+        // Connections still sending their request: bounded, so slow clients cannot pile up.
+        let Some(waiting) = connections.take(4 * options.max_sessions + 8) else {
+            continue;
+        };
+        let (options, sessions) = (options.clone(), sessions.clone());
+        std::thread::spawn(move || handle(stream, waiting, &options, &sessions));
+    }
+    Ok(())
+}
+
+/// One connection: the page, its script, or a session's WebSocket.
+fn handle(mut stream: TcpStream, waiting: Slot, options: &Options, sessions: &Arc<Counter>) {
+    let _ = stream.set_read_timeout(Some(Duration::from_secs(10)));
+    let _ = stream.set_write_timeout(Some(Duration::from_secs(10)));
+    let Some(request) = read_request(&mut stream) else {
+        return;
+    };
+    match (request.method.as_str(), request.path.as_str()) {
+        ("GET", "/" | "/index.html") => {
+            respond(&mut stream, 200, "text/html; charset=utf-8", INDEX_HTML)
+        }
+        ("GET", "/walker.js") => respond(
+            &mut stream,
+            200,
+            "text/javascript; charset=utf-8",
+            WALKER_JS,
+        ),
+        ("GET", "/ws") => match request.websocket_key {
+            Some(key) => {
+                drop(waiting);
+                let reply = format!(
+                    "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
+                     Sec-WebSocket-Accept: {}\r\n\r\n",
+                    websocket::accept_key(&key)
+                );
+                if stream.write_all(reply.as_bytes()).is_err() {
+                    return;
+                }
+                let Ok(ws) = websocket::WebSocket::new(stream, session::POLL) else {
+                    return;
+                };
+                session::run(
+                    ws,
+                    &options.scenario,
+                    sessions.take(options.max_sessions),
+                    options.max_sessions,
+                );
+            }
+            None => respond(
+                &mut stream,
+                400,
+                "text/plain",
+                "a WebSocket upgrade is expected here\n",
+            ),
+        },
+        ("GET", _) => respond(&mut stream, 404, "text/plain", "not found\n"),
+        _ => respond(&mut stream, 405, "text/plain", "only GET\n"),
+    }
+}
+
+/// What a request asked for.
+struct Request {
+    method: String,
+    path: String,
+    /// `Sec-WebSocket-Key` of an upgrade request.
+    websocket_key: Option<String>,
+}
+
+/// Reads and parses a request head (httparse), at most [`MAX_REQUEST`] bytes.
+fn read_request(stream: &mut TcpStream) -> Option<Request> {
+    let mut buf = Vec::new();
+    let mut chunk = [0u8; 1024];
+    loop {
+        let n = stream.read(&mut chunk).ok()?;
+        if n == 0 {
+            return None;
+        }
+        buf.extend_from_slice(&chunk[..n]);
+        let mut headers = [httparse::EMPTY_HEADER; 32];
+        let mut req = httparse::Request::new(&mut headers);
+        match req.parse(&buf) {
+            Ok(httparse::Status::Complete(_)) => {
+                let header = |name: &str| {
+                    req.headers
+                        .iter()
+                        .find(|h| h.name.eq_ignore_ascii_case(name))
+                        .and_then(|h| std::str::from_utf8(h.value).ok())
+                        .map(str::to_string)
+                };
+                let upgrade =
+                    header("upgrade").is_some_and(|u| u.eq_ignore_ascii_case("websocket"));
+                let path = req.path?.split('?').next().unwrap_or("/").to_string();
+                return Some(Request {
+                    method: req.method?.to_string(),
+                    path,
+                    websocket_key: header("sec-websocket-key").filter(|_| upgrade),
+                });
+            }
+            Ok(httparse::Status::Partial) if buf.len() < MAX_REQUEST => continue,
+            _ => {
+                respond(stream, 400, "text/plain", "bad request\n");
+                return None;
+            }
+        }
+    }
+}
+
+/// A whole response; the page may load only what this server serves.
+fn respond(stream: &mut TcpStream, status: u16, content_type: &str, body: &str) {
+    let reason = match status {
+        200 => "OK",
+        400 => "Bad Request",
+        404 => "Not Found",
+        _ => "Method Not Allowed",
+    };
+    let head = format!(
+        "HTTP/1.1 {status} {reason}\r\nContent-Type: {content_type}\r\nContent-Length: {}\r\n\
+         Cache-Control: no-store\r\nX-Content-Type-Options: nosniff\r\n\
+         Content-Security-Policy: default-src 'self'; connect-src 'self'; style-src 'self' 'unsafe-inline'\r\n\
+         Connection: close\r\n\r\n",
+        body.len()
+    );
+    let _ = stream.write_all(head.as_bytes());
+    let _ = stream.write_all(body.as_bytes());
+}

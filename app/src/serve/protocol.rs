@@ -1,0 +1,255 @@
+//! The messages between the page and its session, as JSON text frames.
+//!
+//! Page → server ([`Input`]): each is validated before it touches the simulation (finite
+//! numbers inside the window's ranges, names from the registries); a bad one gets an
+//! `{"type": "error", "message": …}` reply and changes nothing. At most [`RATE`] messages a
+//! second are taken, with bursts of [`BURST`]; past that they are refused with an error
+//! reply, and a client that keeps flooding is disconnected.
+//!
+//! Server → page: `hello` (the choices: controllers, library speeds, stride layers, the
+//! sliders' ranges and the torque limits), then a `frame` about 60 times a second (the
+//! skeleton as links and contact points, the push, the fall, the clock, the latest sample for
+//! the plots), `recording` (the run as a scenario file, on `save`), and `error`.
+
+use crate::viewer::live::{MASS_SCALE_RANGE, NOISE_RANGE};
+use serde::Deserialize;
+use std::time::Instant;
+use walker_sim::control::controllers::CONTROLLERS;
+use walker_sim::control::scenario::StrideMode;
+use walker_sim::physics::Vec2;
+
+/// Messages a second the session takes, and the burst above it.
+pub const RATE: f64 = 200.0;
+pub const BURST: f64 = 400.0;
+/// Refused messages after which the client is disconnected.
+pub const FLOOD: usize = 2000;
+/// How far from the walker a drag anchor may be (m).
+pub const DRAG_REACH: f64 = 50.0;
+
+/// What the page asks.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Input {
+    /// The mouse spring's anchor, world coordinates (m).
+    Drag {
+        x: f64,
+        y: f64,
+    },
+    Release,
+    /// The push button (the window's default push).
+    Push,
+    Pause {
+        paused: bool,
+    },
+    Reset,
+    Mass {
+        scale: f64,
+    },
+    Noise {
+        percent: f64,
+    },
+    Controller {
+        name: String,
+    },
+    /// A library speed, from the next impact.
+    Speed {
+        speed: f64,
+    },
+    Stride {
+        mode: String,
+    },
+    /// Shows the run at simulated time `t` (the timeline).
+    Seek {
+        t: f64,
+    },
+    /// Asks for the run as a scenario file.
+    Save,
+}
+
+/// A validated input, ready for the session.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Action {
+    Drag(Vec2),
+    Release,
+    Push,
+    Pause(bool),
+    Reset,
+    Mass(f64),
+    Noise(f64),
+    Controller(String),
+    Speed(f64),
+    Stride(StrideMode),
+    Seek(f64),
+    Save,
+}
+
+/// Parses and checks one message; the error is one line for the reply.
+pub fn parse(text: &str, speeds: &[f64]) -> Result<Action, String> {
+    let input: Input = serde_json::from_str(text).map_err(|e| format!("bad message: {e}"))?;
+    let finite = |what: &str, v: f64| {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(format!("{what} must be a finite number"))
+        }
+    };
+    let within = |what: &str, v: f64, (lo, hi): (f64, f64)| {
+        if (lo..=hi).contains(&finite(what, v)?) {
+            Ok(v)
+        } else {
+            Err(format!("{what} must be in [{lo}, {hi}] (got {v})"))
+        }
+    };
+    Ok(match input {
+        Input::Drag { x, y } => {
+            let (x, y) = (finite("drag x", x)?, finite("drag y", y)?);
+            if y.abs() > DRAG_REACH || x.abs() > 1e6 {
+                return Err(format!("drag anchor ({x}, {y}) is out of reach"));
+            }
+            Action::Drag(Vec2::new(x, y))
+        }
+        Input::Release => Action::Release,
+        Input::Push => Action::Push,
+        Input::Pause { paused } => Action::Pause(paused),
+        Input::Reset => Action::Reset,
+        Input::Mass { scale } => Action::Mass(within("torso mass scale", scale, MASS_SCALE_RANGE)?),
+        Input::Noise { percent } => Action::Noise(within("noise percent", percent, NOISE_RANGE)?),
+        Input::Controller { name } => {
+            if !CONTROLLERS.iter().any(|c| c.name == name) {
+                return Err(format!(
+                    "unknown controller `{}`",
+                    name.chars().take(40).collect::<String>()
+                ));
+            }
+            Action::Controller(name)
+        }
+        Input::Speed { speed } => {
+            let speed = finite("speed", speed)?;
+            if !speeds.iter().any(|s| (s - speed).abs() < 1e-6) {
+                return Err(format!("no library gait walks at {speed} m/s"));
+            }
+            Action::Speed(speed)
+        }
+        Input::Stride { mode } => Action::Stride(match mode.as_str() {
+            "off" => StrideMode::Off,
+            "pi" => StrideMode::Pi,
+            "library" => StrideMode::Library,
+            "library+pi" => StrideMode::LibraryPi,
+            _ => return Err("stride must be one of off, pi, library, library+pi".into()),
+        }),
+        Input::Seek { t } => Action::Seek(finite("seek t", t)?),
+        Input::Save => Action::Save,
+    })
+}
+
+/// A token bucket: [`RATE`] a second, [`BURST`] deep.
+#[derive(Debug, Clone)]
+pub struct RateLimit {
+    tokens: f64,
+    last: Instant,
+    /// Messages refused so far.
+    pub refused: usize,
+}
+
+impl Default for RateLimit {
+    fn default() -> Self {
+        RateLimit {
+            tokens: BURST,
+            last: Instant::now(),
+            refused: 0,
+        }
+    }
+}
+
+impl RateLimit {
+    /// Whether one more message may be taken now.
+    pub fn take(&mut self, now: Instant) -> bool {
+        let dt = now.saturating_duration_since(self.last).as_secs_f64();
+        self.last = now;
+        self.tokens = (self.tokens + dt * RATE).min(BURST);
+        if self.tokens >= 1.0 {
+            self.tokens -= 1.0;
+            true
+        } else {
+            self.refused += 1;
+            false
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SPEEDS: &[f64] = &[0.5, 0.6];
+
+    #[test]
+    fn good_messages_become_actions() {
+        assert_eq!(
+            parse(r#"{"type":"drag","x":1.5,"y":0.9}"#, SPEEDS),
+            Ok(Action::Drag(Vec2::new(1.5, 0.9)))
+        );
+        assert_eq!(
+            parse(r#"{"type":"mass","scale":2}"#, SPEEDS),
+            Ok(Action::Mass(2.0))
+        );
+        assert_eq!(
+            parse(r#"{"type":"controller","name":"mpc-plus"}"#, SPEEDS),
+            Ok(Action::Controller("mpc-plus".into()))
+        );
+        assert_eq!(
+            parse(r#"{"type":"speed","speed":0.6}"#, SPEEDS),
+            Ok(Action::Speed(0.6))
+        );
+        assert_eq!(
+            parse(r#"{"type":"stride","mode":"library+pi"}"#, SPEEDS),
+            Ok(Action::Stride(StrideMode::LibraryPi))
+        );
+    }
+
+    /// Every hostile message is refused in one line, naming what is wrong.
+    #[test]
+    fn bad_messages_are_refused_naming_the_fault() {
+        for (text, needle) in [
+            ("", "bad message"),
+            ("not json", "bad message"),
+            ("[1,2]", "bad message"),
+            (r#"{"type":"teleport"}"#, "unknown variant"),
+            (r#"{"type":"drag","x":1}"#, "missing field `y`"),
+            (r#"{"type":"drag","x":1,"y":2,"z":3}"#, "unknown field `z`"),
+            (r#"{"type":"drag","x":"1","y":2}"#, "bad message"),
+            (r#"{"type":"drag","x":1e999,"y":2}"#, "bad message"),
+            (r#"{"type":"drag","x":0,"y":1e9}"#, "out of reach"),
+            (
+                r#"{"type":"mass","scale":0}"#,
+                "torso mass scale must be in [0.5, 3]",
+            ),
+            (r#"{"type":"mass","scale":-1}"#, "torso mass scale"),
+            (r#"{"type":"noise","percent":101}"#, "noise percent"),
+            (
+                r#"{"type":"controller","name":"../../etc/passwd"}"#,
+                "unknown controller",
+            ),
+            (r#"{"type":"speed","speed":0.55}"#, "no library gait"),
+            (r#"{"type":"stride","mode":"pd"}"#, "stride must be one of"),
+            (r#"{"type":"pause","paused":"yes"}"#, "bad message"),
+        ] {
+            let e = parse(text, SPEEDS).expect_err(text);
+            assert!(e.contains(needle), "{text}: {e}");
+            assert!(!e.contains('\n'), "{text}: {e}");
+        }
+    }
+
+    #[test]
+    fn the_rate_limit_takes_a_burst_then_the_rate() {
+        let mut limit = RateLimit::default();
+        let t0 = limit.last;
+        let burst = (0..1000).filter(|_| limit.take(t0)).count();
+        assert_eq!(burst, BURST as usize);
+        // One second later, RATE more.
+        let later = t0 + std::time::Duration::from_secs(1);
+        let more = (0..1000).filter(|_| limit.take(later)).count();
+        assert_eq!(more, RATE as usize);
+        assert_eq!(limit.refused, 2000 - BURST as usize - RATE as usize);
+    }
+}

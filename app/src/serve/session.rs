@@ -1,0 +1,207 @@
+//! One browser tab's simulation: a [`Live`] (the window's model) driven by the tab's messages
+//! and by the wall clock, sending a frame about 60 times a second.
+
+use crate::serve::Slot;
+use crate::serve::protocol::{self, Action, RateLimit};
+use crate::serve::websocket::{Message, WebSocket};
+use crate::viewer::live::{Live, MASS_SCALE_RANGE, NOISE_RANGE};
+use serde_json::{Value, json};
+use std::time::{Duration, Instant};
+use walker_sim::control::Scenario;
+use walker_sim::control::controllers::CONTROLLERS;
+use walker_sim::control::gait::library::{GaitLibrary, default_dir};
+use walker_sim::physics::kinematics::Skeleton;
+use walker_sim::physics::{Outcome, Vec2};
+
+/// How long a read waits for the page before the loop simulates and sends.
+pub const POLL: Duration = Duration::from_millis(2);
+/// Between frames sent.
+const FRAME: Duration = Duration::from_micros(16_667);
+
+/// Serves one session until the page closes (or breaks the protocol). Without a `slot` the
+/// cap is reached: the page is told so, and the connection closed.
+pub(crate) fn run(mut ws: WebSocket, scenario: &Scenario, slot: Option<Slot>, cap: usize) {
+    let Some(_slot) = slot else {
+        let _ = ws.send_text(
+            &json!({
+                "type": "full",
+                "message": format!("all {cap} sessions of this server are in use; try again when a tab closes"),
+            })
+            .to_string(),
+        );
+        ws.close(1013, "sessions full");
+        return;
+    };
+    let mut base = scenario.clone();
+    // The page walks until the user stops it.
+    base.steps = 100_000;
+    base.duration = None;
+    let mut live = match Live::new(base) {
+        Ok(l) => l,
+        Err(e) => {
+            let _ = ws.send_text(&error(&format!("{e:#}")));
+            ws.close(1011, "cannot start the scenario");
+            return;
+        }
+    };
+    let library = GaitLibrary::scan(&default_dir());
+    let speeds: Vec<f64> = library.speeds.iter().map(|g| g.speed).collect();
+    let hello = json!({
+        "type": "hello",
+        "controllers": CONTROLLERS.iter().map(|c| json!({"name": c.name, "summary": c.summary})).collect::<Vec<_>>(),
+        "controller": live.settings.controller,
+        "speeds": speeds,
+        "strides": ["off", "pi", "library", "library+pi"],
+        "mass_range": [MASS_SCALE_RANGE.0, MASS_SCALE_RANGE.1],
+        "noise_range": [NOISE_RANGE.0, NOISE_RANGE.1],
+        "limits": walker_sim::control::THESIS_LIMITS,
+    });
+    if ws.send_text(&hello.to_string()).is_err() {
+        return;
+    }
+    let mut limit = RateLimit::default();
+    let mut last = Instant::now();
+    let mut next_frame = last;
+    loop {
+        // Everything the page sent, then the simulation up to now, then a frame when due.
+        loop {
+            match ws.read() {
+                Ok(Some(Message::Text(text))) => {
+                    if !limit.take(Instant::now()) {
+                        if limit.refused > protocol::FLOOD {
+                            ws.close(1008, "too many messages");
+                            return;
+                        }
+                        if limit.refused % 100 == 1 {
+                            let _ = ws.send_text(&error("too many messages: slow down"));
+                        }
+                        continue;
+                    }
+                    match protocol::parse(&text, &speeds) {
+                        Ok(action) => {
+                            if let Some(reply) = act(&mut live, action) {
+                                if ws.send_text(&reply).is_err() {
+                                    return;
+                                }
+                            }
+                        }
+                        Err(e) => {
+                            if ws.send_text(&error(&e)).is_err() {
+                                return;
+                            }
+                        }
+                    }
+                }
+                Ok(Some(Message::Close)) | Err(_) => return,
+                Ok(None) => break,
+            }
+        }
+        let now = Instant::now();
+        live.advance(now.duration_since(last).as_secs_f64());
+        last = now;
+        if now >= next_frame {
+            if ws.send_text(&frame(&live).to_string()).is_err() {
+                return;
+            }
+            next_frame = (next_frame + FRAME).max(now);
+        }
+    }
+}
+
+fn error(message: &str) -> String {
+    json!({"type": "error", "message": message}).to_string()
+}
+
+/// Applies one action; a reply for the page, if it has one.
+fn act(live: &mut Live, action: Action) -> Option<String> {
+    match action {
+        Action::Drag(anchor) => live.set_drag(Some(anchor)),
+        Action::Release => live.set_drag(None),
+        Action::Push => live.push_now(),
+        Action::Pause(paused) => live.set_paused(paused),
+        Action::Reset => live.reset(),
+        Action::Mass(scale) => {
+            live.settings.torso_mass_scale = scale;
+            live.apply_plant_settings();
+        }
+        Action::Noise(percent) => {
+            live.settings.noise_percent = percent;
+            live.apply_plant_settings();
+        }
+        Action::Controller(name) => live.set_controller(&name),
+        Action::Speed(speed) => live.request_speed(speed),
+        Action::Stride(mode) => live.set_stride(mode),
+        Action::Seek(t) => {
+            live.set_paused(true);
+            live.seek(t);
+        }
+        Action::Save => {
+            return Some(match toml::to_string(&live.recording()) {
+                Ok(text) => json!({"type": "recording", "toml": text}).to_string(),
+                Err(e) => error(&format!("cannot write the run: {e}")),
+            });
+        }
+    }
+    live.error.take().map(|e| error(&e))
+}
+
+/// The links of a skeleton, as the page draws them: `[x1, y1, x2, y2]` each, and the points
+/// that touch the ground.
+fn links(s: &Skeleton) -> (Vec<[f64; 4]>, Vec<[f64; 2]>) {
+    let seg = |a: Vec2, b: Vec2| [a.x, a.y, b.x, b.y];
+    (
+        vec![
+            seg(s.stance_foot, s.stance_knee),
+            seg(s.stance_knee, s.hip),
+            seg(s.hip, s.swing_knee),
+            seg(s.swing_knee, s.swing_foot),
+            seg(s.hip, s.torso_top),
+        ],
+        vec![
+            [s.stance_foot.x, s.stance_foot.y],
+            [s.swing_foot.x, s.swing_foot.y],
+        ],
+    )
+}
+
+/// What the page draws at the tick shown.
+fn frame(live: &Live) -> Value {
+    let skeleton = live.skeleton();
+    let (links, contacts) = links(&skeleton);
+    let push = live.push_shown();
+    let (com, _) = live.torso_com();
+    let sample = live
+        .viewed()
+        .or_else(|| live.sim().trajectory.samples.last());
+    let outcome = live.outcome();
+    let (lo, hi) = live.timeline();
+    json!({
+        "type": "frame",
+        "t": live.view_time(),
+        "live": live.viewed().is_none(),
+        "timeline": [lo, hi],
+        "paused": live.settings.paused,
+        "controller": live.settings.controller,
+        "links": links,
+        "contacts": contacts,
+        "joints": [[skeleton.stance_knee.x, skeleton.stance_knee.y], [skeleton.hip.x, skeleton.hip.y], [skeleton.swing_knee.x, skeleton.swing_knee.y]],
+        "grab": [com.x, com.y],
+        "push": {
+            "torso": [push.torso.x, push.torso.y],
+            "hip": [push.hip.x, push.hip.y],
+            "drag": [live.drag.x, live.drag.y],
+            "anchor": live.drag_anchor.map(|a| [a.x, a.y]),
+        },
+        "fell": match outcome {
+            Some(Outcome::Fell { step, time, reason }) => json!({"step": step, "t": time, "reason": reason.as_str()}),
+            _ => Value::Null,
+        },
+        "sample": sample.map(|s| json!({
+            "t": s.t,
+            "step": s.step,
+            "q": s.state.q.as_slice(),
+            "u": s.u.as_slice(),
+            "ratio": if s.grf.normal > 1.0 { (s.grf.tangential / s.grf.normal).abs() } else { 0.0 },
+        })),
+    })
+}

@@ -1,0 +1,321 @@
+//! `walker serve` through its protocol, without a browser: the real binary on the loopback
+//! interface, a minimal WebSocket client (masked frames, RFC 6455), and what a class of
+//! tabs does: sessions of their own up to the cap, a tab that closes freeing its place,
+//! hostile messages refused without effect, a push until the walker falls, and the saved run
+//! replayed by `walker simulate` to the same fall.
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// A running `walker serve` on a free port, killed when dropped.
+struct Server {
+    child: Child,
+    addr: String,
+    /// The server's output, kept open.
+    _out: BufReader<std::process::ChildStdout>,
+}
+
+impl Server {
+    fn start(args: &[&str]) -> Server {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_walker"))
+            .args(["serve", "--bind", "127.0.0.1:0"])
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("walker serve starts");
+        let mut line = String::new();
+        let mut out = BufReader::new(child.stdout.take().unwrap());
+        out.read_line(&mut line).unwrap();
+        let addr = line
+            .split("http://")
+            .nth(1)
+            .and_then(|s| s.split('/').next())
+            .unwrap_or_else(|| panic!("no URL in {line:?}"))
+            .to_string();
+        Server {
+            child,
+            addr,
+            _out: out,
+        }
+    }
+
+    fn get(&self, request: &str) -> String {
+        let mut s = TcpStream::connect(&self.addr).unwrap();
+        s.write_all(request.as_bytes()).unwrap();
+        let mut out = String::new();
+        s.read_to_string(&mut out).unwrap();
+        out
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// A WebSocket client, as a browser tab.
+struct Tab {
+    stream: TcpStream,
+    pending: Vec<u8>,
+}
+
+impl Tab {
+    fn open(server: &Server) -> Tab {
+        let mut stream = TcpStream::connect(&server.addr).unwrap();
+        stream
+            .set_read_timeout(Some(Duration::from_secs(10)))
+            .unwrap();
+        write!(
+            stream,
+            "GET /ws HTTP/1.1\r\nHost: {}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
+             Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n",
+            server.addr
+        )
+        .unwrap();
+        let mut head = Vec::new();
+        let mut byte = [0u8];
+        while !head.ends_with(b"\r\n\r\n") {
+            stream.read_exact(&mut byte).unwrap();
+            head.push(byte[0]);
+        }
+        let head = String::from_utf8(head).unwrap();
+        assert!(head.starts_with("HTTP/1.1 101"), "{head}");
+        assert!(
+            head.contains("Sec-WebSocket-Accept: s3pPLMBiTxaQ9kYGzzhZRbK+xOo="),
+            "{head}"
+        );
+        Tab {
+            stream,
+            pending: Vec::new(),
+        }
+    }
+
+    /// Sends one masked frame.
+    fn send_frame(&mut self, opcode: u8, payload: &[u8]) {
+        let mask = [0x37, 0xfa, 0x21, 0x3d];
+        let mut f = vec![0x80 | opcode];
+        match payload.len() {
+            n if n < 126 => f.push(0x80 | n as u8),
+            n if n < 65536 => {
+                f.push(0x80 | 126);
+                f.extend_from_slice(&(n as u16).to_be_bytes());
+            }
+            n => {
+                f.push(0x80 | 127);
+                f.extend_from_slice(&(n as u64).to_be_bytes());
+            }
+        }
+        f.extend_from_slice(&mask);
+        f.extend(payload.iter().enumerate().map(|(i, b)| b ^ mask[i % 4]));
+        let _ = self.stream.write_all(&f);
+    }
+
+    fn send(&mut self, text: &str) {
+        self.send_frame(0x1, text.as_bytes());
+    }
+
+    /// The next frame: its opcode and payload (None when the connection ended).
+    fn frame(&mut self) -> Option<(u8, Vec<u8>)> {
+        loop {
+            let p = &self.pending;
+            if p.len() >= 2 {
+                let (len, head) = match p[1] & 0x7f {
+                    126 if p.len() >= 4 => (u16::from_be_bytes([p[2], p[3]]) as usize, 4),
+                    127 if p.len() >= 10 => (
+                        u64::from_be_bytes(p[2..10].try_into().unwrap()) as usize,
+                        10,
+                    ),
+                    126 | 127 => (usize::MAX, 0),
+                    n => (n as usize, 2),
+                };
+                if len != usize::MAX && p.len() >= head + len {
+                    let out = (p[0] & 0x0f, p[head..head + len].to_vec());
+                    self.pending.drain(..head + len);
+                    return Some(out);
+                }
+            }
+            let mut buf = [0u8; 65536];
+            match self.stream.read(&mut buf) {
+                Ok(0) | Err(_) => return None,
+                Ok(n) => self.pending.extend_from_slice(&buf[..n]),
+            }
+        }
+    }
+
+    /// The next JSON message of `kind` (frames of other kinds are skipped), or the close code.
+    fn next(&mut self, kind: &str) -> Result<serde_json::Value, u16> {
+        loop {
+            match self.frame() {
+                Some((0x1, text)) => {
+                    let v: serde_json::Value = serde_json::from_slice(&text).unwrap();
+                    if v["type"] == kind {
+                        return Ok(v);
+                    }
+                }
+                Some((0x8, body)) => {
+                    return Err(body
+                        .get(..2)
+                        .map_or(1005, |b| u16::from_be_bytes([b[0], b[1]])));
+                }
+                Some(_) => {}
+                None => return Err(1006),
+            }
+        }
+    }
+}
+
+#[test]
+fn the_page_and_its_script_are_served_and_nothing_else() {
+    let server = Server::start(&[]);
+    let page = server.get("GET / HTTP/1.1\r\nHost: x\r\n\r\n");
+    assert!(page.starts_with("HTTP/1.1 200 OK"), "{page}");
+    assert!(page.contains("<canvas id=\"scene\">") && page.contains("walker.js"));
+    assert!(page.contains("Content-Security-Policy: default-src 'self'"));
+    let script = server.get("GET /walker.js HTTP/1.1\r\n\r\n");
+    assert!(script.contains("text/javascript") && script.contains("new WebSocket"));
+    for (request, status) in [
+        ("GET /../Cargo.toml HTTP/1.1\r\n\r\n", "404"),
+        ("GET /etc/passwd HTTP/1.1\r\n\r\n", "404"),
+        ("POST / HTTP/1.1\r\nContent-Length: 0\r\n\r\n", "405"),
+        ("GET /ws HTTP/1.1\r\n\r\n", "400"),
+        ("garbage\r\n\r\n", "400"),
+    ] {
+        let reply = server.get(request);
+        assert!(
+            reply.starts_with(&format!("HTTP/1.1 {status}")),
+            "{request:?}: {reply}"
+        );
+    }
+}
+
+/// Each tab has its own session, up to `--max-sessions`; past the cap the tab is told so;
+/// a tab that closes frees its place.
+#[test]
+fn sessions_are_one_per_tab_capped_and_freed() {
+    let server = Server::start(&["--max-sessions", "2"]);
+    let mut a = Tab::open(&server);
+    let mut b = Tab::open(&server);
+    let hello = a.next("hello").unwrap();
+    assert_eq!(hello["controller"], "mpc");
+    assert_eq!(hello["controllers"].as_array().unwrap().len(), 6);
+    b.next("hello").unwrap();
+    // Two sessions of their own: a paused one stops, the other walks on.
+    a.send(r#"{"type":"pause","paused":true}"#);
+    let t = |tab: &mut Tab| {
+        let mut f = tab.next("frame").unwrap();
+        for _ in 0..10 {
+            f = tab.next("frame").unwrap();
+        }
+        f["t"].as_f64().unwrap()
+    };
+    let (a0, b0) = (t(&mut a), t(&mut b));
+    std::thread::sleep(Duration::from_millis(300));
+    let (a1, b1) = (t(&mut a), t(&mut b));
+    assert_eq!(a0, a1, "the paused session stays");
+    assert!(b1 > b0 + 0.1, "the other walks on: {b0} → {b1}");
+    // The third tab is told, and closed.
+    let mut c = Tab::open(&server);
+    let full = c.next("full").unwrap();
+    assert!(
+        full["message"].as_str().unwrap().contains("all 2 sessions"),
+        "{full}"
+    );
+    assert_eq!(c.next("hello"), Err(1013));
+    // A tab closes: its place is free again.
+    a.send_frame(0x8, &1000u16.to_be_bytes());
+    drop(a);
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        let mut d = Tab::open(&server);
+        match d.next("hello") {
+            Ok(_) => break,
+            Err(_) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(100)),
+            Err(code) => panic!("no session freed: {code}"),
+        }
+    }
+}
+
+/// Hostile messages get an error reply and change nothing; an oversized one closes the
+/// connection with 1009, a binary one with 1003.
+#[test]
+fn hostile_messages_are_refused() {
+    let server = Server::start(&[]);
+    let mut tab = Tab::open(&server);
+    tab.next("hello").unwrap();
+    for (message, needle) in [
+        ("{", "bad message"),
+        (r#"{"type":"mass","scale":1e308}"#, "torso mass scale"),
+        (
+            r#"{"type":"controller","name":"rm -rf"}"#,
+            "unknown controller",
+        ),
+        (r#"{"type":"drag","x":0,"y":"x"}"#, "bad message"),
+        (r#"{"type":"speed","speed":7}"#, "no library gait"),
+    ] {
+        tab.send(message);
+        let e = tab.next("error").unwrap();
+        assert!(
+            e["message"].as_str().unwrap().contains(needle),
+            "{message}: {e}"
+        );
+    }
+    // Nothing changed: the controller is the one it was, and the walker walks.
+    let f = tab.next("frame").unwrap();
+    assert_eq!(f["controller"], "mpc");
+    assert!(f["fell"].is_null());
+    tab.send(&"x".repeat(20_000));
+    assert_eq!(tab.next("frame").err(), Some(1009));
+    let mut tab = Tab::open(&server);
+    tab.next("hello").unwrap();
+    tab.send_frame(0x2, b"\x00\x01");
+    assert_eq!(tab.next("frame").err(), Some(1003));
+}
+
+/// Drag the torso back until the walker falls, read the banner's reason, save the run: the
+/// CLI replays the saved scenario to the same fall.
+#[test]
+fn a_dragged_fall_saves_a_run_the_cli_replays_to_the_same_fall() {
+    let server = Server::start(&[]);
+    let mut tab = Tab::open(&server);
+    tab.next("hello").unwrap();
+    let f = tab.next("frame").unwrap();
+    let grab = f["grab"].as_array().unwrap();
+    let (x, y) = (grab[0].as_f64().unwrap(), grab[1].as_f64().unwrap());
+    tab.send(&format!(r#"{{"type":"drag","x":{},"y":{y}}}"#, x - 2.0));
+    let fell = loop {
+        let f = tab.next("frame").unwrap();
+        if !f["fell"].is_null() {
+            break f["fell"].clone();
+        }
+    };
+    tab.send(r#"{"type":"save"}"#);
+    let recording = tab.next("recording").unwrap();
+    let dir = std::env::temp_dir().join(format!("walker-serve-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("run.toml");
+    std::fs::write(&path, recording["toml"].as_str().unwrap()).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_walker"))
+        .args(["simulate", "--json", "--scenario"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let replay: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(replay["fall"]["reason"], fell["reason"]);
+    assert_eq!(replay["fall"]["step"], fell["step"]);
+    assert_eq!(
+        replay["fall"]["time"].as_f64(),
+        fell["t"].as_f64(),
+        "the same tick"
+    );
+}
