@@ -79,10 +79,10 @@ pub(crate) fn run(mut ws: WebSocket, scenario: &Scenario, slot: Option<Slot>, ca
                     }
                     match protocol::parse(&text, &speeds) {
                         Ok(action) => {
-                            if let Some(reply) = act(&mut live, action) {
-                                if ws.send_text(&reply).is_err() {
-                                    return;
-                                }
+                            if let Some(reply) = act(&mut live, action)
+                                && ws.send_text(&reply).is_err()
+                            {
+                                return;
                             }
                         }
                         Err(e) => {
@@ -182,6 +182,8 @@ fn frame(live: &Live) -> Value {
         "timeline": [lo, hi],
         "paused": live.settings.paused,
         "controller": live.settings.controller,
+        "mass": live.settings.torso_mass_scale,
+        "noise": live.settings.noise_percent,
         "links": links,
         "contacts": contacts,
         "joints": [[skeleton.stance_knee.x, skeleton.stance_knee.y], [skeleton.hip.x, skeleton.hip.y], [skeleton.swing_knee.x, skeleton.swing_knee.y]],

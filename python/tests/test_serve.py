@@ -1,0 +1,103 @@
+"""`walker serve` in a real browser (Debian's Chromium and ChromeDriver, which `scripts/test`
+installs; nothing is downloaded): the page opens and the walker walks, a drag on the torso
+pushes it until it falls and the banner gives the reason, the mass slider reaches the
+session, and the saved run replays in the CLI to the same fall tick."""
+
+import json
+import pathlib
+import shutil
+import subprocess
+import time
+
+import pytest
+from selenium import webdriver
+from selenium.webdriver.chrome.service import Service
+from selenium.webdriver.common.actions.action_builder import ActionBuilder
+from selenium.webdriver.common.by import By
+from selenium.webdriver.common.keys import Keys
+from selenium.webdriver.support.ui import WebDriverWait
+
+CHROMIUM, DRIVER = shutil.which("chromium"), shutil.which("chromedriver")
+
+
+@pytest.fixture
+def server(walker_bin):
+    proc = subprocess.Popen(
+        [walker_bin, "serve", "--bind", "127.0.0.1:0"], stdout=subprocess.PIPE, text=True
+    )
+    line = proc.stdout.readline()
+    assert "http://" in line, line
+    yield line.split("http://")[1].split("/")[0]
+    proc.kill()
+    proc.wait()
+
+
+@pytest.fixture
+def browser(tmp_path):
+    assert CHROMIUM and DRIVER, "scripts/test installs Debian's chromium and chromium-driver"
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for arg in ["--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1280,800"]:
+        options.add_argument(arg)
+    options.add_experimental_option(
+        "prefs", {"download.default_directory": str(tmp_path), "download.prompt_for_download": False}
+    )
+    driver = webdriver.Chrome(service=Service(DRIVER), options=options)
+    yield driver
+    driver.quit()
+
+
+def wait(driver, script, *args, timeout=20):
+    """Polls `script` until it is truthy; on a timeout, says what the page shows."""
+    try:
+        return WebDriverWait(driver, timeout, poll_frequency=0.05).until(
+            lambda d: d.execute_script(script, *args)
+        )
+    except Exception as e:
+        state = driver.execute_script(
+            "return [frame && frame.t, ws.readyState, document.getElementById('status').textContent]"
+        )
+        raise AssertionError(f"{script!r}: page at {state}") from e
+
+
+def test_the_page_walks_falls_to_a_drag_and_saves_a_run_the_cli_replays(server, browser, tmp_path, walker_bin):
+    browser.get(f"http://{server}/")
+    # The walker walks: frames arrive and the clock runs.
+    t = wait(browser, "return frame && frame.t > 0.5 && frame.t")
+    assert wait(browser, "return frame.t > arguments[0] + 0.3 && frame.t", t) > t
+    assert browser.execute_script("return frame.links.length") == 5
+    # The mass slider reaches the session.
+    slider = browser.find_element(By.ID, "mass")
+    slider.click()
+    slider.send_keys(Keys.END)
+    assert wait(browser, "return frame.mass > 2.9 && frame.mass") == pytest.approx(3.0)
+    slider.send_keys(Keys.HOME)
+    assert wait(browser, "return frame.mass < 0.6 && frame.mass") == pytest.approx(0.5)
+    # Press on the torso, drag back and hold until the walker falls.
+    x, y = browser.execute_script(
+        "const r = scene.getBoundingClientRect(); const [x, y] = toScreen(...frame.grab);"
+        "return [r.left + x / devicePixelRatio, r.top + y / devicePixelRatio];"
+    )
+    actions = ActionBuilder(browser)
+    actions.pointer_action.move_to_location(int(x), int(y)).pointer_down()
+    actions.pointer_action.move_to_location(max(int(x) - 250, 1), int(y))
+    actions.perform()
+    fell = wait(browser, "return frame.fell", timeout=30)
+    ActionBuilder(browser).pointer_action.release()
+    assert browser.find_element(By.ID, "scene").get_attribute("data-fell") == fell["reason"]
+    # Save the run: the download replays in the CLI to the same fall tick.
+    browser.find_element(By.ID, "save").click()
+    path = tmp_path / "walker-run.toml"
+    deadline = time.time() + 20
+    while not path.exists() and time.time() < deadline:
+        time.sleep(0.1)
+    assert path.exists(), list(tmp_path.iterdir())
+    report = json.loads(
+        subprocess.run(
+            [walker_bin, "simulate", "--json", "--scenario", str(path)],
+            capture_output=True, text=True, check=True,
+        ).stdout
+    )
+    assert report["fall"]["reason"] == fell["reason"]
+    assert report["fall"]["step"] == fell["step"]
+    assert report["fall"]["time"] == fell["t"]
