@@ -66,13 +66,17 @@ struct Tab {
 
 impl Tab {
     fn open(server: &Server) -> Tab {
+        Tab::open_at(server, "/ws")
+    }
+
+    fn open_at(server: &Server, path: &str) -> Tab {
         let mut stream = TcpStream::connect(&server.addr).unwrap();
         stream
             .set_read_timeout(Some(Duration::from_secs(10)))
             .unwrap();
         write!(
             stream,
-            "GET /ws HTTP/1.1\r\nHost: {}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
+            "GET {path} HTTP/1.1\r\nHost: {}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
              Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n",
             server.addr
         )
@@ -317,5 +321,70 @@ fn a_dragged_fall_saves_a_run_the_cli_replays_to_the_same_fall() {
         replay["fall"]["time"].as_f64(),
         fell["t"].as_f64(),
         "the same tick"
+    );
+}
+
+/// Follow mode: a student's tab at `?follow=N` gets the teacher's hello and recent frames
+/// first (a late joiner's plots start full), then the teacher's frames as they come, the same
+/// text; what it sends changes nothing; when the teacher's tab closes the student is told.
+#[test]
+fn students_follow_the_teachers_session_live() {
+    let server = Server::start(&[]);
+    let mut teacher = Tab::open(&server);
+    let hello = teacher.next("hello").unwrap();
+    let id = hello["session"].as_u64().unwrap();
+    // The teacher walks a while before the student joins.
+    let mut last = teacher.next("frame").unwrap();
+    while last["t"].as_f64().unwrap() < 0.5 {
+        last = teacher.next("frame").unwrap();
+    }
+    let mut student = Tab::open_at(&server, &format!("/ws?follow={id}"));
+    assert_eq!(student.next("following").unwrap()["session"], id);
+    assert_eq!(student.next("hello").unwrap()["controller"], "mpc");
+    let first = student.next("frame").unwrap();
+    assert!(
+        first["t"].as_f64().unwrap() < 0.2,
+        "the recent frames come first: {}",
+        first["t"]
+    );
+    // The student's input changes nothing.
+    student.send(r#"{"type":"pause","paused":true}"#);
+    assert!(
+        student.next("error").unwrap()["message"]
+            .as_str()
+            .unwrap()
+            .contains("follows session")
+    );
+    // The teacher pauses: the student sees it.
+    teacher.send(r#"{"type":"pause","paused":true}"#);
+    let paused = loop {
+        let f = student.next("frame").unwrap();
+        if f["paused"] == true {
+            break f;
+        }
+    };
+    let seen = loop {
+        let f = teacher.next("frame").unwrap();
+        if f["paused"] == true && f["followers"] == 1 {
+            break f;
+        }
+    };
+    assert_eq!(paused["t"], seen["t"], "the same session");
+    // The teacher closes the tab.
+    teacher.send_frame(0x8, &1000u16.to_be_bytes());
+    drop(teacher);
+    assert!(
+        student.next("ended").unwrap()["message"]
+            .as_str()
+            .unwrap()
+            .contains("has ended")
+    );
+    // There is nothing to follow at a number no session has.
+    let mut lost = Tab::open_at(&server, "/ws?follow=999");
+    assert!(
+        lost.next("full").unwrap()["message"]
+            .as_str()
+            .unwrap()
+            .contains("no session 999")
     );
 }

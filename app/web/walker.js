@@ -14,13 +14,26 @@ let dragging = false;
 let frames = 0, received = 0, fps = 0, rate = 0, lastCount = performance.now();
 let view = { scale: 200, x0: 0, y0: 0 };
 
-const ws = new WebSocket(`ws://${location.host}/ws`);
+// `?follow=N` watches session N (the teacher's) instead of running one of our own.
+const followed = new URLSearchParams(location.search).get("follow");
+const ws = new WebSocket(`ws://${location.host}/ws${followed ? `?follow=${encodeURIComponent(followed)}` : ""}`);
 const send = (msg) => { if (ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify(msg)); };
 const status = (text) => { $("status").textContent = text || ""; };
 
 ws.onmessage = (event) => {
   const msg = JSON.parse(event.data);
-  if (msg.type === "hello") { hello = msg; fillSelectors(msg); }
+  if (msg.type === "hello") {
+    hello = msg; fillSelectors(msg);
+    if (msg.session !== undefined) {
+      $("share").textContent = `session ${msg.session}: the class follows it at ${location.origin}/?follow=${msg.session}`;
+    }
+  }
+  else if (msg.type === "following") {
+    $("share").textContent = `following session ${msg.session} (watch only)`;
+    for (const el of document.querySelectorAll("#panel button, #panel select, #panel input")) el.disabled = true;
+    scene.style.cursor = "default";
+  }
+  else if (msg.type === "ended") { status(msg.message); }
   else if (msg.type === "frame") { onFrame(msg); }
   else if (msg.type === "recording") { download("walker-run.toml", msg.toml, "application/toml"); }
   else if (msg.type === "error") { status(msg.message); }
@@ -123,7 +136,8 @@ function draw() {
     }
   }
   plots();
-  $("hud").textContent = `page ${fps.toFixed(0)} frames/s, ${rate.toFixed(0)} from the server`;
+  const followers = frame && frame.followers ? `, ${frame.followers} following` : "";
+  $("hud").textContent = `page ${fps.toFixed(0)} frames/s, ${rate.toFixed(0)} from the server${followers}`;
   requestAnimationFrame(draw);
 }
 
@@ -181,7 +195,7 @@ function pointer(event) {
   return toWorld((event.clientX - r.left) * devicePixelRatio, (event.clientY - r.top) * devicePixelRatio);
 }
 scene.addEventListener("pointerdown", (e) => {
-  if (!frame) return;
+  if (!frame || followed) return;
   const [x, y] = pointer(e);
   if (Math.hypot(x - frame.grab[0], y - frame.grab[1]) < 0.3) {
     dragging = true; scene.setPointerCapture(e.pointerId); send({ type: "drag", x, y });

@@ -10,6 +10,7 @@
 //! ([`protocol`]); the sessions are capped by `--max-sessions`, and so are the connections
 //! waiting for their request.
 
+pub mod follow;
 pub mod protocol;
 pub mod session;
 pub mod websocket;
@@ -92,20 +93,35 @@ pub fn serve(options: Options, out: &mut dyn Write) -> Result<()> {
     let sessions = Arc::new(Counter::default());
     let connections = Arc::new(Counter::default());
     let options = Arc::new(options);
+    let board = follow::Board::default();
+    let followers = Arc::new(Counter::default());
     for stream in listener.incoming() {
         let Ok(stream) = stream else { continue };
         // Connections still sending their request: bounded, so slow clients cannot pile up.
         let Some(waiting) = connections.take(4 * options.max_sessions + 8) else {
             continue;
         };
-        let (options, sessions) = (options.clone(), sessions.clone());
-        std::thread::spawn(move || handle(stream, waiting, &options, &sessions));
+        let places = Places {
+            sessions: sessions.clone(),
+            followers: followers.clone(),
+            board: board.clone(),
+        };
+        let options = options.clone();
+        std::thread::spawn(move || handle(stream, waiting, &options, &places));
     }
     Ok(())
 }
 
-/// One connection: the page, its script, or a session's WebSocket.
-fn handle(mut stream: TcpStream, waiting: Slot, options: &Options, sessions: &Arc<Counter>) {
+/// What the connections share: the sessions' and followers' places, and the board of
+/// sessions to follow.
+struct Places {
+    sessions: Arc<Counter>,
+    followers: Arc<Counter>,
+    board: follow::Board,
+}
+
+/// One connection: the page, its script, or a session's (or a follower's) WebSocket.
+fn handle(mut stream: TcpStream, waiting: Slot, options: &Options, places: &Places) {
     let _ = stream.set_read_timeout(Some(Duration::from_secs(10)));
     let _ = stream.set_write_timeout(Some(Duration::from_secs(10)));
     let Some(request) = read_request(&mut stream) else {
@@ -135,12 +151,21 @@ fn handle(mut stream: TcpStream, waiting: Slot, options: &Options, sessions: &Ar
                 let Ok(ws) = websocket::WebSocket::new(stream, session::POLL) else {
                     return;
                 };
-                session::run(
-                    ws,
-                    &options.scenario,
-                    sessions.take(options.max_sessions),
-                    options.max_sessions,
-                );
+                match request.follow {
+                    Some(id) => session::follow(
+                        ws,
+                        &places.board,
+                        id,
+                        places.followers.take(8 * options.max_sessions),
+                    ),
+                    None => session::run(
+                        ws,
+                        &options.scenario,
+                        places.sessions.take(options.max_sessions),
+                        options.max_sessions,
+                        &places.board,
+                    ),
+                }
             }
             None => respond(
                 &mut stream,
@@ -160,6 +185,8 @@ struct Request {
     path: String,
     /// `Sec-WebSocket-Key` of an upgrade request.
     websocket_key: Option<String>,
+    /// `?follow=N`: the session to watch.
+    follow: Option<u64>,
 }
 
 /// Reads and parses a request head (httparse), at most [`MAX_REQUEST`] bytes.
@@ -185,11 +212,16 @@ fn read_request(stream: &mut TcpStream) -> Option<Request> {
                 };
                 let upgrade =
                     header("upgrade").is_some_and(|u| u.eq_ignore_ascii_case("websocket"));
-                let path = req.path?.split('?').next().unwrap_or("/").to_string();
+                let (path, query) = req.path?.split_once('?').unwrap_or((req.path?, ""));
+                let follow = query
+                    .split('&')
+                    .find_map(|kv| kv.strip_prefix("follow="))
+                    .and_then(|n| n.parse().ok());
                 return Some(Request {
                     method: req.method?.to_string(),
-                    path,
+                    path: path.to_string(),
                     websocket_key: header("sec-websocket-key").filter(|_| upgrade),
+                    follow,
                 });
             }
             Ok(httparse::Status::Partial) if buf.len() < MAX_REQUEST => continue,

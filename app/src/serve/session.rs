@@ -2,6 +2,7 @@
 //! and by the wall clock, sending a frame about 60 times a second.
 
 use crate::serve::Slot;
+use crate::serve::follow::Board;
 use crate::serve::protocol::{self, Action, RateLimit};
 use crate::serve::websocket::{Message, WebSocket};
 use crate::viewer::live::{Live, MASS_SCALE_RANGE, NOISE_RANGE};
@@ -20,7 +21,13 @@ const FRAME: Duration = Duration::from_micros(16_667);
 
 /// Serves one session until the page closes (or breaks the protocol). Without a `slot` the
 /// cap is reached: the page is told so, and the connection closed.
-pub(crate) fn run(mut ws: WebSocket, scenario: &Scenario, slot: Option<Slot>, cap: usize) {
+pub(crate) fn run(
+    mut ws: WebSocket,
+    scenario: &Scenario,
+    slot: Option<Slot>,
+    cap: usize,
+    board: &Board,
+) {
     let Some(_slot) = slot else {
         let _ = ws.send_text(
             &json!({
@@ -56,6 +63,10 @@ pub(crate) fn run(mut ws: WebSocket, scenario: &Scenario, slot: Option<Slot>, ca
         "noise_range": [NOISE_RANGE.0, NOISE_RANGE.1],
         "limits": walker_sim::control::THESIS_LIMITS,
     });
+    // On the board, so that other tabs can follow it; the page learns its number.
+    let broadcast = board.open(hello.to_string());
+    let mut hello = hello;
+    hello["session"] = broadcast.id.into();
     if ws.send_text(&hello.to_string()).is_err() {
         return;
     }
@@ -100,10 +111,84 @@ pub(crate) fn run(mut ws: WebSocket, scenario: &Scenario, slot: Option<Slot>, ca
         live.advance(now.duration_since(last).as_secs_f64());
         last = now;
         if now >= next_frame {
-            if ws.send_text(&frame(&live).to_string()).is_err() {
+            let mut f = frame(&live);
+            f["followers"] = broadcast.followers().into();
+            let text = f.to_string();
+            broadcast.publish(&text);
+            if ws.send_text(&text).is_err() {
                 return;
             }
             next_frame = (next_frame + FRAME).max(now);
+        }
+    }
+}
+
+/// A tab that follows session `id`: its hello and recent frames first, then its frames as
+/// they come; what the tab sends changes nothing (an error reply says why). Without a `slot`
+/// the followers' cap is reached.
+pub(crate) fn follow(mut ws: WebSocket, board: &Board, id: u64, slot: Option<Slot>) {
+    let Some(_slot) = slot else {
+        let _ = ws.send_text(
+            &json!({"type": "full", "message": "too many tabs follow sessions of this server"})
+                .to_string(),
+        );
+        ws.close(1013, "followers full");
+        return;
+    };
+    let Some((first, frames)) = board.follow(id) else {
+        let _ = ws.send_text(
+            &json!({"type": "full", "message": format!("there is no session {id} to follow")})
+                .to_string(),
+        );
+        ws.close(1000, "no such session");
+        return;
+    };
+    if ws
+        .send_text(&json!({"type": "following", "session": id}).to_string())
+        .is_err()
+    {
+        return;
+    }
+    for text in &first {
+        if ws.send_text(text).is_err() {
+            return;
+        }
+    }
+    let mut limit = RateLimit::default();
+    loop {
+        match ws.read() {
+            Ok(Some(Message::Text(_))) => {
+                if !limit.take(Instant::now()) && limit.refused > protocol::FLOOD {
+                    ws.close(1008, "too many messages");
+                    return;
+                }
+                let e = error(&format!(
+                    "this tab follows session {id}: open the page without ?follow to run your own"
+                ));
+                if ws.send_text(&e).is_err() {
+                    return;
+                }
+            }
+            Ok(Some(Message::Close)) | Err(_) => return,
+            Ok(None) => {}
+        }
+        loop {
+            match frames.try_recv() {
+                Ok(text) => {
+                    if ws.send_text(&text).is_err() {
+                        return;
+                    }
+                }
+                Err(std::sync::mpsc::TryRecvError::Empty) => break,
+                Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                    let _ = ws.send_text(
+                        &json!({"type": "ended", "message": format!("session {id} has ended")})
+                            .to_string(),
+                    );
+                    ws.close(1000, "the session has ended");
+                    return;
+                }
+            }
         }
     }
 }
