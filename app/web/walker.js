@@ -14,32 +14,68 @@ let dragging = false;
 let frames = 0, received = 0, fps = 0, rate = 0, lastCount = performance.now();
 let view = { scale: 200, x0: 0, y0: 0 };
 
-// `?follow=N` watches session N (the teacher's) instead of running one of our own.
+// An exported run (`export HTML`) carries its frames and plays them offline; otherwise the
+// page talks to its session. `?follow=N` watches session N (the teacher's) instead of running
+// one of our own.
+const REC = window.WALKER_RECORDING || null;
 const followed = new URLSearchParams(location.search).get("follow");
-const ws = new WebSocket(`ws://${location.host}/ws${followed ? `?follow=${encodeURIComponent(followed)}` : ""}`);
-const send = (msg) => { if (ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify(msg)); };
+let ws = null;
+const send = (msg) => { if (ws && ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify(msg)); };
 const status = (text) => { $("status").textContent = text || ""; };
 
-ws.onmessage = (event) => {
-  const msg = JSON.parse(event.data);
-  if (msg.type === "hello") {
-    hello = msg; fillSelectors(msg);
-    if (msg.session !== undefined) {
-      $("share").textContent = `session ${msg.session}: the class follows it at ${location.origin}/?follow=${msg.session}`;
+if (!REC) {
+  ws = new WebSocket(`ws://${location.host}/ws${followed ? `?follow=${encodeURIComponent(followed)}` : ""}`);
+  ws.onmessage = (event) => {
+    const msg = JSON.parse(event.data);
+    if (msg.type === "hello") {
+      hello = msg; fillSelectors(msg);
+      if (msg.session !== undefined) {
+        $("share").textContent = `session ${msg.session}: the class follows it at ${location.origin}/?follow=${msg.session}`;
+      }
     }
-  }
-  else if (msg.type === "following") {
-    $("share").textContent = `following session ${msg.session} (watch only)`;
-    for (const el of document.querySelectorAll("#panel button, #panel select, #panel input")) el.disabled = true;
-    scene.style.cursor = "default";
-  }
-  else if (msg.type === "ended") { status(msg.message); }
-  else if (msg.type === "frame") { onFrame(msg); }
-  else if (msg.type === "recording") { download("walker-run.toml", msg.toml, "application/toml"); }
-  else if (msg.type === "error") { status(msg.message); }
-  else if (msg.type === "full") { status(msg.message); }
-};
-ws.onclose = () => { if (!$("status").textContent) status("the session has ended: reload the page for a new one"); };
+    else if (msg.type === "following") {
+      $("share").textContent = `following session ${msg.session} (watch only)`;
+      for (const el of document.querySelectorAll("#panel button, #panel select, #panel input")) el.disabled = true;
+      scene.style.cursor = "default";
+    }
+    else if (msg.type === "ended") { status(msg.message); }
+    else if (msg.type === "frame") { onFrame(msg); }
+    else if (msg.type === "recording") { download("walker-run.toml", msg.toml, "application/toml"); }
+    else if (msg.type === "export") { download("walker-run.html", msg.html, "text/html"); }
+    else if (msg.type === "error") { status(msg.message); }
+    else if (msg.type === "full") { status(msg.message); }
+  };
+  ws.onclose = () => { if (!$("status").textContent) status("the session has ended: reload the page for a new one"); };
+} else {
+  hello = REC.hello;
+  window.addEventListener("DOMContentLoaded", () => {
+    fillSelectors(hello);
+    for (const el of document.querySelectorAll("#panel select, #panel input:not(#timeline), #push, #reset, #save, #export")) el.disabled = true;
+    $("share").textContent = `a recorded run, ${REC.frames.length} frames: ${REC.description || ""}`;
+  });
+}
+
+// Playback of an exported run: real time, the timeline scrubs, pause/run.
+const play = { i: 0, paused: false, clock: 0, last: null };
+function playback(now) {
+  const frames = REC.frames;
+  if (!frames.length) return;
+  if (play.last !== null && !play.paused) play.clock += (now - play.last) / 1000;
+  play.last = now;
+  const t0 = frames[0].t, t1 = frames[frames.length - 1].t;
+  play.clock = Math.min(Math.max(play.clock, 0), t1 - t0);
+  let i = 0, j = frames.length - 1;
+  while (i < j) { const m = (i + j + 1) >> 1; if (frames[m].t <= t0 + play.clock) i = m; else j = m - 1; }
+  play.i = i;
+  if (play.i === frames.length - 1) play.paused = true;
+  frame = Object.assign({}, frames[play.i], { live: true, paused: play.paused, timeline: [t0, t1] });
+  let k = play.i;
+  while (k > 0 && frames[k - 1].t > frame.t - HISTORY_S) k--;
+  history = frames.slice(k, play.i + 1).map((f) => f.sample);
+  const tl = $("timeline");
+  if (document.activeElement !== tl) tl.value = t1 > t0 ? (frame.t - t0) / (t1 - t0) : 1;
+  $("pause").textContent = play.paused ? "run" : "pause";
+}
 
 function fillSelectors(h) {
   const fill = (select, values, label, chosen) => {
@@ -85,6 +121,7 @@ const toWorld = (px, py) => [px / view.scale + view.x0, (scene.height - py) / vi
 
 function draw() {
   frames += 1;
+  if (REC) playback(performance.now());
   const now = performance.now();
   if (now - lastCount > 1000) {
     fps = frames * 1000 / (now - lastCount); rate = received * 1000 / (now - lastCount);
@@ -92,9 +129,9 @@ function draw() {
   }
   ctx.clearRect(0, 0, scene.width, scene.height);
   if (frame) {
-    view.scale = scene.height / 2.2;
+    view.scale = scene.height / 2.0;
     const hip = frame.joints[1];
-    view.x0 = hip[0] - scene.width / view.scale / 2; view.y0 = -0.25;
+    view.x0 = hip[0] - scene.width / view.scale / 2; view.y0 = -0.15;
     // Ground, with ticks every 0.5 m so that walking shows.
     ctx.strokeStyle = "#8c7f6a"; ctx.lineWidth = 2;
     const [gx0, gy] = toScreen(view.x0, 0), [gx1] = toScreen(view.x0 + scene.width / view.scale, 0);
@@ -127,9 +164,9 @@ function draw() {
     if (frame.fell) {
       const text = `fell in step ${frame.fell.step} at t = ${frame.fell.t.toFixed(3)} s (${frame.fell.reason})`;
       ctx.fillStyle = "rgba(180, 30, 30, 0.9)";
-      ctx.fillRect(0, scene.height * 0.42, scene.width, 44 * devicePixelRatio);
+      ctx.fillRect(0, 36 * devicePixelRatio, scene.width, 44 * devicePixelRatio);
       ctx.fillStyle = "#fff"; ctx.font = `bold ${20 * devicePixelRatio}px system-ui`; ctx.textAlign = "center";
-      ctx.fillText(text, scene.width / 2, scene.height * 0.42 + 29 * devicePixelRatio); ctx.textAlign = "left";
+      ctx.fillText(text, scene.width / 2, 65 * devicePixelRatio); ctx.textAlign = "left";
       $("scene").dataset.fell = frame.fell.reason;
     } else {
       delete $("scene").dataset.fell;
@@ -137,7 +174,8 @@ function draw() {
   }
   plots();
   const followers = frame && frame.followers ? `, ${frame.followers} following` : "";
-  $("hud").textContent = `page ${fps.toFixed(0)} frames/s, ${rate.toFixed(0)} from the server${followers}`;
+  $("hud").textContent = REC ? `page ${fps.toFixed(0)} frames/s, offline`
+    : `page ${fps.toFixed(0)} frames/s, ${rate.toFixed(0)} from the server${followers}`;
   requestAnimationFrame(draw);
 }
 
@@ -195,7 +233,7 @@ function pointer(event) {
   return toWorld((event.clientX - r.left) * devicePixelRatio, (event.clientY - r.top) * devicePixelRatio);
 }
 scene.addEventListener("pointerdown", (e) => {
-  if (!frame || followed) return;
+  if (!frame || followed || REC) return;
   const [x, y] = pointer(e);
   if (Math.hypot(x - frame.grab[0], y - frame.grab[1]) < 0.3) {
     dragging = true; scene.setPointerCapture(e.pointerId); send({ type: "drag", x, y });
@@ -206,10 +244,15 @@ const release = () => { if (dragging) { dragging = false; send({ type: "release"
 scene.addEventListener("pointerup", release);
 scene.addEventListener("pointercancel", release);
 
-$("pause").onclick = () => send({ type: "pause", paused: !(frame && frame.paused) });
+$("pause").onclick = () => {
+  if (!REC) return send({ type: "pause", paused: !(frame && frame.paused) });
+  if (play.paused && frame && frame.t >= frame.timeline[1]) play.clock = 0;
+  play.paused = !play.paused;
+};
 $("reset").onclick = () => { history = []; send({ type: "reset" }); status(""); };
 $("push").onclick = () => send({ type: "push" });
 $("save").onclick = () => send({ type: "save" });
+$("export").onclick = () => send({ type: "export" });
 $("controller").onchange = (e) => send({ type: "controller", name: e.target.value });
 $("speed").onchange = (e) => { if (e.target.value) send({ type: "speed", speed: Number(e.target.value) }); };
 $("stride").onchange = (e) => send({ type: "stride", mode: e.target.value });
@@ -217,6 +260,7 @@ $("mass").oninput = (e) => { $("mass-value").textContent = `×${Number(e.target.
 $("noise").oninput = (e) => { $("noise-value").textContent = `${e.target.value} %`; send({ type: "noise", percent: Number(e.target.value) }); };
 $("timeline").oninput = (e) => {
   if (!frame) return;
+  if (REC) { play.paused = true; play.clock = Number(e.target.value) * (frame.timeline[1] - frame.timeline[0]); return; }
   const [lo, hi] = frame.timeline;
   send({ type: "seek", t: lo + Number(e.target.value) * (hi - lo) });
 };

@@ -1,7 +1,8 @@
 """`walker serve` in a real browser (Debian's Chromium and ChromeDriver, which `scripts/test`
 installs; nothing is downloaded): the page opens and the walker walks, a drag on the torso
 pushes it until it falls and the banner gives the reason, the mass slider reaches the
-session, and the saved run replays in the CLI to the same fall tick."""
+session, the saved run replays in the CLI to the same fall tick, and the exported HTML plays
+the run offline, with its scrub bar and plots."""
 
 import json
 import pathlib
@@ -101,3 +102,30 @@ def test_the_page_walks_falls_to_a_drag_and_saves_a_run_the_cli_replays(server, 
     assert report["fall"]["reason"] == fell["reason"]
     assert report["fall"]["step"] == fell["step"]
     assert report["fall"]["time"] == fell["t"]
+    # Export HTML: one file that plays the run offline (the server is gone).
+    browser.find_element(By.ID, "export").click()
+    html = tmp_path / "walker-run.html"
+    deadline = time.time() + 20
+    while not html.exists() and time.time() < deadline:
+        time.sleep(0.1)
+    text = html.read_text()
+    assert "WALKER_RECORDING" in text and "<script src=" not in text
+    browser.get("about:blank")
+    browser.get(html.as_uri())
+    t = wait(browser, "return frame && frame.t > 0.2 && frame.t")
+    assert wait(browser, "return frame.t > arguments[0] && frame.t", t) > t
+    assert browser.execute_script("return REC.frames.length") > 60
+    # The plots have their history, and the scrub bar moves the picture.
+    assert wait(browser, "return history.length > 10")
+    browser.execute_script(
+        "const tl = document.getElementById('timeline'); tl.value = 0;"
+        "tl.dispatchEvent(new Event('input'));"
+    )
+    start = browser.execute_script("return REC.frames[0].t")
+    assert wait(browser, "return Math.abs(frame.t - arguments[0]) < 1e-9", start)
+    # Played to its end, it shows the fall.
+    browser.execute_script(
+        "const tl = document.getElementById('timeline'); tl.value = 1;"
+        "tl.dispatchEvent(new Event('input'));"
+    )
+    assert wait(browser, "return frame.fell && frame.fell.reason") == fell["reason"]

@@ -11,21 +11,20 @@
 //! waiting for their request.
 
 pub mod follow;
+pub mod page;
+pub mod places;
 pub mod protocol;
 pub mod session;
 pub mod websocket;
 
 use anyhow::{Context, Result};
+use page::{INDEX_HTML, WALKER_JS};
+use places::{Counter, Slot};
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 use walker_sim::control::Scenario;
-
-/// The page and its script, compiled into the binary.
-const INDEX_HTML: &str = include_str!("../../web/index.html");
-const WALKER_JS: &str = include_str!("../../web/walker.js");
 
 /// The largest request head read (bytes).
 const MAX_REQUEST: usize = 8 * 1024;
@@ -36,36 +35,6 @@ pub struct Options {
     pub bind: SocketAddr,
     pub scenario: Scenario,
     pub max_sessions: usize,
-}
-
-/// Counts what is open at once; [`Slot`] gives a place back when dropped.
-#[derive(Debug, Default)]
-struct Counter(AtomicUsize);
-
-pub(crate) struct Slot(Arc<Counter>);
-
-impl Counter {
-    fn take(self: &Arc<Self>, cap: usize) -> Option<Slot> {
-        let mut n = self.0.load(Ordering::SeqCst);
-        loop {
-            if n >= cap {
-                return None;
-            }
-            match self
-                .0
-                .compare_exchange(n, n + 1, Ordering::SeqCst, Ordering::SeqCst)
-            {
-                Ok(_) => return Some(Slot(self.clone())),
-                Err(now) => n = now,
-            }
-        }
-    }
-}
-
-impl Drop for Slot {
-    fn drop(&mut self) {
-        self.0.0.fetch_sub(1, Ordering::SeqCst);
-    }
 }
 
 /// Binds, prints the URL, and serves until killed.

@@ -64,6 +64,8 @@ pub enum Input {
     },
     /// Asks for the run as a scenario file.
     Save,
+    /// Asks for the run kept as one HTML file that plays it offline.
+    Export,
 }
 
 /// A validated input, ready for the session.
@@ -81,6 +83,7 @@ pub enum Action {
     Stride(StrideMode),
     Seek(f64),
     Save,
+    Export,
 }
 
 /// Parses and checks one message; the error is one line for the reply.
@@ -139,6 +142,7 @@ pub fn parse(text: &str, speeds: &[f64]) -> Result<Action, String> {
         }),
         Input::Seek { t } => Action::Seek(finite("seek t", t)?),
         Input::Save => Action::Save,
+        Input::Export => Action::Export,
     })
 }
 

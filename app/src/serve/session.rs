@@ -1,8 +1,8 @@
 //! One browser tab's simulation: a [`Live`] (the window's model) driven by the tab's messages
 //! and by the wall clock, sending a frame about 60 times a second.
 
-use crate::serve::Slot;
 use crate::serve::follow::Board;
+use crate::serve::places::Slot;
 use crate::serve::protocol::{self, Action, RateLimit};
 use crate::serve::websocket::{Message, WebSocket};
 use crate::viewer::live::{Live, MASS_SCALE_RANGE, NOISE_RANGE};
@@ -11,7 +11,8 @@ use std::time::{Duration, Instant};
 use walker_sim::control::Scenario;
 use walker_sim::control::controllers::CONTROLLERS;
 use walker_sim::control::gait::library::{GaitLibrary, default_dir};
-use walker_sim::physics::kinematics::Skeleton;
+use walker_sim::physics::kinematics::{Geometry, Link, Skeleton};
+use walker_sim::physics::trajectory::Sample;
 use walker_sim::physics::{Outcome, Vec2};
 
 /// How long a read waits for the page before the loop simulates and sends.
@@ -90,7 +91,7 @@ pub(crate) fn run(
                     }
                     match protocol::parse(&text, &speeds) {
                         Ok(action) => {
-                            if let Some(reply) = act(&mut live, action)
+                            if let Some(reply) = act(&mut live, action, &hello)
                                 && ws.send_text(&reply).is_err()
                             {
                                 return;
@@ -198,7 +199,7 @@ fn error(message: &str) -> String {
 }
 
 /// Applies one action; a reply for the page, if it has one.
-fn act(live: &mut Live, action: Action) -> Option<String> {
+fn act(live: &mut Live, action: Action, hello: &Value) -> Option<String> {
     match action {
         Action::Drag(anchor) => live.set_drag(Some(anchor)),
         Action::Release => live.set_drag(None),
@@ -226,6 +227,9 @@ fn act(live: &mut Live, action: Action) -> Option<String> {
                 Err(e) => error(&format!("cannot write the run: {e}")),
             });
         }
+        Action::Export => {
+            return Some(json!({"type": "export", "html": export(live, hello)}).to_string());
+        }
     }
     live.error.take().map(|e| error(&e))
 }
@@ -249,46 +253,100 @@ fn links(s: &Skeleton) -> (Vec<[f64; 4]>, Vec<[f64; 2]>) {
     )
 }
 
-/// What the page draws at the tick shown.
-fn frame(live: &Live) -> Value {
-    let skeleton = live.skeleton();
+/// The walker at one recorded tick, as the page draws it: links, contact points, joints, the
+/// torso's centre of mass (where the mouse grabs), the pushes at their points, and the values
+/// the plots show.
+fn picture(geometry: &Geometry, s: &Sample) -> Value {
+    let skeleton = Skeleton::new(geometry, &s.state.q).translated(Vec2::new(s.stance_foot_x, 0.0));
     let (links, contacts) = links(&skeleton);
-    let push = live.push_shown();
-    let (com, _) = live.torso_com();
-    let sample = live
-        .viewed()
-        .or_else(|| live.sim().trajectory.samples.last());
-    let outcome = live.outcome();
-    let (lo, hi) = live.timeline();
+    let com = skeleton.com[Link::Torso as usize];
+    let (torso, hip) = (s.push_torso(), s.push_hip);
+    let k = &skeleton;
     json!({
-        "type": "frame",
-        "t": live.view_time(),
-        "live": live.viewed().is_none(),
-        "timeline": [lo, hi],
-        "paused": live.settings.paused,
-        "controller": live.settings.controller,
-        "mass": live.settings.torso_mass_scale,
-        "noise": live.settings.noise_percent,
+        "t": s.t,
         "links": links,
         "contacts": contacts,
-        "joints": [[skeleton.stance_knee.x, skeleton.stance_knee.y], [skeleton.hip.x, skeleton.hip.y], [skeleton.swing_knee.x, skeleton.swing_knee.y]],
+        "joints": [[k.stance_knee.x, k.stance_knee.y], [k.hip.x, k.hip.y], [k.swing_knee.x, k.swing_knee.y]],
         "grab": [com.x, com.y],
-        "push": {
-            "torso": [push.torso.x, push.torso.y],
-            "hip": [push.hip.x, push.hip.y],
-            "drag": [live.drag.x, live.drag.y],
-            "anchor": live.drag_anchor.map(|a| [a.x, a.y]),
-        },
-        "fell": match outcome {
-            Some(Outcome::Fell { step, time, reason }) => json!({"step": step, "t": time, "reason": reason.as_str()}),
-            _ => Value::Null,
-        },
-        "sample": sample.map(|s| json!({
+        "push": {"torso": [torso.x, torso.y], "hip": [hip.x, hip.y], "anchor": null},
+        "fell": null,
+        "sample": {
             "t": s.t,
             "step": s.step,
             "q": s.state.q.as_slice(),
             "u": s.u.as_slice(),
             "ratio": if s.grf.normal > 1.0 { (s.grf.tangential / s.grf.normal).abs() } else { 0.0 },
-        })),
+        },
     })
+}
+
+/// How a run ended, for the banner.
+fn fell(outcome: Option<Outcome>) -> Value {
+    match outcome {
+        Some(Outcome::Fell { step, time, reason }) => {
+            json!({"step": step, "t": time, "reason": reason.as_str()})
+        }
+        _ => Value::Null,
+    }
+}
+
+/// What the page draws at the tick shown.
+fn frame(live: &Live) -> Value {
+    let samples = &live.sim().trajectory.samples;
+    let mut f = match live.viewed().or(samples.last()) {
+        Some(s) => picture(&live.sim().plant.geometry, s),
+        None => json!({"links": [], "contacts": [], "joints": [], "grab": [0.0, 0.0]}),
+    };
+    // Live, the pushes less the mouse spring's (drawn as a spring), and the spring.
+    let push = live.push_shown();
+    let (lo, hi) = live.timeline();
+    f["type"] = "frame".into();
+    f["t"] = live.view_time().into();
+    f["live"] = live.viewed().is_none().into();
+    f["timeline"] = json!([lo, hi]);
+    f["paused"] = live.settings.paused.into();
+    f["controller"] = live.settings.controller.clone().into();
+    f["mass"] = live.settings.torso_mass_scale.into();
+    f["noise"] = live.settings.noise_percent.into();
+    f["push"] = json!({
+        "torso": [push.torso.x, push.torso.y],
+        "hip": [push.hip.x, push.hip.y],
+        "anchor": live.drag_anchor.map(|a| [a.x, a.y]),
+    });
+    f["fell"] = fell(live.outcome());
+    f
+}
+
+/// The run kept (the timeline's 30 s) as one HTML file that plays it offline: the page and its
+/// script inline, the frames at 60 a second as JSON in it (MeshCat's static HTML export; this
+/// one keeps the plots and the scrub bar).
+pub fn export(live: &Live, hello: &Value) -> String {
+    let samples = &live.sim().trajectory.samples;
+    let (lo, _) = live.timeline();
+    let geometry = &live.sim().plant.geometry;
+    let mut frames = Vec::new();
+    let mut next = lo;
+    for s in samples.iter().filter(|s| s.t >= lo) {
+        if s.t + 1e-9 >= next {
+            frames.push(picture(geometry, s));
+            next = s.t + FRAME.as_secs_f64();
+        }
+    }
+    if let Some(last) = frames.last_mut() {
+        last["fell"] = fell(live.outcome());
+    }
+    let recording = json!({
+        "hello": hello,
+        "description": live.session.scenario().description,
+        "frames": frames,
+    });
+    // `<` escaped, so that no text in the data can end the script element.
+    let data = recording.to_string().replace('<', "\\u003c");
+    crate::serve::page::INDEX_HTML.replace(
+        "<script src=\"walker.js\"></script>",
+        &format!(
+            "<script>window.WALKER_RECORDING = {data};</script>\n<script>\n{}</script>",
+            crate::serve::page::WALKER_JS
+        ),
+    )
 }
