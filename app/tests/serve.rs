@@ -388,3 +388,92 @@ fn students_follow_the_teachers_session_live() {
             .contains("no session 999")
     );
 }
+
+/// The server's resident memory (kB), from /proc.
+fn rss_kb(pid: u32) -> u64 {
+    std::fs::read_to_string(format!("/proc/{pid}/status"))
+        .unwrap()
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .unwrap()
+}
+
+/// A class at once: 30 tabs for 60 s on the loopback interface, each moving its mass slider
+/// every second. Every session runs at real time or says it cannot (its frames' `realtime`
+/// factor), every tab gets frames all along, no input is refused, and the server's memory
+/// stops growing once the sessions' 30 s timelines are full.
+#[test]
+fn a_class_of_thirty_tabs_for_a_minute() {
+    const TABS: usize = 30;
+    const SECONDS: f64 = 60.0;
+    let server = Server::start(&["--max-sessions", "30"]);
+    let pid = server.child.id();
+    let start = Instant::now();
+    let tabs: Vec<_> = (0..TABS)
+        .map(|i| {
+            let mut tab = Tab::open(&server);
+            std::thread::spawn(move || {
+                tab.next("hello").expect("a session for every tab");
+                let (mut frames, mut gap, mut errors) = (0usize, 0.0f64, 0usize);
+                let (mut first, mut last, mut slowest) = (None, 0.0f64, f64::INFINITY);
+                let mut seen = Instant::now();
+                let mut sent = Instant::now();
+                while start.elapsed().as_secs_f64() < SECONDS {
+                    if sent.elapsed() >= Duration::from_secs(1) {
+                        let scale = 1.0 + 0.01 * (i % 10) as f64;
+                        tab.send(&format!(r#"{{"type":"mass","scale":{scale}}}"#));
+                        sent = Instant::now();
+                    }
+                    let Some((0x1, text)) = tab.frame() else {
+                        panic!("tab {i}: the connection ended");
+                    };
+                    let v: serde_json::Value = serde_json::from_slice(&text).unwrap();
+                    match v["type"].as_str() {
+                        Some("frame") => {
+                            frames += 1;
+                            gap = gap.max(seen.elapsed().as_secs_f64());
+                            seen = Instant::now();
+                            let t = v["t"].as_f64().unwrap();
+                            first.get_or_insert(t);
+                            last = t;
+                            if frames > 120 {
+                                slowest = slowest.min(v["realtime"].as_f64().unwrap());
+                            }
+                        }
+                        Some("error") => errors += 1,
+                        _ => {}
+                    }
+                }
+                (frames, gap, errors, last - first.unwrap(), slowest)
+            })
+        })
+        .collect();
+    // Memory once the timelines are full (30 s), and near the end, every session still open.
+    std::thread::sleep(Duration::from_secs_f64(35.0));
+    let mid = rss_kb(pid);
+    std::thread::sleep(Duration::from_secs_f64(SECONDS - 38.0));
+    let end = rss_kb(pid);
+    let results: Vec<_> = tabs.into_iter().map(|t| t.join().unwrap()).collect();
+    for (i, (frames, gap, errors, simulated, slowest)) in results.iter().enumerate() {
+        assert_eq!(*errors, 0, "tab {i}");
+        assert!(*gap < 1.0, "tab {i}: {gap} s without a frame");
+        assert!(*frames as f64 > 10.0 * SECONDS, "tab {i}: {frames} frames");
+        // Real time, or the session says it is behind.
+        let real = *simulated >= 0.9 * (SECONDS - 2.0);
+        assert!(
+            real || *slowest < 0.95,
+            "tab {i}: {simulated} s simulated, slowest {slowest}"
+        );
+    }
+    let simulated: Vec<f64> = results.iter().map(|r| r.3).collect();
+    eprintln!(
+        "30 tabs: simulated {:.1}–{:.1} s in {SECONDS} s; server memory {} MB at 35 s, {} MB at 57 s",
+        simulated.iter().copied().fold(f64::INFINITY, f64::min),
+        simulated.iter().copied().fold(0.0, f64::max),
+        mid / 1024,
+        end / 1024
+    );
+    assert!(end < 2 * 1024 * 1024, "{end} kB");
+    assert!(end < mid + mid / 4, "memory grew from {mid} to {end} kB");
+}

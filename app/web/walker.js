@@ -174,8 +174,10 @@ function draw() {
   }
   plots();
   const followers = frame && frame.followers ? `, ${frame.followers} following` : "";
+  const behind = frame && frame.realtime !== undefined && frame.realtime < 0.95
+    ? `; behind real time (${frame.realtime.toFixed(2)}×): this server has more sessions than it can run` : "";
   $("hud").textContent = REC ? `page ${fps.toFixed(0)} frames/s, offline`
-    : `page ${fps.toFixed(0)} frames/s, ${rate.toFixed(0)} from the server${followers}`;
+    : `page ${fps.toFixed(0)} frames/s, ${rate.toFixed(0)} from the server${followers}${behind}`;
   requestAnimationFrame(draw);
 }
 

@@ -74,6 +74,7 @@ pub(crate) fn run(
     let mut limit = RateLimit::default();
     let mut last = Instant::now();
     let mut next_frame = last;
+    let mut pace = Pace::new(last, live.sim().time());
     loop {
         // Everything the page sent, then the simulation up to now, then a frame when due.
         loop {
@@ -111,15 +112,53 @@ pub(crate) fn run(
         let now = Instant::now();
         live.advance(now.duration_since(last).as_secs_f64());
         last = now;
+        let running = !live.settings.paused && live.outcome().is_none() && live.viewed().is_none();
+        pace.update(now, live.sim().time(), running);
         if now >= next_frame {
             let mut f = frame(&live);
             f["followers"] = broadcast.followers().into();
+            f["realtime"] = pace.factor.into();
             let text = f.to_string();
             broadcast.publish(&text);
             if ws.send_text(&text).is_err() {
                 return;
             }
             next_frame = (next_frame + FRAME).max(now);
+        }
+    }
+}
+
+/// How fast the session runs against the wall clock, over windows of [`PACE_WINDOW`] while it
+/// runs (1 is real time). A machine with too many sessions for its cores shows it here, and
+/// the page says so, instead of the walker silently slowing down.
+struct Pace {
+    since: Instant,
+    sim_since: f64,
+    /// The last window's simulated seconds per wall second.
+    factor: f64,
+}
+
+const PACE_WINDOW: Duration = Duration::from_secs(1);
+
+impl Pace {
+    fn new(now: Instant, sim: f64) -> Pace {
+        Pace {
+            since: now,
+            sim_since: sim,
+            factor: 1.0,
+        }
+    }
+
+    fn update(&mut self, now: Instant, sim: f64, running: bool) {
+        if !running {
+            // Paused, fallen or looking back: nothing to measure; start afresh.
+            (self.since, self.sim_since) = (now, sim);
+            return;
+        }
+        let wall = now.duration_since(self.since);
+        if wall >= PACE_WINDOW {
+            self.factor = (sim - self.sim_since) / wall.as_secs_f64();
+            (self.since, self.sim_since) = (now, sim);
         }
     }
 }
