@@ -260,6 +260,10 @@ fn hostile_messages_are_refused() {
         ),
         (r#"{"type":"drag","x":0,"y":"x"}"#, "bad message"),
         (r#"{"type":"speed","speed":7}"#, "no library gait"),
+        (
+            r#"{"type":"gait","name":"../Cargo.toml"}"#,
+            "no gait `../Cargo.toml`",
+        ),
     ] {
         tab.send(message);
         let e = tab.next("error").unwrap();
@@ -272,6 +276,9 @@ fn hostile_messages_are_refused() {
     let f = tab.next("frame").unwrap();
     assert_eq!(f["controller"], "mpc");
     assert!(f["fell"].is_null());
+    // A gait of the library, by name, is taken (from the next impact).
+    tab.send(r#"{"type":"gait","name":"hzd-0.8.json"}"#);
+    while tab.next("frame").unwrap()["gait"] != "hzd-0.8.json" {}
     tab.send(&"x".repeat(20_000));
     assert_eq!(tab.next("frame").err(), Some(1009));
     let mut tab = Tab::open(&server);

@@ -89,6 +89,9 @@ function fillSelectors(h) {
   fill($("controller"), h.controllers.map((c) => c.name), (n) => n, h.controller);
   fill($("speed"), ["", ...h.speeds.map(String)], (v) => v ? `${Number(v).toFixed(1)} m/s` : "(the gait's own)", "");
   fill($("stride"), h.strides, (s) => s, "off");
+  fill($("gait"), ["", ...h.gaits], (g) => g || "(the scenario's)", "");
+  fill($("robot"), h.robots, (r) => r, h.robots[0]);
+  $("robot").disabled = h.robots.length < 2;
 }
 
 function onFrame(f) {
@@ -258,6 +261,7 @@ $("export").onclick = () => send({ type: "export" });
 $("controller").onchange = (e) => send({ type: "controller", name: e.target.value });
 $("speed").onchange = (e) => { if (e.target.value) send({ type: "speed", speed: Number(e.target.value) }); };
 $("stride").onchange = (e) => send({ type: "stride", mode: e.target.value });
+$("gait").onchange = (e) => { if (e.target.value) send({ type: "gait", name: e.target.value }); };
 $("mass").oninput = (e) => { $("mass-value").textContent = `×${Number(e.target.value).toFixed(2)}`; send({ type: "mass", scale: Number(e.target.value) }); };
 $("noise").oninput = (e) => { $("noise-value").textContent = `${e.target.value} %`; send({ type: "noise", percent: Number(e.target.value) }); };
 $("timeline").oninput = (e) => {

@@ -55,6 +55,10 @@ pub enum Input {
     Speed {
         speed: f64,
     },
+    /// A gait file of the library folder, by name, from the next impact.
+    Gait {
+        name: String,
+    },
     Stride {
         mode: String,
     },
@@ -80,14 +84,25 @@ pub enum Action {
     Noise(f64),
     Controller(String),
     Speed(f64),
+    /// The index of a gait in [`Choices::gaits`].
+    Gait(usize),
     Stride(StrideMode),
     Seek(f64),
     Save,
     Export,
 }
 
+/// What a page may choose from: the library's speeds and its gait files (by name: no message
+/// names a path).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Choices {
+    pub speeds: Vec<f64>,
+    pub gaits: Vec<String>,
+}
+
 /// Parses and checks one message; the error is one line for the reply.
-pub fn parse(text: &str, speeds: &[f64]) -> Result<Action, String> {
+pub fn parse(text: &str, choices: &Choices) -> Result<Action, String> {
+    let speeds = &choices.speeds;
     let input: Input = serde_json::from_str(text).map_err(|e| format!("bad message: {e}"))?;
     let finite = |what: &str, v: f64| {
         if v.is_finite() {
@@ -133,6 +148,15 @@ pub fn parse(text: &str, speeds: &[f64]) -> Result<Action, String> {
             }
             Action::Speed(speed)
         }
+        Input::Gait { name } => match choices.gaits.iter().position(|g| *g == name) {
+            Some(i) => Action::Gait(i),
+            None => {
+                return Err(format!(
+                    "no gait `{}` in the library",
+                    name.chars().take(40).collect::<String>()
+                ));
+            }
+        },
         Input::Stride { mode } => Action::Stride(match mode.as_str() {
             "off" => StrideMode::Off,
             "pi" => StrideMode::Pi,
@@ -185,28 +209,37 @@ impl RateLimit {
 mod tests {
     use super::*;
 
-    const SPEEDS: &[f64] = &[0.5, 0.6];
+    fn choices() -> Choices {
+        Choices {
+            speeds: vec![0.5, 0.6],
+            gaits: vec!["hzd-0.5.json".into(), "thesis.json".into()],
+        }
+    }
 
     #[test]
     fn good_messages_become_actions() {
         assert_eq!(
-            parse(r#"{"type":"drag","x":1.5,"y":0.9}"#, SPEEDS),
+            parse(r#"{"type":"drag","x":1.5,"y":0.9}"#, &choices()),
             Ok(Action::Drag(Vec2::new(1.5, 0.9)))
         );
         assert_eq!(
-            parse(r#"{"type":"mass","scale":2}"#, SPEEDS),
+            parse(r#"{"type":"mass","scale":2}"#, &choices()),
             Ok(Action::Mass(2.0))
         );
         assert_eq!(
-            parse(r#"{"type":"controller","name":"mpc-plus"}"#, SPEEDS),
+            parse(r#"{"type":"controller","name":"mpc-plus"}"#, &choices()),
             Ok(Action::Controller("mpc-plus".into()))
         );
         assert_eq!(
-            parse(r#"{"type":"speed","speed":0.6}"#, SPEEDS),
+            parse(r#"{"type":"speed","speed":0.6}"#, &choices()),
             Ok(Action::Speed(0.6))
         );
         assert_eq!(
-            parse(r#"{"type":"stride","mode":"library+pi"}"#, SPEEDS),
+            parse(r#"{"type":"gait","name":"thesis.json"}"#, &choices()),
+            Ok(Action::Gait(1))
+        );
+        assert_eq!(
+            parse(r#"{"type":"stride","mode":"library+pi"}"#, &choices()),
             Ok(Action::Stride(StrideMode::LibraryPi))
         );
     }
@@ -236,9 +269,13 @@ mod tests {
             ),
             (r#"{"type":"speed","speed":0.55}"#, "no library gait"),
             (r#"{"type":"stride","mode":"pd"}"#, "stride must be one of"),
+            (
+                r#"{"type":"gait","name":"../../etc/passwd"}"#,
+                "no gait `../../etc/passwd`",
+            ),
             (r#"{"type":"pause","paused":"yes"}"#, "bad message"),
         ] {
-            let e = parse(text, SPEEDS).expect_err(text);
+            let e = parse(text, &choices()).expect_err(text);
             assert!(e.contains(needle), "{text}: {e}");
             assert!(!e.contains('\n'), "{text}: {e}");
         }

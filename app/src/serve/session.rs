@@ -3,7 +3,7 @@
 
 use crate::serve::follow::Board;
 use crate::serve::places::Slot;
-use crate::serve::protocol::{self, Action, RateLimit};
+use crate::serve::protocol::{self, Action, Choices, RateLimit};
 use crate::serve::websocket::{Message, WebSocket};
 use crate::viewer::live::{Live, MASS_SCALE_RANGE, NOISE_RANGE};
 use serde_json::{Value, json};
@@ -53,12 +53,23 @@ pub(crate) fn run(
         }
     };
     let library = GaitLibrary::scan(&default_dir());
-    let speeds: Vec<f64> = library.speeds.iter().map(|g| g.speed).collect();
+    let choices = Choices {
+        speeds: library.speeds.iter().map(|g| g.speed).collect(),
+        gaits: library
+            .files
+            .iter()
+            .filter_map(|p| p.file_name()?.to_str().map(str::to_string))
+            .collect(),
+    };
     let hello = json!({
         "type": "hello",
         "controllers": CONTROLLERS.iter().map(|c| json!({"name": c.name, "summary": c.summary})).collect::<Vec<_>>(),
         "controller": live.settings.controller,
-        "speeds": speeds,
+        "speeds": choices.speeds,
+        "gaits": choices.gaits,
+        "gait": live.settings.gait.as_ref().and_then(|p| p.file_name()).and_then(|n| n.to_str()),
+        // One robot for now; robots as data (issue #27) fill the list.
+        "robots": ["rabbit"],
         "strides": ["off", "pi", "library", "library+pi"],
         "mass_range": [MASS_SCALE_RANGE.0, MASS_SCALE_RANGE.1],
         "noise_range": [NOISE_RANGE.0, NOISE_RANGE.1],
@@ -90,9 +101,9 @@ pub(crate) fn run(
                         }
                         continue;
                     }
-                    match protocol::parse(&text, &speeds) {
+                    match protocol::parse(&text, &choices) {
                         Ok(action) => {
-                            if let Some(reply) = act(&mut live, action, &hello)
+                            if let Some(reply) = act(&mut live, action, &hello, &library)
                                 && ws.send_text(&reply).is_err()
                             {
                                 return;
@@ -238,7 +249,7 @@ fn error(message: &str) -> String {
 }
 
 /// Applies one action; a reply for the page, if it has one.
-fn act(live: &mut Live, action: Action, hello: &Value) -> Option<String> {
+fn act(live: &mut Live, action: Action, hello: &Value, library: &GaitLibrary) -> Option<String> {
     match action {
         Action::Drag(anchor) => live.set_drag(Some(anchor)),
         Action::Release => live.set_drag(None),
@@ -255,6 +266,7 @@ fn act(live: &mut Live, action: Action, hello: &Value) -> Option<String> {
         }
         Action::Controller(name) => live.set_controller(&name),
         Action::Speed(speed) => live.request_speed(speed),
+        Action::Gait(i) => live.request_gait(&library.files[i]),
         Action::Stride(mode) => live.set_stride(mode),
         Action::Seek(t) => {
             live.set_paused(true);
@@ -347,6 +359,13 @@ fn frame(live: &Live) -> Value {
     f["controller"] = live.settings.controller.clone().into();
     f["mass"] = live.settings.torso_mass_scale.into();
     f["noise"] = live.settings.noise_percent.into();
+    f["gait"] = live
+        .settings
+        .gait
+        .as_ref()
+        .and_then(|p| p.file_name())
+        .and_then(|n| n.to_str())
+        .into();
     f["push"] = json!({
         "torso": [push.torso.x, push.torso.y],
         "hip": [push.hip.x, push.hip.y],
