@@ -26,8 +26,9 @@ use std::sync::Arc;
 use std::time::Duration;
 use walker_sim::control::Scenario;
 
-/// The largest request head read (bytes).
+/// The largest request head read (bytes), and how long a client has to send it.
 const MAX_REQUEST: usize = 8 * 1024;
+const REQUEST_DEADLINE: Duration = Duration::from_secs(10);
 
 /// What `walker serve` was asked for.
 #[derive(Debug, Clone)]
@@ -91,7 +92,7 @@ struct Places {
 
 /// One connection: the page, its script, or a session's (or a follower's) WebSocket.
 fn handle(mut stream: TcpStream, waiting: Slot, options: &Options, places: &Places) {
-    let _ = stream.set_read_timeout(Some(Duration::from_secs(10)));
+    let _ = stream.set_read_timeout(Some(Duration::from_secs(2)));
     let _ = stream.set_write_timeout(Some(Duration::from_secs(10)));
     let Some(request) = read_request(&mut stream) else {
         return;
@@ -162,7 +163,13 @@ struct Request {
 fn read_request(stream: &mut TcpStream) -> Option<Request> {
     let mut buf = Vec::new();
     let mut chunk = [0u8; 1024];
+    // The whole head within the deadline: a client that trickles bytes cannot hold its
+    // place (each read waits at most the stream's read timeout).
+    let deadline = std::time::Instant::now() + REQUEST_DEADLINE;
     loop {
+        if std::time::Instant::now() > deadline {
+            return None;
+        }
         let n = stream.read(&mut chunk).ok()?;
         if n == 0 {
             return None;
