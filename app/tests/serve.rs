@@ -484,3 +484,64 @@ fn a_class_of_thirty_tabs_for_a_minute() {
     assert!(end < 2 * 1024 * 1024, "{end} kB");
     assert!(end < mid + mid / 4, "memory grew from {mid} to {end} kB");
 }
+
+/// Review fixes: another site's page may not connect (browsers send its `Origin`); the
+/// favicon has an empty answer; a garbled `?follow=` follows nothing instead of opening a
+/// session; a control frame over 125 bytes breaks the protocol; a saved run names its gait
+/// files by absolute path (it is saved wherever the browser puts it); a scenario that does
+/// not build is refused at start, in one line.
+#[test]
+fn review_fixes_hold() {
+    let server = Server::start(&[]);
+    let foreign = server.get(
+        "GET /ws HTTP/1.1\r\nHost: 127.0.0.1\r\nOrigin: http://evil.example\r\nUpgrade: websocket\r\n\
+         Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n\r\n",
+    );
+    assert!(foreign.starts_with("HTTP/1.1 403"), "{foreign}");
+    assert!(
+        server
+            .get("GET /favicon.ico HTTP/1.1\r\n\r\n")
+            .starts_with("HTTP/1.1 204")
+    );
+    let mut garbled = Tab::open_at(&server, "/ws?follow=abc");
+    assert!(
+        garbled.next("full").unwrap()["message"]
+            .as_str()
+            .unwrap()
+            .contains("no session 0")
+    );
+    let mut tab = Tab::open(&server);
+    tab.next("hello").unwrap();
+    tab.send_frame(0x9, &[0u8; 200]);
+    assert_eq!(tab.next("never").err(), Some(1002));
+    let mut tab = Tab::open(&server);
+    tab.next("hello").unwrap();
+    tab.send(r#"{"type":"gait","name":"hzd-0.8.json"}"#);
+    while tab.next("frame").unwrap()["gait"] != "hzd-0.8.json" {}
+    tab.send(r#"{"type":"save"}"#);
+    let saved = tab.next("recording").unwrap();
+    let text = saved["toml"].as_str().unwrap();
+    let gait = text
+        .lines()
+        .find(|l| l.starts_with("gait = ") && l.contains("hzd-0.8"))
+        .unwrap_or_else(|| panic!("{text}"));
+    assert!(gait.contains("\"/"), "{gait}");
+    assert!(text.contains("`walker serve`"));
+    // A scenario that does not build.
+    let dir = std::env::temp_dir().join(format!("walker-serve-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "controller = \"zzz\"\n").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_walker"))
+        .args(["serve", "--bind", "127.0.0.1:0", "--scenario"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("zzz") && err.trim().lines().count() == 1,
+        "{err}"
+    );
+}

@@ -45,7 +45,10 @@ if (!REC) {
     else if (msg.type === "error") { status(msg.message); }
     else if (msg.type === "full") { status(msg.message); }
   };
-  ws.onclose = () => { if (!$("status").textContent) status("the session has ended: reload the page for a new one"); };
+  ws.onclose = () => {
+    if (!$("status").textContent) status("the session has ended: reload the page for a new one");
+    for (const el of document.querySelectorAll("#panel button, #panel select, #panel input")) el.disabled = true;
+  };
 } else {
   hello = REC.hello;
   window.addEventListener("DOMContentLoaded", () => {
@@ -107,6 +110,11 @@ function onFrame(f) {
   if (document.activeElement !== tl) tl.value = hi > lo ? (f.t - lo) / (hi - lo) : 1;
   $("pause").textContent = f.paused ? "run" : "pause";
   if ($("controller").value !== f.controller && document.activeElement !== $("controller")) $("controller").value = f.controller;
+  // The sliders show the session's values (a scenario's, a branch's, the teacher's).
+  for (const [id, value, label] of [["mass", f.mass, (v) => `×${v.toFixed(2)}`], ["noise", f.noise, (v) => `${v.toFixed(0)} %`]]) {
+    if (value === undefined || document.activeElement === $(id)) continue;
+    $(id).value = value; $(`${id}-value`).textContent = label(value);
+  }
 }
 
 function resize() {

@@ -36,8 +36,10 @@ pub fn serve(a: &ServeArgs, out: &mut dyn Write) -> Result<()> {
             ..Scenario::default()
         },
     };
-    // A scenario the page cannot show is refused here, as the window refuses it.
+    // A scenario the page cannot show, or that does not build, is refused here, before any
+    // tab opens (as the window refuses it).
     crate::viewer::live::check_ranges(&scenario)?;
+    crate::viewer::live::Live::new(scenario.clone())?;
     crate::serve::serve(
         crate::serve::Options {
             bind: a.bind,

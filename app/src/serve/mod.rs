@@ -107,6 +107,14 @@ fn handle(mut stream: TcpStream, waiting: Slot, options: &Options, places: &Plac
             "text/javascript; charset=utf-8",
             WALKER_JS,
         ),
+        ("GET", "/favicon.ico") => respond(&mut stream, 204, "image/x-icon", ""),
+        // Another site's page may not open sessions here (browsers always send Origin).
+        ("GET", "/ws") if !request.same_origin => respond(
+            &mut stream,
+            403,
+            "text/plain",
+            "only this server's page may connect\n",
+        ),
         ("GET", "/ws") => match request.websocket_key {
             Some(key) => {
                 drop(waiting);
@@ -157,6 +165,8 @@ struct Request {
     websocket_key: Option<String>,
     /// `?follow=N`: the session to watch.
     follow: Option<u64>,
+    /// No `Origin`, or `http://` and the request's own `Host`.
+    same_origin: bool,
 }
 
 /// Reads and parses a request head (httparse), at most [`MAX_REQUEST`] bytes.
@@ -192,12 +202,19 @@ fn read_request(stream: &mut TcpStream) -> Option<Request> {
                 let follow = query
                     .split('&')
                     .find_map(|kv| kv.strip_prefix("follow="))
-                    .and_then(|n| n.parse().ok());
+                    // No session has number 0: a garbled number follows nothing.
+                    .map(|n| n.parse().unwrap_or(0));
+                let same_origin = match (header("origin"), header("host")) {
+                    (None, _) => true,
+                    (Some(origin), Some(host)) => origin == format!("http://{host}"),
+                    (Some(_), None) => false,
+                };
                 return Some(Request {
                     method: req.method?.to_string(),
                     path: path.to_string(),
                     websocket_key: header("sec-websocket-key").filter(|_| upgrade),
                     follow,
+                    same_origin,
                 });
             }
             Ok(httparse::Status::Partial) if buf.len() < MAX_REQUEST => continue,
@@ -213,6 +230,8 @@ fn read_request(stream: &mut TcpStream) -> Option<Request> {
 fn respond(stream: &mut TcpStream, status: u16, content_type: &str, body: &str) {
     let reason = match status {
         200 => "OK",
+        204 => "No Content",
+        403 => "Forbidden",
         400 => "Bad Request",
         404 => "Not Found",
         _ => "Method Not Allowed",

@@ -21,8 +21,9 @@ use walker_sim::physics::Vec2;
 /// Messages a second the session takes, and the burst above it.
 pub const RATE: f64 = 200.0;
 pub const BURST: f64 = 400.0;
-/// Refused messages after which the client is disconnected.
-pub const FLOOD: usize = 2000;
+/// Refused messages, less [`RATE`] a second, after which the client is disconnected: a
+/// client over the rate now and then is only refused; one that floods is cut off.
+pub const FLOOD: f64 = 2000.0;
 /// How far from the walker a drag anchor may be (m).
 pub const DRAG_REACH: f64 = 50.0;
 
@@ -35,13 +36,13 @@ pub enum Input {
         x: f64,
         y: f64,
     },
-    Release,
+    Release {},
     /// The push button (the window's default push).
-    Push,
+    Push {},
     Pause {
         paused: bool,
     },
-    Reset,
+    Reset {},
     Mass {
         scale: f64,
     },
@@ -67,9 +68,9 @@ pub enum Input {
         t: f64,
     },
     /// Asks for the run as a scenario file.
-    Save,
+    Save {},
     /// Asks for the run kept as one HTML file that plays it offline.
-    Export,
+    Export {},
 }
 
 /// A validated input, ready for the session.
@@ -126,10 +127,10 @@ pub fn parse(text: &str, choices: &Choices) -> Result<Action, String> {
             }
             Action::Drag(Vec2::new(x, y))
         }
-        Input::Release => Action::Release,
-        Input::Push => Action::Push,
+        Input::Release {} => Action::Release,
+        Input::Push {} => Action::Push,
         Input::Pause { paused } => Action::Pause(paused),
-        Input::Reset => Action::Reset,
+        Input::Reset {} => Action::Reset,
         Input::Mass { scale } => Action::Mass(within("torso mass scale", scale, MASS_SCALE_RANGE)?),
         Input::Noise { percent } => Action::Noise(within("noise percent", percent, NOISE_RANGE)?),
         Input::Controller { name } => {
@@ -165,8 +166,8 @@ pub fn parse(text: &str, choices: &Choices) -> Result<Action, String> {
             _ => return Err("stride must be one of off, pi, library, library+pi".into()),
         }),
         Input::Seek { t } => Action::Seek(finite("seek t", t)?),
-        Input::Save => Action::Save,
-        Input::Export => Action::Export,
+        Input::Save {} => Action::Save,
+        Input::Export {} => Action::Export,
     })
 }
 
@@ -177,6 +178,8 @@ pub struct RateLimit {
     last: Instant,
     /// Messages refused so far.
     pub refused: usize,
+    /// Refusals, decaying at [`RATE`] a second ([`FLOOD`]).
+    strikes: f64,
 }
 
 impl Default for RateLimit {
@@ -185,6 +188,7 @@ impl Default for RateLimit {
             tokens: BURST,
             last: Instant::now(),
             refused: 0,
+            strikes: 0.0,
         }
     }
 }
@@ -195,13 +199,20 @@ impl RateLimit {
         let dt = now.saturating_duration_since(self.last).as_secs_f64();
         self.last = now;
         self.tokens = (self.tokens + dt * RATE).min(BURST);
+        self.strikes = (self.strikes - dt * RATE).max(0.0);
         if self.tokens >= 1.0 {
             self.tokens -= 1.0;
             true
         } else {
             self.refused += 1;
+            self.strikes += 1.0;
             false
         }
+    }
+
+    /// Whether the client floods: refusals faster than they decay, past [`FLOOD`].
+    pub fn flooding(&self) -> bool {
+        self.strikes > FLOOD
     }
 }
 
@@ -274,6 +285,8 @@ mod tests {
                 "no gait `../../etc/passwd`",
             ),
             (r#"{"type":"pause","paused":"yes"}"#, "bad message"),
+            (r#"{"type":"push","evil":1}"#, "unknown field `evil`"),
+            (r#"{"type":"reset","x":[1]}"#, "unknown field `x`"),
         ] {
             let e = parse(text, &choices()).expect_err(text);
             assert!(e.contains(needle), "{text}: {e}");
@@ -292,5 +305,13 @@ mod tests {
         let more = (0..1000).filter(|_| limit.take(later)).count();
         assert_eq!(more, RATE as usize);
         assert_eq!(limit.refused, 2000 - BURST as usize - RATE as usize);
+        assert!(!limit.flooding());
+        // Over the rate now and then is no flood; thousands at once are.
+        let much_later = later + std::time::Duration::from_secs(100);
+        assert!(limit.take(much_later) && !limit.flooding());
+        for _ in 0..3000 {
+            limit.take(much_later);
+        }
+        assert!(limit.flooding());
     }
 }

@@ -19,6 +19,8 @@ use walker_sim::physics::{Outcome, Vec2};
 pub const POLL: Duration = Duration::from_millis(2);
 /// Between frames sent.
 const FRAME: Duration = Duration::from_micros(16_667);
+/// Messages read in one turn of a session's loop.
+const MESSAGES_PER_TURN: usize = 64;
 
 /// Serves one session until the page closes (or breaks the protocol). Without a `slot` the
 /// cap is reached: the page is told so, and the connection closed.
@@ -87,12 +89,13 @@ pub(crate) fn run(
     let mut next_frame = last;
     let mut pace = Pace::new(last, live.sim().time());
     loop {
-        // Everything the page sent, then the simulation up to now, then a frame when due.
-        loop {
+        // What the page sent (at most a budget a turn, so that a flood cannot starve the
+        // simulation), then the simulation up to now, then a frame when due.
+        for _ in 0..MESSAGES_PER_TURN {
             match ws.read() {
                 Ok(Some(Message::Text(text))) => {
                     if !limit.take(Instant::now()) {
-                        if limit.refused > protocol::FLOOD {
+                        if limit.flooding() {
                             ws.close(1008, "too many messages");
                             return;
                         }
@@ -114,6 +117,12 @@ pub(crate) fn run(
                                 return;
                             }
                         }
+                    }
+                }
+                Ok(Some(Message::Control)) => {
+                    if !limit.take(Instant::now()) && limit.flooding() {
+                        ws.close(1008, "too many messages");
+                        return;
                     }
                 }
                 Ok(Some(Message::Close)) | Err(_) => return,
@@ -166,6 +175,11 @@ impl Pace {
             (self.since, self.sim_since) = (now, sim);
             return;
         }
+        if sim < self.sim_since {
+            // A reset or a branch: time went back; measure afresh.
+            (self.since, self.sim_since) = (now, sim);
+            return;
+        }
         let wall = now.duration_since(self.since);
         if wall >= PACE_WINDOW {
             self.factor = (sim - self.sim_since) / wall.as_secs_f64();
@@ -209,7 +223,7 @@ pub(crate) fn follow(mut ws: WebSocket, board: &Board, id: u64, slot: Option<Slo
     loop {
         match ws.read() {
             Ok(Some(Message::Text(_))) => {
-                if !limit.take(Instant::now()) && limit.refused > protocol::FLOOD {
+                if !limit.take(Instant::now()) && limit.flooding() {
                     ws.close(1008, "too many messages");
                     return;
                 }
@@ -217,6 +231,12 @@ pub(crate) fn follow(mut ws: WebSocket, board: &Board, id: u64, slot: Option<Slo
                     "this tab follows session {id}: open the page without ?follow to run your own"
                 ));
                 if ws.send_text(&e).is_err() {
+                    return;
+                }
+            }
+            Ok(Some(Message::Control)) => {
+                if !limit.take(Instant::now()) && limit.flooding() {
+                    ws.close(1008, "too many messages");
                     return;
                 }
             }
@@ -273,7 +293,10 @@ fn act(live: &mut Live, action: Action, hello: &Value, library: &GaitLibrary) ->
             live.seek(t);
         }
         Action::Save => {
-            return Some(match toml::to_string(&live.recording()) {
+            // The file is saved wherever the browser puts it: its paths are absolute.
+            let mut run = live.recording();
+            run.description = run.description.replace("`walker window`", "`walker serve`");
+            return Some(match run.to_toml_absolute() {
                 Ok(text) => json!({"type": "recording", "toml": text}).to_string(),
                 Err(e) => error(&format!("cannot write the run: {e}")),
             });

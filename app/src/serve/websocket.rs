@@ -53,6 +53,8 @@ fn base64(bytes: &[u8]) -> String {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Message {
     Text(String),
+    /// A ping (answered) or a pong: nothing for the session but a message to count.
+    Control,
     /// The client closes the connection (the reply has been sent).
     Close,
 }
@@ -92,16 +94,18 @@ impl WebSocket {
     pub fn read(&mut self) -> Result<Option<Message>, WsError> {
         loop {
             if let Some(frame) = self.parse()? {
-                match frame {
-                    Frame::Text(t) => return Ok(Some(Message::Text(t))),
-                    Frame::Ping(p) => self.send_frame(0xA, &p)?,
-                    Frame::Pong => {}
+                return match frame {
+                    Frame::Text(t) => Ok(Some(Message::Text(t))),
+                    Frame::Ping(p) => {
+                        self.send_frame(0xA, &p)?;
+                        Ok(Some(Message::Control))
+                    }
+                    Frame::Pong => Ok(Some(Message::Control)),
                     Frame::Close => {
                         let _ = self.send_frame(0x8, &1000u16.to_be_bytes());
-                        return Ok(Some(Message::Close));
+                        Ok(Some(Message::Close))
                     }
-                }
-                continue;
+                };
             }
             let mut buf = [0u8; 4096];
             match self.stream.read(&mut buf) {
@@ -139,6 +143,9 @@ impl WebSocket {
         };
         if len > MAX_MESSAGE {
             return Err(self.fail(1009, "message too big"));
+        }
+        if opcode >= 0x8 && len > 125 {
+            return Err(self.fail(1002, "control frames carry at most 125 bytes"));
         }
         if !fin || opcode == 0 {
             return Err(self.fail(1003, "fragmented messages are not accepted"));
