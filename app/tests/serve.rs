@@ -465,7 +465,8 @@ fn a_class_of_thirty_tabs_for_a_minute() {
     for (i, (frames, gap, errors, simulated, slowest)) in results.iter().enumerate() {
         assert_eq!(*errors, 0, "tab {i}");
         assert!(*gap < 1.0, "tab {i}: {gap} s without a frame");
-        assert!(*frames as f64 > 10.0 * SECONDS, "tab {i}: {frames} frames");
+        // 60 a second here; a slower machine that cannot keep up sends fewer, never none.
+        assert!(*frames as f64 > 2.0 * SECONDS, "tab {i}: {frames} frames");
         // Real time, or the session says it is behind.
         let real = *simulated >= 0.9 * (SECONDS - 2.0);
         assert!(

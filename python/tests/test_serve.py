@@ -38,7 +38,8 @@ def browser(tmp_path):
     assert CHROMIUM and DRIVER, "scripts/test installs Debian's chromium and chromium-driver"
     options = webdriver.ChromeOptions()
     options.binary_location = CHROMIUM
-    for arg in ["--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1280,800"]:
+    for arg in ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                "--window-size=1280,800"]:
         options.add_argument(arg)
     options.add_experimental_option(
         "prefs", {"download.default_directory": str(tmp_path), "download.prompt_for_download": False}
