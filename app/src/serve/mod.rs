@@ -126,7 +126,12 @@ fn handle(mut stream: TcpStream, waiting: Slot, options: &Options, places: &Plac
                 if stream.write_all(reply.as_bytes()).is_err() {
                     return;
                 }
-                let Ok(ws) = websocket::WebSocket::new(stream, session::POLL) else {
+                // A follower only forwards frames: it can wait longer for its page.
+                let poll = match request.follow {
+                    Some(_) => session::FOLLOWER_POLL,
+                    None => session::POLL,
+                };
+                let Ok(ws) = websocket::WebSocket::new(stream, poll) else {
                     return;
                 };
                 match request.follow {

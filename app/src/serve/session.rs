@@ -17,6 +17,8 @@ use walker_sim::physics::{Outcome, Vec2};
 
 /// How long a read waits for the page before the loop simulates and sends.
 pub const POLL: Duration = Duration::from_millis(2);
+/// The same for a follower, which forwards frames at most this late.
+pub const FOLLOWER_POLL: Duration = Duration::from_millis(15);
 /// Between frames sent.
 const FRAME: Duration = Duration::from_micros(16_667);
 /// Messages read in one turn of a session's loop.
