@@ -151,6 +151,14 @@ impl Tab {
         }
     }
 
+    /// The `message` of the next message of `kind`.
+    fn said(&mut self, kind: &str) -> String {
+        let v = self
+            .next(kind)
+            .unwrap_or_else(|code| panic!("closed ({code})"));
+        v["message"].as_str().unwrap().to_string()
+    }
+
     /// The next JSON message of `kind` (frames of other kinds are skipped), or the close code.
     fn next(&mut self, kind: &str) -> Result<serde_json::Value, u16> {
         loop {
@@ -356,12 +364,7 @@ fn students_follow_the_teachers_session_live() {
     );
     // The student's input changes nothing.
     student.send(r#"{"type":"pause","paused":true}"#);
-    assert!(
-        student.next("error").unwrap()["message"]
-            .as_str()
-            .unwrap()
-            .contains("follows session")
-    );
+    assert!(student.said("error").contains("follows session"));
     // The teacher pauses: the student sees it.
     teacher.send(r#"{"type":"pause","paused":true}"#);
     let paused = loop {
@@ -380,20 +383,10 @@ fn students_follow_the_teachers_session_live() {
     // The teacher closes the tab.
     teacher.send_frame(0x8, &1000u16.to_be_bytes());
     drop(teacher);
-    assert!(
-        student.next("ended").unwrap()["message"]
-            .as_str()
-            .unwrap()
-            .contains("has ended")
-    );
+    assert!(student.said("ended").contains("has ended"));
     // There is nothing to follow at a number no session has.
     let mut lost = Tab::open_at(&server, "/ws?follow=999");
-    assert!(
-        lost.next("full").unwrap()["message"]
-            .as_str()
-            .unwrap()
-            .contains("no session 999")
-    );
+    assert!(lost.said("full").contains("no session 999"));
 }
 
 /// The server's resident memory (kB), from /proc.
@@ -505,12 +498,7 @@ fn review_fixes_hold() {
             .starts_with("HTTP/1.1 204")
     );
     let mut garbled = Tab::open_at(&server, "/ws?follow=abc");
-    assert!(
-        garbled.next("full").unwrap()["message"]
-            .as_str()
-            .unwrap()
-            .contains("no session 0")
-    );
+    assert!(garbled.said("full").contains("no session 0"));
     let mut tab = Tab::open(&server);
     tab.next("hello").unwrap();
     tab.send_frame(0x9, &[0u8; 200]);

@@ -96,15 +96,10 @@ pub(crate) fn run(
         for _ in 0..MESSAGES_PER_TURN {
             match ws.read() {
                 Ok(Some(Message::Text(text))) => {
-                    if !limit.take(Instant::now()) {
-                        if limit.flooding() {
-                            ws.close(1008, "too many messages");
-                            return;
-                        }
-                        if limit.refused % 100 == 1 {
-                            let _ = ws.send_text(&error("too many messages: slow down"));
-                        }
-                        continue;
+                    match admit(&mut ws, &mut limit) {
+                        None => return,
+                        Some(false) => continue,
+                        Some(true) => {}
                     }
                     match protocol::parse(&text, &choices) {
                         Ok(action) => {
@@ -122,8 +117,7 @@ pub(crate) fn run(
                     }
                 }
                 Ok(Some(Message::Control)) => {
-                    if !limit.take(Instant::now()) && limit.flooding() {
-                        ws.close(1008, "too many messages");
+                    if admit(&mut ws, &mut limit).is_none() {
                         return;
                     }
                 }
@@ -225,20 +219,18 @@ pub(crate) fn follow(mut ws: WebSocket, board: &Board, id: u64, slot: Option<Slo
     loop {
         match ws.read() {
             Ok(Some(Message::Text(_))) => {
-                if !limit.take(Instant::now()) && limit.flooding() {
-                    ws.close(1008, "too many messages");
+                let Some(taken) = admit(&mut ws, &mut limit) else {
                     return;
-                }
+                };
                 let e = error(&format!(
                     "this tab follows session {id}: open the page without ?follow to run your own"
                 ));
-                if ws.send_text(&e).is_err() {
+                if taken && ws.send_text(&e).is_err() {
                     return;
                 }
             }
             Ok(Some(Message::Control)) => {
-                if !limit.take(Instant::now()) && limit.flooding() {
-                    ws.close(1008, "too many messages");
+                if admit(&mut ws, &mut limit).is_none() {
                     return;
                 }
             }
@@ -264,6 +256,22 @@ pub(crate) fn follow(mut ws: WebSocket, board: &Board, id: u64, slot: Option<Slo
             }
         }
     }
+}
+
+/// Counts one message against the rate limit: `Some(true)` takes it, `Some(false)` refuses
+/// it (with a reply now and then), `None` ends a client that floods (the connection closed).
+fn admit(ws: &mut WebSocket, limit: &mut RateLimit) -> Option<bool> {
+    if limit.take(Instant::now()) {
+        return Some(true);
+    }
+    if limit.flooding() {
+        ws.close(1008, "too many messages");
+        return None;
+    }
+    if limit.refused % 100 == 1 {
+        let _ = ws.send_text(&error("too many messages: slow down"));
+    }
+    Some(false)
 }
 
 fn error(message: &str) -> String {
