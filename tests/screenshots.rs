@@ -1,6 +1,7 @@
 //! Screenshot regression: the goldens registered in `screenshots/goldens.toml` (by
-//! `walker golden add`), each a scenario rendered headless (Mesa's CPU Vulkan driver) at one
-//! simulation time, compared with `screenshots/<name>.png`; and the animations.
+//! `walker golden add`), each a scenario rendered at one simulation time, compared with
+//! `screenshots/<name>.png`: the window headless (Mesa's CPU Vulkan driver), or the browser
+//! page of `walker serve` in headless Chromium; and the animations.
 //!
 //! Tolerance: a pixel differs when any channel differs by more than 24/255; a frame matches
 //! when at most 0.3 % of its pixels differ and the mean absolute channel difference is at
@@ -97,27 +98,31 @@ fn diff(a: &image::RgbImage, b: &image::RgbImage) -> Diff {
     }
 }
 
-/// Renders one registered golden's frame (as its registry entry says, through the binary).
+/// Renders one registered golden's frame, as its registry entry says, through the binary
+/// (`walker golden render`: the window headless, or the page in headless Chromium).
 fn render_golden(g: &Golden) -> image::RgbImage {
-    let out = std::env::temp_dir().join(format!("walker-golden-{}-{}", std::process::id(), g.name));
-    let _ = std::fs::remove_dir_all(&out);
+    let path = std::env::temp_dir().join(format!(
+        "walker-golden-{}-{}.png",
+        std::process::id(),
+        g.name
+    ));
     let run = Command::new(env!("CARGO_BIN_EXE_walker"))
         .current_dir(repo())
         .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .args(g.headless_args(&repo(), &out))
+        .args(["golden", "render", &g.name, "--out"])
+        .arg(&path)
         .output()
         .expect("walker runs");
     assert!(
         run.status.success(),
-        "walker headless for golden {} failed: {}",
+        "walker golden render {} failed: {}",
         g.name,
         String::from_utf8_lossy(&run.stderr)
     );
-    let path = out.join("frame_00000.png");
     let img = image::open(&path)
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
         .to_rgb8();
-    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_file(&path);
     img
 }
 

@@ -8,3 +8,4 @@ mod commands;
 pub mod goldens;
 pub mod serve;
 pub mod viewer;
+pub mod webdriver;

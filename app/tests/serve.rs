@@ -356,6 +356,8 @@ fn students_follow_the_teachers_session_live() {
     let mut student = Tab::open_at(&server, &format!("/ws?follow={id}"));
     assert_eq!(student.next("following").unwrap()["session"], id);
     assert_eq!(student.next("hello").unwrap()["controller"], "mpc");
+    // The teaching views' curves, sent to the teacher at the start, before the frames.
+    assert_eq!(student.next("views").unwrap()["gait"], "thesis");
     let first = student.next("frame").unwrap();
     assert!(
         first["t"].as_f64().unwrap() < 0.2,
@@ -533,4 +535,98 @@ fn review_fixes_hold() {
         err.contains("zzz") && err.trim().lines().count() == 1,
         "{err}"
     );
+}
+
+/// `?at=T`: the session runs to T and waits there, paused, the page's plots filled by a
+/// `history` message; the teaching views' curves come before the first frame and again when
+/// the gait followed changes; each sample carries the outputs, the `(θ, ζ)` point and the
+/// energies, each frame the stride map's steps and the last step's energy balance. A bad
+/// `?at` is refused, naming it.
+#[test]
+fn a_tab_at_a_time_starts_there_paused_with_its_plots_and_teaching_views_filled() {
+    let nominal = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/scenarios/nominal.toml"
+    );
+    let server = Server::start(&["--scenario", nominal]);
+    let mut tab = Tab::open_at(&server, "/ws?at=2.5");
+    tab.next("hello").unwrap();
+    let history = tab.next("history").unwrap();
+    let samples = history["samples"].as_array().unwrap();
+    let (first, last) = (&samples[0], samples.last().unwrap());
+    assert!(first["t"].as_f64().unwrap() < 0.02, "{}", first["t"]);
+    assert!(
+        (last["t"].as_f64().unwrap() - 2.5).abs() < 0.02,
+        "{}",
+        last["t"]
+    );
+    // 60 a second, as the page draws.
+    assert!((145..=155).contains(&samples.len()), "{}", samples.len());
+    let views = tab.next("views").unwrap();
+    assert_eq!(views["gait"], "thesis");
+    let zeta_star = views["zeta_star"].as_f64().unwrap();
+    let frame = tab.next("frame").unwrap();
+    assert_eq!(frame["paused"], true);
+    assert!(
+        (frame["t"].as_f64().unwrap() - 2.5).abs() < 2e-3,
+        "{}",
+        frame["t"]
+    );
+    assert_eq!(
+        frame["sample"], *last,
+        "the frame shows the history's last sample"
+    );
+    let s = &frame["sample"];
+    assert_eq!(s["y"].as_array().unwrap().len(), 4);
+    assert!(
+        s["y"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|y| y.as_f64().unwrap().abs() < 0.05),
+        "{s}"
+    );
+    let phase = s["s"].as_f64().unwrap();
+    assert!((-0.05..=1.05).contains(&phase), "{phase}");
+    assert!(s["zd"][1].as_f64().unwrap() > 0.0 && s["kv"][0].as_f64().unwrap() > 0.0);
+    // Four steps in 2.5 s under computed torque; they sit near ζ* (the thesis gait's rounded
+    // coefficients settle 1.5 % below it), and each step's energy balances.
+    let zeta = frame["steps"]["zeta"].as_array().unwrap();
+    assert!(zeta.len() >= 3, "{zeta:?}");
+    for z in zeta.iter().skip(1) {
+        let z = z.as_f64().unwrap();
+        assert!(
+            (z - zeta_star).abs() < 0.03 * zeta_star,
+            "{z} {zeta_star} {zeta:?}"
+        );
+    }
+    let account = &frame["steps"]["account"];
+    assert!(
+        account["residual"].as_f64().unwrap().abs() < 1e-2,
+        "{account}"
+    );
+    assert_eq!(account["step"].as_u64().unwrap() + 1, zeta.len() as u64);
+    // Still paused a moment later.
+    std::thread::sleep(Duration::from_millis(200));
+    let later = tab.next("frame").unwrap();
+    assert_eq!(
+        (later["t"].clone(), later["paused"].clone()),
+        (frame["t"].clone(), true.into())
+    );
+    // Another gait from the next impact: its curves come when it is followed.
+    tab.send(r#"{"type":"gait","name":"hzd-0.8.json"}"#);
+    tab.send(r#"{"type":"pause","paused":false}"#);
+    let next = tab.next("views").unwrap();
+    assert_ne!(next["gait"], "thesis");
+    assert_ne!(next["zeta_star"], views["zeta_star"]);
+    // Bad start times are refused, naming them.
+    for bad in ["31", "-1", "NaN", "x"] {
+        let mut tab = Tab::open_at(&server, &format!("/ws?at={bad}"));
+        let e = tab.said("error");
+        assert!(
+            e.contains(&format!("?at={bad}")) && e.contains("[0, 30]"),
+            "{e}"
+        );
+        assert_eq!(tab.next("hello").err(), Some(1008));
+    }
 }

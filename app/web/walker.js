@@ -9,6 +9,8 @@ const HISTORY_S = 10;
 const COLORS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd"];
 let hello = null;
 let frame = null;
+let views = null;
+let historyReceived = false;
 let history = [];
 let dragging = false;
 let frames = 0, received = 0, fps = 0, rate = 0, lastCount = performance.now();
@@ -16,30 +18,37 @@ let view = { scale: 200, x0: 0, y0: 0 };
 
 // An exported run (`export HTML`) carries its frames and plays them offline; otherwise the
 // page talks to its session. `?follow=N` watches session N (the teacher's) instead of running
-// one of our own.
+// one of our own; `?at=T` starts the session paused at simulated time T; `?teach=1` opens
+// the teaching views.
 const REC = window.WALKER_RECORDING || null;
-const followed = new URLSearchParams(location.search).get("follow");
+const params = new URLSearchParams(location.search);
+const followed = params.get("follow");
+const startAt = params.get("at");
 let ws = null;
 const send = (msg) => { if (ws && ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify(msg)); };
 const status = (text) => { $("status").textContent = text || ""; };
 
 if (!REC) {
-  ws = new WebSocket(`ws://${location.host}/ws${followed ? `?follow=${encodeURIComponent(followed)}` : ""}`);
+  const query = followed ? `?follow=${encodeURIComponent(followed)}`
+    : startAt !== null ? `?at=${encodeURIComponent(startAt)}` : "";
+  ws = new WebSocket(`ws://${location.host}/ws${query}`);
   ws.onmessage = (event) => {
     const msg = JSON.parse(event.data);
     if (msg.type === "hello") {
       hello = msg; fillSelectors(msg);
       if (msg.session !== undefined) {
-        $("share").textContent = `session ${msg.session}: the class follows it at ${location.origin}/?follow=${msg.session}`;
+        $("share").textContent = `session ${msg.session}: the class follows it at\n${location.origin}/?follow=${msg.session}`;
       }
     }
     else if (msg.type === "following") {
       $("share").textContent = `following session ${msg.session} (watch only)`;
-      for (const el of document.querySelectorAll("#panel button, #panel select, #panel input")) el.disabled = true;
+      for (const el of document.querySelectorAll("#panel button, #panel select, #panel input:not(#teach-on)")) el.disabled = true;
       scene.style.cursor = "default";
     }
     else if (msg.type === "ended") { status(msg.message); }
     else if (msg.type === "frame") { onFrame(msg); }
+    else if (msg.type === "views") { views = msg; }
+    else if (msg.type === "history") { history = msg.samples; historyReceived = true; }
     else if (msg.type === "recording") { download("walker-run.toml", msg.toml, "application/toml"); }
     else if (msg.type === "export") { download("walker-run.html", msg.html, "text/html"); }
     else if (msg.type === "error") { status(msg.message); }
@@ -47,13 +56,14 @@ if (!REC) {
   };
   ws.onclose = () => {
     if (!$("status").textContent) status("the session has ended: reload the page for a new one");
-    for (const el of document.querySelectorAll("#panel button, #panel select, #panel input")) el.disabled = true;
+    for (const el of document.querySelectorAll("#panel button, #panel select, #panel input:not(#teach-on)")) el.disabled = true;
   };
 } else {
   hello = REC.hello;
+  views = REC.views || null;
   window.addEventListener("DOMContentLoaded", () => {
     fillSelectors(hello);
-    for (const el of document.querySelectorAll("#panel select, #panel input:not(#timeline), #push, #reset, #save, #export")) el.disabled = true;
+    for (const el of document.querySelectorAll("#panel select, #panel input:not(#timeline):not(#teach-on), #push, #reset, #save, #export")) el.disabled = true;
     $("share").textContent = `a recorded run, ${REC.frames.length} frames: ${REC.description || ""}`;
   });
 }
@@ -101,8 +111,10 @@ function onFrame(f) {
   received += 1;
   frame = f;
   if (f.sample && f.live) {
-    if (history.length && f.sample.t < history[history.length - 1].t) history = [];
-    history.push(f.sample);
+    const last = history.length ? history[history.length - 1].t : -Infinity;
+    if (f.sample.t < last) history = [];
+    // Paused, the same tick comes again: keep it once.
+    if (f.sample.t !== last) history.push(f.sample);
     while (history.length && history[0].t < f.sample.t - HISTORY_S) history.shift();
   }
   const [lo, hi] = f.timeline;
@@ -117,10 +129,20 @@ function onFrame(f) {
   }
 }
 
+$("teach-on").checked = params.get("teach") === "1";
+$("teach-on").onchange = () => { $("teach").hidden = !$("teach-on").checked; resize(); };
+$("teach").hidden = !$("teach-on").checked;
+
+// Everything a still needs has arrived: a paused frame, the gait's curves, and (at `?at=T`)
+// the plots' history. The page's goldens wait for it.
+function ready() {
+  return Boolean(frame && frame.paused && views && (startAt === null || historyReceived));
+}
+
 function resize() {
   const r = scene.getBoundingClientRect();
   scene.width = r.width * devicePixelRatio; scene.height = r.height * devicePixelRatio;
-  for (const c of document.querySelectorAll("#plots canvas")) {
+  for (const c of document.querySelectorAll(".strip canvas")) {
     const b = c.getBoundingClientRect();
     c.width = b.width * devicePixelRatio; c.height = b.height * devicePixelRatio;
   }
@@ -182,12 +204,17 @@ function draw() {
     } else {
       delete $("scene").dataset.fell;
     }
+    // For tests and screenshots: the tick drawn, and whether it is paused.
+    scene.dataset.t = frame.t.toFixed(3);
+    scene.dataset.paused = frame.paused ? "1" : "0";
   }
   plots();
   const followers = frame && frame.followers ? `, ${frame.followers} following` : "";
   const behind = frame && frame.realtime !== undefined && frame.realtime < 0.95
     ? `; behind real time (${frame.realtime.toFixed(2)}×): this server has more sessions than it can run` : "";
+  // Paused, there is no motion to measure (and a screenshot shows no changing number).
   $("hud").textContent = REC ? `page ${fps.toFixed(0)} frames/s, offline`
+    : frame && frame.paused ? `paused${followers}`
     : `page ${fps.toFixed(0)} frames/s, ${rate.toFixed(0)} from the server${followers}${behind}`;
   requestAnimationFrame(draw);
 }
@@ -206,9 +233,59 @@ function arrow(at, force) {
   ctx.lineTo(c - h * Math.cos(ang + 0.4), d - h * Math.sin(ang + 0.4)); ctx.fill();
 }
 
+// A plot on a canvas: its title and legend, a line of numbers under them, the ranges'
+// numbers at the axes, and mappers from data to pixels.
+function chart(id, title, legend, xr, yr, note) {
+  const c = $(id), g = c.getContext("2d"), d = devicePixelRatio;
+  g.clearRect(0, 0, c.width, c.height);
+  g.font = `${12 * d}px system-ui`; g.fillStyle = "#333"; g.fillText(title, 8 * d, 15 * d);
+  let x = 8 * d + g.measureText(title).width + 10 * d;
+  for (const [name, color] of legend) {
+    g.fillStyle = color; g.fillText(name, x, 15 * d); x += g.measureText(name).width + 8 * d;
+  }
+  const lines = note === undefined ? [] : [].concat(note);
+  g.font = `${10.5 * d}px system-ui`; g.fillStyle = "#555";
+  lines.forEach((line, i) => g.fillText(line, 8 * d, (29 + 12 * i) * d));
+  const left = 40 * d, right = 8 * d, top = (24 + 12 * lines.length) * d, bottom = 16 * d;
+  if (!xr || !yr) return null;
+  if (!(xr[1] > xr[0])) xr = [xr[0] - 1, xr[0] + 1];
+  if (!(yr[1] > yr[0])) yr = [yr[0] - 1, yr[0] + 1];
+  const px = (v) => left + (v - xr[0]) / (xr[1] - xr[0]) * (c.width - left - right);
+  const py = (v) => top + (yr[1] - v) / (yr[1] - yr[0]) * (c.height - top - bottom);
+  const num = (v) => Math.abs(v) >= 100 ? v.toFixed(0) : Math.abs(v) >= 10 ? v.toFixed(1) : v.toFixed(2);
+  g.font = `${10 * d}px system-ui`; g.fillStyle = "#777"; g.strokeStyle = "#ddd"; g.lineWidth = 1;
+  g.strokeRect(left, top, c.width - left - right, c.height - top - bottom);
+  g.textAlign = "right"; g.fillText(num(yr[1]), left - 3 * d, top + 8 * d); g.fillText(num(yr[0]), left - 3 * d, c.height - bottom);
+  g.textAlign = "left"; g.fillText(num(xr[0]), left, c.height - 3 * d);
+  g.textAlign = "right"; g.fillText(num(xr[1]), c.width - right, c.height - 3 * d); g.textAlign = "left";
+  const path = (points, color, dash, width) => {
+    g.strokeStyle = color; g.lineWidth = (width || 1.5) * d; g.setLineDash((dash || []).map((v) => v * d)); g.beginPath();
+    let open = false;
+    for (const [u, v] of points) {
+      if (!Number.isFinite(u) || !Number.isFinite(v)) { open = false; continue; }
+      if (open) g.lineTo(px(u), py(v)); else { g.moveTo(px(u), py(v)); open = true; }
+    }
+    g.stroke(); g.setLineDash([]);
+  };
+  const dot = ([u, v], color, r) => {
+    if (!Number.isFinite(u) || !Number.isFinite(v)) return;
+    g.fillStyle = color; g.beginPath(); g.arc(px(u), py(v), (r || 3) * d, 0, 7); g.fill();
+  };
+  return { g, px, py, path, dot };
+}
+
+// The smallest and largest of numbers (non-finite ones skipped).
+function extent(values, lo = Infinity, hi = -Infinity) {
+  for (const v of values) if (Number.isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+  return [lo, hi];
+}
+
 // Live plots over the last HISTORY_S seconds: angles, torques against their limits, the
 // friction ratio against μ, the step index.
 function plots() {
+  // The last HISTORY_S seconds, or what there is of them.
+  const t1 = history.length ? history[history.length - 1].t : 0;
+  const tr = [Math.max(t1 - HISTORY_S, history.length ? history[0].t : 0), t1];
   const series = [
     ["plot-angles", "joint angles (rad)", (s) => s.q, null],
     ["plot-torques", "torques (N·m)", (s) => s.u, hello ? hello.limits : null],
@@ -216,28 +293,79 @@ function plots() {
     ["plot-steps", "step", (s) => [s.step], null],
   ];
   for (const [id, title, pick, limits] of series) {
-    const c = $(id), g = c.getContext("2d");
-    g.clearRect(0, 0, c.width, c.height);
-    g.fillStyle = "#333"; g.font = `${12 * devicePixelRatio}px system-ui`; g.fillText(title, 8, 16 * devicePixelRatio);
-    if (history.length < 2) continue;
+    if (history.length < 2) { chart(id, title, []); continue; }
     const values = history.map(pick);
-    let lo = Infinity, hi = -Infinity;
-    for (const v of values) for (const x of v) { lo = Math.min(lo, x); hi = Math.max(hi, x); }
+    let [lo, hi] = extent(values.flat());
     if (limits) for (const l of limits) { hi = Math.max(hi, l); lo = Math.min(lo, id === "plot-friction" ? 0 : -l); }
-    if (hi - lo < 1e-9) { hi += 1; lo -= 1; }
-    const t1 = history[history.length - 1].t, t0 = t1 - HISTORY_S, top = 24 * devicePixelRatio;
-    const px = (t) => (t - t0) / HISTORY_S * c.width, py = (v) => top + (hi - v) / (hi - lo) * (c.height - top - 6);
-    if (limits) {
-      g.strokeStyle = "#bbb"; g.setLineDash([4, 4]);
-      for (const l of limits) for (const v of id === "plot-friction" ? [l] : [l, -l]) { g.beginPath(); g.moveTo(0, py(v)); g.lineTo(c.width, py(v)); g.stroke(); }
-      g.setLineDash([]);
-    }
-    for (let k = 0; k < values[0].length; k++) {
-      g.strokeStyle = COLORS[k % COLORS.length]; g.lineWidth = 1.5 * devicePixelRatio; g.beginPath();
-      history.forEach((s, i) => { const x = px(s.t), y = py(values[i][k]); i ? g.lineTo(x, y) : g.moveTo(x, y); });
-      g.stroke();
-    }
+    const p = chart(id, title, [], tr, [lo, hi]);
+    if (limits) for (const l of limits) for (const v of id === "plot-friction" ? [l] : [l, -l]) p.path([[tr[0], v], [tr[1], v]], "#bbb", [4, 4], 1);
+    for (let k = 0; k < values[0].length; k++) p.path(history.map((s, i) => [s.t, values[i][k]]), COLORS[k % COLORS.length]);
   }
+  if (!$("teach").hidden) teaching(tr);
+}
+
+// The teaching views (the window's `--overlay` views, as plots): the virtual constraints'
+// outputs y = h(q) − h_d(θ) and the step phase s (thesis (3.3), (3.29)); the zero dynamics in
+// (θ, ζ = σ²/2) with the HZD orbit, the impact's jump and the V_max bound (3.46)–(3.52); the
+// stride map ζ-_{k+1} against ζ-_k with ρ(ζ) = δ² ζ − V_zero(θ-) (3.49); the energies and
+// the last step's balance.
+const ORBIT = "#8c8c9a", BOUND = "#d64541", ROBOT = "#e8902a";
+function teaching(tr) {
+  const s = history.length ? history[history.length - 1] : null;
+  // The virtual constraints.
+  const yLegend = ["y1", "y2", "y3", "y4"].map((n, i) => [n, COLORS[i]]);
+  if (history.length > 1 && s.y) {
+    const [lo, hi] = extent(history.flatMap((h) => h.y));
+    const m = Math.max(Math.abs(lo), Math.abs(hi), 0.01);
+    const p = chart("teach-constraints", "outputs y (rad)", yLegend, tr, [-m, m],
+      `step phase s = ${s.s.toFixed(2)}, |y| max ${Math.max(...s.y.map(Math.abs)).toFixed(4)} rad`);
+    p.path([[tr[0], 0], [tr[1], 0]], "#ccc", [2, 3], 1);
+    for (let k = 0; k < 4; k++) p.path(history.map((h) => [h.t, h.y[k]]), COLORS[k]);
+    // The step phase as a bar along the bottom.
+    const w = p.px(tr[1]) - p.px(tr[0]), y = p.py(-m) - 5 * devicePixelRatio;
+    p.g.fillStyle = "#e3ddd0"; p.g.fillRect(p.px(tr[0]), y, w, 4 * devicePixelRatio);
+    p.g.fillStyle = ROBOT; p.g.fillRect(p.px(tr[0]), y, Math.min(Math.max(s.s, 0), 1) * w, 4 * devicePixelRatio);
+  } else chart("teach-constraints", "outputs y (rad)", yLegend);
+  const zdLegend = [["orbit", ORBIT], ["V_max", BOUND], ["robot", ROBOT]];
+  const stLegend = [["ρ", ORBIT], ["identity", BOUND], ["steps", ROBOT]];
+  if (views && s && s.zd) {
+    // The zero dynamics: this step's path on the orbit's plane.
+    const trail = history.filter((h) => h.step === s.step).map((h) => h.zd);
+    const [x0, x1] = extent([...views.orbit.map((p) => p[0]), ...trail.map((p) => p[0])]);
+    const [, y1] = extent([...views.orbit.map((p) => p[1]), ...views.bound.map((p) => p[1]), ...trail.map((p) => p[1])], 0, 0);
+    const p = chart("teach-zd", "zero dynamics", zdLegend, [x0, x1], [0, 1.08 * y1],
+      `θ against ζ = σ²/2; δ² = ${views.delta_sq.toFixed(3)}, V_max = ${views.v_max.toFixed(0)}`);
+    p.path(views.orbit, ORBIT, null, 2); p.path(views.jump, ORBIT, [5, 4]);
+    p.path(views.bound, BOUND, [3, 3]); p.path(trail, ROBOT + "99"); p.dot(s.zd, ROBOT, 3.5);
+    // The stride map: the robot's steps against the restricted Poincaré map.
+    const zeta = frame && frame.steps ? frame.steps.zeta : [];
+    const [lo0, hi0] = extent([...zeta, views.zeta_star]);
+    const pad = 0.15 * Math.max(hi0 - lo0, 0.05 * Math.abs(views.zeta_star));
+    const [lo, hi] = [lo0 - pad, hi0 + pad];
+    const rho = (z) => views.delta_sq * z - views.v_minus;
+    const q = chart("teach-stride", "stride map ζ-", stLegend, [lo, hi], [lo, hi],
+      `fixed point ζ* = ${views.zeta_star.toFixed(1)}, slope δ² = ${views.delta_sq.toFixed(3)}`);
+    q.path([[lo, rho(lo)], [hi, rho(hi)]], ORBIT, null, 2); q.path([[lo, lo], [hi, hi]], BOUND, [3, 3]);
+    if (zeta.length) {
+      const web = [[zeta[0], zeta[0]]];
+      for (let k = 0, z = zeta[0]; k < 8; k++) { const n = rho(z); web.push([z, n], [n, n]); z = n; }
+      q.path(web, ROBOT + "80", null, 1);
+      for (let k = 0; k + 1 < zeta.length; k++) q.dot([zeta[k], zeta[k + 1]], ROBOT, 2.5);
+    }
+    q.dot([views.zeta_star, views.zeta_star], ORBIT, 3.5);
+  } else { chart("teach-zd", "zero dynamics", zdLegend); chart("teach-stride", "stride map ζ-", stLegend); }
+  // The energies, and the balance of the last step.
+  const eLegend = [["kinetic", COLORS[3]], ["potential", COLORS[0]], ["total", "#555"]];
+  if (history.length > 1 && s.kv) {
+    const e = history.map((h) => [h.kv[0], h.kv[1], h.kv[0] + h.kv[1]]);
+    const a = frame && frame.steps ? frame.steps.account : null;
+    const f = (v) => v.toFixed(1);
+    const balance = a ? [`step ${a.step}: ΔE ${f(a.change)} = motors ${f(a.motors)} − friction ${f(a.friction)}`,
+      `+ pushes ${f(a.pushes)}; the impact then lost ${f(a.impact)}`]
+      : ["the balance of a step appears at its impact", ""];
+    const p = chart("teach-energy", "energy (J)", eLegend, tr, extent(e.flat()), balance);
+    [COLORS[3], COLORS[0], "#555"].forEach((c, k) => p.path(history.map((h, i) => [h.t, e[i][k]]), c));
+  } else chart("teach-energy", "energy (J)", eLegend);
 }
 
 // The mouse spring: press on the torso, drag, release.

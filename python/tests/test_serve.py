@@ -130,3 +130,36 @@ def test_the_page_walks_falls_to_a_drag_and_saves_a_run_the_cli_replays(server, 
         "tl.dispatchEvent(new Event('input'));"
     )
     assert wait(browser, "return frame.fell && frame.fell.reason") == fell["reason"]
+    # Its teaching views play offline too: the gait's curves travel in the file.
+    browser.find_element(By.ID, "teach-on").click()
+    assert browser.execute_script("return REC.views.gait") == "thesis"
+    assert wait(browser, f"{INK} return ink('teach-zd') > 500 && ink('teach-stride') > 500")
+
+
+# Pixels a canvas has drawn (it is cleared to transparent; the page's colour is behind it).
+INK = (
+    "const ink = (id) => { const c = document.getElementById(id);"
+    " const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;"
+    " let n = 0; for (let i = 3; i < d.length; i += 4) if (d[i] > 0) n++; return n; };"
+)
+
+
+def test_the_teaching_views_plot_the_session_and_a_tab_can_start_paused_at_a_time(server, browser):
+    # `?at=T&teach=1`: the session runs to T and waits there, the plots full, the views open.
+    browser.get(f"http://{server}/?at=2.5&teach=1")
+    assert wait(browser, "return ready()")
+    assert browser.execute_script("return frame.paused && Math.abs(frame.t - 2.5) < 2e-3")
+    assert browser.find_element(By.ID, "teach").is_displayed()
+    assert browser.execute_script("return history.length") > 140
+    for canvas in ["teach-constraints", "teach-zd", "teach-stride", "teach-energy"]:
+        assert browser.execute_script(f"{INK} return ink(arguments[0])", canvas) > 500, canvas
+    # The strip closes and opens from its box; the walker runs on from T.
+    box = browser.find_element(By.ID, "teach-on")
+    box.click()
+    assert not browser.find_element(By.ID, "teach").is_displayed()
+    box.click()
+    browser.find_element(By.ID, "pause").click()
+    assert wait(browser, "return !frame.paused && frame.t > 3.0 && frame.t")
+    # A new step's balance appears as the walker walks on.
+    step = browser.execute_script("return frame.steps.account.step")
+    assert wait(browser, "return frame.steps.account.step > arguments[0]", step, timeout=30)

@@ -21,6 +21,18 @@ pub enum GoldenAction {
     /// from the repository root; a scenario from elsewhere is copied to
     /// assets/scenarios/NAME.toml.
     Add(AddArgs),
+    /// Render a registered golden's frame as its registry entry says (the window headless,
+    /// or the browser page) into a PNG file: what tests/screenshots.rs compares.
+    Render(RenderArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// The golden's name in screenshots/goldens.toml.
+    pub name: String,
+    /// The PNG to write.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 #[derive(Args, Debug)]
@@ -39,6 +51,10 @@ pub struct AddArgs {
     /// Show the rapier twin.
     #[arg(long)]
     pub twin: bool,
+    /// The browser page of `walker serve` at `?at=T` instead of the window (headless
+    /// Chromium; `--overlay all` opens the page's teaching views).
+    #[arg(long, conflicts_with_all = ["twin", "lesson"])]
+    pub page: bool,
     /// Teaching views to show (as `headless --overlay`).
     #[arg(long)]
     pub overlay: Option<String>,
@@ -53,7 +69,83 @@ pub struct AddArgs {
 pub fn golden(g: &GoldenArgs, out: &mut dyn Write) -> Result<()> {
     match &g.action {
         GoldenAction::Add(a) => add(a, Path::new("."), out),
+        GoldenAction::Render(r) => {
+            let root = Path::new(".");
+            let registry = Registry::load(root)?;
+            let Some(g) = registry.get(&r.name) else {
+                bail!(
+                    "no golden `{}` in {} (goldens: {})",
+                    r.name,
+                    goldens::REGISTRY,
+                    registry
+                        .golden
+                        .iter()
+                        .map(|g| g.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+            };
+            walker_sim::files::check_writable("--out", &r.out)?;
+            let (lesson, views) = lesson_and_views(root, g)?;
+            let scenario = match &lesson {
+                Some(l) => l.scenario.clone(),
+                None => Scenario::load(&root.join(&g.scenario))?,
+            };
+            let png = render(g, scenario, lesson, views)?;
+            walker_sim::files::write_atomic("--out", &r.out, &png)?;
+            writeln!(out, "wrote {}", r.out.display())?;
+            Ok(())
+        }
     }
+}
+
+/// A golden's lesson and teaching views, its paths relative to `root`.
+fn lesson_and_views(
+    root: &Path,
+    g: &Golden,
+) -> Result<(Option<viewer::lesson::Lesson>, viewer::Overlays)> {
+    super::window::lesson_and_views(&g.lesson.as_ref().map(|l| root.join(l)), &g.overlay, false)
+}
+
+/// Renders a golden's frame: the window headless (Mesa's CPU Vulkan driver), or the page in
+/// headless Chromium. PNG bytes.
+fn render(
+    g: &Golden,
+    scenario: Scenario,
+    lesson: Option<viewer::lesson::Lesson>,
+    views: viewer::Overlays,
+) -> Result<Vec<u8>> {
+    if g.page {
+        return goldens::page::render(scenario, g.at, g.overlay.is_some());
+    }
+    let frames =
+        std::env::temp_dir().join(format!("walker-golden-{}-{}", std::process::id(), g.name));
+    let _ = std::fs::remove_dir_all(&frames);
+    let report = viewer::run_headless(
+        scenario,
+        Headless {
+            frames: 1,
+            fps: FPS,
+            width: SIZE.0,
+            height: SIZE.1,
+            out: Some(frames.clone()),
+            gif: None,
+            apng: None,
+            from: g.at,
+            every: 1,
+            twin: g.twin,
+            progress: false,
+            overlays: views,
+            lesson,
+        },
+    )?;
+    let png = report
+        .written
+        .first()
+        .context("the render wrote no frame")?;
+    let bytes = std::fs::read(png).with_context(|| format!("{}", png.display()))?;
+    let _ = std::fs::remove_dir_all(&frames);
+    Ok(bytes)
 }
 
 fn add(a: &AddArgs, root: &Path, out: &mut dyn Write) -> Result<()> {
@@ -64,6 +156,18 @@ fn add(a: &AddArgs, root: &Path, out: &mut dyn Write) -> Result<()> {
             Headless::MAX_FROM,
             a.at
         );
+    }
+    if a.page {
+        let max = crate::serve::protocol::MAX_AT;
+        if a.at > max {
+            bail!(
+                "--page: --at must be in [0, {max}] s, the page's timeline (got {})",
+                a.at
+            );
+        }
+        if a.overlay.as_deref().is_some_and(|o| o != "all") {
+            bail!("--page: the page shows all its teaching views or none: --overlay all");
+        }
     }
     let mut registry = Registry::load(root)?;
     if registry.get(&a.name).is_some() && !a.force {
@@ -106,34 +210,18 @@ fn add(a: &AddArgs, root: &Path, out: &mut dyn Write) -> Result<()> {
     }
     let golden_png = root.join(format!("screenshots/{}.png", a.name));
     walker_sim::files::check_writable("golden", &golden_png)?;
+    let golden = Golden {
+        name: a.name.clone(),
+        scenario: scenario_file.clone(),
+        at: a.at,
+        twin: a.twin,
+        page: a.page,
+        overlay: a.overlay.clone(),
+        lesson: lesson_path,
+        note: a.note.clone(),
+    };
     // Render first: nothing is written if it fails.
-    let frames =
-        std::env::temp_dir().join(format!("walker-golden-{}-{}", std::process::id(), a.name));
-    let _ = std::fs::remove_dir_all(&frames);
-    let report = viewer::run_headless(
-        scenario.clone(),
-        Headless {
-            frames: 1,
-            fps: FPS,
-            width: SIZE.0,
-            height: SIZE.1,
-            out: Some(frames.clone()),
-            gif: None,
-            apng: None,
-            from: a.at,
-            every: 1,
-            twin: a.twin,
-            progress: false,
-            overlays: views,
-            lesson,
-        },
-    )?;
-    let png = report
-        .written
-        .first()
-        .context("the render wrote no frame")?;
-    let bytes = std::fs::read(png).with_context(|| format!("{}", png.display()))?;
-    let _ = std::fs::remove_dir_all(&frames);
+    let bytes = render(&golden, scenario.clone(), lesson, views)?;
     let scenario_path = match inside {
         Some(rel) => rel,
         None => {
@@ -146,13 +234,8 @@ fn add(a: &AddArgs, root: &Path, out: &mut dyn Write) -> Result<()> {
     };
     walker_sim::files::write_atomic("golden", &golden_png, &bytes)?;
     registry.insert(Golden {
-        name: a.name.clone(),
         scenario: scenario_path.clone(),
-        at: a.at,
-        twin: a.twin,
-        overlay: a.overlay.clone(),
-        lesson: lesson_path,
-        note: a.note.clone(),
+        ..golden
     });
     registry.save(root)?;
     writeln!(
@@ -162,7 +245,13 @@ fn add(a: &AddArgs, root: &Path, out: &mut dyn Write) -> Result<()> {
         a.name,
         scenario_path.display(),
         a.at,
-        if a.twin { ", twin" } else { "" }
+        if a.twin {
+            ", twin"
+        } else if a.page {
+            ", the browser page"
+        } else {
+            ""
+        }
     )?;
     Ok(())
 }

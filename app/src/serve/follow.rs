@@ -13,12 +13,25 @@ pub const HISTORY: usize = 600;
 /// Frames queued for a follower that reads too slowly; past them it misses frames.
 const QUEUE: usize = 120;
 
-/// One session's broadcast: its hello, its recent frames, its followers.
+/// One session's broadcast: its hello, the latest of the messages that stand until replaced
+/// (the teaching views' curves), its recent frames, its followers.
 #[derive(Default)]
 struct Channel {
     hello: String,
+    standing: Option<String>,
     recent: VecDeque<String>,
     followers: Vec<SyncSender<String>>,
+}
+
+impl Channel {
+    /// To every follower; one gone is dropped, one too slow skips the message.
+    fn send(&mut self, message: &str) {
+        self.followers
+            .retain(|f| match f.try_send(message.to_string()) {
+                Ok(()) | Err(TrySendError::Full(_)) => true,
+                Err(TrySendError::Disconnected(_)) => false,
+            });
+    }
 }
 
 /// The sessions being broadcast, by number.
@@ -67,6 +80,7 @@ impl Board {
         let (tx, rx) = sync_channel(QUEUE);
         channel.followers.push(tx);
         let mut first = vec![channel.hello.clone()];
+        first.extend(channel.standing.iter().cloned());
         first.extend(channel.recent.iter().cloned());
         Some((first, rx))
     }
@@ -84,24 +98,33 @@ impl Broadcast {
     /// Sends a frame to the followers (a follower gone or too slow is dropped or skips it)
     /// and keeps it for late joiners.
     pub fn publish(&self, frame: &str) {
+        self.with_channel(|channel| {
+            if channel.recent.len() == HISTORY {
+                channel.recent.pop_front();
+            }
+            channel.recent.push_back(frame.to_string());
+            channel.send(frame);
+        });
+    }
+
+    /// Sends a message that stands until the next one replaces it (the curves of the gait
+    /// followed): a late joiner gets the latest after the hello, whenever it was sent.
+    pub fn retain(&self, message: &str) {
+        self.with_channel(|channel| {
+            channel.standing = Some(message.to_string());
+            channel.send(message);
+        });
+    }
+
+    fn with_channel(&self, f: impl FnOnce(&mut Channel)) {
         let mut channels = self
             .board
             .channels
             .lock()
             .unwrap_or_else(|e| e.into_inner());
-        let Some(channel) = channels.get_mut(&self.id) else {
-            return;
-        };
-        if channel.recent.len() == HISTORY {
-            channel.recent.pop_front();
+        if let Some(channel) = channels.get_mut(&self.id) {
+            f(channel);
         }
-        channel.recent.push_back(frame.to_string());
-        channel
-            .followers
-            .retain(|f| match f.try_send(frame.to_string()) {
-                Ok(()) | Err(TrySendError::Full(_)) => true,
-                Err(TrySendError::Disconnected(_)) => false,
-            });
     }
 
     /// How many tabs follow this session.
@@ -136,9 +159,14 @@ mod tests {
         for i in 0..HISTORY + 5 {
             session.publish(&format!("frame {i}"));
         }
+        session.retain("old views");
+        session.retain("views");
         let (first, rx) = board.follow(session.id).unwrap();
-        assert_eq!(first.len(), 1 + HISTORY);
-        assert_eq!((first[0].as_str(), first[1].as_str()), ("hello", "frame 5"));
+        assert_eq!(first.len(), 2 + HISTORY);
+        assert_eq!(
+            (first[0].as_str(), first[1].as_str(), first[2].as_str()),
+            ("hello", "views", "frame 5")
+        );
         assert_eq!(session.followers(), 1);
         session.publish("next");
         assert_eq!(rx.recv().unwrap(), "next");

@@ -15,6 +15,7 @@ pub mod page;
 pub mod places;
 pub mod protocol;
 pub mod session;
+pub mod views;
 pub mod websocket;
 
 use anyhow::{Context, Result};
@@ -42,6 +43,11 @@ pub struct Options {
 pub fn serve(options: Options, out: &mut dyn Write) -> Result<()> {
     let listener = TcpListener::bind(options.bind)
         .with_context(|| format!("--bind {}: cannot listen", options.bind))?;
+    serve_on(listener, options, out)
+}
+
+/// Serves on a bound listener until killed (the page's goldens bind their own port).
+pub fn serve_on(listener: TcpListener, options: Options, out: &mut dyn Write) -> Result<()> {
     let addr = listener.local_addr()?;
     writeln!(out, "walker serve: open http://{addr}/ in a browser")?;
     if addr.ip().is_loopback() {
@@ -147,6 +153,7 @@ fn handle(mut stream: TcpStream, waiting: Slot, options: &Options, places: &Plac
                         places.sessions.take(options.max_sessions),
                         options.max_sessions,
                         &places.board,
+                        request.at.as_deref(),
                     ),
                 }
             }
@@ -170,6 +177,8 @@ struct Request {
     websocket_key: Option<String>,
     /// `?follow=N`: the session to watch.
     follow: Option<u64>,
+    /// `?at=T`: start paused at simulated time T (checked by the session).
+    at: Option<String>,
     /// No `Origin`, or `http://` and the request's own `Host`.
     same_origin: bool,
 }
@@ -209,6 +218,10 @@ fn read_request(stream: &mut TcpStream) -> Option<Request> {
                     .find_map(|kv| kv.strip_prefix("follow="))
                     // No session has number 0: a garbled number follows nothing.
                     .map(|n| n.parse().unwrap_or(0));
+                let at = query
+                    .split('&')
+                    .find_map(|kv| kv.strip_prefix("at="))
+                    .map(str::to_string);
                 let same_origin = match (header("origin"), header("host")) {
                     (None, _) => true,
                     (Some(origin), Some(host)) => origin == format!("http://{host}"),
@@ -219,6 +232,7 @@ fn read_request(stream: &mut TcpStream) -> Option<Request> {
                     path: path.to_string(),
                     websocket_key: header("sec-websocket-key").filter(|_| upgrade),
                     follow,
+                    at,
                     same_origin,
                 });
             }

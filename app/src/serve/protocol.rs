@@ -27,6 +27,20 @@ pub const FLOOD: f64 = 2000.0;
 /// How far from the walker a drag anchor may be (m).
 pub const DRAG_REACH: f64 = 50.0;
 
+/// The latest simulated time a page may start at (`?at=T`): the timeline's length.
+pub const MAX_AT: f64 = crate::viewer::live::TIMELINE_S;
+
+/// Checks `?at=T`: the simulated time (s) a session starts paused at.
+pub fn parse_at(text: &str) -> Result<f64, String> {
+    let shown: String = text.chars().take(40).collect();
+    match text.parse::<f64>() {
+        Ok(t) if (0.0..=MAX_AT).contains(&t) => Ok(t),
+        _ => Err(format!(
+            "?at={shown}: must be a number of seconds in [0, {MAX_AT}]"
+        )),
+    }
+}
+
 /// What the page asks.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
@@ -291,6 +305,25 @@ mod tests {
             let e = parse(text, &choices()).expect_err(text);
             assert!(e.contains(needle), "{text}: {e}");
             assert!(!e.contains('\n'), "{text}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_start_time_is_a_number_of_seconds_within_the_timeline() {
+        assert_eq!(parse_at("1.5"), Ok(1.5));
+        assert_eq!(parse_at("0"), Ok(0.0));
+        for bad in [
+            "-1",
+            "NaN",
+            "inf",
+            "31",
+            "1e400",
+            "",
+            "one",
+            &"9".repeat(500),
+        ] {
+            let e = parse_at(bad).expect_err(bad);
+            assert!(e.contains("[0, 30]") && e.len() < 120, "{bad}: {e}");
         }
     }
 

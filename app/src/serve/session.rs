@@ -4,16 +4,17 @@
 use crate::serve::follow::Board;
 use crate::serve::places::Slot;
 use crate::serve::protocol::{self, Action, Choices, RateLimit};
+use crate::serve::views::{Curves, Steps, curves, sample_values};
 use crate::serve::websocket::{Message, WebSocket};
 use crate::viewer::live::{Live, MASS_SCALE_RANGE, NOISE_RANGE};
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
-use walker_sim::control::Scenario;
 use walker_sim::control::controllers::CONTROLLERS;
 use walker_sim::control::gait::library::{GaitLibrary, default_dir};
-use walker_sim::physics::kinematics::{Geometry, Link, Skeleton};
+use walker_sim::control::{Gait, Scenario};
+use walker_sim::physics::kinematics::{Link, Skeleton};
 use walker_sim::physics::trajectory::Sample;
-use walker_sim::physics::{Outcome, Vec2};
+use walker_sim::physics::{Model, Outcome, Vec2};
 
 /// How long a read waits for the page before the loop simulates and sends.
 pub const POLL: Duration = Duration::from_millis(2);
@@ -23,15 +24,20 @@ pub const FOLLOWER_POLL: Duration = Duration::from_millis(15);
 const FRAME: Duration = Duration::from_micros(16_667);
 /// Messages read in one turn of a session's loop.
 const MESSAGES_PER_TURN: usize = 64;
+/// Seconds of samples the page's plots show (its `HISTORY_S`): what a `history` message
+/// fills them with.
+pub const PAGE_HISTORY_S: f64 = 10.0;
 
 /// Serves one session until the page closes (or breaks the protocol). Without a `slot` the
-/// cap is reached: the page is told so, and the connection closed.
+/// cap is reached: the page is told so, and the connection closed. With `at` (the page's
+/// `?at=T`) the session starts paused at simulated time T, its plots filled.
 pub(crate) fn run(
     mut ws: WebSocket,
     scenario: &Scenario,
     slot: Option<Slot>,
     cap: usize,
     board: &Board,
+    at: Option<&str>,
 ) {
     let Some(_slot) = slot else {
         let _ = ws.send_text(
@@ -56,6 +62,18 @@ pub(crate) fn run(
             return;
         }
     };
+    let at = match at.map(protocol::parse_at).transpose() {
+        Ok(at) => at,
+        Err(e) => {
+            let _ = ws.send_text(&error(&e));
+            ws.close(1008, "bad ?at");
+            return;
+        }
+    };
+    if let Some(t) = at {
+        live.run_for(t);
+        live.set_paused(true);
+    }
     let library = GaitLibrary::scan(&default_dir());
     let choices = Choices {
         speeds: library.speeds.iter().map(|g| g.speed).collect(),
@@ -85,6 +103,15 @@ pub(crate) fn run(
     hello["session"] = broadcast.id.into();
     if ws.send_text(&hello.to_string()).is_err() {
         return;
+    }
+    let mut curves = Curves::default();
+    let mut steps = Steps::default();
+    if at.is_some() {
+        let text = history(&live).to_string();
+        broadcast.publish(&text);
+        if ws.send_text(&text).is_err() {
+            return;
+        }
     }
     let mut limit = RateLimit::default();
     let mut last = Instant::now();
@@ -131,7 +158,14 @@ pub(crate) fn run(
         let running = !live.settings.paused && live.outcome().is_none() && live.viewed().is_none();
         pace.update(now, live.sim().time(), running);
         if now >= next_frame {
-            let mut f = frame(&live);
+            if let Some(views) = curves.changed(&live) {
+                let text = views.to_string();
+                broadcast.retain(&text);
+                if ws.send_text(&text).is_err() {
+                    return;
+                }
+            }
+            let mut f = frame(&live, &mut steps);
             f["followers"] = broadcast.followers().into();
             f["realtime"] = pace.factor.into();
             let text = f.to_string();
@@ -339,9 +373,10 @@ fn links(s: &Skeleton) -> (Vec<[f64; 4]>, Vec<[f64; 2]>) {
 
 /// The walker at one recorded tick, as the page draws it: links, contact points, joints, the
 /// torso's centre of mass (where the mouse grabs), the pushes at their points, and the values
-/// the plots show.
-fn picture(geometry: &Geometry, s: &Sample) -> Value {
-    let skeleton = Skeleton::new(geometry, &s.state.q).translated(Vec2::new(s.stance_foot_x, 0.0));
+/// the plots show ([`plotted`]).
+fn picture(plant: &Model, gait: &Gait, s: &Sample) -> Value {
+    let skeleton =
+        Skeleton::new(&plant.geometry, &s.state.q).translated(Vec2::new(s.stance_foot_x, 0.0));
     let (links, contacts) = links(&skeleton);
     let com = skeleton.com[Link::Torso as usize];
     let (torso, hip) = (s.push_torso(), s.push_hip);
@@ -354,14 +389,51 @@ fn picture(geometry: &Geometry, s: &Sample) -> Value {
         "grab": [com.x, com.y],
         "push": {"torso": [torso.x, torso.y], "hip": [hip.x, hip.y], "anchor": null},
         "fell": null,
-        "sample": {
-            "t": s.t,
-            "step": s.step,
-            "q": s.state.q.as_slice(),
-            "u": s.u.as_slice(),
-            "ratio": if s.grf.normal > 1.0 { (s.grf.tangential / s.grf.normal).abs() } else { 0.0 },
-        },
+        "sample": plotted(plant, gait, s),
     })
+}
+
+/// What the plots show of one sample: the live plots' angles, torques, friction ratio and
+/// step, and the teaching views' values ([`sample_values`]).
+fn plotted(plant: &Model, gait: &Gait, s: &Sample) -> Value {
+    let mut v = json!({
+        "t": s.t,
+        "step": s.step,
+        "q": s.state.q.as_slice(),
+        "u": s.u.as_slice(),
+        "ratio": if s.grf.normal > 1.0 { (s.grf.tangential / s.grf.normal).abs() } else { 0.0 },
+    });
+    if let (Value::Object(v), Value::Object(teach)) = (&mut v, sample_values(plant, gait, s)) {
+        v.extend(teach);
+    }
+    v
+}
+
+/// The samples of the page's plots up to the tick shown, at the page's frame rate and ending
+/// at that tick: sent when a session starts at `?at=T`, so that its plots are full from the
+/// first frame.
+fn history(live: &Live) -> Value {
+    let (plant, gait) = (&live.sim().plant, live.session.controller.inner.following());
+    let t = live.view_time();
+    let mut next = f64::INFINITY;
+    let mut samples: Vec<Value> = live
+        .sim()
+        .trajectory
+        .samples
+        .iter()
+        .rev()
+        .filter(|s| s.t > t - PAGE_HISTORY_S && s.t <= t)
+        .filter(|s| {
+            let take = s.t <= next + 1e-9;
+            if take {
+                next = s.t - FRAME.as_secs_f64();
+            }
+            take
+        })
+        .map(|s| plotted(plant, gait, s))
+        .collect();
+    samples.reverse();
+    json!({"type": "history", "samples": samples})
 }
 
 /// How a run ended, for the banner.
@@ -375,10 +447,11 @@ fn fell(outcome: Option<Outcome>) -> Value {
 }
 
 /// What the page draws at the tick shown.
-fn frame(live: &Live) -> Value {
+fn frame(live: &Live, steps: &mut Steps) -> Value {
     let samples = &live.sim().trajectory.samples;
+    let (plant, gait) = (&live.sim().plant, live.session.controller.inner.following());
     let mut f = match live.viewed().or(samples.last()) {
-        Some(s) => picture(&live.sim().plant.geometry, s),
+        Some(s) => picture(plant, gait, s),
         None => json!({"links": [], "contacts": [], "joints": [], "grab": [0.0, 0.0]}),
     };
     // Live, the pushes less the mouse spring's (drawn as a spring), and the spring.
@@ -405,6 +478,7 @@ fn frame(live: &Live) -> Value {
         "anchor": live.drag_anchor.map(|a| [a.x, a.y]),
     });
     f["fell"] = fell(live.outcome());
+    f["steps"] = steps.at(plant, &live.sim().trajectory, live.view_time());
     f
 }
 
@@ -414,12 +488,16 @@ fn frame(live: &Live) -> Value {
 pub fn export(live: &Live, hello: &Value) -> String {
     let samples = &live.sim().trajectory.samples;
     let (lo, _) = live.timeline();
-    let geometry = &live.sim().plant.geometry;
+    let (plant, gait) = (&live.sim().plant, live.session.controller.inner.following());
+    let trajectory = &live.sim().trajectory;
+    let mut steps = Steps::default();
     let mut frames = Vec::new();
     let mut next = lo;
     for s in samples.iter().filter(|s| s.t >= lo) {
         if s.t + 1e-9 >= next {
-            frames.push(picture(geometry, s));
+            let mut f = picture(plant, gait, s);
+            f["steps"] = steps.at(plant, trajectory, s.t);
+            frames.push(f);
             next = s.t + FRAME.as_secs_f64();
         }
     }
@@ -429,6 +507,7 @@ pub fn export(live: &Live, hello: &Value) -> String {
     let recording = json!({
         "hello": hello,
         "description": live.session.scenario().description,
+        "views": curves(live),
         "frames": frames,
     });
     // `<` escaped, so that no text in the data can end the script element.

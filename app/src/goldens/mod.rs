@@ -3,6 +3,11 @@
 //! compares it with `screenshots/<name>.png`; `screenshots/README.md` lists them in a table
 //! generated from the registry. `walker golden add` renders a new one and registers it, so a
 //! fall saved from the window becomes a regression test without editing code.
+//!
+//! A golden of the browser page (`page = true`) is the page of `walker serve` with the
+//! scenario, opened in headless Chromium at `?at=T` ([`page`]).
+
+pub mod page;
 
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
@@ -32,6 +37,9 @@ pub struct Golden {
     /// Show the rapier twin.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub twin: bool,
+    /// The browser page (`walker serve`) instead of the window.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub page: bool,
     /// Teaching views (`--overlay`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub overlay: Option<String>,
@@ -41,39 +49,6 @@ pub struct Golden {
     /// What the frame shows (the README's table).
     #[serde(default)]
     pub note: String,
-}
-
-impl Golden {
-    /// `walker headless` arguments that render this golden's frame into `out`.
-    pub fn headless_args(&self, root: &Path, out: &Path) -> Vec<std::ffi::OsString> {
-        let mut args: Vec<std::ffi::OsString> = vec!["headless".into()];
-        match &self.lesson {
-            Some(l) => args.extend(["--lesson".into(), root.join(l).into()]),
-            None => args.extend(["--scenario".into(), root.join(&self.scenario).into()]),
-        }
-        for a in [
-            "--from".to_string(),
-            self.at.to_string(),
-            "--frames".into(),
-            "1".into(),
-            "--fps".into(),
-            FPS.to_string(),
-            "--size".into(),
-            format!("{}x{}", SIZE.0, SIZE.1),
-            "--out".into(),
-        ] {
-            args.push(a.into());
-        }
-        args.push(out.into());
-        if self.twin {
-            args.push("--twin".into());
-        }
-        if let Some(o) = &self.overlay {
-            args.push("--overlay".into());
-            args.push(o.into());
-        }
-        args
-    }
 }
 
 /// Every golden, in the order they were added.
@@ -146,6 +121,9 @@ impl Registry {
         let mut t = String::from("| golden | scenario | simulation time |\n|---|---|---|\n");
         for g in &self.golden {
             let mut what = format!("`{}`", g.scenario.display());
+            if g.page {
+                what.push_str(" in the browser page (`walker serve`, `?at=T`)");
+            }
             if g.twin {
                 what.push_str(" with `--twin`");
             }
