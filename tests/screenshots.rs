@@ -356,3 +356,73 @@ fn stale_frames_are_removed_and_a_clean_environment_stays_quiet() {
     assert_eq!(names, ["frame_00000.png", "frame_00001.png", "notes.txt"]);
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// The live processes of process group `pgid` (from /proc; zombies are not running).
+fn group(pgid: u32) -> Vec<u32> {
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
+        .filter(|pid| {
+            // `pid (comm) state ppid pgrp ...`: the fields after the command's parenthesis.
+            std::fs::read_to_string(format!("/proc/{pid}/stat"))
+                .ok()
+                .and_then(|s| {
+                    let mut rest = s[s.rfind(')')? + 2..].split(' ');
+                    let state = rest.next()?;
+                    let pgrp = rest.nth(1)?.parse::<u32>().ok()?;
+                    Some(state != "Z" && pgrp == pgid)
+                })
+                == Some(true)
+        })
+        .collect()
+}
+
+/// A page golden's browser dies with the render: `walker golden render` killed mid-render
+/// (as a cancelled CI job kills it) leaves no chromedriver or Chromium behind. The browser
+/// runs in a process group of its own under a watchdog that names the render's pid.
+#[test]
+fn a_killed_page_render_leaves_no_browser_behind() {
+    let out = std::env::temp_dir().join(format!("walker-killed-{}.png", std::process::id()));
+    let mut render = Command::new(env!("CARGO_BIN_EXE_walker"))
+        .current_dir(repo())
+        .args(["golden", "render", "page-pull-fall", "--out"])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("walker runs");
+    let needle = format!("kill -0 {} ", render.id());
+    // The watchdog, and Chromium started under it.
+    let start = std::time::Instant::now();
+    let pgid = loop {
+        let watchdog = std::fs::read_dir("/proc").unwrap().find_map(|e| {
+            let pid: u32 = e.ok()?.file_name().to_str()?.parse().ok()?;
+            let cmd = std::fs::read(format!("/proc/{pid}/cmdline")).ok()?;
+            String::from_utf8_lossy(&cmd)
+                .contains(&needle)
+                .then_some(pid)
+        });
+        if let Some(pid) = watchdog
+            && group(pid).len() >= 3
+        {
+            break pid;
+        }
+        assert!(
+            start.elapsed() < std::time::Duration::from_secs(60),
+            "no browser started"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    render.kill().unwrap();
+    render.wait().unwrap();
+    let start = std::time::Instant::now();
+    while !group(pgid).is_empty() {
+        assert!(
+            start.elapsed() < std::time::Duration::from_secs(10),
+            "still running 10 s after the render was killed: {:?}",
+            group(pgid)
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let _ = std::fs::remove_file(&out);
+}

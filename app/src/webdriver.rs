@@ -21,6 +21,7 @@ const DRIVER_START: Duration = Duration::from_secs(20);
 
 /// A headless Chromium window, closed (with its driver) when dropped.
 pub struct Browser {
+    /// The watchdog shell that runs chromedriver, leader of their process group.
     driver: Child,
     port: u16,
     session: String,
@@ -48,12 +49,24 @@ impl Browser {
         let (chromium, chromedriver) = (find("chromium")?, find("chromedriver")?);
         // A free port for the driver (it takes no port 0).
         let port = TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
-        let driver = Command::new(&chromedriver)
-            .arg(format!("--port={port}"))
+        // chromedriver and the Chromium it starts run in a process group of their own, under
+        // a shell that ends the group when this process ends however it ends (a killed
+        // `walker golden render` leaves no browser behind: chromedriver does not stop its
+        // Chromium on a signal), or when chromedriver does.
+        let watchdog = format!(
+            "\"$0\" --port={port} >/dev/null 2>&1 & \
+             while kill -0 {parent} 2>/dev/null && kill -0 $! 2>/dev/null; do sleep 0.2; done; \
+             kill -KILL 0",
+            parent = std::process::id()
+        );
+        let driver = Command::new("setsid")
+            .args(["sh", "-c", &watchdog])
+            .arg(&chromedriver)
+            .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
-            .with_context(|| format!("cannot start {}", chromedriver.display()))?;
+            .with_context(|| format!("cannot start {} (under setsid)", chromedriver.display()))?;
         let mut browser = Browser {
             driver,
             port,
@@ -199,7 +212,11 @@ impl Drop for Browser {
             let path = format!("/session/{}", self.session);
             let _ = self.request("DELETE", &path, None);
         }
-        let _ = self.driver.kill();
+        // The whole group: the watchdog, chromedriver and whatever Chromium is left.
+        let _ = Command::new("kill")
+            .args(["-KILL", "--", &format!("-{}", self.driver.id())])
+            .stderr(Stdio::null())
+            .status();
         let _ = self.driver.wait();
     }
 }

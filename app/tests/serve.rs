@@ -619,6 +619,32 @@ fn a_tab_at_a_time_starts_there_paused_with_its_plots_and_teaching_views_filled(
     let next = tab.next("views").unwrap();
     assert_ne!(next["gait"], "thesis");
     assert_ne!(next["zeta_star"], views["zeta_star"]);
+    // At 0 the walker stands in its first state, its plots empty.
+    let mut tab = Tab::open_at(&server, "/ws?at=0");
+    let h = tab.next("history").unwrap();
+    assert!(h["samples"].as_array().unwrap().is_empty(), "{h}");
+    let f = tab.next("frame").unwrap();
+    assert_eq!(f["links"].as_array().unwrap().len(), 5, "{f}");
+    assert_eq!(
+        (f["t"].as_f64(), f["paused"].as_bool()),
+        (Some(0.0), Some(true))
+    );
+    // Scrubbing the timeline back: a history that ends at the tick shown.
+    let mut tab = Tab::open_at(&server, "/ws?at=2.5");
+    tab.next("history").unwrap();
+    tab.send(r#"{"type":"seek","t":1.0}"#);
+    let h = tab.next("history").unwrap();
+    let end = h["samples"].as_array().unwrap().last().unwrap()["t"]
+        .as_f64()
+        .unwrap();
+    assert!((0.99..=1.0).contains(&end), "{end}");
+    let f = loop {
+        let f = tab.next("frame").unwrap();
+        if f["live"] == false {
+            break f;
+        }
+    };
+    assert_eq!(f["sample"]["t"].as_f64(), Some(end));
     // Bad start times are refused, naming them.
     for bad in ["31", "-1", "NaN", "x"] {
         let mut tab = Tab::open_at(&server, &format!("/ws?at={bad}"));

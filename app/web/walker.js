@@ -161,7 +161,7 @@ function draw() {
     frames = 0; received = 0; lastCount = now;
   }
   ctx.clearRect(0, 0, scene.width, scene.height);
-  if (frame) {
+  if (frame && frame.joints.length) {
     view.scale = scene.height / 2.0;
     const hip = frame.joints[1];
     view.x0 = hip[0] - scene.width / view.scale / 2; view.y0 = -0.15;
@@ -283,9 +283,12 @@ function extent(values, lo = Infinity, hi = -Infinity) {
 // Live plots over the last HISTORY_S seconds: angles, torques against their limits, the
 // friction ratio against μ, the step index.
 function plots() {
+  // Looking back on the timeline, the plots end at the tick shown (the session sends the
+  // history up to it).
+  const shown = frame && !frame.live ? history.filter((h) => h.t <= frame.sample.t) : history;
   // The last HISTORY_S seconds, or what there is of them.
-  const t1 = history.length ? history[history.length - 1].t : 0;
-  const tr = [Math.max(t1 - HISTORY_S, history.length ? history[0].t : 0), t1];
+  const t1 = shown.length ? shown[shown.length - 1].t : 0;
+  const tr = [Math.max(t1 - HISTORY_S, shown.length ? shown[0].t : 0), t1];
   const series = [
     ["plot-angles", "joint angles (rad)", (s) => s.q, null],
     ["plot-torques", "torques (N·m)", (s) => s.u, hello ? hello.limits : null],
@@ -293,15 +296,15 @@ function plots() {
     ["plot-steps", "step", (s) => [s.step], null],
   ];
   for (const [id, title, pick, limits] of series) {
-    if (history.length < 2) { chart(id, title, []); continue; }
-    const values = history.map(pick);
+    if (shown.length < 2) { chart(id, title, []); continue; }
+    const values = shown.map(pick);
     let [lo, hi] = extent(values.flat());
     if (limits) for (const l of limits) { hi = Math.max(hi, l); lo = Math.min(lo, id === "plot-friction" ? 0 : -l); }
     const p = chart(id, title, [], tr, [lo, hi]);
     if (limits) for (const l of limits) for (const v of id === "plot-friction" ? [l] : [l, -l]) p.path([[tr[0], v], [tr[1], v]], "#bbb", [4, 4], 1);
-    for (let k = 0; k < values[0].length; k++) p.path(history.map((s, i) => [s.t, values[i][k]]), COLORS[k % COLORS.length]);
+    for (let k = 0; k < values[0].length; k++) p.path(shown.map((s, i) => [s.t, values[i][k]]), COLORS[k % COLORS.length]);
   }
-  if (!$("teach").hidden) teaching(tr);
+  if (!$("teach").hidden) teaching(shown, tr);
 }
 
 // The teaching views (the window's `--overlay` views, as plots): the virtual constraints'
@@ -310,17 +313,19 @@ function plots() {
 // stride map ζ-_{k+1} against ζ-_k with ρ(ζ) = δ² ζ − V_zero(θ-) (3.49); the energies and
 // the last step's balance.
 const ORBIT = "#8c8c9a", BOUND = "#d64541", ROBOT = "#e8902a";
-function teaching(tr) {
-  const s = history.length ? history[history.length - 1] : null;
+// The window's colours of the outputs y1..y4.
+const OUTPUTS = ["#d73c32", "#3269d7", "#f09628", "#3caac8"];
+function teaching(shown, tr) {
+  const s = shown.length ? shown[shown.length - 1] : null;
   // The virtual constraints.
-  const yLegend = ["y1", "y2", "y3", "y4"].map((n, i) => [n, COLORS[i]]);
-  if (history.length > 1 && s.y) {
-    const [lo, hi] = extent(history.flatMap((h) => h.y));
+  const yLegend = ["y1", "y2", "y3", "y4"].map((n, i) => [n, OUTPUTS[i]]);
+  if (shown.length > 1 && s.y) {
+    const [lo, hi] = extent(shown.flatMap((h) => h.y));
     const m = Math.max(Math.abs(lo), Math.abs(hi), 0.01);
     const p = chart("teach-constraints", "outputs y (rad)", yLegend, tr, [-m, m],
       `step phase s = ${s.s.toFixed(2)}, |y| max ${Math.max(...s.y.map(Math.abs)).toFixed(4)} rad`);
     p.path([[tr[0], 0], [tr[1], 0]], "#ccc", [2, 3], 1);
-    for (let k = 0; k < 4; k++) p.path(history.map((h) => [h.t, h.y[k]]), COLORS[k]);
+    for (let k = 0; k < 4; k++) p.path(shown.map((h) => [h.t, h.y[k]]), OUTPUTS[k]);
     // The step phase as a bar along the bottom.
     const w = p.px(tr[1]) - p.px(tr[0]), y = p.py(-m) - 5 * devicePixelRatio;
     p.g.fillStyle = "#e3ddd0"; p.g.fillRect(p.px(tr[0]), y, w, 4 * devicePixelRatio);
@@ -330,7 +335,7 @@ function teaching(tr) {
   const stLegend = [["ρ", ORBIT], ["identity", BOUND], ["steps", ROBOT]];
   if (views && s && s.zd) {
     // The zero dynamics: this step's path on the orbit's plane.
-    const trail = history.filter((h) => h.step === s.step).map((h) => h.zd);
+    const trail = shown.filter((h) => h.step === s.step).map((h) => h.zd);
     const [x0, x1] = extent([...views.orbit.map((p) => p[0]), ...trail.map((p) => p[0])]);
     const [, y1] = extent([...views.orbit.map((p) => p[1]), ...views.bound.map((p) => p[1]), ...trail.map((p) => p[1])], 0, 0);
     const p = chart("teach-zd", "zero dynamics", zdLegend, [x0, x1], [0, 1.08 * y1],
@@ -356,15 +361,15 @@ function teaching(tr) {
   } else { chart("teach-zd", "zero dynamics", zdLegend); chart("teach-stride", "stride map ζ-", stLegend); }
   // The energies, and the balance of the last step.
   const eLegend = [["kinetic", COLORS[3]], ["potential", COLORS[0]], ["total", "#555"]];
-  if (history.length > 1 && s.kv) {
-    const e = history.map((h) => [h.kv[0], h.kv[1], h.kv[0] + h.kv[1]]);
+  if (shown.length > 1 && s.kv) {
+    const e = shown.map((h) => [h.kv[0], h.kv[1], h.kv[0] + h.kv[1]]);
     const a = frame && frame.steps ? frame.steps.account : null;
     const f = (v) => v.toFixed(1);
     const balance = a ? [`step ${a.step}: ΔE ${f(a.change)} = motors ${f(a.motors)} − friction ${f(a.friction)}`,
-      `+ pushes ${f(a.pushes)}; the impact then lost ${f(a.impact)}`]
+      `+ pushes ${f(a.pushes)} (residual ${a.residual.toExponential(0)}); impact −${f(a.impact)}`]
       : ["the balance of a step appears at its impact", ""];
     const p = chart("teach-energy", "energy (J)", eLegend, tr, extent(e.flat()), balance);
-    [COLORS[3], COLORS[0], "#555"].forEach((c, k) => p.path(history.map((h, i) => [h.t, e[i][k]]), c));
+    [COLORS[3], COLORS[0], "#555"].forEach((c, k) => p.path(shown.map((h, i) => [h.t, e[i][k]]), c));
   } else chart("teach-energy", "energy (J)", eLegend);
 }
 

@@ -157,17 +157,8 @@ fn add(a: &AddArgs, root: &Path, out: &mut dyn Write) -> Result<()> {
             a.at
         );
     }
-    if a.page {
-        let max = crate::serve::protocol::MAX_AT;
-        if a.at > max {
-            bail!(
-                "--page: --at must be in [0, {max}] s, the page's timeline (got {})",
-                a.at
-            );
-        }
-        if a.overlay.as_deref().is_some_and(|o| o != "all") {
-            bail!("--page: the page shows all its teaching views or none: --overlay all");
-        }
+    if a.page && a.overlay.as_deref().is_some_and(|o| o != "all") {
+        bail!("--page: the page shows all its teaching views or none: --overlay all");
     }
     let mut registry = Registry::load(root)?;
     if registry.get(&a.name).is_some() && !a.force {

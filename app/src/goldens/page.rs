@@ -10,7 +10,7 @@
 use super::SIZE;
 use crate::serve::{Options, serve_on};
 use crate::webdriver::Browser;
-use anyhow::Result;
+use anyhow::{Result, bail};
 use std::net::TcpListener;
 use std::time::Duration;
 use walker_sim::control::Scenario;
@@ -23,6 +23,10 @@ const READY: Duration = Duration::from_secs(120);
 /// The page at simulated time `at`, with the teaching views if `teach`: a PNG of
 /// [`SIZE`].
 pub fn render(scenario: Scenario, at: f64, teach: bool) -> Result<Vec<u8>> {
+    let max = crate::serve::protocol::MAX_AT;
+    if !(0.0..=max).contains(&at) {
+        bail!("a page golden's `at` must be in [0, {max}] s, the page's timeline (got {at})");
+    }
     let listener = TcpListener::bind("127.0.0.1:0")?;
     let addr = listener.local_addr()?;
     let options = Options {
@@ -40,10 +44,16 @@ pub fn render(scenario: Scenario, at: f64, teach: bool) -> Result<Vec<u8>> {
     )?;
     let teach = if teach { "&teach=1" } else { "" };
     browser.goto(&format!("http://{HOST}/?at={at}{teach}"))?;
-    browser.wait_for(
-        "return typeof ready === 'function' && ready() && document.fonts.status === 'loaded'",
+    // Ready, or an error the page shows (a session that refuses the scenario, say).
+    let state = browser.wait_for(
+        "const e = document.getElementById('status').textContent;\
+         if (e) return 'error: ' + e;\
+         return typeof ready === 'function' && ready() && document.fonts.status === 'loaded'",
         READY,
     )?;
+    if let Some(e) = state.as_str() {
+        bail!("the page at ?at={at}: {e}");
+    }
     // Two more frames drawn with everything in place.
     browser.eval(
         "return new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(() => done(true))))",

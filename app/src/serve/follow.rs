@@ -13,12 +13,13 @@ pub const HISTORY: usize = 600;
 /// Frames queued for a follower that reads too slowly; past them it misses frames.
 const QUEUE: usize = 120;
 
-/// One session's broadcast: its hello, the latest of the messages that stand until replaced
-/// (the teaching views' curves), its recent frames, its followers.
+/// One session's broadcast: its hello, the latest of each kind of message that stands until
+/// replaced (the teaching views' curves, the plots' history), its recent frames, its
+/// followers.
 #[derive(Default)]
 struct Channel {
     hello: String,
-    standing: Option<String>,
+    standing: Vec<(&'static str, String)>,
     recent: VecDeque<String>,
     followers: Vec<SyncSender<String>>,
 }
@@ -80,7 +81,7 @@ impl Board {
         let (tx, rx) = sync_channel(QUEUE);
         channel.followers.push(tx);
         let mut first = vec![channel.hello.clone()];
-        first.extend(channel.standing.iter().cloned());
+        first.extend(channel.standing.iter().map(|(_, m)| m.clone()));
         first.extend(channel.recent.iter().cloned());
         Some((first, rx))
     }
@@ -107,11 +108,15 @@ impl Broadcast {
         });
     }
 
-    /// Sends a message that stands until the next one replaces it (the curves of the gait
-    /// followed): a late joiner gets the latest after the hello, whenever it was sent.
-    pub fn retain(&self, message: &str) {
+    /// Sends a message that stands until the next of its `kind` replaces it (the curves of
+    /// the gait followed, the plots' history): a late joiner gets the latest of each kind
+    /// after the hello, whenever it was sent.
+    pub fn retain(&self, kind: &'static str, message: &str) {
         self.with_channel(|channel| {
-            channel.standing = Some(message.to_string());
+            match channel.standing.iter_mut().find(|(k, _)| *k == kind) {
+                Some((_, m)) => *m = message.to_string(),
+                None => channel.standing.push((kind, message.to_string())),
+            }
             channel.send(message);
         });
     }
@@ -159,14 +164,16 @@ mod tests {
         for i in 0..HISTORY + 5 {
             session.publish(&format!("frame {i}"));
         }
-        session.retain("old views");
-        session.retain("views");
+        session.retain("views", "old views");
+        session.retain("history", "history");
+        session.retain("views", "views");
         let (first, rx) = board.follow(session.id).unwrap();
-        assert_eq!(first.len(), 2 + HISTORY);
+        assert_eq!(first.len(), 3 + HISTORY);
         assert_eq!(
             (first[0].as_str(), first[1].as_str(), first[2].as_str()),
-            ("hello", "views", "frame 5")
+            ("hello", "views", "history")
         );
+        assert_eq!(first[3], "frame 5");
         assert_eq!(session.followers(), 1);
         session.publish("next");
         assert_eq!(rx.recv().unwrap(), "next");

@@ -22,6 +22,8 @@ pub const POLL: Duration = Duration::from_millis(2);
 pub const FOLLOWER_POLL: Duration = Duration::from_millis(15);
 /// Between frames sent.
 const FRAME: Duration = Duration::from_micros(16_667);
+/// Between two `history` messages while the timeline is scrubbed.
+const HISTORY_EVERY: Duration = Duration::from_millis(200);
 /// Messages read in one turn of a session's loop.
 const MESSAGES_PER_TURN: usize = 64;
 /// Seconds of samples the page's plots show (its `HISTORY_S`): what a `history` message
@@ -108,11 +110,15 @@ pub(crate) fn run(
     let mut steps = Steps::default();
     if at.is_some() {
         let text = history(&live).to_string();
-        broadcast.publish(&text);
+        broadcast.retain("history", &text);
         if ws.send_text(&text).is_err() {
             return;
         }
     }
+    // The tick the page's history ends at while it looks back (None: live), and when the
+    // next history may be sent: the plots follow the timeline, at most 5 times a second.
+    let mut history_at: Option<u64> = None;
+    let mut next_history = Instant::now();
     let mut limit = RateLimit::default();
     let mut last = Instant::now();
     let mut next_frame = last;
@@ -160,10 +166,21 @@ pub(crate) fn run(
         if now >= next_frame {
             if let Some(views) = curves.changed(&live) {
                 let text = views.to_string();
-                broadcast.retain(&text);
+                broadcast.retain("views", &text);
                 if ws.send_text(&text).is_err() {
                     return;
                 }
+            }
+            let viewed = live.viewed().map(|s| s.t.to_bits());
+            if viewed.is_none() {
+                history_at = None;
+            } else if viewed != history_at && now >= next_history {
+                let text = history(&live).to_string();
+                broadcast.retain("history", &text);
+                if ws.send_text(&text).is_err() {
+                    return;
+                }
+                (history_at, next_history) = (viewed, now + HISTORY_EVERY);
             }
             let mut f = frame(&live, &mut steps);
             f["followers"] = broadcast.followers().into();
@@ -411,7 +428,7 @@ fn plotted(plant: &Model, gait: &Gait, s: &Sample) -> Value {
 
 /// The samples of the page's plots up to the tick shown, at the page's frame rate and ending
 /// at that tick: sent when a session starts at `?at=T`, so that its plots are full from the
-/// first frame.
+/// first frame, and while the timeline is scrubbed, so that they end at the tick shown.
 fn history(live: &Live) -> Value {
     let (plant, gait) = (&live.sim().plant, live.session.controller.inner.following());
     let t = live.view_time();
@@ -446,14 +463,37 @@ fn fell(outcome: Option<Outcome>) -> Value {
     }
 }
 
+/// The run's state before its first tick, as a sample (no torque, no reaction yet): what a
+/// session at `?at=0`, or just reset, shows.
+fn first_sample(live: &Live) -> Sample {
+    let sim = live.sim();
+    Sample {
+        t: sim.time(),
+        step: sim.step(),
+        stance_leg: sim.stance_leg(),
+        stance_foot_x: sim.stance_foot_x(),
+        state: *sim.state(),
+        u: Default::default(),
+        grf: Default::default(),
+        push: Vec2::zeros(),
+        push_hip: Vec2::zeros(),
+        fallback: false,
+    }
+}
+
 /// What the page draws at the tick shown.
 fn frame(live: &Live, steps: &mut Steps) -> Value {
     let samples = &live.sim().trajectory.samples;
     let (plant, gait) = (&live.sim().plant, live.session.controller.inner.following());
-    let mut f = match live.viewed().or(samples.last()) {
-        Some(s) => picture(plant, gait, s),
-        None => json!({"links": [], "contacts": [], "joints": [], "grab": [0.0, 0.0]}),
+    let start;
+    let shown = match live.viewed().or(samples.last()) {
+        Some(s) => s,
+        None => {
+            start = first_sample(live);
+            &start
+        }
     };
+    let mut f = picture(plant, gait, shown);
     // Live, the pushes less the mouse spring's (drawn as a spring), and the spring.
     let push = live.push_shown();
     let (lo, hi) = live.timeline();

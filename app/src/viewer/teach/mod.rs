@@ -34,8 +34,6 @@ pub const NAMES: &[&str] = &[
 ];
 /// The views the teaching issue (#15) asks for that are not built yet.
 pub const PLANNED: &[&str] = &[];
-/// Simulated seconds an impact stays drawn (and, in the window, slowed down).
-pub const IMPACT_SHOWN_S: f64 = 0.3;
 /// The window's speed while an impact is shown, when slow motion is on.
 pub const IMPACT_SLOW: f64 = 0.1;
 

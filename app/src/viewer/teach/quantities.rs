@@ -2,7 +2,6 @@
 //! as the rest of the window, drawn by the window's views ([`super`]) and sent to the
 //! browser page (`walker serve`), so that both show the same quantities.
 
-use super::IMPACT_SHOWN_S;
 use crate::viewer::live::{Live, STRIDE_MAP_STEPS};
 use nalgebra::SVector;
 use walker_sim::control::Gait;
@@ -13,6 +12,9 @@ use walker_sim::physics::energy::{StepEnergy, step_energy};
 use walker_sim::physics::kinematics::{Pose, Skeleton};
 use walker_sim::physics::trajectory::ImpactEvent;
 use walker_sim::physics::{Model, Sample, State, Trajectory, Vec2};
+
+/// Simulated seconds an impact stays drawn (and, in the window, slowed down).
+pub const IMPACT_SHOWN_S: f64 = 0.3;
 
 /// The outputs `y = h(q) − h_d(θ)` of each sample on `gait` (thesis (3.3)), with its time.
 pub fn constraint_outputs(gait: &Gait, samples: &[Sample]) -> Vec<(f64, SVector<f64, 4>)> {
