@@ -637,7 +637,8 @@ fn a_tab_at_a_time_starts_there_paused_with_its_plots_and_teaching_views_filled(
     let end = h["samples"].as_array().unwrap().last().unwrap()["t"]
         .as_f64()
         .unwrap();
-    assert!((0.99..=1.0).contains(&end), "{end}");
+    // (the tick recorded nearest to 1 s)
+    assert!((end - 1.0).abs() < 2e-3, "{end}");
     let f = loop {
         let f = tab.next("frame").unwrap();
         if f["live"] == false {
