@@ -1,6 +1,6 @@
 //! The command line as a user meets it: outputs, files, and one-line errors with exit code 2.
 
-use walker_tests::{refused as assert_one_line_error, repo, scratch, walker};
+use walker_tests::{refused as assert_one_line_error, repo, scratch, simulate, walker};
 
 #[test]
 fn unknown_controller_is_named_with_the_alternatives() {
@@ -415,4 +415,46 @@ fn csv_samples_carry_the_push_at_the_hip() {
         .map(|v| v.parse().unwrap())
         .collect();
     assert_eq!(row[20..], [50.0, -5.0, 40.0, -5.0]);
+}
+
+/// RABBIT as data: `--robot rabbit` (assets/robots/rabbit.toml), the robot file by path, a
+/// scenario's `robot = "rabbit"` and the old parameter file all walk the same run to the bit
+/// (the report's wall-clock timing, and the file its scenario names, aside).
+#[test]
+fn rabbit_as_a_robot_file_walks_exactly_as_the_built_in_rabbit() {
+    let strip = |mut v: serde_json::Value| {
+        v.as_object_mut().unwrap().remove("controller_tick_us");
+        v["scenario"].as_object_mut().unwrap().remove("params");
+        v
+    };
+    let args = [
+        "--controller",
+        "mpc",
+        "--steps",
+        "4",
+        "--push",
+        "20",
+        "--push-step",
+        "1",
+    ];
+    let base = strip(simulate(&args));
+    let robot_file = repo().join("assets/robots/rabbit.toml");
+    let params_file = repo().join("assets/params/rabbit.toml");
+    for robot in [
+        "rabbit",
+        robot_file.to_str().unwrap(),
+        params_file.to_str().unwrap(),
+    ] {
+        let mut with = args.to_vec();
+        with.extend(["--robot", robot]);
+        assert_eq!(strip(simulate(&with)), base, "--robot {robot}");
+    }
+    let scenario = scratch("robot-rabbit.toml");
+    std::fs::write(
+        &scenario,
+        "controller = \"mpc\"\nsteps = 4\nrobot = \"rabbit\"\n\n[[push]]\nforce = 20.0\nstep = 1\n",
+    )
+    .unwrap();
+    let run = strip(simulate(&["--scenario", scenario.to_str().unwrap()]));
+    assert_eq!(run, base, "a scenario's robot = \"rabbit\"");
 }

@@ -653,6 +653,82 @@ fn bad_parameter_files_are_refused_naming_the_field() {
     println!("bad parameter files: {} cases", cases.len());
 }
 
+/// `--robot`: a robot file that cannot be used, on every command that takes one, is one line
+/// naming the file and the field, exit 2 (the checks themselves: `walker-physics`'
+/// `robot::tests`, field by field).
+#[test]
+fn bad_robot_files_are_refused_naming_the_file_and_field() {
+    let dir = folder("robots");
+    let rabbit = std::fs::read_to_string(repo().join("assets/robots/rabbit.toml")).unwrap();
+    let edit = |name: &str, from: &str, to: &str| {
+        assert!(rabbit.contains(from), "{from}");
+        raw_file(&dir, name, rabbit.replacen(from, to, 1).as_bytes())
+    };
+    let many: String = (0..100)
+        .map(|i| {
+            format!(
+                "[[link]]\nname = \"l{i}\"\nmass = 1.0\nlength = 1.0\ninertia = 1.0\ncom = 0.5\n"
+            )
+        })
+        .collect();
+    let cases: Vec<(String, String)> = vec![
+        (
+            edit("negative.toml", "mass = 6.8", "mass = -6.8"),
+            "`link[1].mass`".into(),
+        ),
+        (
+            edit("nan.toml", "mass = 12.0", "mass = nan"),
+            "`link[0].mass`".into(),
+        ),
+        (
+            edit(
+                "missing-link.toml",
+                "parent = \"femur-1\"",
+                "parent = \"thigh\"",
+            ),
+            "`joint[1].parent` names no link: `thigh`".into(),
+        ),
+        (
+            edit("cycle.toml", "child = \"tibia-1\"", "child = \"torso\""),
+            "cycle".into(),
+        ),
+        (
+            raw_file(
+                &dir,
+                "no-contact.toml",
+                rabbit.split("[[contact]]").next().unwrap().as_bytes(),
+            ),
+            "missing field `contact`".into(),
+        ),
+        (
+            raw_file(&dir, "many.toml", format!("{rabbit}{many}").as_bytes()),
+            "`link` 105 of them: at most 64".into(),
+        ),
+        ("/dev/zero".into(), "larger than".into()),
+        (
+            edit("heels.toml", "at = [0.4, 0.0]", "at = [0.4, -0.05]"),
+            "legs.contacts[0]".into(),
+        ),
+    ];
+    for command in [
+        &["simulate", "--robot", "{}"][..],
+        &["zero-dynamics", "--robot", "{}"],
+        &["poincare", "--robot", "{}"],
+    ] {
+        for (path, needle) in &cases {
+            let run = refused(&fill(command, path), needle);
+            assert!(run.stderr.contains(path.as_str()), "{}", run.stderr);
+        }
+    }
+    // An unknown name lists the robots.
+    refused(
+        &["simulate", "--robot", "zzz"],
+        "unknown robot `zzz` (robots: rabbit",
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+    println!("bad robot files: {} cases", 3 * cases.len() + 1);
+}
+
 #[test]
 fn bad_scenario_files_are_refused_naming_the_field() {
     let dir = folder("scenarios");

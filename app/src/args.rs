@@ -18,8 +18,9 @@ pub struct RunArgs {
     /// Gait file (default: the thesis gait, assets/gaits/thesis.json).
     #[arg(long)]
     gait: Option<PathBuf>,
-    /// Parameter file (default: RABBIT, assets/params/rabbit.toml).
-    #[arg(long)]
+    /// The robot: a name (`rabbit`, assets/robots/NAME.toml), a robot file, or a five-link
+    /// parameter file (default: RABBIT, thesis Table 2.1).
+    #[arg(long = "robot", visible_alias = "params", value_name = "NAME|FILE", value_parser = crate::args::robot)]
     params: Option<PathBuf>,
     /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus | power-plus.
     #[arg(long)]
@@ -249,4 +250,10 @@ pub fn parse_dims<T: std::str::FromStr>(s: &str, flag: &str, example: &str) -> R
         a.trim().parse().map_err(|_| err())?,
         b.trim().parse().map_err(|_| err())?,
     ))
+}
+
+/// `--robot NAME|FILE`: a robot's name as its file in `assets/robots/` (an unknown name is an
+/// error listing the robots), a path as is.
+pub fn robot(value: &str) -> Result<PathBuf, String> {
+    walker_sim::physics::robot::resolve(value)
 }

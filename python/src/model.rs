@@ -62,7 +62,8 @@ impl Model {
                         "params: expected None (RABBIT), a path to a parameter file, or a dict",
                     )
                 })?;
-                Params::load(&path).map_err(|e| PyValueError::new_err(e.to_string()))?
+                walker_sim::physics::robot::load_params(Some(&path))
+                    .map_err(|e| PyValueError::new_err(e.to_string()))?
             }
         };
         let plant = Plant::new(params).map_err(|e| PyValueError::new_err(e.to_string()))?;

@@ -5,7 +5,7 @@ use walker_control::controllers::ControllerError;
 use walker_control::gait::GaitError;
 use walker_control::scenario::ScenarioError;
 use walker_control::stability::plot::PlotError;
-use walker_physics::ParamsError;
+use walker_physics::{ParamsError, RobotError};
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -15,6 +15,8 @@ pub enum Error {
     Gait(#[from] GaitError),
     #[error(transparent)]
     Params(#[from] ParamsError),
+    #[error(transparent)]
+    Robot(#[from] RobotError),
     #[error(transparent)]
     Controller(#[from] ControllerError),
     #[error(transparent)]

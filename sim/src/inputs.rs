@@ -6,7 +6,7 @@
 use crate::error::Result;
 use std::path::Path;
 use walker_control::gait::Gait;
-use walker_physics::{Model, Params};
+use walker_physics::Model;
 
 /// The gait at `path`, or the thesis gait (Table 3.1).
 pub fn gait(path: Option<&Path>) -> Result<Gait> {
@@ -15,5 +15,5 @@ pub fn gait(path: Option<&Path>) -> Result<Gait> {
 
 /// The model with the parameters at `path`, or RABBIT (thesis Table 2.1).
 pub fn model(path: Option<&Path>) -> Result<Model> {
-    Ok(Model::new(Params::load_or_rabbit(path)?)?)
+    Ok(Model::new(walker_physics::robot::load_params(path)?)?)
 }

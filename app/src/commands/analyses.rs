@@ -26,8 +26,9 @@ pub struct StrideDirectionArgs {
     /// Gait files (default: every gait of assets/gaits/).
     #[arg(long)]
     pub gait: Vec<PathBuf>,
-    /// Parameter file of the controller's model (default: RABBIT).
-    #[arg(long)]
+    /// The robot of the controller's model: a name, a robot file or a parameter file
+    /// (default: RABBIT).
+    #[arg(long = "robot", visible_alias = "params", value_name = "NAME|FILE", value_parser = crate::args::robot)]
     pub params: Option<PathBuf>,
     /// K_P the closed loops are judged with (default 5, the book's §7.4).
     #[arg(long, allow_hyphen_values = true, default_value_t = 5.0)]
@@ -45,8 +46,8 @@ pub struct ZeroDynamicsArgs {
     /// Gait file (default: the thesis gait).
     #[arg(long)]
     pub gait: Option<PathBuf>,
-    /// Parameter file (default: RABBIT).
-    #[arg(long)]
+    /// The robot: a name, a robot file or a parameter file (default: RABBIT).
+    #[arg(long = "robot", visible_alias = "params", value_name = "NAME|FILE", value_parser = crate::args::robot)]
     pub params: Option<PathBuf>,
     /// Print one JSON object.
     #[arg(long)]
@@ -68,8 +69,8 @@ pub struct PoincareArgs {
     /// Gait file (default: the thesis gait).
     #[arg(long)]
     pub gait: Option<PathBuf>,
-    /// Parameter file (default: RABBIT).
-    #[arg(long)]
+    /// The robot: a name, a robot file or a parameter file (default: RABBIT).
+    #[arg(long = "robot", visible_alias = "params", value_name = "NAME|FILE", value_parser = crate::args::robot)]
     pub params: Option<PathBuf>,
     /// Jacobian method: variational, stencil (thesis 6.2–6.3) or both.
     #[arg(long, default_value = "both")]
@@ -95,8 +96,9 @@ pub struct BasinArgs {
     /// Gait file (default: the scenario's, else the thesis gait).
     #[arg(long)]
     pub gait: Option<PathBuf>,
-    /// Parameter file (default: the scenario's, else RABBIT).
-    #[arg(long)]
+    /// The robot: a name, a robot file or a parameter file (default: the scenario's, else
+    /// RABBIT).
+    #[arg(long = "robot", visible_alias = "params", value_name = "NAME|FILE", value_parser = crate::args::robot)]
     pub params: Option<PathBuf>,
     /// Multiplies the plant's torso mass, in (0, 50] (default: the scenario's, else 1).
     #[arg(long, allow_hyphen_values = true)]

@@ -44,8 +44,8 @@ pub struct OptimizeArgs {
     /// Start from this gait's coefficients and fixed point instead of thesis (3.67)/(3.68).
     #[arg(long)]
     pub from: Option<PathBuf>,
-    /// Parameter file (default: RABBIT).
-    #[arg(long)]
+    /// The robot: a name, a robot file or a parameter file (default: RABBIT).
+    #[arg(long = "robot", visible_alias = "params", value_name = "NAME|FILE", value_parser = crate::args::robot)]
     pub params: Option<PathBuf>,
     /// Write the designed gait here (only when the design converged).
     #[arg(long)]

@@ -108,7 +108,10 @@ pub struct Scenario {
     pub controller: String,
     /// Gait file; `None` is the thesis gait.
     pub gait: Option<PathBuf>,
-    /// Parameter file; `None` is RABBIT (thesis Table 2.1).
+    /// The robot: a robot file (`assets/robots/*.toml`), a five-link parameter file
+    /// (`assets/params/*.toml`), or a robot's name (`robot = "rabbit"`); `None` is RABBIT
+    /// (thesis Table 2.1).
+    #[serde(alias = "robot")]
     pub params: Option<PathBuf>,
     pub steps: usize,
     /// Multiplies the plant's torso mass; the controller keeps the nominal model.
@@ -226,6 +229,8 @@ pub enum ScenarioError {
     #[error(transparent)]
     Params(#[from] walker_physics::ParamsError),
     #[error(transparent)]
+    Robot(#[from] walker_physics::RobotError),
+    #[error(transparent)]
     Controller(#[from] controllers::ControllerError),
 }
 
@@ -259,6 +264,7 @@ impl Scenario {
             path: name(),
             inner: Box::new(e),
         };
+        scenario.resolve_robot().map_err(in_file)?;
         scenario.validate().map_err(in_file)?;
         for (key, what, file) in scenario.named_files() {
             if !file.is_file() {
@@ -292,9 +298,31 @@ impl Scenario {
         out
     }
 
-    /// Replaces every path the scenario names (gait, params, the gaits of events).
+    /// A robot named (`robot = "rabbit"`) as its file in `assets/robots/`.
+    pub fn resolve_robot(&mut self) -> Result<(), ScenarioError> {
+        if let Some(p) = &self.params
+            && let Some(name) = p.to_str().filter(|n| walker_physics::robot::is_name(n))
+        {
+            let file =
+                walker_physics::robot::resolve(name).map_err(|message| ScenarioError::NoFile {
+                    key: "robot".into(),
+                    what: "robot",
+                    path: message,
+                })?;
+            self.params = Some(file);
+        }
+        Ok(())
+    }
+
+    /// Replaces every path the scenario names (gait, params, the gaits of events); a
+    /// robot's name is not a path.
     fn map_paths(&mut self, f: impl Fn(&Path) -> PathBuf) {
-        for p in [&mut self.gait, &mut self.params].into_iter().flatten() {
+        if let Some(g) = &mut self.gait {
+            *g = f(g);
+        }
+        if let Some(p) = &mut self.params
+            && !p.to_str().is_some_and(walker_physics::robot::is_name)
+        {
             *p = f(p);
         }
         for e in &mut self.events {
@@ -473,8 +501,9 @@ impl Scenario {
         Ok(Gait::load_or_thesis(self.gait.as_deref())?)
     }
 
+    /// The five-link parameters of the scenario's robot or parameter file (RABBIT if none).
     pub fn load_params(&self) -> Result<Params, ScenarioError> {
-        Ok(Params::load_or_rabbit(self.params.as_deref())?)
+        Ok(walker_physics::robot::load_params(self.params.as_deref())?)
     }
 
     /// The disturbances of this scenario (pushes, noise).

@@ -65,22 +65,43 @@ pub struct FiveLink {
 /// or of the source tree when run from elsewhere in it.
 pub fn robots_dir() -> PathBuf {
     let here = PathBuf::from("assets/robots");
-    let source = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/robots"));
-    if !here.is_dir() && source.is_dir() {
-        source.to_path_buf()
-    } else {
-        here
+    // The source tree's: the crate's folder's parent.
+    let source = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(|repo| repo.join("assets/robots"));
+    match source {
+        Some(source) if !here.is_dir() && source.is_dir() => source,
+        _ => here,
     }
 }
 
 /// The file `--robot` names: a path (it has a `/` or ends in `.toml`), or the name of a robot
 /// of [`robots_dir`].
 pub fn find(name_or_path: &str) -> PathBuf {
-    if name_or_path.contains('/') || name_or_path.ends_with(".toml") {
-        PathBuf::from(name_or_path)
-    } else {
+    if is_name(name_or_path) {
         robots_dir().join(format!("{name_or_path}.toml"))
+    } else {
+        PathBuf::from(name_or_path)
     }
+}
+
+/// Whether `--robot`'s value is a name (no `/`, not ending in `.toml`) rather than a path.
+pub fn is_name(name_or_path: &str) -> bool {
+    !(name_or_path.contains('/') || name_or_path.ends_with(".toml"))
+}
+
+/// The file of `--robot NAME|FILE`: a path as is; a name must be a robot of
+/// [`robots_dir`] (the error lists them).
+pub fn resolve(name_or_path: &str) -> Result<PathBuf, String> {
+    let path = find(name_or_path);
+    if is_name(name_or_path) && !path.is_file() {
+        let shown: String = name_or_path.chars().take(64).collect();
+        return Err(format!(
+            "unknown robot `{shown}` (robots: {}; or give a robot file's path)",
+            names().join(", ")
+        ));
+    }
+    Ok(path)
 }
 
 /// The names of the robots of [`robots_dir`].
@@ -91,11 +112,23 @@ pub fn names() -> Vec<String> {
         .collect()
 }
 
-/// The five-link parameters of a parameter file (`assets/params/*.toml`) or of a robot file
-/// of RABBIT's shape; RABBIT when there is none.
+/// The five-link parameters of a parameter file (`assets/params/*.toml`), of a robot file
+/// of RABBIT's shape, or of a robot named (`rabbit`: [`resolve`]); RABBIT when there is none.
 pub fn load_params(path: Option<&Path>) -> Result<Params, RobotError> {
     let Some(path) = path else {
         return Ok(Params::RABBIT);
+    };
+    // A robot's name (`rabbit`), unless a file of that name is here.
+    let named;
+    let path = match path.to_str() {
+        Some(n) if is_name(n) && !path.exists() => {
+            named = resolve(n).map_err(|message| RobotError::File {
+                path: n.chars().take(64).collect(),
+                message,
+            })?;
+            named.as_path()
+        }
+        _ => path,
     };
     let shown = path.display().to_string();
     let text = crate::text::read_text(path).map_err(|message| RobotError::File {
@@ -107,14 +140,13 @@ pub fn load_params(path: Option<&Path>) -> Result<Params, RobotError> {
     if is_robot {
         return Ok(Robot::from_toml(&text, &shown)?.five_link()?.params);
     }
-    Params::from_toml(&text).map_err(|e| match e {
-        ParamsError::File { message, .. } => RobotError::File {
-            path: shown,
-            message,
-        },
-        other => RobotError::File {
-            path: shown,
-            message: other.to_string(),
+    Params::from_toml(&text).map_err(|e| RobotError::File {
+        path: shown,
+        message: match e {
+            ParamsError::File { message, .. } => {
+                format!("not a parameter file (nor a robot file: no [[link]]): {message}")
+            }
+            other => other.to_string(),
         },
     })
 }
@@ -505,3 +537,6 @@ fn check_legs(f: &RobotFile) -> Result<(), (String, String)> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests;
