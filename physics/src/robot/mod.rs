@@ -14,8 +14,10 @@
 //! [`Params::RABBIT`].
 
 pub mod file;
+pub mod tree;
 
 pub use file::{ContactSpec, JointSpec, LegsSpec, LinkSpec, RobotFile};
+pub use tree::Tree;
 
 use crate::params::{Friction, Link, Params, ParamsError};
 use std::path::{Path, PathBuf};
