@@ -723,7 +723,7 @@ fn bad_robot_files_are_refused_naming_the_file_and_field() {
     // An unknown name lists the robots.
     refused(
         &["simulate", "--robot", "zzz"],
-        "unknown robot `zzz` (robots: rabbit",
+        "unknown robot `zzz` (robots: feet7, rabbit;",
     );
     std::fs::remove_dir_all(&dir).unwrap();
     println!("bad robot files: {} cases", 3 * cases.len() + 1);

@@ -103,7 +103,7 @@ function fillSelectors(h) {
   fill($("speed"), ["", ...h.speeds.map(String)], (v) => v ? `${Number(v).toFixed(1)} m/s` : "(the gait's own)", "");
   fill($("stride"), h.strides, (s) => s, "off");
   fill($("gait"), ["", ...h.gaits], (g) => g || "(the scenario's)", "");
-  fill($("robot"), h.robots, (r) => r, h.robots[0]);
+  fill($("robot"), h.robots, (r) => r, h.robot);
   $("robot").disabled = h.robots.length < 2;
 }
 
@@ -122,6 +122,7 @@ function onFrame(f) {
   if (document.activeElement !== tl) tl.value = hi > lo ? (f.t - lo) / (hi - lo) : 1;
   $("pause").textContent = f.paused ? "run" : "pause";
   if ($("controller").value !== f.controller && document.activeElement !== $("controller")) $("controller").value = f.controller;
+  if (f.robot && $("robot").value !== f.robot && document.activeElement !== $("robot")) $("robot").value = f.robot;
   // The sliders show the session's values (a scenario's, a branch's, the teacher's).
   for (const [id, value, label] of [["mass", f.mass, (v) => `×${v.toFixed(2)}`], ["noise", f.noise, (v) => `${v.toFixed(0)} %`]]) {
     if (value === undefined || document.activeElement === $(id)) continue;
@@ -402,6 +403,7 @@ $("export").onclick = () => send({ type: "export" });
 $("controller").onchange = (e) => send({ type: "controller", name: e.target.value });
 $("speed").onchange = (e) => { if (e.target.value) send({ type: "speed", speed: Number(e.target.value) }); };
 $("stride").onchange = (e) => send({ type: "stride", mode: e.target.value });
+$("robot").onchange = (e) => { history = []; send({ type: "robot", name: e.target.value }); };
 $("gait").onchange = (e) => { if (e.target.value) send({ type: "gait", name: e.target.value }); };
 $("mass").oninput = (e) => { $("mass-value").textContent = `×${Number(e.target.value).toFixed(2)}`; send({ type: "mass", scale: Number(e.target.value) }); };
 $("noise").oninput = (e) => { $("noise-value").textContent = `${e.target.value} %`; send({ type: "noise", percent: Number(e.target.value) }); };

@@ -77,6 +77,10 @@ pub enum Input {
     Stride {
         mode: String,
     },
+    /// Another robot of `assets/robots/`, by name: a new run.
+    Robot {
+        name: String,
+    },
     /// Shows the run at simulated time `t` (the timeline).
     Seek {
         t: f64,
@@ -102,17 +106,35 @@ pub enum Action {
     /// The index of a gait in [`Choices::gaits`].
     Gait(usize),
     Stride(StrideMode),
+    /// The file of a robot of [`Choices::robots`].
+    Robot(std::path::PathBuf),
     Seek(f64),
     Save,
     Export,
 }
 
-/// What a page may choose from: the library's speeds and its gait files (by name: no message
-/// names a path).
+/// What a page may choose from: the library's speeds, its gait files and the robots the
+/// simulator runs (by name: no message names a path).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Choices {
     pub speeds: Vec<f64>,
     pub gaits: Vec<String>,
+    pub robots: Vec<String>,
+}
+
+impl Choices {
+    /// The robots of `assets/robots/` the simulator runs (of RABBIT's shape, for now).
+    pub fn runnable_robots() -> Vec<String> {
+        use walker_sim::physics::robot;
+        robot::names()
+            .into_iter()
+            .filter(|n| {
+                walker_sim::physics::Robot::load(&robot::find(n))
+                    .and_then(|r| r.five_link())
+                    .is_ok()
+            })
+            .collect()
+    }
 }
 
 /// Parses and checks one message; the error is one line for the reply.
@@ -179,6 +201,16 @@ pub fn parse(text: &str, choices: &Choices) -> Result<Action, String> {
             "library+pi" => StrideMode::LibraryPi,
             _ => return Err("stride must be one of off, pi, library, library+pi".into()),
         }),
+        Input::Robot { name } => {
+            if !choices.robots.contains(&name) {
+                return Err(format!(
+                    "no robot `{}` the simulator runs (robots: {})",
+                    name.chars().take(40).collect::<String>(),
+                    choices.robots.join(", ")
+                ));
+            }
+            Action::Robot(walker_sim::physics::robot::find(&name))
+        }
         Input::Seek { t } => Action::Seek(finite("seek t", t)?),
         Input::Save {} => Action::Save,
         Input::Export {} => Action::Export,
@@ -238,6 +270,7 @@ mod tests {
         Choices {
             speeds: vec![0.5, 0.6],
             gaits: vec!["hzd-0.5.json".into(), "thesis.json".into()],
+            robots: vec!["rabbit".into()],
         }
     }
 
@@ -267,6 +300,13 @@ mod tests {
             parse(r#"{"type":"stride","mode":"library+pi"}"#, &choices()),
             Ok(Action::Stride(StrideMode::LibraryPi))
         );
+        assert_eq!(
+            parse(r#"{"type":"robot","name":"rabbit"}"#, &choices()),
+            Ok(Action::Robot(walker_sim::physics::robot::find("rabbit")))
+        );
+        // The robots the page offers: those of RABBIT's shape (feet7 is a robot, not yet one
+        // the simulator runs).
+        assert_eq!(Choices::runnable_robots(), ["rabbit"]);
     }
 
     /// Every hostile message is refused in one line, naming what is wrong.
@@ -277,6 +317,14 @@ mod tests {
             ("not json", "bad message"),
             ("[1,2]", "bad message"),
             (r#"{"type":"teleport"}"#, "unknown variant"),
+            (
+                r#"{"type":"robot","name":"feet7"}"#,
+                "no robot `feet7` the simulator runs (robots: rabbit)",
+            ),
+            (
+                r#"{"type":"robot","name":"../../etc/passwd"}"#,
+                "no robot `../../etc/passwd`",
+            ),
             (r#"{"type":"drag","x":1}"#, "missing field `y`"),
             (r#"{"type":"drag","x":1,"y":2,"z":3}"#, "unknown field `z`"),
             (r#"{"type":"drag","x":"1","y":2}"#, "bad message"),

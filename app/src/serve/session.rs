@@ -84,6 +84,7 @@ pub(crate) fn run(
             .iter()
             .filter_map(|p| p.file_name()?.to_str().map(str::to_string))
             .collect(),
+        robots: Choices::runnable_robots(),
     };
     let hello = json!({
         "type": "hello",
@@ -92,8 +93,9 @@ pub(crate) fn run(
         "speeds": choices.speeds,
         "gaits": choices.gaits,
         "gait": live.settings.gait.as_ref().and_then(|p| p.file_name()).and_then(|n| n.to_str()),
-        // One robot for now; robots as data (issue #27) fill the list.
-        "robots": ["rabbit"],
+        // The robots of assets/robots/ the simulator runs, and the scenario's.
+        "robots": choices.robots,
+        "robot": robot_name(&live),
         "strides": ["off", "pi", "library", "library+pi"],
         "mass_range": [MASS_SCALE_RANGE.0, MASS_SCALE_RANGE.1],
         "noise_range": [NOISE_RANGE.0, NOISE_RANGE.1],
@@ -309,6 +311,15 @@ pub(crate) fn follow(mut ws: WebSocket, board: &Board, id: u64, slot: Option<Slo
     }
 }
 
+/// The name of the session's robot: its file's stem (`rabbit` when the scenario names none).
+fn robot_name(live: &Live) -> String {
+    live.current_scenario()
+        .params
+        .as_deref()
+        .and_then(|p| p.file_stem()?.to_str().map(str::to_string))
+        .unwrap_or_else(|| "rabbit".into())
+}
+
 /// Counts one message against the rate limit: `Some(true)` takes it, `Some(false)` refuses
 /// it (with a reply now and then), `None` ends a client that floods (the connection closed).
 fn admit(ws: &mut WebSocket, limit: &mut RateLimit) -> Option<bool> {
@@ -349,6 +360,11 @@ fn act(live: &mut Live, action: Action, hello: &Value, library: &GaitLibrary) ->
         Action::Speed(speed) => live.request_speed(speed),
         Action::Gait(i) => live.request_gait(&library.files[i]),
         Action::Stride(mode) => live.set_stride(mode),
+        Action::Robot(file) => {
+            let mut scenario = live.current_scenario();
+            scenario.params = Some(file);
+            live.open(scenario);
+        }
         Action::Seek(t) => {
             live.set_paused(true);
             live.seek(t);
@@ -503,6 +519,7 @@ fn frame(live: &Live, steps: &mut Steps) -> Value {
     f["timeline"] = json!([lo, hi]);
     f["paused"] = live.settings.paused.into();
     f["controller"] = live.settings.controller.clone().into();
+    f["robot"] = robot_name(live).into();
     f["mass"] = live.settings.torso_mass_scale.into();
     f["noise"] = live.settings.noise_percent.into();
     f["gait"] = live

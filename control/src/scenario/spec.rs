@@ -259,7 +259,16 @@ impl Scenario {
             path: name(),
             message,
         })?;
+        // A robot's name (`robot = "rabbit"`) is not a path, unless a file of that name is
+        // beside the scenario.
+        let named = scenario.params.clone().filter(|p| {
+            p.to_str().is_some_and(walker_physics::robot::is_name)
+                && !paths::from_file(path, p).is_file()
+        });
         scenario.map_paths(|p| paths::from_file(path, p));
+        if named.is_some() {
+            scenario.params = named;
+        }
         let in_file = |e: ScenarioError| ScenarioError::InFile {
             path: name(),
             inner: Box::new(e),
@@ -304,25 +313,22 @@ impl Scenario {
             && let Some(name) = p.to_str().filter(|n| walker_physics::robot::is_name(n))
         {
             let file =
-                walker_physics::robot::resolve(name).map_err(|message| ScenarioError::NoFile {
-                    key: "robot".into(),
-                    what: "robot",
-                    path: message,
+                walker_physics::robot::resolve(name).map_err(|message| ScenarioError::Value {
+                    field: "robot",
+                    expected: "a robot's name or a file",
+                    value: message,
                 })?;
             self.params = Some(file);
         }
         Ok(())
     }
 
-    /// Replaces every path the scenario names (gait, params, the gaits of events); a
-    /// robot's name is not a path.
+    /// Replaces every path the scenario names (gait, params, the gaits of events).
     fn map_paths(&mut self, f: impl Fn(&Path) -> PathBuf) {
         if let Some(g) = &mut self.gait {
             *g = f(g);
         }
-        if let Some(p) = &mut self.params
-            && !p.to_str().is_some_and(walker_physics::robot::is_name)
-        {
+        if let Some(p) = &mut self.params {
             *p = f(p);
         }
         for e in &mut self.events {
@@ -336,6 +342,9 @@ impl Scenario {
     /// `[[event]]`, the event's index).
     pub fn parse(text: &str) -> Result<Scenario, String> {
         let mut table: toml::Table = toml::from_str(text).map_err(|e| e.message().to_string())?;
+        if table.contains_key("robot") && table.contains_key("params") {
+            return Err("give `robot` or `params` (its old name), not both".into());
+        }
         let events = table.remove("event");
         let mut scenario: Scenario = toml::Value::Table(table)
             .try_into()

@@ -17,7 +17,6 @@ pub mod file;
 pub mod tree;
 
 pub use file::{ContactSpec, JointSpec, LegsSpec, LinkSpec, RobotFile};
-pub use tree::Tree;
 
 use crate::params::{Friction, Link, Params, ParamsError};
 use std::path::{Path, PathBuf};
@@ -63,28 +62,40 @@ pub struct FiveLink {
     pub torque_limits: [f64; 4],
 }
 
-/// The folder of the robots `--robot NAME` names: `assets/robots` of the working directory,
-/// or of the source tree when run from elsewhere in it.
-pub fn robots_dir() -> PathBuf {
-    let here = PathBuf::from("assets/robots");
-    // The source tree's: the crate's folder's parent.
+/// The folders of the robots `--robot NAME` names, first to last: `assets/robots` of the
+/// working directory, then of the source tree (absolute paths, so that a name means the same
+/// file from every folder of the checkout).
+pub fn robot_dirs() -> Vec<PathBuf> {
+    let here = std::path::absolute("assets/robots").unwrap_or_else(|_| "assets/robots".into());
     let source = Path::new(env!("CARGO_MANIFEST_DIR"))
         .parent()
         .map(|repo| repo.join("assets/robots"));
-    match source {
-        Some(source) if !here.is_dir() && source.is_dir() => source,
-        _ => here,
-    }
+    let mut dirs = vec![here];
+    dirs.extend(source.filter(|s| s.is_dir() && !dirs.contains(s)));
+    dirs
 }
 
-/// The file `--robot` names: a path (it has a `/` or ends in `.toml`), or the name of a robot
-/// of [`robots_dir`].
+/// The folder a robot's name is looked for in first that has it: [`robot_dirs`].
+pub fn robots_dir() -> PathBuf {
+    let dirs = robot_dirs();
+    dirs.iter()
+        .find(|d| d.is_dir())
+        .cloned()
+        .unwrap_or_else(|| dirs[0].clone())
+}
+
+/// The file `--robot` names: a path (it has a `/` or ends in `.toml`, or a file of that name
+/// is here), or the name of a robot of [`robot_dirs`] (the first that has it).
 pub fn find(name_or_path: &str) -> PathBuf {
-    if is_name(name_or_path) {
-        robots_dir().join(format!("{name_or_path}.toml"))
-    } else {
-        PathBuf::from(name_or_path)
+    if !is_name(name_or_path) || Path::new(name_or_path).is_file() {
+        return PathBuf::from(name_or_path);
     }
+    let file = format!("{name_or_path}.toml");
+    let dirs = robot_dirs();
+    dirs.iter()
+        .map(|d| d.join(&file))
+        .find(|p| p.is_file())
+        .unwrap_or_else(|| dirs[0].join(&file))
 }
 
 /// Whether `--robot`'s value is a name (no `/`, not ending in `.toml`) rather than a path.
@@ -93,24 +104,36 @@ pub fn is_name(name_or_path: &str) -> bool {
 }
 
 /// The file of `--robot NAME|FILE`: a path as is; a name must be a robot of
-/// [`robots_dir`] (the error lists them).
+/// [`robot_dirs`] (the error lists them).
 pub fn resolve(name_or_path: &str) -> Result<PathBuf, String> {
     let path = find(name_or_path);
     if is_name(name_or_path) && !path.is_file() {
-        let shown: String = name_or_path.chars().take(64).collect();
         return Err(format!(
-            "unknown robot `{shown}` (robots: {}; or give a robot file's path)",
+            "unknown robot `{}` (robots: {}; or give a robot file's path)",
+            shown(name_or_path),
             names().join(", ")
         ));
     }
     Ok(path)
 }
 
-/// The names of the robots of [`robots_dir`].
+/// The names of the robots of [`robot_dirs`].
 pub fn names() -> Vec<String> {
-    crate::text::files_in(&robots_dir(), "toml")
+    let mut names: Vec<String> = robot_dirs()
         .iter()
+        .flat_map(|d| crate::text::files_in(d, "toml"))
         .filter_map(|p| Some(p.file_stem()?.to_str()?.to_string()))
+        .collect();
+    names.sort();
+    names.dedup();
+    names
+}
+
+/// A name from a file as an error shows it: at most 40 characters, no line breaks.
+fn shown(name: &str) -> String {
+    name.chars()
+        .take(40)
+        .map(|c| if c.is_control() { '?' } else { c })
         .collect()
 }
 
@@ -133,12 +156,12 @@ pub fn load_params(path: Option<&Path>) -> Result<Params, RobotError> {
         _ => path,
     };
     let shown = path.display().to_string();
-    let text = crate::text::read_text(path).map_err(|message| RobotError::File {
+    let text = crate::text::read_text(path).map_err(|m| RobotError::File {
         path: shown.clone(),
-        message,
+        message: format!("cannot read this robot or parameter file: {m}"),
     })?;
     // A robot file has links; a parameter file has a torso.
-    let is_robot = toml::from_str::<toml::Table>(&text).is_ok_and(|t| t.contains_key("link"));
+    let is_robot = text.lines().any(|l| l.trim_start().starts_with("[[link]]"));
     if is_robot {
         return Ok(Robot::from_toml(&text, &shown)?.five_link()?.params);
     }
@@ -157,18 +180,42 @@ impl Robot {
     /// Reads and checks a robot file.
     pub fn load(path: &Path) -> Result<Robot, RobotError> {
         let shown = path.display().to_string();
-        let text = crate::text::read_text(path).map_err(|message| RobotError::File {
+        let text = crate::text::read_text(path).map_err(|m| RobotError::File {
             path: shown.clone(),
-            message,
+            message: format!("cannot read this robot file: {m}"),
         })?;
         Robot::from_toml(&text, &shown)
     }
 
     /// Parses and checks a robot's TOML text; `origin` names it in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Robot, RobotError> {
-        let file: RobotFile = toml::from_str(text).map_err(|e| RobotError::File {
-            path: origin.into(),
-            message: e.message().replace('\n', " "),
+        // Counted before parsing: a 16 MiB file of links is refused, not built.
+        for what in ["link", "joint", "contact"] {
+            let header = format!("[[{what}]]");
+            let n = text
+                .lines()
+                .filter(|l| l.trim_start().starts_with(&header))
+                .count();
+            if n > MAX_PARTS {
+                return Err(RobotError::Field {
+                    path: origin.into(),
+                    field: what.into(),
+                    message: format!("{n} of them: at most {MAX_PARTS}"),
+                });
+            }
+        }
+        let file: RobotFile = toml::from_str(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+            RobotError::File {
+                path: origin.into(),
+                message: format!(
+                    "{}{}",
+                    line.map_or(String::new(), |l| format!("line {l}: ")),
+                    e.message().replace('\n', " ")
+                ),
+            }
         })?;
         Robot::new(file, origin)
     }
@@ -272,10 +319,31 @@ impl Robot {
                 f.contacts.len()
             )));
         }
+        // The legs pair the hips and the knees (check_legs: the feet too, and then the
+        // second leg is the first's twin, so the model's one femur and tibia are both legs').
+        if f.legs.joints.len() != 2 || f.joints.len() != 4 {
+            return Err(not(
+                "its `legs` must pair the two hips and the two knees".into()
+            ));
+        }
         let (hip, femur, knee, tibia) = legs[0];
         for j in [hip, knee] {
             if !j.actuated {
                 return Err(not(format!("the joint `{}` has no motor", j.name)));
+            }
+        }
+        // The controllers saturate at the thesis' limits: a robot with others would be run
+        // at limits it does not have.
+        for (j, t) in [(hip, 75.0), (knee, 50.0)] {
+            if j.torque_limit != Some(t) {
+                return Err(RobotError::Field {
+                    path: self.origin.clone(),
+                    field: format!("joint `{}`.torque_limit", j.name),
+                    message: format!(
+                        "must be {t} N m: the controllers saturate at the thesis' limits (hips \
+                         75, knees 50 N m), so other limits are not built yet"
+                    ),
+                });
             }
         }
         let bar = |l: &LinkSpec| Link {
@@ -365,8 +433,10 @@ fn check(f: &RobotFile) -> Result<usize, (String, String)> {
         name(at("name"), &l.name)?;
         number(at("mass"), l.mass, 0.0, MAX_MASS, false)?;
         number(at("length"), l.length, 0.0, MAX_LENGTH, true)?;
-        number(at("inertia"), l.inertia, 0.0, MAX_INERTIA, false)?;
-        number(at("com"), l.com, -MAX_LENGTH, MAX_LENGTH, false)?;
+        // Every link turning with some inertia keeps D positive definite (D = Aᵀ D_θ A with
+        // D_θ ≥ diag(I), A invertible); a link may still be massless.
+        number(at("inertia"), l.inertia, 0.0, MAX_INERTIA, true)?;
+        number(at("com"), l.com, 0.0, l.length, false)?;
     }
     unique("link", f.links.iter().map(|l| l.name.as_str()).collect())?;
     let total: f64 = f.links.iter().map(|l| l.mass).sum();
@@ -379,10 +449,13 @@ fn check(f: &RobotFile) -> Result<usize, (String, String)> {
         let at = |k: &str| format!("joint[{i}].{k}");
         name(at("name"), &j.name)?;
         let Some(p) = index(&j.parent) else {
-            return err(at("parent"), format!("names no link: `{}`", j.parent));
+            return err(
+                at("parent"),
+                format!("names no link: `{}`", shown(&j.parent)),
+            );
         };
         let Some(c) = index(&j.child) else {
-            return err(at("child"), format!("names no link: `{}`", j.child));
+            return err(at("child"), format!("names no link: `{}`", shown(&j.child)));
         };
         if p == c {
             return err(
@@ -400,7 +473,7 @@ fn check(f: &RobotFile) -> Result<usize, (String, String)> {
             );
         }
         parent[c] = Some(i as u32);
-        number(at("at"), j.at, -MAX_LENGTH, MAX_LENGTH, false)?;
+        number(at("at"), j.at, 0.0, f.links[p].length, false)?;
         number(at("friction"), j.friction, 0.0, MAX_FRICTION, false)?;
         match (j.actuated, j.torque_limit) {
             (true, None) => {
@@ -456,38 +529,90 @@ fn check(f: &RobotFile) -> Result<usize, (String, String)> {
     for (i, c) in f.contacts.iter().enumerate() {
         let at = |k: &str| format!("contact[{i}].{k}");
         name(at("name"), &c.name)?;
-        if index(&c.link).is_none() {
-            return err(at("link"), format!("names no link: `{}`", c.link));
-        }
+        let Some(l) = index(&c.link) else {
+            return err(at("link"), format!("names no link: `{}`", shown(&c.link)));
+        };
+        let reach = f.links[l].length;
         for (k, v) in c.at.iter().enumerate() {
-            number(
-                format!("contact[{i}].at[{k}]"),
-                *v,
-                -MAX_LENGTH,
-                MAX_LENGTH,
-                false,
-            )?;
+            number(format!("contact[{i}].at[{k}]"), *v, -reach, reach, false)?;
         }
     }
     unique(
         "contact",
         f.contacts.iter().map(|c| c.name.as_str()).collect(),
     )?;
-    check_legs(f)?;
+    check_legs(f, &parent)?;
     Ok(root)
 }
 
-/// The legs' pairs: known names, each in one pair, and the two of a pair alike (the same
-/// place, motor, friction, and the same link below), so that swapping the legs at an impact
-/// changes nothing but which one stands. Every contact is on a leg.
-fn check_legs(f: &RobotFile) -> Result<(), (String, String)> {
+/// The legs' pairs: known names, each in one pair, the two of a pair alike (the same place,
+/// motor, friction, and the same link below) and each on its own leg, leg 1 first, so that
+/// swapping the legs at an impact changes nothing but which one stands. A leg is the links on
+/// the way from the root to its contacts (leg 1: the first of each contact pair); every
+/// contact is on a leg.
+fn check_legs(f: &RobotFile, parent: &[Option<u32>]) -> Result<(), (String, String)> {
+    let index = |n: &str| f.links.iter().position(|l| l.name == n);
+    let leg = |side: usize| {
+        let mut links = vec![false; f.links.len()];
+        for pair in &f.legs.contacts {
+            let Some(c) = f.contacts.iter().find(|c| c.name == pair[side]) else {
+                continue;
+            };
+            let mut at = index(&c.link);
+            while let Some(l) = at {
+                links[l] = true;
+                at = parent[l].and_then(|j| index(&f.joints[j as usize].parent));
+            }
+        }
+        links
+    };
+    let (one, two) = (leg(0), leg(1));
+    // A link of leg `side` alone.
+    let own = |l: usize, side: usize| {
+        if side == 0 {
+            one[l] && !two[l]
+        } else {
+            two[l] && !one[l]
+        }
+    };
+    let mut seen: Vec<&str> = Vec::new();
+    for (i, [a, b]) in f.legs.contacts.iter().enumerate() {
+        let field = format!("legs.contacts[{i}]");
+        let find = |n: &str| f.contacts.iter().find(|c| c.name == n);
+        let (Some(ca), Some(cb)) = (find(a), find(b)) else {
+            let missing = if find(a).is_none() { a } else { b };
+            return Err((field, format!("names no contact: `{}`", shown(missing))));
+        };
+        for n in [a, b] {
+            if seen.contains(&n.as_str()) {
+                return Err((field, format!("`{n}` is in two pairs, or twice in one")));
+            }
+            seen.push(n);
+        }
+        let on_leg = |c: &ContactSpec, side| own(index(&c.link).expect("checked"), side);
+        if ca.at != cb.at || !on_leg(ca, 0) || !on_leg(cb, 1) {
+            return Err((
+                field,
+                format!(
+                    "`{a}` and `{b}` must be the same point of the two legs, each on a link \
+                     of its own leg"
+                ),
+            ));
+        }
+    }
+    if let Some(c) = f.contacts.iter().find(|c| !seen.contains(&c.name.as_str())) {
+        return Err((
+            "legs.contacts".into(),
+            format!("the contact `{}` is on no leg", c.name),
+        ));
+    }
     let mut seen: Vec<&str> = Vec::new();
     for (i, [a, b]) in f.legs.joints.iter().enumerate() {
         let field = format!("legs.joints[{i}]");
         let find = |n: &str| f.joints.iter().find(|j| j.name == n);
         let (Some(ja), Some(jb)) = (find(a), find(b)) else {
             let missing = if find(a).is_none() { a } else { b };
-            return Err((field, format!("names no joint: `{missing}`")));
+            return Err((field, format!("names no joint: `{}`", shown(missing))));
         };
         for n in [a, b] {
             if seen.contains(&n.as_str()) {
@@ -509,32 +634,28 @@ fn check_legs(f: &RobotFile) -> Result<(), (String, String)> {
                 ),
             ));
         }
-    }
-    let mut seen: Vec<&str> = Vec::new();
-    for (i, [a, b]) in f.legs.contacts.iter().enumerate() {
-        let field = format!("legs.contacts[{i}]");
-        let find = |n: &str| f.contacts.iter().find(|c| c.name == n);
-        let (Some(ca), Some(cb)) = (find(a), find(b)) else {
-            let missing = if find(a).is_none() { a } else { b };
-            return Err((field, format!("names no contact: `{missing}`")));
-        };
-        for n in [a, b] {
-            if seen.contains(&n.as_str()) {
-                return Err((field, format!("`{n}` is in two pairs, or twice in one")));
+        for (side, j) in [ja, jb].into_iter().enumerate() {
+            if !own(index(&j.child).expect("checked"), side) {
+                return Err((
+                    field,
+                    format!(
+                        "`{}` is not a joint of leg {}: list each pair leg 1 first (the leg \
+                         of the first contact of each contact pair)",
+                        j.name,
+                        side + 1
+                    ),
+                ));
             }
-            seen.push(n);
-        }
-        if ca.at != cb.at || ca.link == cb.link {
-            return Err((
-                field,
-                format!("`{a}` and `{b}` must be the same point of the two legs"),
-            ));
         }
     }
-    if let Some(c) = f.contacts.iter().find(|c| !seen.contains(&c.name.as_str())) {
+    // Every joint of a leg is in a pair: the legs are twins.
+    if let Some(j) = f.joints.iter().find(|j| {
+        let c = index(&j.child).expect("checked");
+        (one[c] != two[c]) && !seen.contains(&j.name.as_str())
+    }) {
         return Err((
-            "legs.contacts".into(),
-            format!("the contact `{}` is on no leg", c.name),
+            "legs.joints".into(),
+            format!("the joint `{}` of a leg is in no pair", j.name),
         ));
     }
     Ok(())

@@ -128,7 +128,50 @@ fn a_bad_robot_file_is_refused_naming_the_field() {
             "missing field `contact`",
         ),
     ];
-    for (text, needle) in &cases {
+    let more: Vec<(String, &str)> = vec![
+        // The review's: legs listed the other way round, a contact on the torso, a leg's
+        // joint in no pair, a massless link with no inertia, a joint beyond its link.
+        (
+            swap("[\"knee-1\", \"knee-2\"]", "[\"knee-2\", \"knee-1\"]"),
+            "`legs.joints[1]` `knee-2` is not a joint of leg 1",
+        ),
+        (
+            swap("link = \"tibia-1\"", "link = \"torso\""),
+            "`legs.contacts[0]` `foot-1` and `foot-2` must be the same point of the two legs",
+        ),
+        (
+            swap(
+                "joints = [[\"hip-1\", \"hip-2\"], [\"knee-1\", \"knee-2\"]]",
+                "joints = [[\"knee-1\", \"knee-2\"]]",
+            ),
+            "`legs.joints` the joint `hip-1` of a leg is in no pair",
+        ),
+        (
+            swap("inertia = 1.33", "inertia = 0.0"),
+            "`link[0].inertia` must be a finite number in (0, 1000]",
+        ),
+        (
+            swap(
+                "at = 0.4\ntorque_limit = 50.0",
+                "at = 9.0\ntorque_limit = 50.0",
+            ),
+            "`joint[1].at` must be a finite number in [0, 0.4]",
+        ),
+        (
+            swap("com = 0.24", "com = 0.7"),
+            "`link[0].com` must be a finite number in [0, 0.63]",
+        ),
+        (
+            swap("at = [0.4, 0.0]", "at = [0.4, 0.5]"),
+            "`contact[0].at[1]`",
+        ),
+        (
+            swap("parent = \"torso\"", "parent = \"a\\nb\""),
+            "names no link: `a?b`",
+        ),
+        (swap("mass = 12.0", "mass = 12.0 12"), "bad.toml: line 15: "),
+    ];
+    for (text, needle) in cases.iter().chain(&more) {
         let e = Robot::from_toml(text, "bad.toml")
             .expect_err(needle)
             .to_string();
@@ -154,6 +197,17 @@ fn a_robot_of_another_shape_is_checked_but_not_run_as_rabbit() {
             "contacts = [[\"foot-1\", \"foot-2\"]]",
             "contacts = [[\"foot-1\", \"foot-2\"], [\"heel-1\", \"heel-2\"]]",
         );
+    // Other torque limits than the thesis': the controllers would not know them.
+    let weak = rabbit_text().replace("torque_limit = 75.0", "torque_limit = 1.0");
+    let e = Robot::from_toml(&weak, "weak.toml")
+        .unwrap()
+        .five_link()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`joint `hip-1`.torque_limit` must be 75 N m"),
+        "{e}"
+    );
     let robot = Robot::from_toml(&feet, "heels.toml").unwrap();
     let e = robot.five_link().unwrap_err().to_string();
     assert!(
