@@ -10,6 +10,7 @@ mod convert;
 mod episode;
 mod model;
 mod render;
+mod robot;
 mod scenario;
 mod sweep;
 
@@ -18,6 +19,7 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _walker(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::Model>()?;
+    m.add_class::<robot::RobotTree>()?;
     m.add_class::<scenario::Scenario>()?;
     m.add_class::<scenario::RunResult>()?;
     m.add_class::<episode::Episode>()?;

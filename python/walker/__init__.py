@@ -7,6 +7,8 @@ command line's to the bit.
 - :class:`Model`: the Lagrangian plant of thesis chapter 2 as numpy functions (mass matrix
   (2.9), Coriolis (2.11), gravity (2.10), forward dynamics (2.12), Newton-Euler inverse
   dynamics, the impact map (2.18)-(2.20), ground reaction, kinematics), one state or ``n``.
+- :class:`RobotTree`: the stance dynamics (D, C q', G, contacts and their Jacobians) of any
+  robot file (``assets/robots/*.toml``, ``docs/robots.md``), pinned at one of its contacts.
 - :class:`Scenario`, :func:`simulate`: the scenario files of ``walker simulate``.
 - :func:`zero_dynamics`, :func:`poincare`, :func:`basin`, :func:`optimize_gait`,
   :func:`crosscheck`: the analyses, returning the reports of ``walker <command> --json``.
@@ -23,6 +25,7 @@ from ._walker import (
     OBSERVATION_LEN,
     Episode,
     Model,
+    RobotTree,
     RunResult,
     Scenario,
     basin,
@@ -40,6 +43,7 @@ __all__ = [
     "OBSERVATION_LEN",
     "Episode",
     "Model",
+    "RobotTree",
     "RunResult",
     "Scenario",
     "basin",

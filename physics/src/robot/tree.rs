@@ -202,7 +202,9 @@ impl Tree {
             (self.mass_moments[(j, k)] * e[j] * e[k].conj()).re
                 + if j == k { self.inertia[j] } else { 0.0 }
         });
-        self.angle_map.transpose() * d_th * &self.angle_map
+        let d = self.angle_map.transpose() * d_th * &self.angle_map;
+        // Symmetric to the bit (the products round each triangle their own way).
+        (&d + d.transpose()) * 0.5
     }
 
     /// `C(q, q') q'`.
