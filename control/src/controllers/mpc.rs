@@ -371,10 +371,10 @@ pub fn mean_rate_factors(model: &Model, gait: &Gait, floor: f64) -> [f64; 4] {
 /// The desired state on the gait at the phase of `x` (thesis 4.15): the actuated joints from the
 /// Bézier curves, the torso from `theta = c q^d` and `theta' = c q^d'`.
 pub fn desired_state(gait: &Gait, x: &State) -> State {
-    let span = gait.theta_minus - gait.theta_plus;
+    let span = gait.phase_span();
     let theta = phase(&x.q);
     let dtheta = phase_rate(&x.dq);
-    let hd = gait.constraint((theta - gait.theta_plus) / span);
+    let hd = gait.constraint(gait.normalised_phase(theta));
     let dhd = hd.d1 * (dtheta / span);
     let q5 = -theta - hd.value[0] - 0.5 * hd.value[2];
     let dq5 = -dtheta - dhd[0] - 0.5 * dhd[2];

@@ -139,8 +139,10 @@ fn one_step(model: &Model, gait: &Gait, alpha: &Alpha, dz: f64) -> Option<(f64, 
         return None;
     }
     let imp = traj.impacts.first()?;
-    let span = gait.theta_minus - gait.theta_plus;
-    Some((phase_rate(&imp.pre.dq) / span, imp.step_vector.x / imp.t))
+    Some((
+        phase_rate(&imp.pre.dq) / gait.phase_span(),
+        imp.step_vector.x / imp.t,
+    ))
 }
 
 /// The finite-difference test of book (7.27)–(7.28) on `gait` under `model`: for every output

@@ -31,9 +31,9 @@ pub struct Outputs {
 
 impl Outputs {
     pub fn new(gait: &Gait, x: &State) -> Outputs {
-        let span = gait.theta_minus - gait.theta_plus;
+        let span = gait.phase_span();
         let theta = phase(&x.q);
-        let s = (theta - gait.theta_plus) / span;
+        let s = gait.normalised_phase(theta);
         let ds = phase_rate(&x.dq) / span;
         let hd = gait.constraint(s);
         let c = SMatrix::<f64, 1, 5>::new(-1.0, 0.0, -0.5, 0.0, -1.0);
@@ -97,8 +97,8 @@ pub fn conjugate_momentum(model: &Model, x: &State) -> f64 {
 
 /// A point of Z at phase θ: the configuration and `λ = dq/dθ`.
 pub fn on_manifold(gait: &Gait, theta: f64) -> (Config, Rates) {
-    let span = gait.theta_minus - gait.theta_plus;
-    let hd = bezier::evaluate(&gait.alpha, (theta - gait.theta_plus) / span);
+    let span = gait.phase_span();
+    let hd = bezier::evaluate(&gait.alpha, gait.normalised_phase(theta));
     let qb = hd.value;
     let dqb = hd.d1 / span;
     // θ = -q1 - q3/2 - q5 (3.2)

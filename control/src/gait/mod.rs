@@ -131,7 +131,12 @@ impl Gait {
 
     /// Normalised phase `s = (theta - theta+) / (theta- - theta+)` (thesis 3.29).
     pub fn normalised_phase(&self, theta: f64) -> f64 {
-        (theta - self.theta_plus) / (self.theta_minus - self.theta_plus)
+        (theta - self.theta_plus) / self.phase_span()
+    }
+
+    /// `theta- - theta+`: the phase a step covers (`ds/dtheta` is its inverse).
+    pub fn phase_span(&self) -> f64 {
+        self.theta_minus - self.theta_plus
     }
 
     pub fn from_json(text: &str, path: &str) -> Result<Gait, GaitError> {

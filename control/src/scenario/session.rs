@@ -533,8 +533,7 @@ impl Session {
         }
         let (t, step) = (self.sim.time(), self.sim.step());
         let gait = self.controller.inner.following();
-        let s =
-            (phase(&self.sim.state().q) - gait.theta_plus) / (gait.theta_minus - gait.theta_plus);
+        let s = gait.normalised_phase(phase(&self.sim.state().q));
         for a in self.armed.iter_mut().filter(|a| !a.fired) {
             if step > a.step || (step == a.step && s >= a.onset) {
                 a.fired = true;
@@ -832,9 +831,7 @@ mod tests {
         by_phase.validate().unwrap();
         let (a, oa) = samples(&by_phase);
         let gait = by_phase.load_gait().unwrap();
-        let s = |q: &walker_physics::Config| {
-            (phase(q) - gait.theta_plus) / (gait.theta_minus - gait.theta_plus)
-        };
+        let s = |q: &walker_physics::Config| gait.normalised_phase(phase(q));
         let first = a.samples.iter().position(|x| x.push.x != 0.0).unwrap();
         assert_eq!(a.samples[first].step, 0);
         assert!(s(&a.samples[first].state.q) >= 0.5);
