@@ -107,6 +107,29 @@ pub fn bench(quick: bool) -> Result<BenchReport> {
         fd_push,
         String::new(),
     ));
+    // Any robot's (physics/src/robot/tree.rs, heap-allocated matrices): RABBIT's file and
+    // the seven-link walker with feet of book Table 10.1.
+    for (name, dof) in [("rabbit", 5usize), ("feet7", 7)] {
+        let path = walker_physics::robot::find(name);
+        let Ok(robot) = walker_physics::Robot::load(&path) else {
+            continue;
+        };
+        let first = robot.file.legs.contacts[0][0].clone();
+        let Ok(tree) = walker_physics::robot::tree::Tree::new(&robot, &first) else {
+            continue;
+        };
+        let q = nalgebra::DVector::from_fn(dof, |i, _| 0.3 * (i as f64 + 1.0).sin() + 2.0);
+        let dq = nalgebra::DVector::from_fn(dof, |i, _| (i as f64).cos());
+        let u = nalgebra::DVector::from_element(tree.input.ncols(), 10.0);
+        let t = median_seconds(batches, target, || {
+            black_box(tree.forward_dynamics(black_box(&q), &dq, &u));
+        });
+        rows.push((
+            format!("forward dynamics of any robot (Tree), {name}"),
+            t,
+            format!("{dof} coordinates, the generic path"),
+        ));
+    }
     let ddq = Rates::new(1.0, -2.0, 3.0, -4.0, 0.5);
     let ne = median_seconds(batches, target, || {
         black_box(rnea::inverse_dynamics(

@@ -229,6 +229,22 @@ impl Tree {
         self.angle_map.transpose() * g_th
     }
 
+    /// The stance accelerations, thesis (2.13)–(2.14) for any robot:
+    /// `q'' = D⁻¹ (B u − C q' − G − F q')`, `u` on the actuated joints (`input`'s columns);
+    /// `None` if D is not positive definite (it is, for a checked robot, up to rounding).
+    pub fn forward_dynamics(
+        &self,
+        q: &DVector<f64>,
+        dq: &DVector<f64>,
+        u: &DVector<f64>,
+    ) -> Option<DVector<f64>> {
+        let rhs = &self.input * u
+            - self.coriolis(q, dq)
+            - self.gravity(q)
+            - self.friction.component_mul(dq);
+        Some(self.mass_matrix(q).cholesky()?.solve(&rhs))
+    }
+
     fn weights(&self, contact: &str) -> Option<&[Complex<f64>]> {
         self.contacts
             .iter()
@@ -337,6 +353,25 @@ mod tests {
             let j_ref = DMatrix::from_column_slice(2, 5, j_ref.as_slice());
             assert!(max_abs(&(&j - &j_ref)) < 1e-14);
             assert!(tree.contact("foot-1", &q).unwrap().amax() < 1e-15, "pinned");
+        }
+        // And the accelerations under torques, friction acting (thesis (2.13)–(2.14)).
+        for _ in 0..100 {
+            let (q, dq, u) = (rng.vector(5, 3.0), rng.vector(5, 4.0), rng.vector(4, 60.0));
+            let x = crate::state::State::new(
+                Config::from_column_slice(q.as_slice()),
+                Rates::from_column_slice(dq.as_slice()),
+            );
+            let ours = tree.forward_dynamics(&q, &dq, &u).unwrap();
+            let closed = model.forward_dynamics(
+                &x,
+                &crate::state::Torques::from_column_slice(u.as_slice()),
+                None,
+            );
+            let closed = DVector::from_column_slice(closed.as_slice());
+            assert!(
+                (&ours - &closed).amax() < 1e-9 * (1.0 + closed.amax()),
+                "{ours} {closed}"
+            );
         }
         assert_eq!(tree.friction.as_slice(), [10.0, 10.0, 5.0, 5.0, 0.0]);
         assert_eq!(tree.torque_limits, [75.0, 75.0, 50.0, 50.0]);
