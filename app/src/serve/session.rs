@@ -121,6 +121,8 @@ pub(crate) fn run(
     // next history may be sent: the plots follow the timeline, at most 5 times a second.
     let mut history_at: Option<u64> = None;
     let mut next_history = Instant::now();
+    // The session's robot, as the frames name it (it changes only by a robot message).
+    let mut robot = robot_name(&live);
     let mut limit = RateLimit::default();
     let mut last = Instant::now();
     let mut next_frame = last;
@@ -138,7 +140,12 @@ pub(crate) fn run(
                     }
                     match protocol::parse(&text, &choices) {
                         Ok(action) => {
-                            if let Some(reply) = act(&mut live, action, &hello, &library)
+                            let switches_robot = matches!(action, Action::Robot(_));
+                            let reply = act(&mut live, action, &hello, &library);
+                            if switches_robot {
+                                robot = robot_name(&live);
+                            }
+                            if let Some(reply) = reply
                                 && ws.send_text(&reply).is_err()
                             {
                                 return;
@@ -186,6 +193,7 @@ pub(crate) fn run(
             }
             let mut f = frame(&live, &mut steps);
             f["followers"] = broadcast.followers().into();
+            f["robot"] = robot.as_str().into();
             f["realtime"] = pace.factor.into();
             let text = f.to_string();
             broadcast.publish(&text);
@@ -519,7 +527,6 @@ fn frame(live: &Live, steps: &mut Steps) -> Value {
     f["timeline"] = json!([lo, hi]);
     f["paused"] = live.settings.paused.into();
     f["controller"] = live.settings.controller.clone().into();
-    f["robot"] = robot_name(live).into();
     f["mass"] = live.settings.torso_mass_scale.into();
     f["noise"] = live.settings.noise_percent.into();
     f["gait"] = live

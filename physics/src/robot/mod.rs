@@ -545,6 +545,34 @@ fn check(f: &RobotFile) -> Result<usize, (String, String)> {
     Ok(root)
 }
 
+/// The two of a legs' pair, found by `find`: both named, and neither in an earlier pair
+/// (`seen` holds the names paired so far).
+fn pair<'a, T>(
+    field: &str,
+    [a, b]: [&'a String; 2],
+    what: &str,
+    seen: &mut Vec<&'a str>,
+    find: impl Fn(&str) -> Option<&'a T>,
+) -> Result<(&'a T, &'a T), (String, String)> {
+    let (Some(ta), Some(tb)) = (find(a), find(b)) else {
+        let missing = if find(a).is_none() { a } else { b };
+        return Err((
+            field.into(),
+            format!("names no {what}: `{}`", shown(missing)),
+        ));
+    };
+    for n in [a, b] {
+        if seen.contains(&n.as_str()) {
+            return Err((
+                field.into(),
+                format!("`{n}` is in two pairs, or twice in one"),
+            ));
+        }
+        seen.push(n);
+    }
+    Ok((ta, tb))
+}
+
 /// The legs' pairs: known names, each in one pair, the two of a pair alike (the same place,
 /// motor, friction, and the same link below) and each on its own leg, leg 1 first, so that
 /// swapping the legs at an impact changes nothing but which one stands. A leg is the links on
@@ -578,17 +606,9 @@ fn check_legs(f: &RobotFile, parent: &[Option<u32>]) -> Result<(), (String, Stri
     let mut seen: Vec<&str> = Vec::new();
     for (i, [a, b]) in f.legs.contacts.iter().enumerate() {
         let field = format!("legs.contacts[{i}]");
-        let find = |n: &str| f.contacts.iter().find(|c| c.name == n);
-        let (Some(ca), Some(cb)) = (find(a), find(b)) else {
-            let missing = if find(a).is_none() { a } else { b };
-            return Err((field, format!("names no contact: `{}`", shown(missing))));
-        };
-        for n in [a, b] {
-            if seen.contains(&n.as_str()) {
-                return Err((field, format!("`{n}` is in two pairs, or twice in one")));
-            }
-            seen.push(n);
-        }
+        let (ca, cb) = pair(&field, [a, b], "contact", &mut seen, |n| {
+            f.contacts.iter().find(|c| c.name == n)
+        })?;
         let on_leg = |c: &ContactSpec, side| own(index(&c.link).expect("checked"), side);
         if ca.at != cb.at || !on_leg(ca, 0) || !on_leg(cb, 1) {
             return Err((
@@ -609,17 +629,9 @@ fn check_legs(f: &RobotFile, parent: &[Option<u32>]) -> Result<(), (String, Stri
     let mut seen: Vec<&str> = Vec::new();
     for (i, [a, b]) in f.legs.joints.iter().enumerate() {
         let field = format!("legs.joints[{i}]");
-        let find = |n: &str| f.joints.iter().find(|j| j.name == n);
-        let (Some(ja), Some(jb)) = (find(a), find(b)) else {
-            let missing = if find(a).is_none() { a } else { b };
-            return Err((field, format!("names no joint: `{}`", shown(missing))));
-        };
-        for n in [a, b] {
-            if seen.contains(&n.as_str()) {
-                return Err((field, format!("`{n}` is in two pairs, or twice in one")));
-            }
-            seen.push(n);
-        }
+        let (ja, jb) = pair(&field, [a, b], "joint", &mut seen, |n| {
+            f.joints.iter().find(|j| j.name == n)
+        })?;
         let link = |n: &str| f.links.iter().find(|l| l.name == n).expect("checked");
         let (la, lb) = (link(&ja.child), link(&jb.child));
         let same_link =
