@@ -646,6 +646,25 @@ fn a_tab_at_a_time_starts_there_paused_with_its_plots_and_teaching_views_filled(
         }
     };
     assert_eq!(f["sample"]["t"].as_f64(), Some(end));
+    // After a reset, a late follower's history is the new run's, not the one before it.
+    let mut teacher = Tab::open_at(&server, "/ws?at=2.0");
+    let id = teacher.next("hello").unwrap()["session"].as_u64().unwrap();
+    teacher.next("history").unwrap();
+    teacher.send(r#"{"type":"reset"}"#);
+    teacher.send(r#"{"type":"pause","paused":false}"#);
+    while teacher.next("frame").unwrap()["t"].as_f64().unwrap() < 0.3 {}
+    let mut student = Tab::open_at(&server, &format!("/ws?follow={id}"));
+    let h = student.next("history").unwrap();
+    let late = h["samples"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["t"].as_f64().unwrap());
+    assert!(
+        late.clone().all(|t| t < 0.5),
+        "{:?}",
+        late.collect::<Vec<_>>()
+    );
     // Bad start times are refused, naming them.
     for bad in ["31", "-1", "NaN", "x"] {
         let mut tab = Tab::open_at(&server, &format!("/ws?at={bad}"));

@@ -137,7 +137,8 @@ $("teach").hidden = !$("teach-on").checked;
 // Everything a still needs has arrived: a paused frame, the gait's curves, and (at `?at=T`)
 // the plots' history. The page's goldens wait for it.
 function ready() {
-  return Boolean(frame && frame.paused && views && (startAt === null || historyReceived));
+  // (A follower follows: `at` is the followed session's business.)
+  return Boolean(frame && frame.paused && views && (startAt === null || followed || historyReceived));
 }
 
 function resize() {

@@ -121,6 +121,8 @@ pub(crate) fn run(
     // next history may be sent: the plots follow the timeline, at most 5 times a second.
     let mut history_at: Option<u64> = None;
     let mut next_history = Instant::now();
+    // The clock of the last frame (a reset or a branch takes it back).
+    let mut shown_before = live.view_time();
     // The session's robot, as the frames name it (it changes only by a robot message).
     let mut robot = robot_name(&live);
     let mut limit = RateLimit::default();
@@ -181,9 +183,20 @@ pub(crate) fn run(
                 }
             }
             let viewed = live.viewed().map(|s| s.t.to_bits());
-            if viewed.is_none() {
+            let shown = live.view_time();
+            // Back to live after a look back, or a new run (a reset, another robot, a
+            // branch: the clock went back): the history that stands for late followers is
+            // this run's, up to now.
+            let restarted = viewed.is_none() && (history_at.is_some() || shown < shown_before);
+            shown_before = shown;
+            if restarted {
+                let text = history(&live).to_string();
+                broadcast.retain("history", &text);
+                if ws.send_text(&text).is_err() {
+                    return;
+                }
                 history_at = None;
-            } else if viewed != history_at && now >= next_history {
+            } else if viewed.is_some() && viewed != history_at && now >= next_history {
                 let text = history(&live).to_string();
                 broadcast.retain("history", &text);
                 if ws.send_text(&text).is_err() {

@@ -143,12 +143,12 @@ pub fn load_params(path: Option<&Path>) -> Result<Params, RobotError> {
     let Some(path) = path else {
         return Ok(Params::RABBIT);
     };
-    // A robot's name (`rabbit`), unless a file of that name is here.
+    // A robot's name (`rabbit`), unless a file of that name is here: as `--robot` takes it.
     let named;
     let path = match path.to_str() {
-        Some(n) if is_name(n) && !path.exists() => {
+        Some(n) if is_name(n) => {
             named = resolve(n).map_err(|message| RobotError::File {
-                path: n.chars().take(64).collect(),
+                path: shown(n),
                 message,
             })?;
             named.as_path()
