@@ -10,6 +10,7 @@ pub mod contact;
 pub mod disturbance;
 pub mod dynamics;
 pub mod energy;
+pub mod feet;
 pub mod hybrid;
 pub mod impact;
 pub mod integrate;

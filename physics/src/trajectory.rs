@@ -86,6 +86,20 @@ pub enum FallReason {
     Stalled,
     /// The state became non-finite.
     Diverged,
+    /// A flat stance foot started to rotate about its toe before the controller began the
+    /// roll (the centre of pressure reached the toe), or a landing impulse would act ahead
+    /// of the landing toe (walking with feet, book §10.2.6, (10.114)).
+    FootRotatedToe,
+    /// A flat stance foot started to rotate about its heel (the centre of pressure reached
+    /// the heel), or a landing impulse would act behind the landing heel.
+    FootRotatedHeel,
+    /// The heel of a foot rolling on its toe came back down to the ground.
+    HeelDown,
+    /// The swing foot reached the ground more than a small angle from flat (the model lands
+    /// feet flat, heel and toe together: book HI3.F).
+    LandedTilted,
+    /// The old stance foot did not lift off after an impact (book HI4.F).
+    NoLiftoff,
 }
 
 impl FallReason {
@@ -97,6 +111,11 @@ impl FallReason {
             FallReason::Slip => "slip",
             FallReason::Stalled => "stalled",
             FallReason::Diverged => "diverged",
+            FallReason::FootRotatedToe => "foot-rotated-toe",
+            FallReason::FootRotatedHeel => "foot-rotated-heel",
+            FallReason::HeelDown => "heel-down",
+            FallReason::LandedTilted => "landed-tilted",
+            FallReason::NoLiftoff => "no-liftoff",
         }
     }
 }

@@ -30,12 +30,17 @@ pub struct Tree {
     pub coordinates: Vec<String>,
     /// `A`: rows the links (file order), columns the coordinates.
     pub angle_map: DMatrix<f64>,
+    /// `θ = A q + offset` (π/2 while the last coordinate is the root's angle from the
+    /// upward vertical).
+    offset: f64,
     /// `M_jk` over the links' centres of mass.
     mass_moments: DMatrix<Complex<f64>>,
     /// `μ_k = Σ_b m_b w_bk`.
     first_moments: Vec<Complex<f64>>,
     /// Each link's inertia about its centre of mass.
     inertia: Vec<f64>,
+    masses: Vec<f64>,
+    link_names: Vec<String>,
     /// Viscous friction on each coordinate (N m s; the root's angle has none).
     pub friction: DVector<f64>,
     /// `B`: the actuated joints' columns of the identity.
@@ -46,6 +51,8 @@ pub struct Tree {
     contacts: Vec<(String, Vec<Complex<f64>>)>,
     /// Each link's centre of mass's weights from the pinned contact.
     coms: Vec<Vec<Complex<f64>>>,
+    /// The root's proximal point's weights (a biped's hip).
+    root: Vec<Complex<f64>>,
     gravity: f64,
     /// The pinned contact.
     pub pinned: String,
@@ -162,9 +169,12 @@ impl Tree {
         Ok(Tree {
             coordinates,
             angle_map,
+            offset: std::f64::consts::FRAC_PI_2,
             mass_moments,
             first_moments,
             inertia: f.links.iter().map(|l| l.inertia).collect(),
+            masses: f.links.iter().map(|l| l.mass).collect(),
+            link_names: f.links.iter().map(|l| l.name.clone()).collect(),
             friction: DVector::from_iterator(
                 n,
                 order.iter().map(|&j| f.joints[j].friction).chain([0.0]),
@@ -176,9 +186,86 @@ impl Tree {
                 .collect(),
             contacts,
             coms,
+            root: relative(vec![Complex::new(0.0, 0.0); n_links]),
             gravity: f.gravity,
             pinned: pin.name.clone(),
         })
+    }
+
+    /// The same dynamics with the last coordinate the absolute angle of `link` plus `shift`
+    /// in place of the root's angle: the joints stay coordinates, so `B` and the friction do
+    /// not change. A walker with feet is measured so (book §10.2.2: `q_N` the angle of the
+    /// stance sole to the ground, which is constant while the foot is flat). With
+    /// `θ_L = q_N − shift`, every link's angle is `θ_l = Σ_j (A_lj − A_Lj) q_j + q_N − shift`
+    /// (the root's angle is `θ_L` less the joints on `L`'s way from the root).
+    pub fn measured_from(mut self, link: &str, shift: f64) -> Result<Tree, String> {
+        let names = &self.link_names;
+        let Some(l) = names.iter().position(|n| n == link) else {
+            return Err(format!("no link `{link}`"));
+        };
+        let n = self.dof();
+        let reference = self.angle_map.row(l).clone_owned();
+        for r in 0..self.angle_map.nrows() {
+            for c in 0..n - 1 {
+                self.angle_map[(r, c)] -= reference[c];
+            }
+            self.angle_map[(r, n - 1)] = 1.0;
+        }
+        // θ = A q + π/2 before; now θ = A' q − shift.
+        self.offset = -shift;
+        self.coordinates[n - 1] = format!("{link}-angle");
+        Ok(self)
+    }
+
+    /// The links' names, in the file's order (the rows of `angle_map`).
+    pub fn links(&self) -> &[String] {
+        &self.link_names
+    }
+
+    /// The links' absolute angles `θ = A q + offset` (from `+x`, counter-clockwise).
+    pub fn link_angles(&self, q: &DVector<f64>) -> DVector<f64> {
+        (&self.angle_map * q).add_scalar(self.offset)
+    }
+
+    /// The total mass.
+    pub fn mass(&self) -> f64 {
+        self.masses.iter().sum()
+    }
+
+    /// Each link's mass, in the file's order.
+    pub fn masses(&self) -> &[f64] {
+        &self.masses
+    }
+
+    /// The whole robot's centre of mass: `Σ_k μ_k e^{iθ_k} / m`.
+    pub fn centre_of_mass(&self, q: &DVector<f64>) -> Vec2 {
+        point(&self.first_moments, &self.phasors(q)) / self.mass()
+    }
+
+    /// The whole robot's centre-of-mass Jacobian `J_cm` (2 x dof).
+    pub fn centre_of_mass_jacobian(&self, q: &DVector<f64>) -> DMatrix<f64> {
+        jacobian(&self.first_moments, &self.phasors(q)) * &self.angle_map / self.mass()
+    }
+
+    /// The centre of mass's acceleration: `Σ_k μ_k e^{iθ_k} (i θ''_k − θ'_k²) / m`, whence
+    /// the ground's force on a robot pinned at one contact, `m (p''_cm + g e_y)`.
+    pub fn centre_of_mass_acceleration(
+        &self,
+        q: &DVector<f64>,
+        dq: &DVector<f64>,
+        ddq: &DVector<f64>,
+    ) -> Vec2 {
+        let e = self.phasors(q);
+        let (w, a) = (&self.angle_map * dq, &self.angle_map * ddq);
+        let p: Complex<f64> = (0..e.len())
+            .map(|k| self.first_moments[k] * e[k] * Complex::new(-w[k] * w[k], a[k]))
+            .sum();
+        Vec2::new(p.re, p.im) / self.mass()
+    }
+
+    /// The gravitational acceleration (m/s²).
+    pub fn gravity_acceleration(&self) -> f64 {
+        self.gravity
     }
 
     /// The number of coordinates.
@@ -190,7 +277,7 @@ impl Tree {
     fn phasors(&self, q: &DVector<f64>) -> Vec<Complex<f64>> {
         let th = &self.angle_map * q;
         th.iter()
-            .map(|t| Complex::from_polar(1.0, t + std::f64::consts::FRAC_PI_2))
+            .map(|t| Complex::from_polar(1.0, t + self.offset))
             .collect()
     }
 
@@ -255,6 +342,16 @@ impl Tree {
     /// Where a contact is at `q` (the pinned contact at the origin).
     pub fn contact(&self, name: &str, q: &DVector<f64>) -> Option<Vec2> {
         Some(point(self.weights(name)?, &self.phasors(q)))
+    }
+
+    /// The root link's proximal point at `q` (a biped's hip).
+    pub fn root_point(&self, q: &DVector<f64>) -> Vec2 {
+        point(&self.root, &self.phasors(q))
+    }
+
+    /// The root link's proximal point's Jacobian (2 x dof).
+    pub fn root_point_jacobian(&self, q: &DVector<f64>) -> DMatrix<f64> {
+        jacobian(&self.root, &self.phasors(q)) * &self.angle_map
     }
 
     /// A link's centre of mass at `q`.
