@@ -387,3 +387,119 @@ fn library_gaits_walk_with_friction_enforced_inside_the_limits() {
         }
     }
 }
+
+// ---- Walking with feet (book ch. 10): the seven-link walker of Table 10.1. ----
+
+mod feet {
+    use walker_sim::control::feet::FeetGait;
+    use walker_sim::control::feet::orbit::Orbit;
+    use walker_sim::physics::feet::{Feet, Phase};
+    use walker_tests::{repo, scratch, walker};
+
+    fn feet7() -> Feet {
+        Feet::load("feet7").unwrap()
+    }
+
+    fn shipped(speed: &str) -> FeetGait {
+        FeetGait::load(&repo().join(format!("assets/gaits/feet7-{speed}.json"))).unwrap()
+    }
+
+    /// Book §10.6: a gait with a flat phase and a toe roll walks, the centre of pressure
+    /// inside the sole while flat (10.114) and at the toe while rolling (Fig. 10.11). Our
+    /// 1.0 m/s gait walks 30 steps under (10.42) + (10.47) + (10.74) from its orbit, each
+    /// step within 0.5 % of the orbit's time and length (the orbit is sampled, the control
+    /// held for 1 ms).
+    #[test]
+    fn feet7_walks_thirty_steps_on_its_designed_orbit() {
+        let model = feet7();
+        let gait = shipped("1.0");
+        let run = walker_sim::feet::run(&model, &gait, 30, 1.0).unwrap();
+        assert!(run.outcome.walked(), "{}", run.report);
+        let r = &run.report;
+        assert_eq!(r.step_times.len(), 29);
+        for (t, l) in r.step_times.iter().zip(&r.step_lengths) {
+            assert!((t / r.orbit_step_time - 1.0).abs() < 5e-3, "{r}");
+            assert!((l / r.orbit_step_length - 1.0).abs() < 5e-3, "{r}");
+        }
+        assert!((r.orbit_step_length / r.orbit_step_time - 1.0).abs() < 1e-3);
+        assert!(r.cop_range[0] > -model.sole && r.cop_range[1] < 0.0, "{r}");
+        let phases = |p| run.samples.iter().filter(|s| s.phase == p).count();
+        assert!(phases(Phase::Flat) > 1000 && phases(Phase::Roll) > 1000);
+        assert!(
+            run.samples
+                .iter()
+                .filter(|s| s.phase == Phase::Roll)
+                .all(|s| s.cop == 0.0 && s.fri > 0.0),
+            "rolling, the centre of pressure is the toe and the FRI is ahead of it"
+        );
+        assert!(r.max_torque <= 150.0);
+    }
+
+    /// Book §10.4.4: an exponentially stable orbit of the hybrid zero dynamics is
+    /// exponentially stable in the full model. The closed loop's stride map (its fixed point
+    /// by iteration, the Jacobian by central differences, the controller's switch located as
+    /// an event) has max|λ| < 1, and its dominant eigenvalue is the restricted map's slope
+    /// (10.85) to within 0.03 (the other eigenvalues are the fast output dynamics).
+    #[test]
+    fn the_stride_map_of_feet7_is_stable_and_led_by_the_restricted_map() {
+        let model = feet7();
+        let p = walker_sim::feet::poincare(&model, &shipped("1.0")).unwrap();
+        assert!(p.residual < 1e-8, "{p}");
+        assert!(p.max_eigenvalue < 1.0, "{p}");
+        assert!((p.max_eigenvalue - p.restricted_slope).abs() < 0.03, "{p}");
+        assert!(p.eigenvalues[1] < 0.05, "{p}");
+    }
+
+    /// The shipped library, 0.6 to 1.4 m/s: each gait is periodic on its zero dynamics at
+    /// its speed (EC1) and walks 30 steps.
+    #[test]
+    fn every_shipped_feet7_gait_walks_at_its_speed() {
+        let model = feet7();
+        for speed in ["0.6", "0.8", "1.0", "1.2", "1.4"] {
+            let gait = shipped(speed);
+            let orbit = Orbit::new(&model, &gait, 200).unwrap();
+            let v: f64 = speed.parse().unwrap();
+            assert!(
+                (orbit.speed - v).abs() < 2e-3 * v,
+                "{speed}: {}",
+                orbit.speed
+            );
+            assert!(orbit.slope < 1.0, "{speed}: slope {}", orbit.slope);
+            let run = walker_sim::feet::run(&model, &gait, 30, 1.0).unwrap();
+            assert!(run.outcome.walked(), "{speed}: {}", run.report);
+        }
+    }
+
+    /// `walker optimize --robot feet7 --speed 1.0` (book §10.5) converges from the stick
+    /// figure, meets every constraint, writes a gait, and that gait walks.
+    #[test]
+    fn walker_optimize_designs_a_feet7_gait_that_walks() {
+        let out = scratch("feet7-designed.json");
+        let path = out.to_str().unwrap();
+        let run = walker(&[
+            "optimize",
+            "--robot",
+            "feet7",
+            "--speed",
+            "1.0",
+            "--max-iterations",
+            "400",
+            "--quiet",
+            "--json",
+            "--out",
+            path,
+        ]);
+        assert!(run.code == 0, "{}", run.stderr);
+        let report: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+        assert_eq!(report["converged"], true, "{report}");
+        assert!(report["violation"].as_f64().unwrap() < 1e-6);
+        assert!((report["speed"].as_f64().unwrap() - 1.0).abs() < 1e-3);
+        assert!(report["slope"].as_f64().unwrap() < 0.8 + 1e-6);
+        let sim = walker(&[
+            "simulate", "--robot", "feet7", "--gait", path, "--steps", "30", "--json",
+        ]);
+        assert!(sim.code == 0, "{}", sim.stderr);
+        let v: serde_json::Value = serde_json::from_str(&sim.stdout).unwrap();
+        assert_eq!(v["outcome"], "walked 30 steps", "{v}");
+    }
+}

@@ -17,11 +17,11 @@ pub struct RunArgs {
     pub scenario: Option<PathBuf>,
     /// Gait file (default: the thesis gait, assets/gaits/thesis.json).
     #[arg(long)]
-    gait: Option<PathBuf>,
+    pub gait: Option<PathBuf>,
     /// The robot: a name (`rabbit`, assets/robots/NAME.toml), a robot file, or a five-link
     /// parameter file (default: RABBIT, thesis Table 2.1).
     #[arg(long = "robot", visible_alias = "params", value_name = "NAME|FILE", value_parser = crate::args::robot)]
-    params: Option<PathBuf>,
+    pub params: Option<PathBuf>,
     /// Controller: ctpd | ctpd-sat | mpc | power | mpc-plus | power-plus.
     #[arg(long)]
     pub controller: Option<String>,

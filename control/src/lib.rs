@@ -17,6 +17,7 @@
 
 pub mod controllers;
 pub mod design;
+pub mod feet;
 pub mod gait;
 pub mod scenario;
 pub mod stability;

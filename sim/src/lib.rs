@@ -15,6 +15,7 @@
 //! | rapier2d cross-check | [`crosscheck::crosscheck`] | [`crosscheck::CrosscheckReport`] |
 //! | gait design (thesis 3.66) | [`design::optimize`] | [`design::DesignReport`] |
 //! | stride-to-stride PI direction (book 7.27–7.28) | [`stride::directions`] | [`stride::StrideReport`] |
+//! | walkers with feet (book ch. 10): run, stride map, design | [`feet::run`], [`feet::poincare`], [`feet::optimize`] | [`feet::FeetRunReport`], [`feet::FeetPoincareReport`], [`feet::FeetDesignReport`] |
 //! | the gait library | [`library::GaitLibrary::scan`] | |
 //! | the performance table | [`bench::bench`] | [`bench::BenchReport`] |
 //! | a frame of a run (the window's scene, on the CPU) | [`picture::frames`], [`picture::draw`] | [`picture::Frame`] (+ PNG) |
@@ -41,6 +42,7 @@ pub mod bench;
 pub mod crosscheck;
 pub mod design;
 pub mod error;
+pub mod feet;
 pub mod files;
 pub mod inputs;
 pub use walker_control::gait::library;

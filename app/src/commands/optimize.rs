@@ -102,6 +102,15 @@ impl OptimizeArgs {
 
 /// Runs the design; returns whether it converged (the exit code is 1 otherwise).
 pub fn optimize(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<bool> {
+    if let Some(model) = a
+        .params
+        .as_deref()
+        .map(walker_sim::feet::footed)
+        .transpose()?
+        .flatten()
+    {
+        return optimize_feet(a, &model, out, err);
+    }
     let request = a.request()?;
     if let Some(path) = &request.out {
         walker_sim::files::check_writable("--out", path)?;
@@ -141,4 +150,82 @@ pub fn optimize(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> R
         write!(out, "{}", result.report)?;
     }
     Ok(result.report.converged)
+}
+
+/// A walker with feet: book §10.5's design ([`walker_sim::feet::optimize`]). The flags of
+/// the point-foot design that have no meaning here (step length, hip and knee limits: the
+/// robot file's torque limits hold) are refused unless left at their defaults.
+fn optimize_feet(
+    a: &OptimizeArgs,
+    model: &walker_sim::physics::feet::Feet,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<bool> {
+    if a.from.is_some() {
+        anyhow::bail!(
+            "--from is not yet supported for a robot with feet (robot `{}`)",
+            model.name
+        );
+    }
+    if !(a.speed > 0.0 && a.speed <= 3.0) {
+        anyhow::bail!(
+            "--speed must be in (0, 3] m/s for a robot with feet (got {})",
+            a.speed
+        );
+    }
+    if !(a.mu > 0.0 && a.mu <= 5.0) {
+        anyhow::bail!("--mu must be in (0, 5] (got {})", a.mu);
+    }
+    if !(8..=400).contains(&a.samples) || !(1..=10000).contains(&a.max_iterations) {
+        anyhow::bail!("--samples must be in 8..=400 and --max-iterations in 1..=10000");
+    }
+    if let Some(path) = &a.out {
+        walker_sim::files::check_writable("--out", path)?;
+    }
+    let spec = walker_sim::control::feet::design::DesignSpec {
+        speed: a.speed,
+        mu: a.mu,
+        min_hip_height: a.min_hip_height,
+        // Half the point-foot default: the orbit is sampled in each of two phases.
+        samples: (a.samples / 2).clamp(8, 200),
+        ..Default::default()
+    };
+    let mut header = true;
+    let report = walker_sim::feet::optimize(
+        model,
+        &spec,
+        a.max_iterations,
+        a.name.as_deref(),
+        &mut |p| {
+            if a.quiet {
+                return;
+            }
+            if std::mem::take(&mut header) {
+                let _ = writeln!(
+                    err,
+                    "designing a gait with feet for `{}` from a stick figure",
+                    model.name
+                );
+                let _ = writeln!(err, " iter          cost  max violation      step");
+            }
+            let _ = writeln!(
+                err,
+                "{:5} {:13.4} {:14.3e} {:9.2e}",
+                p.iteration,
+                p.cost * 100.0,
+                p.violation,
+                p.step
+            );
+        },
+    )?;
+    if a.json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
+    } else {
+        write!(out, "{report}")?;
+    }
+    if let Some(path) = a.out.as_ref().filter(|_| report.converged) {
+        walker_sim::files::write_atomic("--out", path, report.gait.to_json().as_bytes())?;
+        writeln!(err, "wrote {}", path.display())?;
+    }
+    Ok(report.converged)
 }

@@ -23,6 +23,16 @@ pub struct SimulateArgs {
 }
 
 pub fn simulate(a: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
+    if let Some(model) = a
+        .run
+        .params
+        .as_deref()
+        .map(walker_sim::feet::footed)
+        .transpose()?
+        .flatten()
+    {
+        return simulate_feet(a, &model, out);
+    }
     let scenario = a.run.scenario()?;
     let to_stdout = a.csv.as_deref().is_some_and(|p| p.as_os_str() == "-");
     if to_stdout && a.json {
@@ -68,6 +78,33 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) -> R
         write!(err, "{report}")?;
     } else {
         write!(out, "{report}")?;
+    }
+    Ok(())
+}
+
+/// A walker with feet (book ch. 10): its gait (`--gait`, or the robot's shipped one) from
+/// its orbit, `--steps` steps (10 by default), the step table or `--json`.
+fn simulate_feet(
+    a: &SimulateArgs,
+    model: &walker_sim::physics::feet::Feet,
+    out: &mut dyn Write,
+) -> Result<()> {
+    if a.csv.is_some() {
+        bail!(
+            "--csv is not yet written for a robot with feet (robot `{}`)",
+            model.name
+        );
+    }
+    let steps = a.run.steps.unwrap_or(10);
+    if steps == 0 || steps > 100_000 {
+        bail!("--steps must be in 1..=100000 (got {steps})");
+    }
+    let gait = walker_sim::feet::load_gait(model, a.run.gait.as_deref())?;
+    let run = walker_sim::feet::run(model, &gait, steps, 1.0)?;
+    if a.json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&run.report)?)?;
+    } else {
+        write!(out, "{}", run.report)?;
     }
     Ok(())
 }

@@ -77,6 +77,20 @@ pub struct SqpSettings {
     pub hessian_step: f64,
     /// Largest change of one variable per iteration, `Δ`.
     pub max_step: f64,
+    /// How `B` is kept after the first iteration.
+    pub hessian: Hessian,
+}
+
+/// How the Lagrangian's Hessian `B` of the subproblem is obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Hessian {
+    /// By second differences at every iterate (`2 n²` evaluations each; right for a few tens
+    /// of variables).
+    SecondDifferences,
+    /// By second differences at the start, then the damped BFGS update of Powell (N&W
+    /// Procedure 18.2) from the change of the Lagrangian's gradient, which the iteration has
+    /// anyway: for problems of many variables.
+    DampedBfgs,
 }
 
 impl Default for SqpSettings {
@@ -88,6 +102,7 @@ impl Default for SqpSettings {
             fd_step: 1e-6,
             hessian_step: 1e-4,
             max_step: 0.2,
+            hessian: Hessian::SecondDifferences,
         }
     }
 }
@@ -339,6 +354,28 @@ fn lagrangian_hessian(
     hess
 }
 
+/// Powell's damped BFGS update of `b` for the step `s` and the gradient change `y` (N&W
+/// Procedure 18.2): `b` stays positive definite whatever the curvature along `s`.
+fn damped_bfgs(b: &mut DMatrix<f64>, s: &DVector<f64>, y: &DVector<f64>) {
+    let bs = &*b * s;
+    let sbs = s.dot(&bs);
+    if sbs.is_nan() || sbs <= 1e-300 {
+        return;
+    }
+    let sy = s.dot(y);
+    let theta = if sy >= 0.2 * sbs {
+        1.0
+    } else {
+        0.8 * sbs / (sbs - sy)
+    };
+    let r = y * theta + &bs * (1.0 - theta);
+    let sr = s.dot(&r);
+    if sr.is_nan() || sr <= 1e-300 {
+        return;
+    }
+    *b += &r * r.transpose() / sr - &bs * bs.transpose() / sbs;
+}
+
 /// A positive definite matrix near `h`: its eigenvalues replaced by their magnitudes, with a
 /// floor of 1e-8 of the largest (N&W §3.4, the modified Newton method).
 fn convexified(h: &DMatrix<f64>) -> DMatrix<f64> {
@@ -492,13 +529,25 @@ pub fn minimize(
         };
         let next_derivs = derivatives(problem, &next, settings.fd_step);
         evaluations += 2 * n;
-        b = convexified(&lagrangian_hessian(
-            problem,
-            &next.z,
-            &step,
-            settings.hessian_step,
-        ));
-        evaluations += 2 * n * n;
+        match settings.hessian {
+            Hessian::SecondDifferences => {
+                b = convexified(&lagrangian_hessian(
+                    problem,
+                    &next.z,
+                    &step,
+                    settings.hessian_step,
+                ));
+                evaluations += 2 * n * n;
+            }
+            Hessian::DampedBfgs => {
+                let gradient = |d: &(DVector<f64>, DMatrix<f64>, DMatrix<f64>)| {
+                    &d.0 + d.1.transpose() * &step.lambda_e + d.2.transpose() * &step.lambda_i
+                };
+                let s = &next.z - &at.z;
+                let y = gradient(&next_derivs) - gradient(&derivs);
+                damped_bfgs(&mut b, &s, &y);
+            }
+        }
         let taken = step.d.amax() * alpha;
         delta = if alpha == 1.0 {
             (2.0 * delta).min(settings.max_step)

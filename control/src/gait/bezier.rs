@@ -1,7 +1,7 @@
 //! Bézier polynomials of degree M = 6 for the virtual constraints, thesis (3.30)–(3.32),
 //! book (6.8). `b(s) = sum_k alpha_k C(M, k) s^k (1 - s)^(M - k)`, `s in [0, 1]`.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
 /// Degree of the thesis' polynomials.
 pub const DEGREE: usize = 6;
@@ -65,6 +65,41 @@ pub fn evaluate(alpha: &Alpha, s: f64) -> BezierEval {
     BezierEval { value, d1, d2 }
 }
 
+/// A Bézier curve of any degree and number of rows (book (10.92), (10.98)): each row of
+/// `coefficients` is one polynomial's `alpha_0 .. alpha_M`. Returns `b(s)`, `b'(s)`, `b''(s)`.
+pub fn curve(coefficients: &DMatrix<f64>, s: f64) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
+    let (rows, cols) = coefficients.shape();
+    let m = cols - 1;
+    let basis = |n: usize| -> Vec<f64> {
+        let mut b = vec![0.0; n + 1];
+        let mut c = 1.0;
+        for (k, bk) in b.iter_mut().enumerate() {
+            *bk = c * s.powi(k as i32) * (1.0 - s).powi((n - k) as i32);
+            c = c * (n - k) as f64 / (k + 1) as f64;
+        }
+        b
+    };
+    let mut value = DVector::zeros(rows);
+    let mut d1 = DVector::zeros(rows);
+    let mut d2 = DVector::zeros(rows);
+    let a = |k: usize| coefficients.column(k);
+    for (k, b) in basis(m).iter().enumerate() {
+        value += a(k) * *b;
+    }
+    let mf = m as f64;
+    if m >= 1 {
+        for (k, b) in basis(m - 1).iter().enumerate() {
+            d1 += (a(k + 1) - a(k)) * (mf * b);
+        }
+    }
+    if m >= 2 {
+        for (k, b) in basis(m - 2).iter().enumerate() {
+            d2 += (a(k + 2) - a(k + 1) * 2.0 + a(k)) * (mf * (mf - 1.0) * b);
+        }
+    }
+    (value, d1, d2)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -94,6 +129,22 @@ mod tests {
             let (p, m0, c) = (evaluate(&a, s + h), evaluate(&a, s - h), evaluate(&a, s));
             assert!(((p.value - m0.value) / (2.0 * h) - c.d1).norm() < 1e-8);
             assert!(((p.d1 - m0.d1) / (2.0 * h) - c.d2).norm() < 1e-7);
+        }
+    }
+
+    /// The general curve is the thesis' degree-6 polynomial where both apply.
+    #[test]
+    fn the_general_curve_is_the_degree_six_one() {
+        let a = alpha();
+        let d = DMatrix::from_fn(4, 7, |i, k| a[(i, k)]);
+        for s in [0.0, 0.13, 0.5, 0.91, 1.0] {
+            let e = evaluate(&a, s);
+            let (v, d1, d2) = curve(&d, s);
+            for i in 0..4 {
+                assert!((v[i] - e.value[i]).abs() < 1e-14);
+                assert!((d1[i] - e.d1[i]).abs() < 1e-12);
+                assert!((d2[i] - e.d2[i]).abs() < 1e-11);
+            }
         }
     }
 }

@@ -46,6 +46,14 @@ pub trait FootController {
 
     /// Called after each impact with the relabelled state (a new step, flat).
     fn on_impact(&mut self, _t: f64, _post: &FootState) {}
+
+    /// The controller's switching surface `S_a^u` of (10.9), as a function that crosses zero
+    /// downward where the controller switches laws (`θ_{a,0}⁻ − θ_a`): the simulator
+    /// locates the crossing inside a period, as it does the impact, and samples the
+    /// controller again there. `+∞` (the default) where there is none.
+    fn switching(&self, _x: &FootState) -> f64 {
+        f64::INFINITY
+    }
 }
 
 /// One recorded control period (its start).
@@ -228,9 +236,10 @@ impl FootedSim {
                 .unwrap_or_else(|| DVector::from_element(DOF, f64::NAN));
             join(&dq, &ddq)
         };
-        let mut event = |x: &FootState| model.swing_height(&split(x).0);
+        let mut event =
+            |x: &FootState| model.swing_height(&split(x).0).min(controller.switching(x));
         let dx0 = join(&dq, &motion.ddq);
-        let g0 = model.swing_height(&q);
+        let g0 = event(&self.x);
         let advance = integrate::advance(
             self.config.integrator,
             &mut f,
@@ -249,7 +258,9 @@ impl FootedSim {
         if self.phase == Phase::Roll && self.x[SOLE] >= PI - HEEL_DOWN && self.x[DOF + SOLE] > 0.0 {
             return self.fall(FallReason::HeelDown);
         }
-        if advance.event {
+        // The event is the landing unless it is the controller's switch (the sole above the
+        // ground): then the next period starts at the switch.
+        if advance.event && model.swing_height(&split(&self.x).0) <= 1e-9 {
             if let Some(outcome) = self.land() {
                 return Some(outcome);
             }
@@ -267,7 +278,7 @@ impl FootedSim {
 
     /// The stance contact's checks: a pushing normal force, inside the friction cone.
     fn contact_violation(&self, motion: &Motion) -> Option<FallReason> {
-        if !(motion.force.y > 0.0) {
+        if motion.force.y.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             Some(FallReason::StanceLiftoff)
         } else if motion.force.x.abs() > self.config.mu * motion.force.y {
             Some(FallReason::Slip)
@@ -289,7 +300,7 @@ impl FootedSim {
         };
         let reason = if impact.tilt.abs() > MAX_TILT {
             Some(FallReason::LandedTilted)
-        } else if !(impact.impulse.y > 0.0) {
+        } else if impact.impulse.y.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             Some(FallReason::StanceLiftoff)
         } else if impact.impulse.x.abs() > self.config.mu * impact.impulse.y {
             Some(FallReason::Slip)
@@ -297,7 +308,7 @@ impl FootedSim {
             Some(FallReason::FootRotatedToe)
         } else if impact.impulse_cop < -model.sole {
             Some(FallReason::FootRotatedHeel)
-        } else if !(impact.lift > 0.0) {
+        } else if impact.lift.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             Some(FallReason::NoLiftoff)
         } else {
             None

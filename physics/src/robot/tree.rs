@@ -56,6 +56,8 @@ pub struct Tree {
     gravity: f64,
     /// The pinned contact.
     pub pinned: String,
+    /// The root link (a biped's torso), its row of `angle_map`.
+    pub root_link: usize,
 }
 
 impl Tree {
@@ -189,6 +191,7 @@ impl Tree {
             root: relative(vec![Complex::new(0.0, 0.0); n_links]),
             gravity: f.gravity,
             pinned: pin.name.clone(),
+            root_link: root,
         })
     }
 

@@ -1,0 +1,188 @@
+//! The controller of walking with feet (book §10.3, §11.2): computed torque plus PD on the
+//! outputs of the stance foot's phase, with the stance ankle's torque chosen by a law of
+//! its own while the foot is flat.
+//! - **Roll** (10.42): six outputs, six torques, `y'' = −K_P y − K_D y'` exactly.
+//! - **Flat** (10.47): five outputs; the ankle torque `u_A` is given first, by
+//!   - the convergence-rate law (10.74), `u_A = −κ_2a + κ_1a (k_a (ζ_a − ζ_a*) + ζ_a*')`
+//!     (our `u_A` is the torque on the stance ankle's coordinate, so `κ_2a = −G_ankle`,
+//!     `κ_1a = 1 / I_a(θ_a)` taken on the manifold), or
+//!   - FRI tracking (11.8): the `u_A` that puts the FRI (10.24) at `p_FRI^d(θ_a)`; the FRI
+//!     is affine in `u_A` once the other torques follow (10.47), which is what (11.8)
+//!     writes as `γ_0/γ_2 + (γ_1/γ_2) σ_a²`; here the affine map is evaluated at the
+//!     measured state, so the law holds off the manifold too,
+//!
+//!   and the five other torques track the outputs given it.
+//!
+//! The roll begins when `θ_a` reaches `θ_{a,0}⁻` (the gait's `θ_a-`): the torques jump to
+//! the roll's law (footnote 7), which puts the FRI ahead of the toe, and the foot rotates.
+//! Every torque is clipped to its joint's limit.
+
+use super::{FeetGait, Phase};
+use nalgebra::{DMatrix, DVector};
+use walker_physics::feet::hybrid::{FootCommand, FootController, FootState, FootTorques};
+use walker_physics::feet::{DOF, Feet, INPUTS, STANCE_ANKLE};
+
+/// How the stance ankle's torque is chosen while the foot is flat.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AnkleLaw {
+    /// (10.74) with the gait's `ζ_a*` and `k_a`.
+    ConvergenceRate,
+    /// (11.8): the FRI from `start` (m from the toe) at `θ_a+` to `end` at `θ_a-`, linear
+    /// in `θ_a` as §11.4's `p_FRI^d`.
+    Fri { start: f64, end: f64 },
+}
+
+/// The HZD controller of a gait with feet.
+#[derive(Debug, Clone)]
+pub struct FeetHzd {
+    pub model: Feet,
+    pub gait: FeetGait,
+    pub law: AnkleLaw,
+    pub kp: f64,
+    pub kd: f64,
+    rolling: bool,
+}
+
+impl FeetHzd {
+    /// With PD gains placing both poles of each output's error at `−ω` (`K_P = ω²`,
+    /// `K_D = 2ω`).
+    pub fn new(model: Feet, gait: FeetGait, law: AnkleLaw, omega: f64) -> FeetHzd {
+        FeetHzd {
+            model,
+            gait,
+            law,
+            kp: omega * omega,
+            kd: 2.0 * omega,
+            rolling: false,
+        }
+    }
+
+    /// Whether the controller has begun the roll this step.
+    pub fn rolling(&self) -> bool {
+        self.rolling
+    }
+
+    /// The torques of the roll's law (10.42) + PD.
+    fn roll(&self, q: &DVector<f64>, dq: &DVector<f64>) -> DVector<f64> {
+        let t = &self.model.tree;
+        let o = self.gait.outputs(&self.model, Phase::Roll, q, dq);
+        let d = t.mass_matrix(q);
+        let h = t.coriolis(q, dq) + t.gravity(q) + t.friction.component_mul(dq);
+        let chol = d.cholesky().expect("D is positive definite");
+        let dinv_b = chol.solve(&t.input);
+        let dinv_h = chol.solve(&h);
+        let v = -&o.y * self.kp - &o.dy * self.kd;
+        let a = &o.jacobian * dinv_b;
+        let rhs = v + &o.curvature + &o.jacobian * dinv_h;
+        a.lu().solve(&rhs).unwrap_or_else(|| DVector::zeros(INPUTS))
+    }
+
+    /// The torques of the flat phase's law (10.47) + PD for a given ankle torque.
+    fn flat_given(&self, q: &DVector<f64>, dq: &DVector<f64>, u_ankle: f64) -> DVector<f64> {
+        let t = &self.model.tree;
+        let n = INPUTS;
+        let o = self.gait.outputs(&self.model, Phase::Flat, q, dq);
+        let d = t.mass_matrix(q);
+        let da = d.view((0, 0), (n, n)).clone_owned();
+        let h = (t.coriolis(q, dq) + t.gravity(q) + t.friction.component_mul(dq))
+            .rows(0, n)
+            .clone_owned();
+        let chol = da.cholesky().expect("D_a is positive definite");
+        let j = o.jacobian.columns(0, n).clone_owned();
+        // The five other joints' columns of B_a (the identity without the ankle's).
+        let others: Vec<usize> = (0..n).filter(|&i| i != STANCE_ANKLE).collect();
+        let b = DMatrix::from_fn(
+            n,
+            others.len(),
+            |r, c| if r == others[c] { 1.0 } else { 0.0 },
+        );
+        let a = &j * chol.solve(&b);
+        let mut known = -h;
+        known[STANCE_ANKLE] += u_ankle;
+        let v = -&o.y * self.kp - &o.dy * self.kd;
+        let rhs = v + &o.curvature - &j * chol.solve(&known);
+        let ub = a
+            .lu()
+            .solve(&rhs)
+            .unwrap_or_else(|| DVector::zeros(others.len()));
+        let mut u = DVector::zeros(n);
+        for (c, &i) in others.iter().enumerate() {
+            u[i] = ub[c];
+        }
+        u[STANCE_ANKLE] = u_ankle;
+        u
+    }
+
+    /// The stance ankle's torque of the law, while flat.
+    fn ankle(&self, q: &DVector<f64>, dq: &DVector<f64>) -> f64 {
+        let t = &self.model.tree;
+        let o = self.gait.outputs(&self.model, Phase::Flat, q, dq);
+        match self.law {
+            AnkleLaw::ConvergenceRate => {
+                let sigma = (t.mass_matrix(q) * dq)[STANCE_ANKLE];
+                let zeta = 0.5 * sigma * sigma;
+                let s = self.gait.normalised(Phase::Flat, o.theta).clamp(0.0, 1.0);
+                let on = self.gait.on_manifold(&self.model, Phase::Flat, s);
+                let inertia = (t.mass_matrix(&on.q) * &on.lambda)[STANCE_ANKLE];
+                let (target, slope) = self.gait.momentum(o.theta);
+                let kappa2 =
+                    -t.gravity(q)[STANCE_ANKLE] - t.friction[STANCE_ANKLE] * dq[STANCE_ANKLE];
+                -kappa2 + (self.gait.k_a * (zeta - target) + slope) / inertia
+            }
+            AnkleLaw::Fri { start, end } => {
+                let s = self.gait.normalised(Phase::Flat, o.theta).clamp(0.0, 1.0);
+                let want = start + s * (end - start);
+                let fri = |u_a: f64| {
+                    let u = self.flat_given(q, dq, u_a);
+                    self.model.flat(q, dq, &u).map(|m| m.fri)
+                };
+                match (fri(0.0), fri(1.0)) {
+                    (Some(f0), Some(f1)) if (f1 - f0).abs() > 1e-12 => (want - f0) / (f1 - f0),
+                    _ => 0.0,
+                }
+            }
+        }
+    }
+
+    /// The torques at a state (before clipping).
+    pub fn torques(&mut self, x: &FootState, phase: Phase) -> DVector<f64> {
+        let q = DVector::from_column_slice(&x.as_slice()[..DOF]);
+        let dq = DVector::from_column_slice(&x.as_slice()[DOF..]);
+        if phase == Phase::Roll || super::phase_at(&self.model, &q) >= self.gait.theta_a[1] {
+            self.rolling = true;
+        }
+        if self.rolling {
+            self.roll(&q, &dq)
+        } else {
+            let u_a = self.ankle(&q, &dq);
+            self.flat_given(&q, &dq, u_a)
+        }
+    }
+}
+
+impl FootController for FeetHzd {
+    fn control(&mut self, _t: f64, x: &FootState, phase: Phase) -> FootCommand {
+        let u = self.torques(x, phase);
+        let limits = &self.model.tree.torque_limits;
+        let u = FootTorques::from_fn(|i, _| {
+            let v = if u[i].is_finite() { u[i] } else { 0.0 };
+            v.clamp(-limits[i], limits[i])
+        });
+        FootCommand {
+            u,
+            roll: self.rolling,
+        }
+    }
+
+    fn on_impact(&mut self, _t: f64, _post: &FootState) {
+        self.rolling = false;
+    }
+
+    fn switching(&self, x: &FootState) -> f64 {
+        if self.rolling {
+            return f64::INFINITY;
+        }
+        let q = DVector::from_column_slice(&x.as_slice()[..DOF]);
+        self.gait.theta_a[1] - super::phase_at(&self.model, &q)
+    }
+}

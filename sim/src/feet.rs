@@ -1,0 +1,409 @@
+//! Walkers with feet (book ch. 10) from the front ends: which robot files are walkers with
+//! feet, their gaits, a run, the stride map's eigenvalues, a design, each with a report.
+
+use crate::control::design::nlp::{self, Hessian, SqpSettings, Status};
+use crate::control::feet::controller::AnkleLaw;
+use crate::control::feet::design::{self, DesignSpec};
+use crate::control::feet::orbit::Orbit;
+use crate::control::feet::{FeetGait, FeetHzd};
+use crate::error::{Error, Result};
+use crate::physics::feet::hybrid::{FootConfig, FootSample, FootState, FootedSim};
+use crate::physics::feet::{DOF, Feet};
+use crate::physics::robot::{self, Robot};
+use crate::physics::trajectory::Outcome;
+use serde::Serialize;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+fn analysis(message: &str) -> Error {
+    Error::Analysis(message.to_string())
+}
+
+/// The model of `path` if it is a walker with feet (not of RABBIT's shape); `None` for a
+/// five-link robot or parameter file.
+pub fn footed(path: &Path) -> Result<Option<Feet>> {
+    let is_robot = path.extension().is_some_and(|e| e == "toml")
+        && crate::physics::text::read_text(path)
+            .map(|t| t.contains("[[link]]"))
+            .unwrap_or(false);
+    if !is_robot {
+        return Ok(None);
+    }
+    let robot = Robot::load(path)?;
+    if robot.five_link().is_ok() || robot.file.legs.contacts.len() < 2 {
+        return Ok(None);
+    }
+    Ok(Some(Feet::new(&robot).map_err(|e| {
+        Error::Input(format!("{}: {e}", path.display()))
+    })?))
+}
+
+/// The folders the gaits of robots with feet are looked for in (`assets/gaits` beside each
+/// folder of [`robot::robot_dirs`]).
+pub fn gait_dirs() -> Vec<PathBuf> {
+    robot::robot_dirs()
+        .iter()
+        .filter_map(|d| d.parent().map(|p| p.join("gaits")))
+        .collect()
+}
+
+/// The robot's shipped gait at 1.0 m/s (`assets/gaits/NAME-1.0.json`), or `gait` if given.
+pub fn load_gait(model: &Feet, gait: Option<&Path>) -> Result<FeetGait> {
+    let path = match gait {
+        Some(p) => p.to_path_buf(),
+        None => {
+            let file = format!("{}-1.0.json", model.name);
+            gait_dirs()
+                .into_iter()
+                .map(|d| d.join(&file))
+                .find(|p| p.is_file())
+                .ok_or_else(|| {
+                    Error::Input(format!(
+                        "no gait for robot `{}` (looked for assets/gaits/{file}); give --gait",
+                        model.name
+                    ))
+                })?
+        }
+    };
+    let gait = FeetGait::load(&path).map_err(|e| Error::Input(e.to_string()))?;
+    if gait.robot != model.name {
+        return Err(Error::Input(format!(
+            "{}: the gait was designed for robot `{}`, not `{}`",
+            path.display(),
+            gait.robot,
+            model.name
+        )));
+    }
+    Ok(gait)
+}
+
+/// How a run of a walker with feet went, step by step.
+#[derive(Debug, Clone, Serialize)]
+pub struct FeetRunReport {
+    pub schema_version: u32,
+    pub robot: String,
+    pub gait: String,
+    pub outcome: String,
+    pub steps: usize,
+    /// The orbit's step time, length and speed (the designed gait).
+    pub orbit_step_time: f64,
+    pub orbit_step_length: f64,
+    /// Each step's duration and length (the last, unfinished one left out).
+    pub step_times: Vec<f64>,
+    pub step_lengths: Vec<f64>,
+    /// Each step's flat phase, s.
+    pub flat_times: Vec<f64>,
+    /// The centre of pressure's range while flat, m from the toe.
+    pub cop_range: [f64; 2],
+    pub max_torque: f64,
+}
+
+impl fmt::Display for FeetRunReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "robot {}, gait {}: {}",
+            self.robot, self.gait, self.outcome
+        )?;
+        writeln!(
+            f,
+            "the orbit: steps of {:.4} s and {:.4} m ({:.3} m/s)",
+            self.orbit_step_time,
+            self.orbit_step_length,
+            self.orbit_step_length / self.orbit_step_time
+        )?;
+        writeln!(f, " step   time (s)  flat (s)  length (m)")?;
+        for (i, ((t, l), a)) in self
+            .step_times
+            .iter()
+            .zip(&self.step_lengths)
+            .zip(&self.flat_times)
+            .enumerate()
+        {
+            writeln!(f, "{:5} {:10.4} {:9.4} {:11.4}", i + 1, t, a, l)?;
+        }
+        writeln!(
+            f,
+            "centre of pressure while flat: {:.3} to {:.3} m from the toe; largest torque {:.1} N m",
+            self.cop_range[0], self.cop_range[1], self.max_torque
+        )
+    }
+}
+
+/// A finished run.
+pub struct FeetRun {
+    pub samples: Vec<FootSample>,
+    pub outcome: Outcome,
+    pub report: FeetRunReport,
+}
+
+/// The controller a gait runs under.
+pub fn controller(model: &Feet, gait: &FeetGait) -> FeetHzd {
+    FeetHzd::new(model.clone(), gait.clone(), AnkleLaw::ConvergenceRate, 20.0)
+}
+
+/// Runs `steps` steps from the gait's orbit, its velocities scaled by `scale` (1: on the
+/// orbit).
+pub fn run(model: &Feet, gait: &FeetGait, steps: usize, scale: f64) -> Result<FeetRun> {
+    let orbit =
+        Orbit::new(model, gait, 200).ok_or_else(|| analysis("the gait's orbit is undefined"))?;
+    let mut x0 = orbit.x_plus;
+    for v in x0.as_mut_slice()[DOF..].iter_mut() {
+        *v *= scale;
+    }
+    let config = FootConfig {
+        steps,
+        ..FootConfig::default()
+    };
+    let sim = FootedSim::new(model.clone(), config, x0);
+    let (samples, outcome) = sim.run(&mut controller(model, gait));
+    let mut step_times = Vec::new();
+    let mut step_lengths = Vec::new();
+    let mut flat_times = Vec::new();
+    let mut start = 0;
+    for i in 1..samples.len() {
+        if samples[i].step != samples[i - 1].step {
+            let (a, b) = (&samples[start], &samples[i]);
+            step_times.push(b.t - a.t);
+            step_lengths.push(b.stance_x - a.stance_x);
+            let flat = samples[start..i]
+                .iter()
+                .filter(|s| s.phase == crate::physics::feet::Phase::Flat)
+                .count();
+            flat_times.push(flat as f64 * config.control_period);
+            start = i;
+        }
+    }
+    let flat = samples
+        .iter()
+        .filter(|s| s.phase == crate::physics::feet::Phase::Flat);
+    let cop_range = flat.fold([f64::INFINITY, f64::NEG_INFINITY], |r, s| {
+        [r[0].min(s.cop), r[1].max(s.cop)]
+    });
+    let max_torque = samples
+        .iter()
+        .flat_map(|s| s.u.iter().copied())
+        .fold(0.0, |m: f64, v| m.max(v.abs()));
+    let report = FeetRunReport {
+        schema_version: 1,
+        robot: model.name.clone(),
+        gait: gait.name.clone(),
+        outcome: outcome.to_string(),
+        steps: match outcome {
+            Outcome::Walked { steps } => steps,
+            Outcome::Fell { step, .. } => step,
+        },
+        orbit_step_time: orbit.step_time,
+        orbit_step_length: orbit.step_length,
+        step_times,
+        step_lengths,
+        flat_times,
+        cop_range,
+        max_torque,
+    };
+    Ok(FeetRun {
+        samples,
+        outcome,
+        report,
+    })
+}
+
+/// The stride map's eigenvalues (the full model, closed loop).
+#[derive(Debug, Clone, Serialize)]
+pub struct FeetPoincareReport {
+    pub schema_version: u32,
+    pub robot: String,
+    pub gait: String,
+    /// The fixed point's post-impact state, found by iterating the map.
+    pub fixed_point: Vec<f64>,
+    /// The fixed point's residual `|P(x*) − x*|`.
+    pub residual: f64,
+    /// Eigenvalue magnitudes of `dP/dx` at the fixed point, largest first.
+    pub eigenvalues: Vec<f64>,
+    pub max_eigenvalue: f64,
+    /// The slope of the restricted map (10.85) the design predicts.
+    pub restricted_slope: f64,
+    pub stable: bool,
+}
+
+impl fmt::Display for FeetPoincareReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "robot {}, gait {}", self.robot, self.gait)?;
+        writeln!(f, "fixed point found to |P(x) - x| = {:.2e}", self.residual)?;
+        let l: Vec<String> = self.eigenvalues.iter().map(|v| format!("{v:.4}")).collect();
+        writeln!(f, "|eigenvalues| of dP/dx: {}", l.join(" "))?;
+        writeln!(
+            f,
+            "max |lambda| = {:.4} ({}); the restricted map's slope (10.85): {:.4}",
+            self.max_eigenvalue,
+            if self.stable { "stable" } else { "unstable" },
+            self.restricted_slope
+        )
+    }
+}
+
+/// One step of the closed loop from a post-impact state: the next post-impact state.
+fn stride(model: &Feet, gait: &FeetGait, x: &FootState) -> Option<FootState> {
+    let config = FootConfig {
+        steps: 1,
+        ..FootConfig::default()
+    };
+    let mut sim = FootedSim::new(model.clone(), config, *x);
+    let mut c = controller(model, gait);
+    loop {
+        if let Some(o) = sim.tick(&mut c) {
+            return o.walked().then(|| *sim.state());
+        }
+    }
+}
+
+/// The post-impact states' coordinates the map acts on: the six joints and their rates (the
+/// stance sole is flat and still after every impact).
+const MAP: [usize; 12] = [0, 1, 2, 3, 4, 5, 7, 8, 9, 10, 11, 12];
+
+/// Finds the closed loop's fixed point by iterating the stride map from the orbit, then its
+/// Jacobian by central differences.
+pub fn poincare(model: &Feet, gait: &FeetGait) -> Result<FeetPoincareReport> {
+    let orbit =
+        Orbit::new(model, gait, 200).ok_or_else(|| analysis("the gait's orbit is undefined"))?;
+    let mut x = orbit.x_plus;
+    let mut residual = f64::INFINITY;
+    for _ in 0..60 {
+        let next =
+            stride(model, gait, &x).ok_or_else(|| analysis("the gait falls from its own orbit"))?;
+        residual = (next - x).amax();
+        x = next;
+        if residual < 1e-10 {
+            break;
+        }
+    }
+    let h = 1e-6;
+    let n = MAP.len();
+    let mut jac = nalgebra::DMatrix::zeros(n, n);
+    for (c, &i) in MAP.iter().enumerate() {
+        let (mut up, mut down) = (x, x);
+        up[i] += h;
+        down[i] -= h;
+        let (pu, pd) = (
+            stride(model, gait, &up).ok_or_else(|| analysis("a perturbed step fell"))?,
+            stride(model, gait, &down).ok_or_else(|| analysis("a perturbed step fell"))?,
+        );
+        for (r, &j) in MAP.iter().enumerate() {
+            jac[(r, c)] = (pu[j] - pd[j]) / (2.0 * h);
+        }
+    }
+    let mut eigenvalues: Vec<f64> = jac.complex_eigenvalues().iter().map(|z| z.norm()).collect();
+    eigenvalues.sort_by(|a, b| b.total_cmp(a));
+    let max_eigenvalue = eigenvalues[0];
+    Ok(FeetPoincareReport {
+        schema_version: 1,
+        robot: model.name.clone(),
+        gait: gait.name.clone(),
+        fixed_point: x.iter().copied().collect(),
+        residual,
+        eigenvalues,
+        max_eigenvalue,
+        restricted_slope: orbit.slope,
+        stable: max_eigenvalue < 1.0,
+    })
+}
+
+/// How a design went.
+#[derive(Debug, Clone, Serialize)]
+pub struct FeetDesignReport {
+    pub schema_version: u32,
+    pub robot: String,
+    pub status: String,
+    pub converged: bool,
+    pub iterations: usize,
+    pub evaluations: usize,
+    pub violation: f64,
+    /// The constraints still violated, worst first.
+    pub violated: Vec<String>,
+    pub speed: f64,
+    pub step_length: f64,
+    pub step_time: f64,
+    pub flat_time: f64,
+    /// (10.113), J/m.
+    pub cost: f64,
+    /// (10.89)'s slope, `δ_a^u`, `δ_u^a`, `k_a`.
+    pub slope: f64,
+    pub delta_au: f64,
+    pub delta_ua: f64,
+    pub k_a: f64,
+    #[serde(skip)]
+    pub gait: FeetGait,
+}
+
+impl fmt::Display for FeetDesignReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "{} after {} iterations ({} evaluations), largest violation {:.2e}",
+            self.status, self.iterations, self.evaluations, self.violation
+        )?;
+        for v in &self.violated {
+            writeln!(f, "  violated: {v}")?;
+        }
+        writeln!(
+            f,
+            "speed {:.4} m/s: steps of {:.4} m in {:.4} s, flat for {:.4} s; cost (10.113) {:.2} J/m",
+            self.speed, self.step_length, self.step_time, self.flat_time, self.cost
+        )?;
+        writeln!(
+            f,
+            "restricted map (10.85): slope {:.4} (delta_a^u {:.4}, delta_u^a {:.4}, k_a {:.4})",
+            self.slope, self.delta_au, self.delta_ua, self.k_a
+        )
+    }
+}
+
+/// Designs a gait for `spec` (book §10.5).
+pub fn optimize(
+    model: &Feet,
+    spec: &DesignSpec,
+    max_iterations: usize,
+    name: Option<&str>,
+    progress: &mut dyn FnMut(&nlp::Progress),
+) -> Result<FeetDesignReport> {
+    let settings = SqpSettings {
+        max_iterations,
+        violation_tolerance: 1e-6,
+        optimality_tolerance: 1e-6,
+        hessian: Hessian::DampedBfgs,
+        ..SqpSettings::default()
+    };
+    let designed = design::design(model, spec, &settings, progress).map_err(Error::Analysis)?;
+    let mut gait = designed.gait;
+    if let Some(n) = name {
+        gait.name = n.to_string();
+    }
+    let orbit = designed
+        .orbit
+        .ok_or_else(|| analysis("the designed gait's orbit is undefined"))?;
+    Ok(FeetDesignReport {
+        schema_version: 1,
+        robot: model.name.clone(),
+        status: format!("{:?}", designed.status),
+        converged: designed.status == Status::Converged,
+        iterations: designed.iterations,
+        evaluations: designed.evaluations,
+        violation: designed.violation,
+        violated: designed
+            .violated
+            .iter()
+            .take(5)
+            .map(|(c, v)| format!("{} by {v:.3}", c.describe()))
+            .collect(),
+        speed: orbit.speed,
+        step_length: orbit.step_length,
+        step_time: orbit.step_time,
+        flat_time: orbit.flat_time,
+        cost: orbit.cost,
+        slope: orbit.slope,
+        delta_au: orbit.delta_au,
+        delta_ua: orbit.delta_ua,
+        k_a: gait.k_a,
+        gait,
+    })
+}
