@@ -425,13 +425,19 @@ mod feet {
         assert!(r.cop_range[0] > -model.sole && r.cop_range[1] < 0.0, "{r}");
         let phases = |p| run.samples.iter().filter(|s| s.phase == p).count();
         assert!(phases(Phase::Flat) > 1000 && phases(Phase::Roll) > 1000);
-        assert!(
-            run.samples
-                .iter()
-                .filter(|s| s.phase == Phase::Roll)
-                .all(|s| s.cop == 0.0 && s.fri > 0.0),
-            "rolling, the centre of pressure is the toe and the FRI is ahead of it"
-        );
+        // Rolling, the centre of pressure is the toe; the FRI is ahead of it as the roll
+        // begins (IEC5).
+        let roll: Vec<_> = run
+            .samples
+            .iter()
+            .filter(|s| s.phase == Phase::Roll)
+            .collect();
+        assert!(roll.iter().all(|s| s.cop == 0.0));
+        for w in run.samples.windows(2) {
+            if w[0].phase == Phase::Flat && w[1].phase == Phase::Roll {
+                assert!(w[1].fri > 0.0, "the FRI at the roll's start: {}", w[1].fri);
+            }
+        }
         assert!(r.max_torque <= 150.0);
     }
 

@@ -2,10 +2,11 @@
 //! feet, their gaits, a run, the stride map's eigenvalues, a design, each with a report.
 
 use crate::control::design::nlp::{self, Hessian, SqpSettings, Status};
+use crate::control::feet::FeetGait;
 use crate::control::feet::controller::AnkleLaw;
+use crate::control::feet::controller::FeetHzd;
 use crate::control::feet::design::{self, DesignSpec};
 use crate::control::feet::orbit::Orbit;
-use crate::control::feet::{FeetGait, FeetHzd};
 use crate::error::{Error, Result};
 use crate::physics::feet::hybrid::{FootConfig, FootSample, FootState, FootedSim};
 use crate::physics::feet::{DOF, Feet};
@@ -47,7 +48,8 @@ pub fn gait_dirs() -> Vec<PathBuf> {
         .collect()
 }
 
-/// The robot's shipped gait at 1.0 m/s (`assets/gaits/NAME-1.0.json`), or `gait` if given.
+/// The robot's shipped gait at 1.0 m/s (in `assets/gaits`, named for the robot and the
+/// speed: `feet7-1.0.json`), or `gait` if given.
 pub fn load_gait(model: &Feet, gait: Option<&Path>) -> Result<FeetGait> {
     let path = match gait {
         Some(p) => p.to_path_buf(),
@@ -59,7 +61,7 @@ pub fn load_gait(model: &Feet, gait: Option<&Path>) -> Result<FeetGait> {
                 .find(|p| p.is_file())
                 .ok_or_else(|| {
                     Error::Input(format!(
-                        "no gait for robot `{}` (looked for assets/gaits/{file}); give --gait",
+                        "no gait for robot `{}` (looked for {file} in assets/gaits); give --gait",
                         model.name
                     ))
                 })?

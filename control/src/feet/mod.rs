@@ -24,9 +24,6 @@ pub mod controller;
 pub mod design;
 pub mod orbit;
 
-pub use controller::FeetHzd;
-pub use orbit::Orbit;
-
 use crate::gait::bezier;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};

@@ -20,7 +20,8 @@
 use super::{DEGREE, FLAT_OUTPUTS, FeetGait, OnManifold, ROLL_OUTPUTS, phase_at, phase_row};
 use nalgebra::DVector;
 use walker_physics::feet::hybrid::FootState;
-use walker_physics::feet::{Feet, FootImpact, INPUTS, Phase, SOLE, STANCE_ANKLE};
+use walker_physics::feet::impact::FootImpact;
+use walker_physics::feet::{Feet, INPUTS, Phase, SOLE, STANCE_ANKLE};
 use walker_physics::state::Vec2;
 
 /// One sample of the orbit.

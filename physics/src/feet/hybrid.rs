@@ -109,7 +109,7 @@ pub struct FootedSim {
     pub config: FootConfig,
     pub samples: Vec<FootSample>,
     /// Each impact, as it happened.
-    pub impacts: Vec<super::FootImpact>,
+    pub impacts: Vec<super::impact::FootImpact>,
     x: FootState,
     phase: Phase,
     t: f64,

@@ -23,9 +23,6 @@
 pub mod hybrid;
 pub mod impact;
 
-pub use hybrid::{FootCommand, FootController, FootSample, FootedSim};
-pub use impact::FootImpact;
-
 use crate::robot::Robot;
 use crate::robot::tree::Tree;
 use crate::state::Vec2;

@@ -1,6 +1,6 @@
 //! Tests of the model of walking with feet, named for the book's claims.
 
-use super::hybrid::{FootCommand, FootConfig, FootController, FootState, FootTorques};
+use super::hybrid::{FootCommand, FootConfig, FootController, FootState, FootTorques, FootedSim};
 use super::*;
 use crate::trajectory::{FallReason, Outcome};
 
