@@ -182,6 +182,12 @@ pub fn run(model: &Feet, gait: &FeetGait, steps: usize, scale: f64) -> Result<Fe
     let cop_range = flat.fold([f64::INFINITY, f64::NEG_INFINITY], |r, s| {
         [r[0].min(s.cop), r[1].max(s.cop)]
     });
+    // No flat sample (a fall in the first tick): no range.
+    let cop_range = if cop_range[0].is_finite() {
+        cop_range
+    } else {
+        [0.0, 0.0]
+    };
     let max_torque = samples
         .iter()
         .flat_map(|s| s.u.iter().copied())
@@ -259,9 +265,10 @@ fn stride(model: &Feet, gait: &FeetGait, x: &FootState) -> Option<FootState> {
     }
 }
 
-/// The post-impact states' coordinates the map acts on: the six joints and their rates (the
-/// stance sole is flat and still after every impact).
-const MAP: [usize; 12] = [0, 1, 2, 3, 4, 5, 7, 8, 9, 10, 11, 12];
+/// The post-impact states' coordinates the map acts on: the six joints, the stance sole's
+/// angle (a landing is kept at the angle it has, within `MAX_TILT` of flat), the joints'
+/// rates (the new stance sole is still after every impact).
+const MAP: [usize; 13] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12];
 
 /// Finds the closed loop's fixed point by iterating the stride map from the orbit, then its
 /// Jacobian by central differences.
@@ -278,6 +285,11 @@ pub fn poincare(model: &Feet, gait: &FeetGait) -> Result<FeetPoincareReport> {
         if residual < 1e-10 {
             break;
         }
+    }
+    if residual.is_nan() || residual >= 1e-8 {
+        return Err(analysis(&format!(
+            "the stride map's iteration did not settle on a fixed point (|P(x) - x| = {residual:.2e} after 60 steps)"
+        )));
     }
     let h = 1e-6;
     let n = MAP.len();

@@ -152,9 +152,11 @@ pub fn optimize(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> R
     Ok(result.report.converged)
 }
 
-/// A walker with feet: book §10.5's design ([`walker_sim::feet::optimize`]). The flags of
-/// the point-foot design that have no meaning here (step length, hip and knee limits: the
-/// robot file's torque limits hold) are refused unless left at their defaults.
+/// A walker with feet: book §10.5's design ([`walker_sim::feet::optimize`]). It reads
+/// `--speed`, `--mu`, `--min-hip-height`, `--samples` (half of it in each phase),
+/// `--max-iterations`, `--name`, `--out`, `--json`, `--quiet`; the point-foot design's other
+/// flags (step length, hip and knee limits: the robot file's torque limits hold) are not
+/// used, and `--from` is refused.
 fn optimize_feet(
     a: &OptimizeArgs,
     model: &walker_sim::physics::feet::Feet,
@@ -175,6 +177,12 @@ fn optimize_feet(
     }
     if !(a.mu > 0.0 && a.mu <= 5.0) {
         anyhow::bail!("--mu must be in (0, 5] (got {})", a.mu);
+    }
+    if !(a.min_hip_height >= 0.0 && a.min_hip_height < 2.0) {
+        anyhow::bail!(
+            "--min-hip-height must be in [0, 2) m (got {})",
+            a.min_hip_height
+        );
     }
     if !(8..=400).contains(&a.samples) || !(1..=10000).contains(&a.max_iterations) {
         anyhow::bail!("--samples must be in 8..=400 and --max-iterations in 1..=10000");

@@ -96,8 +96,8 @@ fn simulate_feet(
         );
     }
     let steps = a.run.steps.unwrap_or(10);
-    if steps == 0 || steps > 100_000 {
-        bail!("--steps must be in 1..=100000 (got {steps})");
+    if steps == 0 || steps > 1000 {
+        bail!("--steps must be in 1..=1000 for a robot with feet (got {steps})");
     }
     let gait = walker_sim::feet::load_gait(model, a.run.gait.as_deref())?;
     let run = walker_sim::feet::run(model, &gait, steps, 1.0)?;

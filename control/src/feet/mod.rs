@@ -273,6 +273,12 @@ impl FeetGait {
         if !finite {
             return Err(invalid("every number must be finite".into()));
         }
+        if (gait.theta_u[0] - gait.theta_a[1]).abs() > 1e-9 {
+            return Err(invalid(
+                "`theta_u[0]` must equal `theta_a[1]` (the roll starts where the flat phase ends)"
+                    .into(),
+            ));
+        }
         if !(gait.theta_a[1] > gait.theta_a[0] && gait.theta_u[1] > gait.theta_u[0]) {
             return Err(invalid("`theta_a` and `theta_u` must each increase".into()));
         }

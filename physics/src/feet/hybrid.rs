@@ -18,7 +18,6 @@ use crate::integrate::{self, Integrator};
 use crate::state::Vec2;
 use crate::trajectory::{FallReason, Outcome};
 use nalgebra::{DVector, SVector};
-use std::f64::consts::PI;
 
 /// The state `(q, q')` (14).
 pub type FootState = SVector<f64, { 2 * DOF }>;
@@ -117,6 +116,8 @@ pub struct FootedSim {
     stance_x: f64,
     step_start: f64,
     h_hint: f64,
+    /// The stance sole's angle as it landed (flat: `π`, within `MAX_TILT`).
+    landed: f64,
     outcome: Option<Outcome>,
 }
 
@@ -147,6 +148,7 @@ impl FootedSim {
             stance_x: 0.0,
             step_start: 0.0,
             h_hint: 1e-3,
+            landed: x0[SOLE],
             outcome: None,
         }
     }
@@ -198,6 +200,9 @@ impl FootedSim {
         let Some(mut motion) = model.motion(self.phase, &q, &dq, &u) else {
             return self.fall(FallReason::Diverged);
         };
+        if let Some(reason) = self.contact_violation(&motion) {
+            return self.fall(reason);
+        }
         if self.phase == Phase::Flat {
             if motion.cop >= 0.0 {
                 if !command.roll {
@@ -255,7 +260,10 @@ impl FootedSim {
         if !self.x.iter().all(|v| v.is_finite()) {
             return self.fall(FallReason::Diverged);
         }
-        if self.phase == Phase::Roll && self.x[SOLE] >= PI - HEEL_DOWN && self.x[DOF + SOLE] > 0.0 {
+        if self.phase == Phase::Roll
+            && self.x[SOLE] >= self.landed - HEEL_DOWN
+            && self.x[DOF + SOLE] > 0.0
+        {
             return self.fall(FallReason::HeelDown);
         }
         // The event is the landing unless it is the controller's switch (the sole above the
@@ -317,6 +325,7 @@ impl FootedSim {
             return self.fall(reason);
         }
         self.x = join(&impact.q, &impact.dq);
+        self.landed = impact.q[SOLE];
         self.impacts.push(impact);
         self.stance_x += toe.x;
         self.step += 1;

@@ -3,7 +3,7 @@
 //! and a swing foot that lands flat, heel and toe together (the impact).
 //!
 //! [`Feet`] is the model of a seven-link robot file with a heel and a toe on each foot
-//! (`feet7`, `rabbit-feet`): the stance dynamics of [`Tree`] pinned at the stance toe and
+//! (`feet7`; `rabbit-feet` of §11.4 is to come): the stance dynamics of [`Tree`] pinned at the stance toe and
 //! measured as book §10.2.2 measures them, the last coordinate `q_N` the angle of the
 //! stance sole to the ground (`π` while the foot is flat, Remark 10.1). From it:
 //! - [`Feet::flat`]: the fully actuated phase (10.3)–(10.4), the sole held flat, with the
@@ -158,6 +158,33 @@ impl Feet {
             })
         };
         let feet = [foot(0)?, foot(1)?];
+        // The coordinates' roles (STANCE_ANKLE, the knee of the phase variable) need the
+        // pairs listed hip, knee, ankle down each leg.
+        let chain = f.legs.joints.iter().map(|p| &p[0]).collect::<Vec<_>>();
+        let child = |j: &str| {
+            f.joints
+                .iter()
+                .find(|x| x.name == j)
+                .map(|x| x.child.clone())
+        };
+        let down = chain.len() == 3
+            && child(chain[2]).as_deref() == Some(f.links[feet[0].link].name.as_str())
+            && f.joints
+                .iter()
+                .find(|x| &x.name == chain[2])
+                .map(|x| &x.parent)
+                == child(chain[1]).as_ref()
+            && f.joints
+                .iter()
+                .find(|x| &x.name == chain[1])
+                .map(|x| &x.parent)
+                == child(chain[0]).as_ref();
+        if !down {
+            return Err(format!(
+                "robot `{name}`: `legs.joints` must list the hip, knee and ankle pairs in that \
+                 order, down the leg (walking with feet)"
+            ));
+        }
         let (toe, heel) = (contact(&feet[0].toe), contact(&feet[0].heel));
         let (dx, dy) = (toe.at[0] - heel.at[0], toe.at[1] - heel.at[1]);
         // q_N is the angle of the vector from the toe to the heel: the foot's axis angle
