@@ -39,6 +39,11 @@ pub fn footed(path: &Path) -> Result<Option<Feet>> {
     })?))
 }
 
+/// [`footed`] of an optional `--robot` (none: RABBIT).
+pub fn footed_robot(path: Option<&Path>) -> Result<Option<Feet>> {
+    path.map(footed).transpose().map(Option::flatten)
+}
+
 /// The folders the gaits of robots with feet are looked for in (`assets/gaits` beside each
 /// folder of [`robot::robot_dirs`]).
 pub fn gait_dirs() -> Vec<PathBuf> {

@@ -284,13 +284,7 @@ pub fn stride_direction(a: &StrideDirectionArgs, out: &mut dyn Write) -> Result<
 
 /// `walker poincare`.
 pub fn poincare(a: &PoincareArgs, out: &mut dyn Write) -> Result<()> {
-    if let Some(model) = a
-        .params
-        .as_deref()
-        .map(walker_sim::feet::footed)
-        .transpose()?
-        .flatten()
-    {
+    if let Some(model) = walker_sim::feet::footed_robot(a.params.as_deref())? {
         let gait = walker_sim::feet::load_gait(&model, a.gait.as_deref())?;
         let report = walker_sim::feet::poincare(&model, &gait)?;
         return print(&report, a.json, out);

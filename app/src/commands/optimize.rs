@@ -102,13 +102,7 @@ impl OptimizeArgs {
 
 /// Runs the design; returns whether it converged (the exit code is 1 otherwise).
 pub fn optimize(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<bool> {
-    if let Some(model) = a
-        .params
-        .as_deref()
-        .map(walker_sim::feet::footed)
-        .transpose()?
-        .flatten()
-    {
+    if let Some(model) = walker_sim::feet::footed_robot(a.params.as_deref())? {
         return optimize_feet(a, &model, out, err);
     }
     let request = a.request()?;

@@ -23,14 +23,7 @@ pub struct SimulateArgs {
 }
 
 pub fn simulate(a: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
-    if let Some(model) = a
-        .run
-        .params
-        .as_deref()
-        .map(walker_sim::feet::footed)
-        .transpose()?
-        .flatten()
-    {
+    if let Some(model) = walker_sim::feet::footed_robot(a.run.params.as_deref())? {
         return simulate_feet(a, &model, out);
     }
     let scenario = a.run.scenario()?;

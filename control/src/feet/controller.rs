@@ -17,10 +17,21 @@
 //! the roll's law (footnote 7), which puts the FRI ahead of the toe, and the foot rotates.
 //! Every torque is clipped to its joint's limit.
 
-use super::{FeetGait, Phase};
+use super::{FLAT_OUTPUTS, FeetGait, Phase};
 use nalgebra::{DMatrix, DVector};
 use walker_physics::feet::hybrid::{FootCommand, FootController, FootState, FootTorques};
 use walker_physics::feet::{DOF, Feet, INPUTS, STANCE_ANKLE};
+
+/// The flat phase's law at one state (see [`FeetHzd::flat_frame`]).
+struct FlatFrame {
+    outputs: super::Outputs,
+    d: DMatrix<f64>,
+    gravity: DVector<f64>,
+    a: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    /// `v + curvature + J D_a⁻¹ h_a`: `a u_b = rhs − ankle_column u_A`.
+    rhs: DVector<f64>,
+    ankle_column: DVector<f64>,
+}
 
 /// How the stance ankle's torque is chosen while the foot is flat.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,36 +88,52 @@ impl FeetHzd {
         a.lu().solve(&rhs).unwrap_or_else(|| DVector::zeros(INPUTS))
     }
 
-    /// The torques of the flat phase's law (10.47) + PD for a given ankle torque.
-    fn flat_given(&self, q: &DVector<f64>, dq: &DVector<f64>, u_ankle: f64) -> DVector<f64> {
+    /// What the flat phase's law needs at a state, computed once per sample: the outputs,
+    /// `D`, `G`, and the factors of (10.47).
+    fn flat_frame(&self, q: &DVector<f64>, dq: &DVector<f64>) -> FlatFrame {
         let t = &self.model.tree;
         let n = INPUTS;
-        let o = self.gait.outputs(&self.model, Phase::Flat, q, dq);
+        let outputs = self.gait.outputs(&self.model, Phase::Flat, q, dq);
         let d = t.mass_matrix(q);
-        let da = d.view((0, 0), (n, n)).clone_owned();
-        let h = (t.coriolis(q, dq) + t.gravity(q) + t.friction.component_mul(dq))
+        let gravity = t.gravity(q);
+        let h = (t.coriolis(q, dq) + &gravity + t.friction.component_mul(dq))
             .rows(0, n)
             .clone_owned();
-        let chol = da.cholesky().expect("D_a is positive definite");
-        let j = o.jacobian.columns(0, n).clone_owned();
+        let chol = d
+            .view((0, 0), (n, n))
+            .clone_owned()
+            .cholesky()
+            .expect("D_a is positive definite");
+        let j = outputs.jacobian.columns(0, n).clone_owned();
         // The five other joints' columns of B_a (the identity without the ankle's).
-        let others: Vec<usize> = (0..n).filter(|&i| i != STANCE_ANKLE).collect();
-        let b = DMatrix::from_fn(
-            n,
-            others.len(),
-            |r, c| if r == others[c] { 1.0 } else { 0.0 },
-        );
-        let a = &j * chol.solve(&b);
-        let mut known = -h;
-        known[STANCE_ANKLE] += u_ankle;
-        let v = -&o.y * self.kp - &o.dy * self.kd;
-        let rhs = v + &o.curvature - &j * chol.solve(&known);
-        let ub = a
-            .lu()
+        let b = DMatrix::from_fn(n, FLAT_OUTPUTS.len(), |r, c| {
+            if r == FLAT_OUTPUTS[c] { 1.0 } else { 0.0 }
+        });
+        let a = (&j * chol.solve(&b)).lu();
+        let v = -&outputs.y * self.kp - &outputs.dy * self.kd;
+        FlatFrame {
+            rhs: v + &outputs.curvature + &j * chol.solve(&h),
+            // y'' is affine in u_A: J D_a⁻¹ e_ankle is its column.
+            ankle_column: &j
+                * chol.solve(&DVector::from_fn(n, |i, _| {
+                    if i == STANCE_ANKLE { 1.0 } else { 0.0 }
+                })),
+            a,
+            outputs,
+            d,
+            gravity,
+        }
+    }
+
+    /// The torques of the flat phase's law (10.47) + PD for a given ankle torque.
+    fn flat_given(&self, frame: &FlatFrame, u_ankle: f64) -> DVector<f64> {
+        let rhs = &frame.rhs - &frame.ankle_column * u_ankle;
+        let ub = frame
+            .a
             .solve(&rhs)
-            .unwrap_or_else(|| DVector::zeros(others.len()));
-        let mut u = DVector::zeros(n);
-        for (c, &i) in others.iter().enumerate() {
+            .unwrap_or_else(|| DVector::zeros(FLAT_OUTPUTS.len()));
+        let mut u = DVector::zeros(INPUTS);
+        for (c, &i) in FLAT_OUTPUTS.iter().enumerate() {
             u[i] = ub[c];
         }
         u[STANCE_ANKLE] = u_ankle;
@@ -114,26 +141,25 @@ impl FeetHzd {
     }
 
     /// The stance ankle's torque of the law, while flat.
-    fn ankle(&self, q: &DVector<f64>, dq: &DVector<f64>) -> f64 {
+    fn ankle(&self, q: &DVector<f64>, dq: &DVector<f64>, frame: &FlatFrame) -> f64 {
         let t = &self.model.tree;
-        let o = self.gait.outputs(&self.model, Phase::Flat, q, dq);
+        let theta = frame.outputs.theta;
+        let s = self.gait.normalised(Phase::Flat, theta).clamp(0.0, 1.0);
         match self.law {
             AnkleLaw::ConvergenceRate => {
-                let sigma = (t.mass_matrix(q) * dq)[STANCE_ANKLE];
+                let sigma = (&frame.d * dq)[STANCE_ANKLE];
                 let zeta = 0.5 * sigma * sigma;
-                let s = self.gait.normalised(Phase::Flat, o.theta).clamp(0.0, 1.0);
                 let on = self.gait.on_manifold(&self.model, Phase::Flat, s);
                 let inertia = (t.mass_matrix(&on.q) * &on.lambda)[STANCE_ANKLE];
-                let (target, slope) = self.gait.momentum(o.theta);
+                let (target, slope) = self.gait.momentum(theta);
                 let kappa2 =
-                    -t.gravity(q)[STANCE_ANKLE] - t.friction[STANCE_ANKLE] * dq[STANCE_ANKLE];
+                    -frame.gravity[STANCE_ANKLE] - t.friction[STANCE_ANKLE] * dq[STANCE_ANKLE];
                 -kappa2 + (self.gait.k_a * (zeta - target) + slope) / inertia
             }
             AnkleLaw::Fri { start, end } => {
-                let s = self.gait.normalised(Phase::Flat, o.theta).clamp(0.0, 1.0);
                 let want = start + s * (end - start);
                 let fri = |u_a: f64| {
-                    let u = self.flat_given(q, dq, u_a);
+                    let u = self.flat_given(frame, u_a);
                     self.model.flat(q, dq, &u).map(|m| m.fri)
                 };
                 match (fri(0.0), fri(1.0)) {
@@ -154,8 +180,9 @@ impl FeetHzd {
         if self.rolling {
             self.roll(&q, &dq)
         } else {
-            let u_a = self.ankle(&q, &dq);
-            self.flat_given(&q, &dq, u_a)
+            let frame = self.flat_frame(&q, &dq);
+            let u_a = self.ankle(&q, &dq, &frame);
+            self.flat_given(&frame, u_a)
         }
     }
 }

@@ -27,6 +27,7 @@
 use super::orbit::{Orbit, complete};
 use super::{DEGREE, FLAT_OUTPUTS, FeetGait, MOMENTUM_DEGREE, ROLL_OUTPUTS, phase_at};
 use crate::design::nlp::{self, Evaluation, Problem, SqpSettings, Status};
+use crate::gait::bezier;
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::{FRAC_PI_2, PI};
 use walker_physics::feet::impact::wrap;
@@ -407,11 +408,11 @@ pub fn initial_guess(model: &Feet, speed: f64) -> FeetGait {
     let fit = |rows: &[usize], range: &[(f64, DVector<f64>)], a: f64, b: f64| -> Vec<Vec<f64>> {
         // Least squares in the Bernstein basis.
         let m = DEGREE;
-        let basis = DMatrix::from_fn(range.len(), m + 1, |i, k| {
-            let s = ((theta(&range[i].1) - a) / (b - a)).clamp(0.0, 1.0);
-            let c = (1..=k).fold(1.0, |c, j| c * (m + 1 - j) as f64 / j as f64);
-            c * s.powi(k as i32) * (1.0 - s).powi((m - k) as i32)
-        });
+        let rows_of_basis: Vec<Vec<f64>> = range
+            .iter()
+            .map(|(_, q)| bezier::basis(m, ((theta(q) - a) / (b - a)).clamp(0.0, 1.0)))
+            .collect();
+        let basis = DMatrix::from_fn(range.len(), m + 1, |i, k| rows_of_basis[i][k]);
         let svd = basis.clone().svd(true, true);
         rows.iter()
             .map(|&i| {

@@ -65,20 +65,23 @@ pub fn evaluate(alpha: &Alpha, s: f64) -> BezierEval {
     BezierEval { value, d1, d2 }
 }
 
+/// The Bernstein basis of degree `n` at `s`: `C(n, k) s^k (1 - s)^(n - k)`, `k = 0..=n`.
+pub fn basis(n: usize, s: f64) -> Vec<f64> {
+    let mut b = vec![0.0; n + 1];
+    let mut c = 1.0;
+    for (k, bk) in b.iter_mut().enumerate() {
+        *bk = c * s.powi(k as i32) * (1.0 - s).powi((n - k) as i32);
+        c = c * (n - k) as f64 / (k + 1) as f64;
+    }
+    b
+}
+
 /// A Bézier curve of any degree and number of rows (book (10.92), (10.98)): each row of
 /// `coefficients` is one polynomial's `alpha_0 .. alpha_M`. Returns `b(s)`, `b'(s)`, `b''(s)`.
 pub fn curve(coefficients: &DMatrix<f64>, s: f64) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
     let (rows, cols) = coefficients.shape();
     let m = cols - 1;
-    let basis = |n: usize| -> Vec<f64> {
-        let mut b = vec![0.0; n + 1];
-        let mut c = 1.0;
-        for (k, bk) in b.iter_mut().enumerate() {
-            *bk = c * s.powi(k as i32) * (1.0 - s).powi((n - k) as i32);
-            c = c * (n - k) as f64 / (k + 1) as f64;
-        }
-        b
-    };
+    let basis = |n: usize| basis(n, s);
     let mut value = DVector::zeros(rows);
     let mut d1 = DVector::zeros(rows);
     let mut d2 = DVector::zeros(rows);

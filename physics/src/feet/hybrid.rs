@@ -236,8 +236,8 @@ impl FootedSim {
         let mut f = |x: &FootState| -> FootState {
             let (q, dq) = split(x);
             let ddq = model
-                .motion(phase, &q, &dq, &u)
-                .map(|m| m.ddq)
+                .accelerations(phase, &q, &dq, &u)
+                .map(|(ddq, _)| ddq)
                 .unwrap_or_else(|| DVector::from_element(DOF, f64::NAN));
             join(&dq, &ddq)
         };

@@ -325,14 +325,7 @@ impl Feet {
     /// must apply about the toe to hold it (the last row of (10.1) with `q_N'' = 0`), whence
     /// the centre of pressure `λ / F_N`. `None` if `D_a` is singular.
     pub fn flat(&self, q: &DVector<f64>, dq: &DVector<f64>, u: &DVector<f64>) -> Option<Motion> {
-        let d = self.tree.mass_matrix(q);
-        let rhs = self.forces(q, dq, u);
-        let n = INPUTS;
-        let da = d.view((0, 0), (n, n)).clone_owned();
-        let ddq_a = da.cholesky()?.solve(&rhs.rows(0, n).clone_owned());
-        let lambda = (d.view((SOLE, 0), (1, n)) * &ddq_a)[0] - rhs[SOLE];
-        let mut ddq = DVector::zeros(DOF);
-        ddq.rows_mut(0, n).copy_from(&ddq_a);
+        let (ddq, lambda) = self.accelerations(Phase::Flat, q, dq, u)?;
         let mut motion = self.ground(q, dq, ddq, u, None);
         motion.cop = lambda / motion.force.y;
         Some(motion)
@@ -340,12 +333,33 @@ impl Feet {
 
     /// The underactuated phase, (10.1)–(10.2): the toe a pivot, `q'' = D⁻¹ (B u − C q' − G)`.
     pub fn roll(&self, q: &DVector<f64>, dq: &DVector<f64>, u: &DVector<f64>) -> Option<Motion> {
-        let ddq = self
-            .tree
-            .mass_matrix(q)
-            .cholesky()?
-            .solve(&self.forces(q, dq, u));
+        let (ddq, _) = self.accelerations(Phase::Roll, q, dq, u)?;
         Some(self.ground(q, dq, ddq, u, Some(0.0)))
+    }
+
+    /// The phase's `q''` and the ground's moment about the toe (`λ`, zero while rolling),
+    /// without the ground's force: what the integrator needs at each stage.
+    pub fn accelerations(
+        &self,
+        phase: Phase,
+        q: &DVector<f64>,
+        dq: &DVector<f64>,
+        u: &DVector<f64>,
+    ) -> Option<(DVector<f64>, f64)> {
+        let d = self.tree.mass_matrix(q);
+        let rhs = self.forces(q, dq, u);
+        match phase {
+            Phase::Flat => {
+                let n = INPUTS;
+                let da = d.view((0, 0), (n, n)).clone_owned();
+                let ddq_a = da.cholesky()?.solve(&rhs.rows(0, n).clone_owned());
+                let lambda = (d.view((SOLE, 0), (1, n)) * &ddq_a)[0] - rhs[SOLE];
+                let mut ddq = DVector::zeros(DOF);
+                ddq.rows_mut(0, n).copy_from(&ddq_a);
+                Some((ddq, lambda))
+            }
+            Phase::Roll => Some((d.cholesky()?.solve(&rhs), 0.0)),
+        }
     }
 
     /// The phase's motion.

@@ -8,19 +8,7 @@ fn feet7() -> Feet {
     Feet::load("feet7").unwrap()
 }
 
-/// A deterministic stream of numbers in [-1, 1) (xorshift).
-struct Numbers(u64);
-impl Numbers {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
-    fn vector(&mut self, n: usize, scale: f64) -> DVector<f64> {
-        DVector::from_fn(n, |_, _| scale * self.next())
-    }
-}
+use crate::robot::testing::Numbers;
 
 /// A flat-footed pose near standing: small joint angles, the sole at π.
 fn flat_state(rng: &mut Numbers) -> (DVector<f64>, DVector<f64>) {

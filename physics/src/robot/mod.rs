@@ -14,6 +14,8 @@
 //! [`Params::RABBIT`].
 
 pub mod file;
+#[cfg(test)]
+pub(crate) mod testing;
 pub mod tree;
 
 pub use file::{ContactSpec, JointSpec, LegsSpec, LinkSpec, RobotFile};

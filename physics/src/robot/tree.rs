@@ -398,19 +398,7 @@ mod tests {
         Robot::load(&path).unwrap()
     }
 
-    /// A deterministic stream of numbers in [-1, 1) (xorshift).
-    struct Numbers(u64);
-    impl Numbers {
-        fn next(&mut self) -> f64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-        }
-        fn vector(&mut self, n: usize, scale: f64) -> DVector<f64> {
-            DVector::from_fn(n, |_, _| scale * self.next())
-        }
-    }
+    pub(crate) use crate::robot::testing::Numbers;
 
     fn max_abs(m: &DMatrix<f64>) -> f64 {
         m.iter().fold(0.0, |a, v| a.max(v.abs()))
