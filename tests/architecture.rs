@@ -24,7 +24,14 @@ const CRATES: &[&str] = &[
 ];
 
 /// `walker-control`'s layers, lowest first: a module may import its own layer and those below.
-const CONTROL_LAYERS: &[&str] = &["gait", "controllers", "scenario", "stability", "design"];
+const CONTROL_LAYERS: &[&str] = &[
+    "gait",
+    "controllers",
+    "scenario",
+    "stability",
+    "design",
+    "feet",
+];
 
 /// Crates a front end may link and the library must not.
 const UI_CRATES: &[&str] = &["bevy", "winit", "wgpu", "egui", "naga"];

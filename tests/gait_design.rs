@@ -416,7 +416,8 @@ mod feet {
         let run = walker_sim::feet::run(&model, &gait, 30, 1.0).unwrap();
         assert!(run.outcome.walked(), "{}", run.report);
         let r = &run.report;
-        assert_eq!(r.step_times.len(), 29);
+        assert_eq!(r.step_times.len(), 30, "every step, the last too");
+        assert_eq!(r.flat_times.len(), 30);
         for (t, l) in r.step_times.iter().zip(&r.step_lengths) {
             assert!((t / r.orbit_step_time - 1.0).abs() < 5e-3, "{r}");
             assert!((l / r.orbit_step_length - 1.0).abs() < 5e-3, "{r}");

@@ -729,6 +729,69 @@ fn bad_robot_files_are_refused_naming_the_file_and_field() {
     println!("bad robot files: {} cases", 3 * cases.len() + 1);
 }
 
+/// A robot with feet runs only what it can: the point-foot flags are refused, not silently
+/// dropped; a gait with no orbit the robot can walk, one for another robot, or a malformed
+/// foot is one line and exit 2.
+#[test]
+fn a_robot_with_feet_refuses_what_it_cannot_run() {
+    for flags in [
+        &["--push", "40"][..],
+        &["--noise", "5", "--seed", "3"],
+        &["--controller", "mpc"],
+        &["--torso-mass-scale", "2"],
+        &["--scenario", "assets/scenarios/book-7.4.2.toml"],
+        &["--csv", "/tmp/never.csv"],
+    ] {
+        let mut args = vec!["simulate", "--robot", "feet7", "--steps", "2"];
+        args.extend_from_slice(flags);
+        let run = refused(&args, "not yet for a robot with feet");
+        assert!(run.stderr.contains(flags[0]), "{}", run.stderr);
+    }
+    refused(
+        &["poincare", "--robot", "feet7", "--controller", "mpc"],
+        "--controller not yet for a robot with feet",
+    );
+    refused(
+        &["optimize", "--robot", "feet7", "--hip-limit", "60"],
+        "--hip-limit not yet for a robot with feet",
+    );
+    let dir = folder("feet");
+    let gait = std::fs::read_to_string(repo().join("assets/gaits/feet7-1.0.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&gait).unwrap();
+    v["gamma"] = serde_json::json!([1e-300, 1e-300, 1e-300, 1e-300, 1e-300, 1e-300]);
+    let slow = raw_file(&dir, "no-orbit.json", v.to_string().as_bytes());
+    refused(
+        &["simulate", "--robot", "feet7", "--gait", &slow],
+        "has no orbit robot `feet7` can walk",
+    );
+    let thesis = repo().join("assets/gaits/thesis.json");
+    // RABBIT's gait is not a gait with feet: the file is named.
+    refused(
+        &[
+            "simulate",
+            "--robot",
+            "feet7",
+            "--gait",
+            thesis.to_str().unwrap(),
+        ],
+        "thesis.json",
+    );
+    let feet7 = std::fs::read_to_string(repo().join("assets/robots/feet7.toml")).unwrap();
+    let across = raw_file(
+        &dir,
+        "across.toml",
+        feet7
+            .replace("at = [0.10, 0.0]", "at = [0.0, 0.05]")
+            .replace("at = [-0.06, 0.0]", "at = [0.0, -0.05]")
+            .as_bytes(),
+    );
+    refused(
+        &["simulate", "--robot", &across],
+        "the toe is the contact farther along the link's axis",
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn bad_scenario_files_are_refused_naming_the_field() {
     let dir = folder("scenarios");

@@ -155,7 +155,52 @@ fn option_value<T: serde::de::DeserializeOwned>(
         .map_err(|_| anyhow::anyhow!("--{flag}: `{value}` is not one of {accepted}"))
 }
 
+impl MpcFlags {
+    /// The flags given, by name.
+    pub fn given(&self) -> Vec<&'static str> {
+        let set = [
+            ("--mpc-horizon", self.mpc_horizon.is_some()),
+            ("--mpc-prediction", self.mpc_prediction.is_some()),
+            ("--mpc-inner", self.mpc_inner.is_some()),
+            ("--mpc-sensitivity", self.mpc_sensitivity.is_some()),
+            ("--mpc-through-impact", self.mpc_through_impact),
+            ("--mpc-friction-cone", self.mpc_friction_cone.is_some()),
+            ("--mpc-qp", self.mpc_qp.is_some()),
+        ];
+        set.iter().filter(|(_, s)| *s).map(|(n, _)| *n).collect()
+    }
+}
+
 impl RunArgs {
+    /// The flags given that only a point-foot run (RABBIT's shape) reads: a robot with feet
+    /// refuses them rather than run without them.
+    pub fn point_foot_flags(&self) -> Vec<&'static str> {
+        let set = [
+            ("--scenario", self.scenario.is_some()),
+            ("--controller", self.controller.is_some()),
+            ("--torso-mass-scale", self.torso_mass_scale.is_some()),
+            ("--push", self.push.is_some()),
+            ("--push-step", self.push_step != 0),
+            ("--noise", self.noise.is_some()),
+            ("--seed", self.seed.is_some()),
+            ("--dq5", self.dq5.is_some()),
+            ("--dq5dot", self.dq5dot.is_some()),
+            ("--enforce-friction", self.enforce_friction),
+            ("--pinned-foot", self.pinned_foot),
+            ("--stride", self.stride.is_some()),
+            ("--stride-kp", self.stride_kp.is_some()),
+            ("--stride-ki", self.stride_ki.is_some()),
+            ("--speed-target", self.speed_target.is_some()),
+            ("--lean", self.lean),
+            ("--lean-max", self.lean_max.is_some()),
+            ("--phase", self.phase.is_some()),
+        ];
+        let mut given: Vec<&'static str> =
+            set.iter().filter(|(_, s)| *s).map(|(n, _)| *n).collect();
+        given.extend(self.mpc.given());
+        given
+    }
+
     /// The scenario file (or the default) with the flags applied.
     pub fn scenario(&self) -> Result<Scenario> {
         let mut s = match &self.scenario {

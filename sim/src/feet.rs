@@ -23,10 +23,10 @@ fn analysis(message: &str) -> Error {
 /// The model of `path` if it is a walker with feet (not of RABBIT's shape); `None` for a
 /// five-link robot or parameter file.
 pub fn footed(path: &Path) -> Result<Option<Feet>> {
-    let is_robot = path.extension().is_some_and(|e| e == "toml")
-        && crate::physics::text::read_text(path)
-            .map(|t| t.contains("[[link]]"))
-            .unwrap_or(false);
+    // A robot file (whatever its name) has links; a five-link parameter file has none.
+    let is_robot = crate::physics::text::read_text(path)
+        .map(|t| t.contains("[[link]]"))
+        .unwrap_or(false);
     if !is_robot {
         return Ok(None);
     }
@@ -84,6 +84,21 @@ pub fn load_gait(model: &Feet, gait: Option<&Path>) -> Result<FeetGait> {
     Ok(gait)
 }
 
+/// The gait's periodic orbit, if it has one the robot can walk (every momentum positive).
+fn orbit(model: &Feet, gait: &FeetGait) -> Result<Orbit> {
+    match Orbit::new(model, gait, 200) {
+        Some(o) if o.exists => Ok(o),
+        Some(_) => Err(analysis(&format!(
+            "gait `{}` has no orbit robot `{}` can walk: its momentum does not stay positive \
+             through the step (ζ ≤ 0), or a quantity is not finite",
+            gait.name, model.name
+        ))),
+        None => Err(analysis(
+            "the gait's orbit is undefined (a singular impact)",
+        )),
+    }
+}
+
 /// How a run of a walker with feet went, step by step.
 #[derive(Debug, Clone, Serialize)]
 pub struct FeetRunReport {
@@ -95,7 +110,7 @@ pub struct FeetRunReport {
     /// The orbit's step time, length and speed (the designed gait).
     pub orbit_step_time: f64,
     pub orbit_step_length: f64,
-    /// Each step's duration and length (the last, unfinished one left out).
+    /// Each finished step's duration and length (a step a fall cut short left out).
     pub step_times: Vec<f64>,
     pub step_lengths: Vec<f64>,
     /// Each step's flat phase, s.
@@ -152,8 +167,7 @@ pub fn controller(model: &Feet, gait: &FeetGait) -> FeetHzd {
 /// Runs `steps` steps from the gait's orbit, its velocities scaled by `scale` (1: on the
 /// orbit).
 pub fn run(model: &Feet, gait: &FeetGait, steps: usize, scale: f64) -> Result<FeetRun> {
-    let orbit =
-        Orbit::new(model, gait, 200).ok_or_else(|| analysis("the gait's orbit is undefined"))?;
+    let orbit = orbit(model, gait)?;
     let mut x0 = orbit.x_plus;
     for v in x0.as_mut_slice()[DOF..].iter_mut() {
         *v *= scale;
@@ -162,24 +176,24 @@ pub fn run(model: &Feet, gait: &FeetGait, steps: usize, scale: f64) -> Result<Fe
         steps,
         ..FootConfig::default()
     };
-    let sim = FootedSim::new(model.clone(), config, x0);
-    let (samples, outcome) = sim.run(&mut controller(model, gait));
+    let mut sim = FootedSim::new(model.clone(), config, x0);
+    let outcome = sim.run(&mut controller(model, gait));
+    let samples = std::mem::take(&mut sim.samples);
+    // Each finished step: from the previous impact (or the start) to its own; flat until
+    // the roll's first sample (the switch is located, so a period starts there).
     let mut step_times = Vec::new();
     let mut step_lengths = Vec::new();
     let mut flat_times = Vec::new();
-    let mut start = 0;
-    for i in 1..samples.len() {
-        if samples[i].step != samples[i - 1].step {
-            let (a, b) = (&samples[start], &samples[i]);
-            step_times.push(b.t - a.t);
-            step_lengths.push(b.stance_x - a.stance_x);
-            let flat = samples[start..i]
-                .iter()
-                .filter(|s| s.phase == crate::physics::feet::Phase::Flat)
-                .count();
-            flat_times.push(flat as f64 * config.control_period);
-            start = i;
-        }
+    let (mut t0, mut x0) = (0.0, 0.0);
+    for (k, landing) in sim.impacts.iter().enumerate() {
+        step_times.push(landing.t - t0);
+        step_lengths.push(landing.stance_x - x0);
+        let roll = samples
+            .iter()
+            .find(|s| s.step == k && s.phase == crate::physics::feet::Phase::Roll)
+            .map_or(landing.t, |s| s.t);
+        flat_times.push(roll - t0);
+        (t0, x0) = (landing.t, landing.stance_x);
     }
     let flat = samples
         .iter()
@@ -278,8 +292,7 @@ const MAP: [usize; 13] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12];
 /// Finds the closed loop's fixed point by iterating the stride map from the orbit, then its
 /// Jacobian by central differences.
 pub fn poincare(model: &Feet, gait: &FeetGait) -> Result<FeetPoincareReport> {
-    let orbit =
-        Orbit::new(model, gait, 200).ok_or_else(|| analysis("the gait's orbit is undefined"))?;
+    let orbit = orbit(model, gait)?;
     let mut x = orbit.x_plus;
     let mut residual = f64::INFINITY;
     for _ in 0..60 {

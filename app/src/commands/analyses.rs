@@ -285,6 +285,23 @@ pub fn stride_direction(a: &StrideDirectionArgs, out: &mut dyn Write) -> Result<
 /// `walker poincare`.
 pub fn poincare(a: &PoincareArgs, out: &mut dyn Write) -> Result<()> {
     if let Some(model) = walker_sim::feet::footed_robot(a.params.as_deref())? {
+        let mut unused = a.mpc.given();
+        if a.controller != "ctpd" {
+            unused.push("--controller");
+        }
+        if a.torso_mass_scale != 1.0 {
+            unused.push("--torso-mass-scale");
+        }
+        if a.method != "both" {
+            unused.push("--method");
+        }
+        if !unused.is_empty() {
+            bail!(
+                "{} not yet for a robot with feet (robot `{}`: --gait and --json are)",
+                unused.join(", "),
+                model.name
+            );
+        }
         let gait = walker_sim::feet::load_gait(&model, a.gait.as_deref())?;
         let report = walker_sim::feet::poincare(&model, &gait)?;
         return print(&report, a.json, out);

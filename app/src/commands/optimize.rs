@@ -149,17 +149,32 @@ pub fn optimize(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> R
 /// A walker with feet: book §10.5's design ([`walker_sim::feet::optimize`]). It reads
 /// `--speed`, `--mu`, `--min-hip-height`, `--samples` (half of it in each phase),
 /// `--max-iterations`, `--name`, `--out`, `--json`, `--quiet`; the point-foot design's other
-/// flags (step length, hip and knee limits: the robot file's torque limits hold) are not
-/// used, and `--from` is refused.
+/// flags (step length, hip and knee limits: the robot file's torque limits hold, `--from`)
+/// are refused when given.
 fn optimize_feet(
     a: &OptimizeArgs,
     model: &walker_sim::physics::feet::Feet,
     out: &mut dyn Write,
     err: &mut dyn Write,
 ) -> Result<bool> {
-    if a.from.is_some() {
+    let unused: Vec<&str> = [
+        ("--from", a.from.is_some()),
+        ("--step-length", a.step_length != "0.4"),
+        ("--hip-limit", a.hip_limit != 75.0),
+        ("--knee-limit", a.knee_limit != 50.0),
+        ("--min-normal-force", a.min_normal_force != 50.0),
+        ("--swing-clearance", a.swing_clearance != 0.04),
+        ("--max-torso-lean", a.max_torso_lean.is_some()),
+        ("--no-refine", a.no_refine),
+    ]
+    .iter()
+    .filter(|(_, given)| *given)
+    .map(|(name, _)| *name)
+    .collect();
+    if !unused.is_empty() {
         anyhow::bail!(
-            "--from is not yet supported for a robot with feet (robot `{}`)",
+            "{} not yet for a robot with feet (robot `{}`; its torque limits are its file's)",
+            unused.join(", "),
             model.name
         );
     }

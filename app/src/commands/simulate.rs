@@ -82,9 +82,14 @@ fn simulate_feet(
     model: &walker_sim::physics::feet::Feet,
     out: &mut dyn Write,
 ) -> Result<()> {
+    let mut unused = a.run.point_foot_flags();
     if a.csv.is_some() {
+        unused.push("--csv");
+    }
+    if !unused.is_empty() {
         bail!(
-            "--csv is not yet written for a robot with feet (robot `{}`)",
+            "{} not yet for a robot with feet (robot `{}`: --gait, --steps and --json are)",
+            unused.join(", "),
             model.name
         );
     }

@@ -77,6 +77,10 @@ pub struct Orbit {
     pub impact: FootImpact,
     /// The post-impact state of the orbit (the start of a step).
     pub x_plus: FootState,
+    /// Whether the robot can walk the orbit: `ζ > 0` at every sample of both phases
+    /// (HGW3.F, (10.87); where it is not, the samples take `ζ` as a tiny positive number so
+    /// that a design can still measure how far off it is), and every quantity finite.
+    pub exists: bool,
     /// The pre-impact state of the orbit.
     pub x_minus: FootState,
 }
@@ -171,6 +175,7 @@ impl Orbit {
         let mut time = 0.0;
         let mut cost = 0.0;
         let mut flat_time = 0.0;
+        let mut exists = true;
         for phase in [Phase::Flat, Phase::Roll] {
             let mut last: Option<(f64, f64, f64)> = None; // θ, 1/θ', Σ|λ u|
             for i in 0..=n {
@@ -191,6 +196,7 @@ impl Orbit {
                 let d = t.mass_matrix(&on.q);
                 let dl = &d * &on.lambda;
                 let inertia = dl[row];
+                exists &= zeta > 0.0 && inertia.is_finite() && inertia != 0.0;
                 let rate = (2.0 * zeta.max(1e-9)).sqrt() / inertia.abs().max(1e-12);
                 let dq = rates(&on, rate);
                 let c1 = t.coriolis(&on.q, &on.lambda);
@@ -248,7 +254,14 @@ impl Orbit {
         let x_minus = join(&last.q, &last.dq);
         let x_plus = join(&impact.q, &impact.dq);
         let span_a = g.theta_a[1] - g.theta_a[0];
+        exists &= time.is_finite()
+            && time > 0.0
+            && step_length.is_finite()
+            && step_length > 0.0
+            && cost.is_finite()
+            && x_plus.iter().chain(x_minus.iter()).all(|v| v.is_finite());
         Some(Orbit {
+            exists,
             delta_au: q.delta_au,
             delta_ua: q.delta_ua,
             v_roll_minus,

@@ -72,6 +72,15 @@ pub struct FootSample {
     pub stance_x: f64,
 }
 
+/// An impact of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Landing {
+    pub t: f64,
+    /// The new stance toe's `x` in the world (m).
+    pub stance_x: f64,
+    pub impact: super::impact::FootImpact,
+}
+
 /// Settings of one run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FootConfig {
@@ -107,8 +116,8 @@ pub struct FootedSim {
     pub model: Feet,
     pub config: FootConfig,
     pub samples: Vec<FootSample>,
-    /// Each impact, as it happened.
-    pub impacts: Vec<super::impact::FootImpact>,
+    /// Each impact, as it happened, with its time and the new stance toe's `x`.
+    pub impacts: Vec<Landing>,
     x: FootState,
     phase: Phase,
     t: f64,
@@ -275,7 +284,7 @@ impl FootedSim {
             controller.on_impact(self.t, &self.x);
         }
         let (q, _) = split(&self.x);
-        if model_hip(&self.model, &q).y < self.config.min_hip_height {
+        if self.model.tree.root_point(&q).y < self.config.min_hip_height {
             return self.fall(FallReason::HipLow);
         }
         if self.t - self.step_start > self.config.max_step_time {
@@ -326,8 +335,12 @@ impl FootedSim {
         }
         self.x = join(&impact.q, &impact.dq);
         self.landed = impact.q[SOLE];
-        self.impacts.push(impact);
         self.stance_x += toe.x;
+        self.impacts.push(Landing {
+            t: self.t,
+            stance_x: self.stance_x,
+            impact,
+        });
         self.step += 1;
         self.step_start = self.t;
         self.phase = Phase::Flat;
@@ -338,17 +351,13 @@ impl FootedSim {
         None
     }
 
-    /// Runs to the end (at most `max_step_time` per step).
-    pub fn run(mut self, controller: &mut dyn FootController) -> (Vec<FootSample>, Outcome) {
+    /// Runs to the end (at most `max_step_time` per step); the records stay in `samples`
+    /// and `impacts`.
+    pub fn run(&mut self, controller: &mut dyn FootController) -> Outcome {
         loop {
             if let Some(outcome) = self.tick(controller) {
-                return (self.samples, outcome);
+                return outcome;
             }
         }
     }
-}
-
-/// The hip (the torso's proximal point) relative to the stance toe.
-pub fn model_hip(model: &Feet, q: &DVector<f64>) -> Vec2 {
-    model.tree.root_point(q)
 }

@@ -82,7 +82,7 @@ pub struct Feet {
     pub ankle: Vec2,
     /// `q_N − θ_foot`: the sole's angle (toe to heel) less the foot link's axis angle.
     shift: f64,
-    /// The foot's mass and its centre of mass's weight (for (10.24)).
+    /// The foot's mass (for (10.24)).
     foot_mass: f64,
     /// Where each coordinate goes when the legs swap (the pairs' two members exchange).
     swap: [usize; DOF],
@@ -144,10 +144,17 @@ impl Feet {
                 ));
             }
             let (toe, heel) = if a.at[0] >= b.at[0] { (a, b) } else { (b, a) };
-            if toe.at[0] - heel.at[0] < 1e-3 {
+            if (toe.at[0] - heel.at[0]).hypot(toe.at[1] - heel.at[1]) < 1e-3 {
                 return Err(format!(
                     "robot `{name}`: the foot `{}` is shorter than 1 mm",
                     a.link
+                ));
+            }
+            if toe.at[0] == heel.at[0] {
+                return Err(format!(
+                    "robot `{name}`: on the foot `{}` the toe is the contact farther along the \
+                     link's axis, and `{}` and `{}` are equally far",
+                    a.link, a.name, b.name
                 ));
             }
             Ok(Foot {
@@ -374,14 +381,6 @@ impl Feet {
             Phase::Flat => self.flat(q, dq, u),
             Phase::Roll => self.roll(q, dq, u),
         }
-    }
-
-    /// The kinetic and potential energy (J).
-    pub fn energy(&self, q: &DVector<f64>, dq: &DVector<f64>) -> (f64, f64) {
-        let t = &self.tree;
-        let kinetic = 0.5 * dq.dot(&(t.mass_matrix(q) * dq));
-        let potential = t.mass() * t.gravity_acceleration() * t.centre_of_mass(q).y;
-        (kinetic, potential)
     }
 }
 

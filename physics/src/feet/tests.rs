@@ -208,12 +208,13 @@ fn a_flat_foot_stands_and_a_limp_robot_falls() {
         max_step_time: 1.0,
         ..FootConfig::default()
     };
-    let sim = FootedSim::new(m.clone(), config, x0);
+    let mut sim = FootedSim::new(m.clone(), config, x0);
     let mut stand = Stand {
         model: m.clone(),
         pose: pose.clone(),
     };
-    let (samples, outcome) = sim.run(&mut stand);
+    let outcome = sim.run(&mut stand);
+    let samples = &sim.samples;
     assert!(
         matches!(
             outcome,
@@ -244,6 +245,6 @@ fn a_flat_foot_stands_and_a_limp_robot_falls() {
             }
         }
     }
-    let (_, outcome) = FootedSim::new(m, config, x0).run(&mut Limp);
+    let outcome = FootedSim::new(m, config, x0).run(&mut Limp);
     assert!(matches!(outcome, Outcome::Fell { .. }), "{outcome}");
 }
