@@ -111,6 +111,9 @@ class RobotFile:
         return self.P @ np.asarray(q, dtype=float) + self.c
 
 
+MUJOCO_LEAST_MASS = 1e-12
+
+
 def _num(x: float) -> str:
     return repr(float(x))
 
@@ -135,6 +138,9 @@ class MujocoRobot:
                 pos = f.local(parent, *f.joint_on(joint, parent))
             cx, cz = f.local(link, l["com"], 0.0)
             i = _num(l["inertia"])
+            # MuJoCo refuses a moving body lighter than mjMINVAL (1e-15 kg): a massless link
+            # (rabbit-feet's feet) weighs 1e-12 kg here, which changes D by less than 1e-12.
+            mass = _num(max(l["mass"], MUJOCO_LEAST_MASS))
             sites = "".join(
                 f'<site name="{c["name"]}" pos="{_num(f.local(link, *c["at"])[0])} 0 '
                 f'{_num(f.local(link, *c["at"])[1])}"/>'
@@ -145,7 +151,7 @@ class MujocoRobot:
                 parent,
                 f'<body name="{link}" pos="{_num(pos[0])} 0 {_num(pos[1])}">'
                 f'<joint name="to-{link}" type="hinge" axis="0 -1 0"/>'
-                f'<inertial pos="{_num(cx)} 0 {_num(cz)}" mass="{_num(l["mass"])}" '
+                f'<inertial pos="{_num(cx)} 0 {_num(cz)}" mass="{mass}" '
                 f'diaginertia="{i} {i} {i}"/>{sites}',
             )
 

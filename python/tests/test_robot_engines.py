@@ -2,7 +2,8 @@
 file, ``physics/src/robot/tree.rs``) against MuJoCo and Pinocchio models built from the same
 file by ``robot_engines.py``, pinned at a contact, at 1000 random states: D, C q' + G, G, and
 every contact's position and Jacobian, to 1e-9 (book Table 10.1's ``feet7``, RABBIT's file,
-and ``feet7`` with its ankles above the sole, so that the pinned toe is off its link's axis)."""
+``feet7`` with its ankles above the sole, so that the pinned toe is off its link's axis, and
+§11.4's ``rabbit-feet``, whose massless feet the engines must accept)."""
 
 import pathlib
 
@@ -32,10 +33,12 @@ def cases(raised):
         (ROBOTS / "feet7.toml", "heel-2"),
         (ROBOTS / "rabbit.toml", "foot-1"),
         (raised, "toe-1"),
+        (ROBOTS / "rabbit-feet.toml", "toe-1"),
+        (ROBOTS / "rabbit-feet.toml", "heel-2"),
     ]
 
 
-@pytest.mark.parametrize("case", range(4))
+@pytest.mark.parametrize("case", range(6))
 def test_any_robot_file_agrees_with_mujoco_and_pinocchio(case, raised_ankles):
     path, pinned = cases(raised_ankles)[case]
     ours = walker.RobotTree(str(path), pinned=pinned)

@@ -56,6 +56,31 @@ fn feet7_is_measured_as_book_fig_10_3() {
     assert!((hip - Vec2::new(-0.10, 0.8)).amax() < 1e-12, "{hip}");
 }
 
+/// Book §11.4: RABBIT with massless 28 cm feet, the ankle 0.20 m behind the toe and 0.08 m
+/// above the sole; its mass is RABBIT's (thesis Table 2.1: 32 kg).
+#[test]
+fn rabbit_feet_is_book_section_11_4() {
+    let m = Feet::load("rabbit-feet").unwrap();
+    assert!((m.sole - 0.28).abs() < 1e-15);
+    assert!(
+        (m.ankle - Vec2::new(-0.20, 0.08)).amax() < 1e-15,
+        "{}",
+        m.ankle
+    );
+    assert!((m.tree.mass() - 32.0).abs() < 1e-12);
+    assert_eq!(m.foot_mass, 0.0);
+    let q = m.flat_pose();
+    let (toe, heel) = m.toe_heel(0, &q);
+    assert!(toe.amax() < 1e-15);
+    assert!((heel - Vec2::new(-0.28, 0.0)).amax() < 1e-15);
+    // The flat phase's D_a stays positive definite with a massless swing foot.
+    let mut rng = Numbers(114);
+    for _ in 0..100 {
+        let (q, dq) = flat_state(&mut rng);
+        assert!(m.flat(&q, &dq, &DVector::zeros(INPUTS)).is_some());
+    }
+}
+
 /// Book (10.24): in the fully actuated phase the foot-rotation indicator is the centre of
 /// pressure, the ground's moment about the toe over its normal force.
 #[test]
