@@ -442,6 +442,89 @@ mod feet {
         assert!(r.max_torque <= 150.0);
     }
 
+    /// Book §10.8 (Table 10.2, Figs. 10.13–10.15): a flat-footed gait whose impact gains
+    /// momentum, `δ_a^a > 1` (10.116), is unstable ((10.118a) fails) although its FRI stays
+    /// strictly inside the foot, so that the ZMP criterion would call it stable. Ours is
+    /// designed to the book's `δ_a^a = 1.266` (`walker optimize --robot feet7 --flat-footed
+    /// --ankle-law shaping --min-slope 1.6028`). Its orbit's fixed point is (10.117); started
+    /// at 99.5 % of its velocities (Fig. 10.14) it slows step after step and falls, the FRI
+    /// inside the foot throughout (Fig. 10.13); and the simulated map's slope is (10.115)'s
+    /// `(δ_a^a)²`: with the torques held for 0.1 ms, the ratio of successive errors of `ζ_a+`
+    /// tends to it (the 1 ms hold of the default loses about 1 % of `ζ` a step, which is
+    /// why the orbit itself is left within a few steps).
+    #[test]
+    fn a_flat_footed_gait_with_delta_above_one_diverges_although_its_fri_stays_in_the_foot() {
+        use walker_sim::physics::feet::hybrid::{FootConfig, FootedSim};
+        use walker_sim::physics::feet::{DOF, STANCE_ANKLE};
+        let model = feet7();
+        let path = repo().join("assets/gaits/feet7-flat-unstable-0.8.json");
+        let gait = FeetGait::load(&path).unwrap();
+        assert!(!gait.rolls());
+        let orbit = Orbit::new(&model, &gait, 400).unwrap();
+        assert!(orbit.exists);
+        assert!((orbit.delta_ua - 1.266).abs() < 1e-3, "{}", orbit.delta_ua);
+        let v_minus = -orbit.flat_offset;
+        let fixed = walker_sim::control::feet::orbit::flat_fixed_point(orbit.delta_ua, v_minus);
+        assert!((fixed / orbit.zeta_a_minus - 1.0).abs() < 1e-12);
+        // (10.118b) holds: the orbit exists; (10.118a) does not.
+        let d2 = orbit.delta_ua.powi(2);
+        assert!(d2 * v_minus / (1.0 - d2) + orbit.flat_least_start < 0.0);
+        assert!(d2 > 1.0);
+        println!(
+            "delta_a^a {:.4}, V(theta_a-) {:.1}, V^max {:.1}, zeta* {:.1}, speed {:.3}",
+            orbit.delta_ua, v_minus, orbit.flat_least_start, orbit.zeta_a_minus, orbit.speed
+        );
+
+        let run = walker_sim::feet::run(&model, &gait, 30, 0.995).unwrap();
+        assert!(!run.outcome.walked(), "{}", run.report);
+        let t = &run.report.step_times;
+        assert!(
+            t.len() >= 3 && t.windows(2).all(|w| w[1] > w[0]),
+            "{}",
+            run.report
+        );
+        assert!(*t.last().unwrap() > 1.3 * orbit.step_time, "{}", run.report);
+        for s in &run.samples {
+            assert!(
+                s.fri > -model.sole && s.fri < 0.0,
+                "FRI {} at {}",
+                s.fri,
+                s.t
+            );
+        }
+
+        let mut x0 = orbit.x_plus;
+        for v in x0.as_mut_slice()[DOF..].iter_mut() {
+            *v *= 0.995;
+        }
+        let config = FootConfig {
+            control_period: 1e-4,
+            steps: 30,
+            ..FootConfig::default()
+        };
+        let mut sim = FootedSim::new(model.clone(), config, x0);
+        sim.run(&mut walker_sim::feet::controller(&model, &gait));
+        let zeta = |x: &walker_sim::physics::feet::hybrid::FootState| {
+            let q = nalgebra::DVector::from_column_slice(&x.as_slice()[..DOF]);
+            let dq = nalgebra::DVector::from_column_slice(&x.as_slice()[DOF..]);
+            let sigma = (model.tree.mass_matrix(&q) * dq)[STANCE_ANKLE];
+            0.5 * sigma * sigma - orbit.zeta_a_plus
+        };
+        let errors: Vec<f64> = std::iter::once(zeta(&x0))
+            .chain(sim.impacts.iter().map(|l| {
+                zeta(
+                    &walker_sim::physics::feet::hybrid::FootState::from_iterator(
+                        l.impact.q.iter().chain(l.impact.dq.iter()).copied(),
+                    ),
+                )
+            }))
+            .collect();
+        assert!(errors.len() >= 4, "{errors:?}");
+        let ratios: Vec<f64> = errors.windows(2).map(|w| w[1] / w[0]).collect();
+        let last = *ratios.last().unwrap();
+        assert!((last - d2).abs() < 0.01, "ratios {ratios:?} against {d2}");
+    }
+
     /// Book §10.4.4: an exponentially stable orbit of the hybrid zero dynamics is
     /// exponentially stable in the full model. The closed loop's stride map (its fixed point
     /// by iteration, the Jacobian by central differences, the controller's switch located as

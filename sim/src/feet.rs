@@ -3,7 +3,6 @@
 
 use crate::control::design::nlp::{self, Hessian, SqpSettings, Status};
 use crate::control::feet::FeetGait;
-use crate::control::feet::controller::AnkleLaw;
 use crate::control::feet::controller::FeetHzd;
 use crate::control::feet::design::{self, DesignSpec};
 use crate::control::feet::orbit::Orbit;
@@ -161,7 +160,7 @@ pub struct FeetRun {
 
 /// The controller a gait runs under.
 pub fn controller(model: &Feet, gait: &FeetGait) -> FeetHzd {
-    FeetHzd::new(model.clone(), gait.clone(), AnkleLaw::ConvergenceRate, 20.0)
+    FeetHzd::new(model.clone(), gait.clone(), 20.0)
 }
 
 /// Runs `steps` steps from the gait's orbit, its velocities scaled by `scale` (1: on the
@@ -293,37 +292,68 @@ const MAP: [usize; 13] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12];
 /// Jacobian by central differences.
 pub fn poincare(model: &Feet, gait: &FeetGait) -> Result<FeetPoincareReport> {
     let orbit = orbit(model, gait)?;
+    let n = MAP.len();
+    let h = 1e-6;
+    let jacobian = |x: &FootState| -> Result<nalgebra::DMatrix<f64>> {
+        let mut jac = nalgebra::DMatrix::zeros(n, n);
+        for (c, &i) in MAP.iter().enumerate() {
+            let (mut up, mut down) = (*x, *x);
+            up[i] += h;
+            down[i] -= h;
+            let (pu, pd) = (
+                stride(model, gait, &up).ok_or_else(|| analysis("a perturbed step fell"))?,
+                stride(model, gait, &down).ok_or_else(|| analysis("a perturbed step fell"))?,
+            );
+            for (r, &j) in MAP.iter().enumerate() {
+                jac[(r, c)] = (pu[j] - pd[j]) / (2.0 * h);
+            }
+        }
+        Ok(jac)
+    };
+    // Iterating the map finds a stable fixed point; an unstable one (book §10.8) runs away
+    // from it, and then Newton's method on P(x) − x takes over from the closest iterate.
     let mut x = orbit.x_plus;
-    let mut residual = f64::INFINITY;
+    let mut best = (f64::INFINITY, x);
     for _ in 0..60 {
-        let next =
-            stride(model, gait, &x).ok_or_else(|| analysis("the gait falls from its own orbit"))?;
-        residual = (next - x).amax();
+        let Some(next) = stride(model, gait, &x) else {
+            break;
+        };
+        let residual = (next - x).amax();
+        if residual < best.0 {
+            best = (residual, x);
+        }
+        if residual < 1e-10 || residual > 4.0 * best.0 {
+            break;
+        }
         x = next;
+    }
+    let (mut residual, mut x) = best;
+    for _ in 0..8 {
         if residual < 1e-10 {
             break;
         }
+        let jac = jacobian(&x)?;
+        let next =
+            stride(model, gait, &x).ok_or_else(|| analysis("the gait falls from its own orbit"))?;
+        let r = nalgebra::DVector::from_iterator(n, MAP.iter().map(|&i| next[i] - x[i]));
+        let a = jac - nalgebra::DMatrix::identity(n, n);
+        let dx = a
+            .lu()
+            .solve(&(-r))
+            .ok_or_else(|| analysis("the stride map's Jacobian less I is singular"))?;
+        for (c, &i) in MAP.iter().enumerate() {
+            x[i] += dx[c];
+        }
+        let next =
+            stride(model, gait, &x).ok_or_else(|| analysis("the gait falls from its own orbit"))?;
+        residual = (next - x).amax();
     }
     if residual.is_nan() || residual >= 1e-8 {
         return Err(analysis(&format!(
-            "the stride map's iteration did not settle on a fixed point (|P(x) - x| = {residual:.2e} after 60 steps)"
+            "the stride map did not settle on a fixed point (|P(x) - x| = {residual:.2e})"
         )));
     }
-    let h = 1e-6;
-    let n = MAP.len();
-    let mut jac = nalgebra::DMatrix::zeros(n, n);
-    for (c, &i) in MAP.iter().enumerate() {
-        let (mut up, mut down) = (x, x);
-        up[i] += h;
-        down[i] -= h;
-        let (pu, pd) = (
-            stride(model, gait, &up).ok_or_else(|| analysis("a perturbed step fell"))?,
-            stride(model, gait, &down).ok_or_else(|| analysis("a perturbed step fell"))?,
-        );
-        for (r, &j) in MAP.iter().enumerate() {
-            jac[(r, c)] = (pu[j] - pd[j]) / (2.0 * h);
-        }
-    }
+    let jac = jacobian(&x)?;
     let mut eigenvalues: Vec<f64> = jac.complex_eigenvalues().iter().map(|z| z.norm()).collect();
     eigenvalues.sort_by(|a, b| b.total_cmp(a));
     let max_eigenvalue = eigenvalues[0];
@@ -358,7 +388,8 @@ pub struct FeetDesignReport {
     pub flat_time: f64,
     /// (10.113), J/m.
     pub cost: f64,
-    /// (10.89)'s slope, `δ_a^u`, `δ_u^a`, `k_a`.
+    /// (10.89)'s slope, `δ_a^u`, `δ_u^a`, `k_a`; for a flat-footed gait (10.115)'s slope,
+    /// `δ_a^u = 1` and `δ_a^a` (10.116) in `delta_ua`.
     pub slope: f64,
     pub delta_au: f64,
     pub delta_ua: f64,
@@ -382,11 +413,21 @@ impl fmt::Display for FeetDesignReport {
             "speed {:.4} m/s: steps of {:.4} m in {:.4} s, flat for {:.4} s; cost (10.113) {:.2} J/m",
             self.speed, self.step_length, self.step_time, self.flat_time, self.cost
         )?;
-        writeln!(
-            f,
-            "restricted map (10.85): slope {:.4} (delta_a^u {:.4}, delta_u^a {:.4}, k_a {:.4})",
-            self.slope, self.delta_au, self.delta_ua, self.k_a
-        )
+        if self.gait.rolls() {
+            writeln!(
+                f,
+                "restricted map (10.85): slope {:.4} (delta_a^u {:.4}, delta_u^a {:.4}, k_a {:.4})",
+                self.slope, self.delta_au, self.delta_ua, self.k_a
+            )
+        } else {
+            writeln!(
+                f,
+                "flat-footed, restricted map (10.115): slope {:.4} (delta_a^a {:.4}){}",
+                self.slope,
+                self.delta_ua,
+                if self.slope > 1.0 { ": unstable" } else { "" }
+            )
+        }
     }
 }
 

@@ -65,6 +65,34 @@ pub struct OptimizeArgs {
     /// Stop after the design on `--samples`; by default it is refined on twice as many.
     #[arg(long)]
     pub no_refine: bool,
+    /// A robot with feet: a flat-footed gait (book §10.7), no toe roll.
+    #[arg(long)]
+    pub flat_footed: bool,
+    /// A robot with feet: the stance ankle's law while flat (book §10.4, §11.2).
+    #[arg(long, value_enum)]
+    pub ankle_law: Option<AnkleLawArg>,
+    /// A robot with feet, `--ankle-law fri`: the FRI's path, `START,END` in m from the toe,
+    /// linear in θ_a (book §11.4: -0.23,-0.08).
+    #[arg(long, allow_hyphen_values = true, value_name = "START,END")]
+    pub fri: Option<String>,
+    /// A robot with feet: the least slope of the stride map (above 1: the unstable gait of
+    /// book §10.8), in [0, 3].
+    #[arg(long, allow_hyphen_values = true)]
+    pub min_slope: Option<f64>,
+    /// A robot with feet: the fraction of each torque limit the orbit may use, in (0, 1].
+    #[arg(long, allow_hyphen_values = true)]
+    pub torque_margin: Option<f64>,
+}
+
+/// `--ankle-law`.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AnkleLawArg {
+    /// (10.74): the momentum tracks a Bézier ζ_a* at the rate k_a.
+    ConvergenceRate,
+    /// §10.4.2: a torque of θ_a alone, shaping the potential energy.
+    Shaping,
+    /// (11.8): the FRI follows --fri.
+    Fri,
 }
 
 impl OptimizeArgs {
@@ -104,6 +132,23 @@ impl OptimizeArgs {
 pub fn optimize(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<bool> {
     if let Some(model) = walker_sim::feet::footed_robot(a.params.as_deref())? {
         return optimize_feet(a, &model, out, err);
+    }
+    let feet_only: Vec<&str> = [
+        ("--flat-footed", a.flat_footed),
+        ("--ankle-law", a.ankle_law.is_some()),
+        ("--fri", a.fri.is_some()),
+        ("--min-slope", a.min_slope.is_some()),
+        ("--torque-margin", a.torque_margin.is_some()),
+    ]
+    .iter()
+    .filter(|(_, given)| *given)
+    .map(|(name, _)| *name)
+    .collect();
+    if !feet_only.is_empty() {
+        anyhow::bail!(
+            "{} only for a robot with feet (give --robot feet7 or rabbit-feet)",
+            feet_only.join(", ")
+        );
     }
     let request = a.request()?;
     if let Some(path) = &request.out {
@@ -199,10 +244,53 @@ fn optimize_feet(
     if let Some(path) = &a.out {
         walker_sim::files::check_writable("--out", path)?;
     }
+    use walker_sim::control::feet::AnkleLaw;
+    let fri = match &a.fri {
+        None => None,
+        Some(text) => {
+            let parts: Vec<Option<f64>> = text.split(',').map(|p| p.trim().parse().ok()).collect();
+            match parts[..] {
+                [Some(start), Some(end)]
+                    if start.is_finite()
+                        && end.is_finite()
+                        && (-model.sole..=0.0).contains(&start)
+                        && (-model.sole..=0.0).contains(&end) =>
+                {
+                    Some((start, end))
+                }
+                _ => anyhow::bail!(
+                    "--fri must be START,END in m from the toe, each in [{:.3}, 0] (robot `{}`'s \
+                     sole; got `{text}`)",
+                    -model.sole,
+                    model.name
+                ),
+            }
+        }
+    };
+    let law = match (a.ankle_law, fri) {
+        (None | Some(AnkleLawArg::ConvergenceRate), None) => AnkleLaw::ConvergenceRate,
+        (Some(AnkleLawArg::Shaping), None) => AnkleLaw::Shaping { torque: Vec::new() },
+        (Some(AnkleLawArg::Fri), Some((start, end))) => AnkleLaw::Fri { start, end },
+        (Some(AnkleLawArg::Fri), None) => anyhow::bail!("--ankle-law fri needs --fri START,END"),
+        (_, Some(_)) => anyhow::bail!("--fri is for --ankle-law fri"),
+    };
+    let min_slope = a.min_slope.unwrap_or(0.0);
+    if !(0.0..=3.0).contains(&min_slope) {
+        anyhow::bail!("--min-slope must be in [0, 3] (got {min_slope})");
+    }
+    let torque_margin = a.torque_margin.unwrap_or(1.0);
+    if !(torque_margin > 0.0 && torque_margin <= 1.0) {
+        anyhow::bail!("--torque-margin must be in (0, 1] (got {torque_margin})");
+    }
     let spec = walker_sim::control::feet::design::DesignSpec {
         speed: a.speed,
         mu: a.mu,
         min_hip_height: a.min_hip_height,
+        roll: !a.flat_footed,
+        law,
+        min_slope,
+        max_slope: if min_slope > 0.8 { 3.0 } else { 0.8 },
+        torque_margin,
         // Half the point-foot default: the orbit is sampled in each of two phases.
         samples: (a.samples / 2).clamp(8, 200),
         ..Default::default()

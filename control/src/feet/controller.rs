@@ -6,6 +6,7 @@
 //!   - the convergence-rate law (10.74), `u_A = −κ_2a + κ_1a (k_a (ζ_a − ζ_a*) + ζ_a*')`
 //!     (our `u_A` is the torque on the stance ankle's coordinate, so `κ_2a = −G_ankle`,
 //!     `κ_1a = 1 / I_a(θ_a)` taken on the manifold), or
+//!   - potential-energy shaping (§10.4.2), `u_A(θ_a)` given by the gait, or
 //!   - FRI tracking (11.8): the `u_A` that puts the FRI (10.24) at `p_FRI^d(θ_a)`; the FRI
 //!     is affine in `u_A` once the other torques follow (10.47), which is what (11.8)
 //!     writes as `γ_0/γ_2 + (γ_1/γ_2) σ_a²`; here the affine map is evaluated at the
@@ -13,11 +14,13 @@
 //!
 //!   and the five other torques track the outputs given it.
 //!
-//! The roll begins when `θ_a` reaches `θ_{a,0}⁻` (the gait's `θ_a-`): the torques jump to
+//! The law is the gait's ([`super::AnkleLaw`]) unless [`FeetHzd::with_law`] says otherwise.
+//! The roll begins when `θ_a` reaches `θ_{a,0}⁻` (the gait's `θ_a-`; a flat-footed gait
+//! never rolls): the torques jump to
 //! the roll's law (footnote 7), which puts the FRI ahead of the toe, and the foot rotates.
 //! Every torque is clipped to its joint's limit.
 
-use super::{FLAT_OUTPUTS, FeetGait, Phase};
+use super::{AnkleLaw, FLAT_OUTPUTS, FeetGait, Phase};
 use nalgebra::{DMatrix, DVector};
 use walker_physics::feet::hybrid::{FootCommand, FootController, FootState, FootTorques};
 use walker_physics::feet::{DOF, Feet, INPUTS, STANCE_ANKLE};
@@ -33,16 +36,6 @@ struct FlatFrame {
     ankle_column: DVector<f64>,
 }
 
-/// How the stance ankle's torque is chosen while the foot is flat.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum AnkleLaw {
-    /// (10.74) with the gait's `ζ_a*` and `k_a`.
-    ConvergenceRate,
-    /// (11.8): the FRI from `start` (m from the toe) at `θ_a+` to `end` at `θ_a-`, linear
-    /// in `θ_a` as §11.4's `p_FRI^d`.
-    Fri { start: f64, end: f64 },
-}
-
 /// The HZD controller of a gait with feet.
 #[derive(Debug, Clone)]
 pub struct FeetHzd {
@@ -55,17 +48,23 @@ pub struct FeetHzd {
 }
 
 impl FeetHzd {
-    /// With PD gains placing both poles of each output's error at `−ω` (`K_P = ω²`,
-    /// `K_D = 2ω`).
-    pub fn new(model: Feet, gait: FeetGait, law: AnkleLaw, omega: f64) -> FeetHzd {
+    /// The gait's law, with PD gains placing both poles of each output's error at `−ω`
+    /// (`K_P = ω²`, `K_D = 2ω`).
+    pub fn new(model: Feet, gait: FeetGait, omega: f64) -> FeetHzd {
         FeetHzd {
             model,
+            law: gait.ankle_law.clone(),
             gait,
-            law,
             kp: omega * omega,
             kd: 2.0 * omega,
             rolling: false,
         }
+    }
+
+    /// The same controller with another ankle law.
+    pub fn with_law(mut self, law: AnkleLaw) -> FeetHzd {
+        self.law = law;
+        self
     }
 
     /// Whether the controller has begun the roll this step.
@@ -145,7 +144,8 @@ impl FeetHzd {
         let t = &self.model.tree;
         let theta = frame.outputs.theta;
         let s = self.gait.normalised(Phase::Flat, theta).clamp(0.0, 1.0);
-        match self.law {
+        match &self.law {
+            AnkleLaw::Shaping { .. } => self.law.shaping(s).unwrap_or(0.0),
             AnkleLaw::ConvergenceRate => {
                 let sigma = (&frame.d * dq)[STANCE_ANKLE];
                 let zeta = 0.5 * sigma * sigma;
@@ -156,7 +156,7 @@ impl FeetHzd {
                     -frame.gravity[STANCE_ANKLE] - t.friction[STANCE_ANKLE] * dq[STANCE_ANKLE];
                 -kappa2 + (self.gait.k_a * (zeta - target) + slope) / inertia
             }
-            AnkleLaw::Fri { start, end } => {
+            &AnkleLaw::Fri { start, end } => {
                 let want = start + s * (end - start);
                 let fri = |u_a: f64| {
                     let u = self.flat_given(frame, u_a);
@@ -174,7 +174,9 @@ impl FeetHzd {
     pub fn torques(&mut self, x: &FootState, phase: Phase) -> DVector<f64> {
         let q = DVector::from_column_slice(&x.as_slice()[..DOF]);
         let dq = DVector::from_column_slice(&x.as_slice()[DOF..]);
-        if phase == Phase::Roll || super::phase_at(&self.model, &q) >= self.gait.theta_a[1] {
+        if phase == Phase::Roll
+            || (self.gait.rolls() && super::phase_at(&self.model, &q) >= self.gait.theta_a[1])
+        {
             self.rolling = true;
         }
         if self.rolling {
@@ -206,7 +208,7 @@ impl FootController for FeetHzd {
     }
 
     fn switching(&self, x: &FootState) -> f64 {
-        if self.rolling {
+        if self.rolling || !self.gait.rolls() {
             return f64::INFINITY;
         }
         let q = DVector::from_column_slice(&x.as_slice()[..DOF]);

@@ -4,20 +4,24 @@
 //! integration). Impact invariance ((10.103)–(10.110)) is built in by
 //! [`super::orbit::complete`], so every iterate has a hybrid zero dynamics.
 //!
-//! **Variables (63).** `α_2 .. α_6` of the five flat outputs (25), `β_2 .. β_6` of the six
-//! roll outputs (30), `γ_1 .. γ_5` of `ζ_a*` (5, in units of 1000 (kg m²/s)²), `θ_a-`,
-//! `θ_u-`, `k_a`.
+//! **Variables** (63 for a gait with a roll and the convergence-rate law). `α_2 .. α_6` of
+//! the five flat outputs (25), `β_2 .. β_6` of the six roll outputs (30, none for a
+//! flat-footed gait), the ankle law's: `γ_1 .. γ_5` of `ζ_a*` (5, in units of
+//! 1000 (kg m²/s)²) and `k_a` for (10.74), the shaping torque's Bézier coefficients (6, in
+//! units of 10 N m) for §10.4.2, none for the FRI law of (11.8) (its FRI is the spec's);
+//! `θ_a-`, and `θ_u-` with a roll.
 //!
 //! **Constraints**, each scaled to a unit of its own ([`Constraint`]): EC1 the speed
-//! (10.111); the landing foot flat and at the ground at `θ_u-` (HI3.F). IEC1 the map's slope
-//! (10.89) at most [`DesignSpec::max_slope`]; IEC2 friction (10.112) and IEC3 a positive
+//! (10.111); the landing foot flat and at the ground at the step's end (HI3.F). IEC1 the
+//! map's slope (10.89) between [`DesignSpec::min_slope`] (0; §10.8 asks for an unstable
+//! gait) and [`DesignSpec::max_slope`]; IEC2 friction (10.112) and IEC3 a positive
 //! normal force in both phases and in the landing impulse; IEC4 the swing sole above the
 //! ground; IEC5 the centre of pressure inside the sole with a margin while flat (10.114),
 //! the FRI ahead of the toe as the roll begins, the foot rolling (`q_N < π`) throughout the
 //! roll, the landing impulse inside the landing sole; IEC6 the old stance toe lifting after
 //! the impact; IEC7 knees flexed, ankles within reach, the hip high, the torso upright;
-//! IEC8 the torque limits. Also: `ζ_a* > 0` (10.87) and `ζ_u > 0`, virtual inertias of one
-//! sign (HGW3.F), phases of some length, `k_a ≤ 0`.
+//! IEC8 the torque limits. Also: `ζ_a* > 0` (10.87), `ζ_a > 0` and `ζ_u > 0` on the orbit
+//! ((10.118b)), virtual inertias of one sign (HGW3.F), phases of some length, `k_a ≤ 0`.
 //!
 //! **The start** is a stick-figure gait built by inverse kinematics (the hip advancing one
 //! step length at a constant height, the torso upright, the stance foot rolling over the
@@ -25,7 +29,7 @@
 //! Bézier polynomials.
 
 use super::orbit::{Orbit, complete};
-use super::{DEGREE, FLAT_OUTPUTS, FeetGait, MOMENTUM_DEGREE, ROLL_OUTPUTS, phase_at};
+use super::{AnkleLaw, DEGREE, FLAT_OUTPUTS, FeetGait, MOMENTUM_DEGREE, ROLL_OUTPUTS, phase_at};
 use crate::design::nlp::{self, Evaluation, Problem, SqpSettings, Status};
 use crate::gait::bezier;
 use nalgebra::{DMatrix, DVector};
@@ -42,6 +46,13 @@ pub struct DesignSpec {
     pub mu: f64,
     /// IEC1: the largest slope of the restricted map (10.89) (below 1: stable).
     pub max_slope: f64,
+    /// IEC1: the least slope (0; above 1 designs the unstable gait of §10.8).
+    pub min_slope: f64,
+    /// Whether the stance foot rolls on its toe (a flat-footed gait, §10.7, if not).
+    pub roll: bool,
+    /// The ankle law the gait is designed for; a shaping law's torque is a start, which the
+    /// design changes (only its degree is kept), an FRI law's profile is kept.
+    pub law: AnkleLaw,
     /// IEC5: the centre of pressure this far inside the sole's ends while flat (m).
     pub cop_margin: f64,
     /// IEC4: the swing sole's clearance at mid-step (m).
@@ -50,6 +61,9 @@ pub struct DesignSpec {
     pub min_normal: f64,
     /// IEC7: the least hip height (m).
     pub min_hip_height: f64,
+    /// IEC8: the fraction of each joint's torque limit the orbit may use (1: all of it; less
+    /// leaves the feedback room before the limits clip it).
+    pub torque_margin: f64,
     /// Samples of each phase.
     pub samples: usize,
 }
@@ -60,10 +74,14 @@ impl Default for DesignSpec {
             speed: 1.0,
             mu: 0.6,
             max_slope: 0.8,
+            min_slope: 0.0,
+            roll: true,
+            law: AnkleLaw::ConvergenceRate,
             cop_margin: 0.02,
             clearance: 0.03,
             min_normal: 0.2,
             min_hip_height: 0.6,
+            torque_margin: 1.0,
             samples: 20,
         }
     }
@@ -123,41 +141,70 @@ impl Constraint {
     }
 }
 
-/// The number of variables.
-pub const VARIABLES: usize = 5 * 5 + 6 * 5 + MOMENTUM_DEGREE + 3;
 const GAMMA_UNIT: f64 = 1000.0;
+const TORQUE_UNIT: f64 = 10.0;
+/// The degree of a designed shaping torque (as `ζ_a*`'s, §10.6's `m = 5`).
+pub const SHAPING_DEGREE: usize = MOMENTUM_DEGREE;
+
+/// The number of variables of a gait like `template` (see the module's documentation).
+pub fn variables(template: &FeetGait) -> usize {
+    variables_of(template).len()
+}
 
 /// The gait a vector of variables makes (completed by impact invariance).
 pub fn gait_of(model: &Feet, template: &FeetGait, z: &DVector<f64>, samples: usize) -> FeetGait {
     let mut g = template.clone();
     let mut i = 0;
+    let mut next = || {
+        i += 1;
+        z[i - 1]
+    };
     for row in g.alpha.iter_mut().chain(g.beta.iter_mut()) {
         for v in row[2..=DEGREE].iter_mut() {
-            *v = z[i];
-            i += 1;
+            *v = next();
         }
     }
-    for k in 1..=MOMENTUM_DEGREE {
-        g.gamma[k] = z[i] * GAMMA_UNIT;
-        i += 1;
+    match &mut g.ankle_law {
+        AnkleLaw::ConvergenceRate => {
+            for k in 1..=MOMENTUM_DEGREE {
+                g.gamma[k] = next() * GAMMA_UNIT;
+            }
+        }
+        AnkleLaw::Shaping { torque } => {
+            for v in torque.iter_mut() {
+                *v = next() * TORQUE_UNIT;
+            }
+        }
+        AnkleLaw::Fri { .. } => {}
     }
-    g.theta_a[1] = z[i];
-    g.theta_u[1] = z[i + 1];
-    g.k_a = z[i + 2];
+    g.theta_a[1] = next();
+    if g.rolls() {
+        g.theta_u[1] = next();
+    }
+    if g.ankle_law == AnkleLaw::ConvergenceRate {
+        g.k_a = next();
+    }
     complete(model, &g, samples)
 }
 
 /// The variables of a gait.
 pub fn variables_of(g: &FeetGait) -> DVector<f64> {
-    let mut z = Vec::with_capacity(VARIABLES);
-    for row in &g.alpha {
+    let mut z = Vec::new();
+    for row in g.alpha.iter().chain(&g.beta) {
         z.extend_from_slice(&row[2..=DEGREE]);
     }
-    for row in &g.beta {
-        z.extend_from_slice(&row[2..=DEGREE]);
+    match &g.ankle_law {
+        AnkleLaw::ConvergenceRate => z.extend(g.gamma[1..].iter().map(|v| v / GAMMA_UNIT)),
+        AnkleLaw::Shaping { torque } => z.extend(torque.iter().map(|v| v / TORQUE_UNIT)),
+        AnkleLaw::Fri { .. } => {}
     }
-    z.extend(g.gamma[1..].iter().map(|v| v / GAMMA_UNIT));
-    z.extend([g.theta_a[1], g.theta_u[1], g.k_a]);
+    z.push(g.theta_a[1]);
+    if g.rolls() {
+        z.push(g.theta_u[1]);
+    }
+    if g.ankle_law == AnkleLaw::ConvergenceRate {
+        z.push(g.k_a);
+    }
     DVector::from_vec(z)
 }
 
@@ -200,6 +247,10 @@ impl<'a> FeetDesign<'a> {
         r.eq.push((Constraint::LandingFlat, o.impact.tilt / 0.01));
         r.ineq
             .push((Constraint::Slope, (o.slope - spec.max_slope) / 0.1));
+        if spec.min_slope > 0.0 {
+            r.ineq
+                .push((Constraint::Slope, (spec.min_slope - o.slope) / 0.1));
+        }
         let n = o.samples.len();
         let mut first_roll = true;
         for (i, s) in o.samples.iter().enumerate() {
@@ -226,6 +277,12 @@ impl<'a> FeetDesign<'a> {
                         Constraint::CopInside,
                         (-model.sole + spec.cop_margin - s.cop) / 0.01,
                     ));
+                    if g.ankle_law != AnkleLaw::ConvergenceRate {
+                        r.ineq.push((
+                            Constraint::Momentum,
+                            (0.05 * o.zeta_a_minus.abs() - s.zeta) / 100.0,
+                        ));
+                    }
                 }
                 Phase::Roll => {
                     if first_roll {
@@ -255,7 +312,7 @@ impl<'a> FeetDesign<'a> {
             let torso = wrap(model.link_angle(self.root, &s.q) - FRAC_PI_2);
             r.ineq.push((Constraint::Torso, (torso.abs() - 0.3) / 0.1));
             for k in 0..INPUTS {
-                let limit = model.tree.torque_limits[k];
+                let limit = model.tree.torque_limits[k] * spec.torque_margin;
                 r.ineq
                     .push((Constraint::Torque, (s.u[k].abs() - limit) / limit * 10.0));
             }
@@ -283,16 +340,22 @@ impl<'a> FeetDesign<'a> {
         for gk in &g.gamma {
             r.ineq.push((Constraint::Momentum, (50.0 - gk) / 100.0));
         }
+        r.ineq
+            .push((Constraint::Momentum, (50.0 - o.zeta_a_minus) / 100.0));
         r.ineq.push((
             Constraint::Span,
             (0.05 - (g.theta_a[1] - g.theta_a[0])) / 0.01,
         ));
-        r.ineq.push((
-            Constraint::Span,
-            (0.05 - (g.theta_u[1] - g.theta_u[0])) / 0.01,
-        ));
-        r.ineq.push((Constraint::Rate, g.k_a / 0.1));
-        r.ineq.push((Constraint::Rate, (-5.0 - g.k_a) / 0.1));
+        if g.rolls() {
+            r.ineq.push((
+                Constraint::Span,
+                (0.05 - (g.theta_u[1] - g.theta_u[0])) / 0.01,
+            ));
+        }
+        if g.ankle_law == AnkleLaw::ConvergenceRate {
+            r.ineq.push((Constraint::Rate, g.k_a / 0.1));
+            r.ineq.push((Constraint::Rate, (-5.0 - g.k_a) / 0.1));
+        }
         Some((o.cost / 100.0, r))
     }
 
@@ -333,13 +396,19 @@ fn two_links(from: (f64, f64), to: (f64, f64), length: f64) -> (f64, f64) {
     (phi + beta, phi - beta)
 }
 
-/// A stick-figure start: see the module's documentation.
-pub fn initial_guess(model: &Feet, speed: f64) -> FeetGait {
+/// A stick-figure start for `spec` (a roll or not, its ankle law): see the module's
+/// documentation.
+pub fn initial_guess(model: &Feet, spec: &DesignSpec) -> FeetGait {
+    let speed = spec.speed;
     let length = 0.4; // femur and tibia (both robots of the book)
     let step = 0.45;
-    let roll_from = 0.55;
-    let roll_angle = 0.25;
-    let hip_y = 0.74;
+    // A flat-footed gait: no roll, the hip centred over the step.
+    let (roll_from, roll_angle, hip_from) = if spec.roll {
+        (0.55, 0.25, -0.23)
+    } else {
+        (1.0, 0.0, model.ankle.x - 0.5 * step)
+    };
+    let hip_y = 0.74 + model.ankle.y;
     let shift = model.sole_angle(0, &DVector::zeros(DOF))
         - model.link_angle(model.feet[0].link, &DVector::zeros(DOF));
     let ankle0 = model.ankle;
@@ -356,7 +425,7 @@ pub fn initial_guess(model: &Feet, speed: f64) -> FeetGait {
     let pose = |sigma: f64| -> DVector<f64> {
         let q_n = sole_at(sigma);
         let stance_ankle = rotate(ankle0, q_n - PI);
-        let hip = (-0.23 + step * sigma, hip_y);
+        let hip = (hip_from + step * sigma, hip_y);
         // The swing foot: rolled on its toe at −step at the start, flat at +step at the end.
         let sw_sole = sole_at(1.0) + (PI - sole_at(1.0)) * (sigma / 0.8).min(1.0);
         let start = rotate(ankle0, sole_at(1.0) - PI) + nalgebra::Vector2::new(-step, 0.0);
@@ -402,7 +471,7 @@ pub fn initial_guess(model: &Feet, speed: f64) -> FeetGait {
     let split = poses
         .iter()
         .position(|(s, _)| *s >= roll_from)
-        .unwrap_or(samples / 2);
+        .unwrap_or(samples);
     let theta_switch = theta(&poses[split].1);
     let theta_minus = theta(&poses[samples].1);
     let fit = |rows: &[usize], range: &[(f64, DVector<f64>)], a: f64, b: f64| -> Vec<Vec<f64>> {
@@ -423,7 +492,11 @@ pub fn initial_guess(model: &Feet, speed: f64) -> FeetGait {
             .collect()
     };
     let alpha = fit(&FLAT_OUTPUTS, &poses[..=split], theta_plus, theta_switch);
-    let beta = fit(&ROLL_OUTPUTS, &poses[split..], theta_switch, theta_minus);
+    let beta = if spec.roll {
+        fit(&ROLL_OUTPUTS, &poses[split..], theta_switch, theta_minus)
+    } else {
+        Vec::new()
+    };
     let mut g = FeetGait {
         name: format!("{}-{speed:.1}", model.name),
         robot: model.name.clone(),
@@ -432,14 +505,34 @@ pub fn initial_guess(model: &Feet, speed: f64) -> FeetGait {
         gamma: vec![0.0; MOMENTUM_DEGREE + 1],
         k_a: -1.0,
         theta_a: [theta_plus, theta_switch],
-        theta_u: [theta_switch, theta_minus],
+        theta_u: if spec.roll {
+            [theta_switch, theta_minus]
+        } else {
+            [0.0; 2]
+        },
+        ankle_law: spec.law.clone(),
         speed,
     };
-    // ζ_a* from the speed: σ_a ≈ I_a θ', θ' ≈ v / (leg length).
-    let mid = g.on_manifold(model, Phase::Flat, 0.5);
-    let inertia = (model.tree.mass_matrix(&mid.q) * &mid.lambda)[STANCE_ANKLE];
-    let zeta = 0.5 * (inertia * speed / hip_y).powi(2);
-    g.gamma = vec![zeta; MOMENTUM_DEGREE + 1];
+    match &mut g.ankle_law {
+        AnkleLaw::ConvergenceRate => {
+            // ζ_a* from the speed: σ_a ≈ I_a θ', θ' ≈ v / (leg length).
+            let mid = g.on_manifold(model, Phase::Flat, 0.5);
+            let inertia = (model.tree.mass_matrix(&mid.q) * &mid.lambda)[STANCE_ANKLE];
+            let zeta = 0.5 * (inertia * speed / hip_y).powi(2);
+            g.gamma = vec![zeta; MOMENTUM_DEGREE + 1];
+        }
+        AnkleLaw::Shaping { torque } => {
+            if torque.is_empty() {
+                *torque = vec![0.0; SHAPING_DEGREE + 1];
+            }
+            g.gamma.clear();
+            g.k_a = 0.0;
+        }
+        AnkleLaw::Fri { .. } => {
+            g.gamma.clear();
+            g.k_a = 0.0;
+        }
+    }
     complete(model, &g, 20)
 }
 
@@ -455,18 +548,70 @@ pub struct Designed {
     pub violated: Vec<(Constraint, f64)>,
 }
 
-/// Designs a gait for `spec` from the stick-figure start.
+/// The steps in which [`design`] raises the least slope of an unstable design.
+const SLOPE_STEP: f64 = 0.15;
+
+/// Designs a gait for `spec` from the stick-figure start. An unstable gait (a least slope
+/// above 1, §10.8) is reached by continuation: a stable gait first, then the least slope
+/// raised in steps of [`SLOPE_STEP`], each design starting from the last (started at the
+/// stick figure, whose slope is below 1, the SQP steps into gaits whose momentum does not
+/// stay positive and stalls there).
 pub fn design(
     model: &Feet,
     spec: &DesignSpec,
     settings: &SqpSettings,
     progress: &mut dyn FnMut(&nlp::Progress),
 ) -> Result<Designed, String> {
-    let start = initial_guess(model, spec.speed);
+    let start = initial_guess(model, spec);
+    if spec.min_slope <= 1.0 {
+        return design_from(model, spec, start, settings, progress);
+    }
+    let mut stage = DesignSpec {
+        min_slope: 0.0,
+        max_slope: spec.max_slope.min(0.95),
+        ..spec.clone()
+    };
+    let mut designed = design_from(model, &stage, start, settings, progress)?;
+    let mut least = 1.0;
+    while least < spec.min_slope {
+        least = (least + SLOPE_STEP).min(spec.min_slope);
+        stage = DesignSpec {
+            min_slope: least,
+            ..spec.clone()
+        };
+        designed = design_from(model, &stage, designed.gait, settings, progress)?;
+    }
+    Ok(designed)
+}
+
+/// Designs a gait for `spec` from `start` (a gait of the spec's kind: a roll or not, the
+/// same ankle law), e.g. a gait designed to a nearby spec.
+pub fn design_from(
+    model: &Feet,
+    spec: &DesignSpec,
+    start: FeetGait,
+    settings: &SqpSettings,
+    progress: &mut dyn FnMut(&nlp::Progress),
+) -> Result<Designed, String> {
+    let same_law = std::mem::discriminant(&start.ankle_law) == std::mem::discriminant(&spec.law);
+    if start.rolls() != spec.roll || !same_law {
+        return Err(format!(
+            "the start gait `{}` is not of the spec's kind (a roll: {} against {}; its ankle \
+             law against the spec's)",
+            start.name,
+            start.rolls(),
+            spec.roll
+        ));
+    }
+    let mut start = start;
+    if let (AnkleLaw::Fri { .. }, law) = (&start.ankle_law, &spec.law) {
+        start.ankle_law = law.clone();
+    }
+    let start = complete(model, &start, spec.samples);
     let problem = FeetDesign::new(model, spec, start.clone());
     let z0 = variables_of(&start);
     let solution = nlp::minimize(&problem, &z0, settings, progress)
-        .map_err(|e| format!("the stick-figure start is not a usable gait: {e}"))?;
+        .map_err(|e| format!("the start `{}` is not a usable gait: {e}", start.name))?;
     // γ_0 once more on a finer roll, so that the orbit closes on 200 samples too.
     let mut gait = complete(
         model,

@@ -41,7 +41,39 @@ pub const ROLL_OUTPUTS: [usize; 6] = [0, 1, 2, 3, 4, 5];
 /// The stance knee's coordinate.
 const STANCE_KNEE: usize = 2;
 
-/// A gait with feet: both phases' virtual constraints and the ankle's momentum.
+/// How the stance ankle's torque is chosen while the foot is flat (book §10.4, §11.2). Our
+/// ankle torque is `u[STANCE_ANKLE]`, the torque on the stance foot's coordinate (the book's
+/// `u_A` with the opposite sign: its `q_{N−1}` is the tibia's angle less the foot's).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum AnkleLaw {
+    /// (10.74) with the gait's `ζ_a*` (`gamma`) and `k_a`.
+    #[default]
+    ConvergenceRate,
+    /// §10.4.2: the ankle torque a function of `θ_a` alone, which shapes the flat phase's
+    /// potential energy (10.67a); `torque` is its Bézier polynomial in the flat phase's `s`
+    /// (N m, any degree).
+    Shaping { torque: Vec<f64> },
+    /// (11.8): the FRI from `start` (m from the toe) at `θ_a+` to `end` at `θ_a-`, linear in
+    /// `θ_a` as §11.4's `p_FRI^d`.
+    Fri { start: f64, end: f64 },
+}
+
+impl AnkleLaw {
+    /// The shaping law's ankle torque at the flat phase's normalised `s` (N m); `None` for
+    /// the other laws.
+    pub fn shaping(&self, s: f64) -> Option<f64> {
+        let AnkleLaw::Shaping { torque } = self else {
+            return None;
+        };
+        let g = DMatrix::from_row_slice(1, torque.len(), torque);
+        Some(bezier::curve(&g, s).0[0])
+    }
+}
+
+/// A gait with feet: both phases' virtual constraints and the ankle's law. Without a roll
+/// (`beta` empty) it is a flat-footed gait (book §10.7): the swing foot lands at the end of
+/// the flat phase, `θ_a-`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FeetGait {
     pub name: String,
@@ -49,17 +81,24 @@ pub struct FeetGait {
     pub robot: String,
     /// The flat phase's Bézier coefficients: rows [`FLAT_OUTPUTS`], columns `α_0 .. α_6`.
     pub alpha: Vec<Vec<f64>>,
-    /// The roll's: rows [`ROLL_OUTPUTS`], columns `β_0 .. β_6`.
+    /// The roll's: rows [`ROLL_OUTPUTS`], columns `β_0 .. β_6`; none for a flat-footed gait.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub beta: Vec<Vec<f64>>,
-    /// The desired `ζ_a* = σ_a*² / 2` over the flat phase, `γ_0 .. γ_5` (10.98),
-    /// (kg m²/s)².
+    /// The desired `ζ_a* = σ_a*² / 2` over the flat phase of the convergence-rate law,
+    /// `γ_0 .. γ_5` (10.98), (kg m²/s)²; none for the other laws.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub gamma: Vec<f64>,
     /// The convergence rate `k_a < 0` of (10.74).
+    #[serde(default)]
     pub k_a: f64,
     /// The flat phase's `θ_a+`, `θ_a-` (`θ_{a,0}⁻`, where the roll begins) (rad).
     pub theta_a: [f64; 2],
-    /// The roll's `θ_u+` (= `θ_a-`), `θ_u-` (rad).
+    /// The roll's `θ_u+` (= `θ_a-`), `θ_u-` (rad); unused by a flat-footed gait.
+    #[serde(default)]
     pub theta_u: [f64; 2],
+    /// The stance ankle's law while flat.
+    #[serde(default)]
+    pub ankle_law: AnkleLaw,
     /// Designed for (m/s; informative).
     #[serde(default)]
     pub speed: f64,
@@ -122,6 +161,26 @@ fn output_matrix(model: &Feet, phase: Phase) -> DMatrix<f64> {
 }
 
 impl FeetGait {
+    /// Whether the stance foot rolls on its toe before the impact (the gait has a roll).
+    pub fn rolls(&self) -> bool {
+        !self.beta.is_empty()
+    }
+
+    /// The phase at whose end the swing foot lands: the roll, or the flat phase of a
+    /// flat-footed gait.
+    pub fn last_phase(&self) -> Phase {
+        if self.rolls() {
+            Phase::Roll
+        } else {
+            Phase::Flat
+        }
+    }
+
+    /// The shaping law's ankle torque at `θ_a` (N m); `None` for the other laws.
+    pub fn shaping_torque(&self, theta: f64) -> Option<f64> {
+        self.ankle_law.shaping(self.normalised(Phase::Flat, theta))
+    }
+
     fn coefficients(&self, phase: Phase) -> DMatrix<f64> {
         let rows = match phase {
             Phase::Flat => &self.alpha,
@@ -248,18 +307,31 @@ impl FeetGait {
                 DEGREE + 1
             )));
         }
-        if !rows_ok(&gait.beta, ROLL_OUTPUTS.len()) {
+        if !gait.beta.is_empty() && !rows_ok(&gait.beta, ROLL_OUTPUTS.len()) {
             return Err(invalid(format!(
-                "`beta` must be 6 rows of {} coefficients",
+                "`beta` must be 6 rows of {} coefficients (or absent: a flat-footed gait)",
                 DEGREE + 1
             )));
         }
-        if gait.gamma.len() != MOMENTUM_DEGREE + 1 {
+        let convergence = gait.ankle_law == AnkleLaw::ConvergenceRate;
+        if convergence && gait.gamma.len() != MOMENTUM_DEGREE + 1 {
             return Err(invalid(format!(
-                "`gamma` must have {} coefficients",
+                "`gamma` must have {} coefficients (the convergence-rate law's ζ_a*)",
                 MOMENTUM_DEGREE + 1
             )));
         }
+        let law_numbers: Vec<f64> = match &gait.ankle_law {
+            AnkleLaw::ConvergenceRate => Vec::new(),
+            AnkleLaw::Shaping { torque } => {
+                if torque.is_empty() || torque.len() > 21 {
+                    return Err(invalid(
+                        "`ankle_law.torque` must have 1 to 21 Bézier coefficients".into(),
+                    ));
+                }
+                torque.clone()
+            }
+            AnkleLaw::Fri { start, end } => vec![*start, *end],
+        };
         let finite = gait
             .alpha
             .iter()
@@ -268,18 +340,21 @@ impl FeetGait {
             .chain(&gait.gamma)
             .chain(&gait.theta_a)
             .chain(&gait.theta_u)
+            .chain(&law_numbers)
             .chain([&gait.k_a])
             .all(|v| v.is_finite());
         if !finite {
             return Err(invalid("every number must be finite".into()));
         }
-        if (gait.theta_u[0] - gait.theta_a[1]).abs() > 1e-9 {
+        if gait.rolls() && (gait.theta_u[0] - gait.theta_a[1]).abs() > 1e-9 {
             return Err(invalid(
                 "`theta_u[0]` must equal `theta_a[1]` (the roll starts where the flat phase ends)"
                     .into(),
             ));
         }
-        if !(gait.theta_a[1] > gait.theta_a[0] && gait.theta_u[1] > gait.theta_u[0]) {
+        if gait.theta_a[1] <= gait.theta_a[0]
+            || (gait.rolls() && gait.theta_u[1] <= gait.theta_u[0])
+        {
             return Err(invalid("`theta_a` and `theta_u` must each increase".into()));
         }
         // Finite by now.
@@ -289,7 +364,7 @@ impl FeetGait {
                 gait.k_a
             )));
         }
-        if gait.gamma.iter().any(|g| *g <= 0.0) {
+        if convergence && gait.gamma.iter().any(|g| *g <= 0.0) {
             return Err(invalid(
                 "`gamma` must be positive (ζ_a* > 0, (10.87))".into(),
             ));

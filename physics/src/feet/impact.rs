@@ -39,7 +39,9 @@ pub struct FootImpact {
     /// Where the impulse acts on the landing sole, from its toe (m; between `−sole` and 0
     /// when heel and toe both push).
     pub impulse_cop: f64,
-    /// The old stance toe's vertical velocity just after (m/s; positive: it lifts, HI4.F).
+    /// The old stance foot's vertical velocity just after (m/s; positive: it lifts, HI4.F):
+    /// its toe's, or, if its heel was down too (a flat-footed step), the lower of its toe's
+    /// and its heel's.
     pub lift: f64,
     /// The landing sole's angle from flat just before (rad; the model lands it flat).
     pub tilt: f64,
@@ -92,6 +94,20 @@ impl Feet {
             return None;
         }
         let post = sol.rows(0, n).clone_owned();
+        let toe_rate = post[DOF + 1];
+        let (_, heel) = self.toe_heel(0, q);
+        let lift = if heel.y <= 1e-9 {
+            let joints = post.rows(0, DOF).clone_owned();
+            let heel_rate = (self
+                .tree
+                .contact_jacobian(&self.feet[0].heel, q)
+                .expect("checked")
+                * joints)[1]
+                + toe_rate;
+            toe_rate.min(heel_rate)
+        } else {
+            toe_rate
+        };
         let (impulse, couple) = (Vec2::new(sol[n], sol[n + 1]), sol[n + 2]);
         // The resultant at the ankle with the couple is one impulse on the sole at `x_c`
         // from the ankle: δτ = x_c δF_y + h δF_x, h the ankle's height above the sole.
@@ -111,7 +127,7 @@ impl Feet {
             impulse,
             couple,
             impulse_cop,
-            lift: post[DOF + 1],
+            lift,
             tilt,
             loss,
             extended: post,
