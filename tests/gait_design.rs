@@ -525,6 +525,110 @@ mod feet {
         assert!((last - d2).abs() < 0.01, "ratios {ratios:?} against {d2}");
     }
 
+    /// Book §11.4 on `rabbit-feet` (RABBIT with massless 28 cm feet): a flat-footed gait
+    /// of ours, designed to §11.4's FRI path (linear in `θ_a` from −0.23 to −0.08 m) and
+    /// speed (0.945 m/s) with `walker optimize --robot rabbit-feet --flat-footed
+    /// --ankle-law fri --fri=-0.23,-0.08 --speed 0.945 --mu 0.5`. As the book's, its
+    /// `δ_FRI²` is close to 1 and its stability comes from the impact; `δ_FRI²` by the book's
+    /// own integral (11.16a) agrees with ours; the closed loop walks 30 steps with the FRI on
+    /// its line, and converges when started 20 % faster (Fig. 11.5 starts 47 % faster; with
+    /// RABBIT's torque limits, 75 and 50 N m, the swing leg then scuffs within 0.15 s, from
+    /// 30 % on). Table 11.1's trend on
+    /// the same kinematics: moving the FRI's mean toward the toe (15 cm of travel) lowers
+    /// `ζ_FRI*` and the speed, lowers `δ_FRI²` and raises `(δ_FRI^FRI)²`, until no periodic
+    /// motion is left. (Our numbers beside the book's: `docs/reproduction.md`.)
+    #[test]
+    fn rabbit_feet_under_fri_control_has_the_map_and_the_trend_of_section_11_4() {
+        use walker_sim::control::feet::AnkleLaw;
+        use walker_sim::control::feet::fri::{FriMap, com_per_momentum};
+        use walker_sim::physics::feet::STANCE_ANKLE;
+        let model = Feet::load("rabbit-feet").unwrap();
+        let gait = FeetGait::load(&repo().join("assets/gaits/rabbit-feet-0.945.json")).unwrap();
+        let AnkleLaw::Fri { start, end } = gait.ankle_law else {
+            panic!("an FRI gait")
+        };
+        assert_eq!((start, end), (-0.23, -0.08));
+        let map = FriMap::new(&model, &gait, 400).unwrap();
+        let orbit = Orbit::new(&model, &gait, 400).unwrap();
+        println!(
+            "V^FRI {:.2}, delta_FRI^2 {:.5}, (delta_FRI^FRI)^2 {:.4}, zeta* {:.1}, slope {:.4}, \
+             least zeta- {:.2}, speed {:.3}",
+            map.v_minus,
+            map.delta_fri_squared,
+            map.delta_impact_squared,
+            map.zeta,
+            map.slope,
+            map.least_zeta,
+            map.speed
+        );
+        assert!(map.exists);
+        assert!((map.speed - 0.945).abs() < 0.01, "{}", map.speed);
+        assert!((map.delta_fri_squared - 1.0).abs() < 0.01);
+        assert!(map.delta_impact_squared < 0.95 && map.slope < 0.95);
+        assert!((map.slope / orbit.slope - 1.0).abs() < 1e-9);
+        let g_minus = *map.gamma2.last().unwrap();
+        assert!((map.zeta / (g_minus * g_minus * orbit.zeta_a_minus) - 1.0).abs() < 1e-9);
+        assert!(map.least_zeta < map.zeta);
+        // (11.16a): δ_FRI² = exp(2 ∫ κ_3FRI / κ_1FRI dθ_a), clockwise κ_3FRI / κ_1FRI =
+        // m p_FRI' λ_y / γ_2 (11.12).
+        let n = map.theta.len() - 1;
+        let slope_p = (end - start) / (gait.theta_a[1] - gait.theta_a[0]);
+        let m = model.tree.mass();
+        let f: Vec<f64> = (0..=n)
+            .map(|i| {
+                let on = gait.on_manifold(&model, Phase::Flat, i as f64 / n as f64);
+                let inertia = (model.tree.mass_matrix(&on.q) * &on.lambda)[STANCE_ANKLE];
+                let (_, ly) = com_per_momentum(&model, &on.q, &on.lambda, inertia);
+                m * slope_p * ly / map.gamma2[i]
+            })
+            .collect();
+        let integral: f64 = (1..=n)
+            .map(|i| 0.5 * (f[i - 1] + f[i]) * (map.theta[i] - map.theta[i - 1]))
+            .sum();
+        assert!(((2.0 * integral).exp() - map.delta_fri_squared).abs() < 1e-5);
+
+        let run = walker_sim::feet::run(&model, &gait, 30, 1.0).unwrap();
+        assert!(run.outcome.walked(), "{}", run.report);
+        for s in run.samples.iter().filter(|s| s.phase == Phase::Flat) {
+            let q = nalgebra::DVector::from_column_slice(&s.x.as_slice()[..7]);
+            let theta = walker_sim::control::feet::phase_at(&model, &q);
+            let at = gait.normalised(Phase::Flat, theta).clamp(0.0, 1.0);
+            let want = start + at * (end - start);
+            assert!((s.fri - want).abs() < 5e-3, "FRI {} against {want}", s.fri);
+        }
+        let fast = walker_sim::feet::run(&model, &gait, 30, 1.2).unwrap();
+        assert!(fast.outcome.walked(), "{}", fast.report);
+        let t = &fast.report.step_times;
+        let settled = run.report.step_times.last().unwrap();
+        assert!(
+            (t.last().unwrap() / settled - 1.0).abs() < 0.02,
+            "{}",
+            fast.report
+        );
+        assert!(t[0] < 0.95 * settled, "{}", fast.report);
+
+        let table: Vec<FriMap> = [-0.175, -0.165, -0.155, -0.145]
+            .iter()
+            .map(|mean| {
+                let mut g = gait.clone();
+                g.ankle_law = AnkleLaw::Fri {
+                    start: mean - 0.075,
+                    end: mean + 0.075,
+                };
+                FriMap::new(&model, &g, 400).unwrap()
+            })
+            .collect();
+        for w in table.windows(2) {
+            assert!(w[1].zeta < w[0].zeta);
+            assert!(w[1].delta_fri_squared < w[0].delta_fri_squared);
+            assert!(w[1].delta_impact_squared > w[0].delta_impact_squared);
+        }
+        for w in table[..3].windows(2) {
+            assert!(w[0].exists && w[1].exists && w[1].speed < w[0].speed);
+        }
+        assert!(!table[3].exists && table[3].zeta < table[3].least_zeta);
+    }
+
     /// Book §10.4.4: an exponentially stable orbit of the hybrid zero dynamics is
     /// exponentially stable in the full model. The closed loop's stride map (its fixed point
     /// by iteration, the Jacobian by central differences, the controller's switch located as

@@ -53,20 +53,33 @@ pub fn gait_dirs() -> Vec<PathBuf> {
 }
 
 /// The robot's shipped gait at 1.0 m/s (in `assets/gaits`, named for the robot and the
-/// speed: `feet7-1.0.json`), or `gait` if given.
+/// speed: `feet7-1.0.json`), else its first shipped gait by name (`rabbit-feet-0.945.json`),
+/// or `gait` if given.
 pub fn load_gait(model: &Feet, gait: Option<&Path>) -> Result<FeetGait> {
     let path = match gait {
         Some(p) => p.to_path_buf(),
         None => {
             let file = format!("{}-1.0.json", model.name);
-            gait_dirs()
-                .into_iter()
+            let prefix = format!("{}-", model.name);
+            let first = |d: &PathBuf| {
+                crate::physics::text::files_in(d, "json")
+                    .into_iter()
+                    .filter(|p| {
+                        p.file_name()
+                            .and_then(|n| n.to_str())
+                            .is_some_and(|n| n.starts_with(&prefix))
+                    })
+                    .min()
+            };
+            let dirs = gait_dirs();
+            dirs.iter()
                 .map(|d| d.join(&file))
                 .find(|p| p.is_file())
+                .or_else(|| dirs.iter().find_map(first))
                 .ok_or_else(|| {
                     Error::Input(format!(
-                        "no gait for robot `{}` (looked for {file} in assets/gaits); give --gait",
-                        model.name
+                        "no gait for robot `{}` (looked for {}*.json in assets/gaits); give --gait",
+                        model.name, prefix
                     ))
                 })?
         }

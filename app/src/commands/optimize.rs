@@ -289,7 +289,15 @@ fn optimize_feet(
         roll: !a.flat_footed,
         law,
         min_slope,
-        max_slope: if min_slope > 0.8 { 3.0 } else { 0.8 },
+        // A flat-footed gait's stability comes from its impact alone (book §11.4: δ_FRI² is
+        // close to 1), so its slope is allowed nearer 1.
+        max_slope: if min_slope > 0.8 {
+            3.0
+        } else if a.flat_footed {
+            0.95
+        } else {
+            0.8
+        },
         torque_margin,
         // Half the point-foot default: the orbit is sampled in each of two phases.
         samples: (a.samples / 2).clamp(8, 200),

@@ -22,6 +22,7 @@
 
 pub mod controller;
 pub mod design;
+pub mod fri;
 pub mod orbit;
 
 use crate::gait::bezier;

@@ -212,11 +212,11 @@ impl StepEnd {
 
 /// The robot on the flat phase's manifold at one sample: `ζ_a = gain ζ_a+ + offset` and
 /// `dζ_a/dθ_a = a + b ζ_a`.
-struct FlatPoint {
-    on: OnManifold,
-    inertia: f64,
-    gain: f64,
-    offset: f64,
+pub(super) struct FlatPoint {
+    pub on: OnManifold,
+    pub inertia: f64,
+    pub gain: f64,
+    pub offset: f64,
     a: f64,
     b: f64,
 }
@@ -262,7 +262,7 @@ fn on_state(
 }
 
 /// The flat phase's samples under the gait's ankle law (see the module's documentation).
-fn flat_profile(model: &Feet, g: &FeetGait, n: usize) -> Option<Vec<FlatPoint>> {
+pub(super) fn flat_profile(model: &Feet, g: &FeetGait, n: usize) -> Option<Vec<FlatPoint>> {
     let t = &model.tree;
     let th_plus = g.theta_a[0];
     let mut points: Vec<FlatPoint> = Vec::with_capacity(n + 1);
