@@ -755,14 +755,62 @@ fn a_robot_with_feet_refuses_what_it_cannot_run() {
         &["optimize", "--robot", "feet7", "--hip-limit", "60"],
         "--hip-limit not yet for a robot with feet",
     );
+    // The feet-only design flags, for RABBIT and out of range.
+    for flag in [
+        &["--flat-footed"][..],
+        &["--ankle-law", "shaping"],
+        &["--min-slope", "1.2"],
+    ] {
+        let mut args = vec!["optimize"];
+        args.extend_from_slice(flag);
+        let run = refused(&args, "only for a robot with feet");
+        assert!(run.stderr.contains(flag[0]), "{}", run.stderr);
+    }
+    for (flags, says) in [
+        (&["--ankle-law", "fri"][..], "--ankle-law fri needs --fri"),
+        (
+            &["--ankle-law", "fri", "--fri=-0.3,-0.1"],
+            "--fri must be START,END",
+        ),
+        (
+            &["--ankle-law", "fri", "--fri=nan,-0.1"],
+            "--fri must be START,END",
+        ),
+        (&["--fri=-0.1,-0.05"], "--fri is for --ankle-law fri"),
+        (&["--min-slope", "7"], "--min-slope must be in [0, 3]"),
+        (
+            &["--torque-margin", "0"],
+            "--torque-margin must be in (0, 1]",
+        ),
+    ] {
+        let mut args = vec!["optimize", "--robot", "feet7", "--flat-footed"];
+        args.extend_from_slice(flags);
+        refused(&args, says);
+    }
     let dir = folder("feet");
-    let gait = std::fs::read_to_string(repo().join("assets/gaits/feet7-1.0.json")).unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&gait).unwrap();
-    v["gamma"] = serde_json::json!([1e-300, 1e-300, 1e-300, 1e-300, 1e-300, 1e-300]);
-    let slow = raw_file(&dir, "no-orbit.json", v.to_string().as_bytes());
+    // An ankle pushing hard all through the unstable flat-footed gait: its map's fixed
+    // point (10.117) is negative, there is no orbit.
+    let flat =
+        std::fs::read_to_string(repo().join("assets/gaits/feet7-flat-unstable-0.8.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&flat).unwrap();
+    v["ankle_law"]["torque"] = serde_json::json!([150.0, 150.0, 150.0, 150.0, 150.0, 150.0]);
+    let pushing = raw_file(&dir, "no-orbit.json", v.to_string().as_bytes());
     refused(
-        &["simulate", "--robot", "feet7", "--gait", &slow],
+        &["simulate", "--robot", "feet7", "--gait", &pushing],
         "has no orbit robot `feet7` can walk",
+    );
+    // A flat-footed gait's laws are checked as the rest of the file is.
+    v["ankle_law"]["torque"] = serde_json::json!([]);
+    let bad = raw_file(&dir, "no-torque.json", v.to_string().as_bytes());
+    refused(
+        &["simulate", "--robot", "feet7", "--gait", &bad],
+        "`ankle_law.torque` must have 1 to 21",
+    );
+    v["ankle_law"] = serde_json::json!({"kind": "zmp"});
+    let bad = raw_file(&dir, "unknown-law.json", v.to_string().as_bytes());
+    refused(
+        &["simulate", "--robot", "feet7", "--gait", &bad],
+        "unknown variant `zmp`",
     );
     let thesis = repo().join("assets/gaits/thesis.json");
     // RABBIT's gait is not a gait with feet: the file is named.

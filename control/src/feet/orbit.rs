@@ -221,15 +221,24 @@ pub(super) struct FlatPoint {
     b: f64,
 }
 
-/// A state on the flat manifold at `ζ` with the ankle torque `u_ankle`: the rates, the
-/// accelerations, the torques and the stance dynamics they give.
+/// The robot at one state of a manifold.
+struct ManifoldState {
+    dq: DVector<f64>,
+    ddq: DVector<f64>,
+    /// The torques that hold the outputs on the manifold.
+    u: DVector<f64>,
+    /// The stance dynamics they give.
+    motion: Motion,
+}
+
+/// A state on the flat manifold at `ζ` with the ankle torque `u_ankle`.
 fn flat_state(
     model: &Feet,
     on: &OnManifold,
     inertia: f64,
     zeta: f64,
     u_ankle: f64,
-) -> Option<(DVector<f64>, DVector<f64>, DVector<f64>, Motion)> {
+) -> Option<ManifoldState> {
     on_state(model, Phase::Flat, on, inertia, zeta, Some(u_ankle))
 }
 
@@ -243,7 +252,7 @@ fn on_state(
     inertia: f64,
     zeta: f64,
     u_ankle: Option<f64>,
-) -> Option<(DVector<f64>, DVector<f64>, DVector<f64>, Motion)> {
+) -> Option<ManifoldState> {
     let t = &model.tree;
     let row = momentum_row(phase);
     let rate = (2.0 * zeta.max(1e-9)).sqrt() / inertia.abs().max(1e-12);
@@ -258,7 +267,7 @@ fn on_state(
     let full = &d * &ddq + &c1 * (rate * rate) + &grav + t.friction.component_mul(&dq);
     let u = full.rows(0, INPUTS).clone_owned();
     let motion = model.motion(phase, &on.q, &dq, &u)?;
-    Some((dq, ddq, u, motion))
+    Some(ManifoldState { dq, ddq, u, motion })
 }
 
 /// The flat phase's samples under the gait's ankle law (see the module's documentation).
@@ -282,7 +291,7 @@ pub(super) fn flat_profile(model: &Feet, g: &FeetGait, n: usize) -> Option<Vec<F
                 let want = start + s * (end - start);
                 let residual = |zeta: f64, u: f64| {
                     flat_state(model, &on, inertia, zeta, u)
-                        .map(|(.., m)| (m.fri - want) * m.force.y)
+                        .map(|x| (x.motion.fri - want) * x.motion.force.y)
                 };
                 let r0 = residual(1.0, 0.0)?;
                 let ru = residual(1.0, 1.0)? - r0;
@@ -376,7 +385,8 @@ impl Orbit {
                     }
                 };
                 exists &= zeta > 0.0 && inertia.is_finite() && inertia != 0.0;
-                let (dq, ddq, u, motion) = on_state(model, phase, &on, inertia, zeta, u_ankle)?;
+                let ManifoldState { dq, ddq, u, motion } =
+                    on_state(model, phase, &on, inertia, zeta, u_ankle)?;
                 let rate = (2.0 * zeta.max(1e-9)).sqrt() / inertia.abs().max(1e-12);
                 let (swing_toe, swing_heel) = model.toe_heel(1, &on.q);
                 let power: f64 = (0..INPUTS).map(|k| (on.lambda[k] * u[k]).abs()).sum();
