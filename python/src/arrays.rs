@@ -26,13 +26,38 @@ impl<const N: usize> Rows<N> {
 
 /// Reads `obj` (anything `numpy.asarray` takes) as vectors of length `N`.
 pub fn rows<const N: usize>(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Rows<N>> {
+    with_flat(name, obj, |shape, flat| {
+        let batched = checked(name, shape, flat, N)?;
+        let rows = flat
+            .chunks_exact(N)
+            .map(SVector::<f64, N>::from_column_slice)
+            .collect();
+        Ok(Rows { rows, batched })
+    })
+}
+
+/// Reads `obj` as vectors of length `width` (known only at run time): the entries row after
+/// row, and whether there are `n` rows (`(n, width)`) rather than one (`(width,)`).
+pub fn rows_of(name: &str, obj: &Bound<'_, PyAny>, width: usize) -> PyResult<(Vec<f64>, bool)> {
+    with_flat(name, obj, |shape, flat| {
+        let batched = checked(name, shape, flat, width)?;
+        Ok((flat.to_vec(), batched))
+    })
+}
+
+/// `f` of `obj` as a contiguous float64 array: its shape and its entries.
+fn with_flat<T>(
+    name: &str,
+    obj: &Bound<'_, PyAny>,
+    f: impl FnOnce(&[usize], &[f64]) -> PyResult<T>,
+) -> PyResult<T> {
     // A contiguous, aligned float64 array is read as it is (the common case, and the cheap
     // one); `as_slice` refuses a misaligned one, which is copied below.
     if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>()
         && arr.is_c_contiguous()
         && let Ok(flat) = arr.readonly().as_slice()
     {
-        return checked(name, arr.shape(), flat);
+        return f(arr.shape(), flat);
     }
     let np = obj.py().import("numpy")?;
     let arr = np
@@ -56,23 +81,23 @@ pub fn rows<const N: usize>(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Rows
     let flat = readonly
         .as_slice()
         .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
-    checked(name, arr.shape(), flat)
+    f(arr.shape(), flat)
 }
 
-/// The rows of a contiguous float64 array of `shape`, after the shape, size and finiteness
-/// checks.
-fn checked<const N: usize>(name: &str, shape: &[usize], flat: &[f64]) -> PyResult<Rows<N>> {
+/// The shape, size and finiteness checks of rows of `width` entries; whether there are
+/// several rows.
+fn checked(name: &str, shape: &[usize], flat: &[f64], width: usize) -> PyResult<bool> {
     let batched = match shape {
-        [n] if *n == N => false,
-        [_, n] if *n == N => true,
+        [n] if *n == width => false,
+        [_, n] if *n == width => true,
         _ => {
             return Err(PyValueError::new_err(format!(
-                "{name}: expected shape ({N},) or (n, {N}), got {}",
+                "{name}: expected shape ({width},) or (n, {width}), got {}",
                 shape_text(shape)
             )));
         }
     };
-    let n = flat.len() / N;
+    let n = flat.len() / width.max(1);
     if n > MAX_ROWS {
         return Err(PyValueError::new_err(format!(
             "{name}: {n} rows is more than one call takes ({MAX_ROWS}); split it"
@@ -80,7 +105,7 @@ fn checked<const N: usize>(name: &str, shape: &[usize], flat: &[f64]) -> PyResul
     }
     if let Some(i) = flat.iter().position(|v| !v.is_finite()) {
         let at = if batched {
-            format!("[{}, {}]", i / N, i % N)
+            format!("[{}, {}]", i / width, i % width)
         } else {
             format!("[{i}]")
         };
@@ -89,11 +114,7 @@ fn checked<const N: usize>(name: &str, shape: &[usize], flat: &[f64]) -> PyResul
             flat[i]
         )));
     }
-    let rows = flat
-        .chunks_exact(N)
-        .map(SVector::<f64, N>::from_column_slice)
-        .collect();
-    Ok(Rows { rows, batched })
+    Ok(batched)
 }
 
 /// Checks that batched arguments agree on `n` (a single vector goes with any `n`), and returns

@@ -2,10 +2,13 @@
 //! as numpy functions, for a robot of your own or one of `assets/robots/` (`feet7`). The
 //! numbers are the Rust crate's own.
 
+use crate::arrays::{common_len, rows_of, vectors_out};
+use nalgebra::SVector;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
 use walker_sim::physics::robot::tree::Tree;
+use walker_sim::physics::robot::tree::fixed::FixedTree;
 use walker_sim::physics::robot::{self, Robot};
 
 /// The stance dynamics of a robot pinned at one of its contacts:
@@ -38,6 +41,56 @@ impl RobotTree {
         }
         Ok(nalgebra::DVector::from_column_slice(s))
     }
+}
+
+/// `q''` of `rows` states (row-major `q`, `dq`, `u`, each one row or `rows` of them) by
+/// the fixed-size path of `N` coordinates; `Err(i)` for the first row whose D is singular.
+fn fixed_rows<const N: usize>(
+    tree: &Tree,
+    fixed: &FixedTree<N>,
+    (q, dq, u): (&[f64], &[f64], &[f64]),
+    rows: usize,
+) -> Result<Vec<f64>, usize> {
+    let m = tree.input.ncols();
+    let row = |v: &[f64], w: usize, i: usize| {
+        if v.len() == w { 0 } else { i * w }
+    };
+    let mut out = Vec::with_capacity(rows * N);
+    for i in 0..rows {
+        let (a, b, c) = (row(q, N, i), row(dq, N, i), row(u, m, i));
+        let tau =
+            SVector::<f64, N>::from_fn(|r, _| (0..m).map(|k| tree.input[(r, k)] * u[c + k]).sum());
+        let ddq = fixed
+            .forward_dynamics(
+                &SVector::from_column_slice(&q[a..a + N]),
+                &SVector::from_column_slice(&dq[b..b + N]),
+                &tau,
+            )
+            .ok_or(i)?;
+        out.extend_from_slice(ddq.as_slice());
+    }
+    Ok(out)
+}
+
+/// The same by the generic path, for a robot of another size.
+fn generic_rows(
+    tree: &Tree,
+    (q, dq, u): (&[f64], &[f64], &[f64]),
+    rows: usize,
+) -> Result<Vec<f64>, usize> {
+    let (n, m) = (tree.dof(), tree.input.ncols());
+    let slice = |v: &[f64], w: usize, i: usize| {
+        let at = if v.len() == w { 0 } else { i * w };
+        nalgebra::DVector::from_column_slice(&v[at..at + w])
+    };
+    let mut out = Vec::with_capacity(rows * n);
+    for i in 0..rows {
+        let ddq = tree
+            .forward_dynamics(&slice(q, n, i), &slice(dq, n, i), &slice(u, m, i))
+            .ok_or(i)?;
+        out.extend_from_slice(ddq.as_slice());
+    }
+    Ok(out)
 }
 
 fn matrix<'py>(py: Python<'py>, m: &nalgebra::DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
@@ -116,6 +169,42 @@ impl RobotTree {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let g = self.tree.gravity(&self.q("q", q)?);
         Ok(PyArray1::from_slice(py, g.as_slice()))
+    }
+
+    /// The stance accelerations `q'' = D⁻¹ (B u − C q' − G − F q')`: `q`, `dq` of shape
+    /// `(dof,)` or `(n, dof)`, `u` (the actuated joints' torques, N m) `(actuated,)` or
+    /// `(n, actuated)`; `(dof,)` or `(n, dof)` out. Robots of 5 or 7 coordinates (RABBIT,
+    /// `feet7`, `rabbit-feet`) take the fixed-size path, the others the generic one.
+    fn forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        dq: &Bound<'py, PyAny>,
+        u: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (n, m) = (self.tree.dof(), self.tree.input.ncols());
+        let (q, qb) = rows_of("q", q, n)?;
+        let (dq, db) = rows_of("dq", dq, n)?;
+        let (u, ub) = rows_of("u", u, m)?;
+        let (rows, batched) = common_len(&[
+            ("q", q.len() / n, qb),
+            ("dq", dq.len() / n, db),
+            ("u", u.len() / m.max(1), ub),
+        ])?;
+        let tree = &self.tree;
+        let args = (q.as_slice(), dq.as_slice(), u.as_slice());
+        let out = py.detach(|| match n {
+            5 => FixedTree::<5>::new(tree).map(|f| fixed_rows(tree, &f, args, rows)),
+            7 => FixedTree::<7>::new(tree).map(|f| fixed_rows(tree, &f, args, rows)),
+            _ => None,
+        }
+        .unwrap_or_else(|| generic_rows(tree, args, rows)))
+        .map_err(|i| {
+            PyValueError::new_err(format!(
+                "D is not positive definite at row {i} (a robot file whose links turn without inertia)"
+            ))
+        })?;
+        Ok(vectors_out(py, out, n, batched))
     }
 
     /// Viscous joint friction `F q'`: `(dof,)`.

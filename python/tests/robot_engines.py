@@ -186,6 +186,15 @@ class MujocoRobot:
         self._forward(q, dq)
         return self.file.P.T @ self.data.qfrc_bias
 
+    def forward_dynamics(self, q, dq, tau) -> np.ndarray:
+        """``q''`` for the generalised forces ``tau`` of our coordinates (``B u``): MuJoCo's
+        ``qacc`` with ``qfrc_applied = P^-T tau``, back in our coordinates (``P^-1 qacc``)."""
+        self.data.qfrc_applied[:] = np.linalg.solve(self.file.P.T, np.asarray(tau, dtype=float))
+        self._forward(q, dq)
+        qacc = np.array(self.data.qacc)
+        self.data.qfrc_applied[:] = 0.0
+        return np.linalg.solve(self.file.P, qacc)
+
     def contact(self, name: str, q) -> np.ndarray:
         self._forward(q)
         p = self.data.site(name).xpos

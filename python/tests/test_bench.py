@@ -40,3 +40,20 @@ def test_env_render_640x480(benchmark):
         env.step(np.zeros(4))
     frame = benchmark(env.render)
     assert frame.shape == (480, 640, 3)
+
+
+FEET7 = walker.RobotTree("feet7")
+Q7 = RNG.uniform(-1.0, 1.0, size=(N, 7)) + np.array([np.pi, np.pi, -0.3, -0.3, 1.5, 1.5, np.pi])
+DQ7 = RNG.uniform(-3, 3, size=(N, 7))
+U7 = RNG.uniform(-50, 50, size=(N, 6))
+
+
+def test_feet7_vectorised_forward_dynamics(benchmark):
+    # The seven-link walker with feet (book Table 10.1) by the fixed-size path.
+    out = benchmark(FEET7.forward_dynamics, Q7, DQ7, U7)
+    assert out.shape == (N, 7)
+
+
+def test_feet7_one_forward_dynamics_call(benchmark):
+    out = benchmark(FEET7.forward_dynamics, Q7[0], DQ7[0], U7[0])
+    assert out.shape == (7,)

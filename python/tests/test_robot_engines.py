@@ -72,6 +72,36 @@ def test_any_robot_file_agrees_with_mujoco_and_pinocchio(case, raised_ankles):
         assert value < TOL, (what, value)
 
 
+@pytest.mark.parametrize("name", ["feet7", "rabbit-feet", "rabbit"])
+def test_forward_dynamics_of_any_robot_agrees_with_mujoco(name):
+    """``RobotTree.forward_dynamics`` (the fixed-size path for 5 and 7 coordinates) against
+    MuJoCo's ``mj_forward`` at 1000 random states, relative to the accelerations' size
+    (``rabbit-feet``'s massless feet turn fast under any ankle torque); one state and a batch
+    give the same bits."""
+    path = ROBOTS / f"{name}.toml"
+    ours = walker.RobotTree(name)
+    mj = MujocoRobot(path, ours.pinned)
+    n, b = len(ours.coordinates), ours.input_matrix()
+    rng = np.random.default_rng(11)
+    q = rng.uniform(-np.pi, np.pi, (1000, n))
+    dq = rng.uniform(-4.0, 4.0, (1000, n))
+    u = rng.uniform(-50.0, 50.0, (1000, b.shape[1]))
+    batch = ours.forward_dynamics(q, dq, u)
+    assert batch.shape == (1000, n)
+    worst = 0.0
+    for i in range(1000):
+        one = ours.forward_dynamics(q[i], dq[i], u[i])
+        assert np.array_equal(one, batch[i])
+        theirs = mj.forward_dynamics(q[i], dq[i], b @ u[i] - ours.friction(dq[i]))
+        worst = max(worst, np.abs(one - theirs).max() / max(1.0, np.abs(theirs).max()))
+    print(f"{name}: worst relative difference {worst:.2e}")
+    assert worst < 1e-9
+    with pytest.raises(ValueError, match=r"u: expected shape"):
+        ours.forward_dynamics(q[0], dq[0], np.zeros(3))
+    with pytest.raises(ValueError, match="finite"):
+        ours.forward_dynamics(np.full(n, np.nan), dq[0], u[0])
+
+
 def test_feet7_is_book_table_10_1():
     tree = walker.RobotTree("feet7")
     assert tree.pinned == "toe-1"

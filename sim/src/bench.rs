@@ -80,6 +80,28 @@ fn human(seconds: f64) -> String {
     }
 }
 
+/// The median time of the fixed-size path's forward dynamics (`None` if the tree is not of
+/// size `N`).
+fn fixed_seconds<const N: usize>(
+    tree: &walker_physics::robot::tree::Tree,
+    q: &nalgebra::DVector<f64>,
+    dq: &nalgebra::DVector<f64>,
+    tau: &nalgebra::DVector<f64>,
+    batches: usize,
+    target: f64,
+) -> Option<f64> {
+    use nalgebra::SVector;
+    let fixed = walker_physics::robot::tree::fixed::FixedTree::<N>::new(tree)?;
+    let (q, dq, tau) = (
+        SVector::<f64, N>::from_column_slice(q.as_slice()),
+        SVector::<f64, N>::from_column_slice(dq.as_slice()),
+        SVector::<f64, N>::from_column_slice(tau.as_slice()),
+    );
+    Some(median_seconds(batches, target, || {
+        black_box(fixed.forward_dynamics(black_box(&q), &dq, &tau));
+    }))
+}
+
 /// Times the plant, the controllers, the twins, the analyses and the gait design; `quick`
 /// takes fewer repetitions (noisier medians).
 pub fn bench(quick: bool) -> Result<BenchReport> {
@@ -129,6 +151,19 @@ pub fn bench(quick: bool) -> Result<BenchReport> {
             t,
             format!("{dof} coordinates, the generic path"),
         ));
+        let tau = &tree.input * &u;
+        let fixed = match dof {
+            5 => fixed_seconds::<5>(&tree, &q, &dq, &tau, batches, target),
+            7 => fixed_seconds::<7>(&tree, &q, &dq, &tau, batches, target),
+            _ => None,
+        };
+        if let Some(t) = fixed {
+            rows.push((
+                format!("forward dynamics of any robot (FixedTree), {name}"),
+                t,
+                format!("{dof} coordinates, fixed size (python/benchmarks: against mj_forward)"),
+            ));
+        }
     }
     let ddq = Rates::new(1.0, -2.0, 3.0, -4.0, 0.5);
     let ne = median_seconds(batches, target, || {

@@ -19,6 +19,8 @@
 //!
 //! and in the coordinates `D = Aᵀ D_θ A`, `C q' = Aᵀ (C θ')`, `G = Aᵀ G_θ`, `J = J_θ A`.
 
+pub mod fixed;
+
 use super::Robot;
 use crate::state::Vec2;
 use nalgebra::{Complex, DMatrix, DVector};
