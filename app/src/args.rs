@@ -179,8 +179,6 @@ impl RunArgs {
             ("--scenario", self.scenario.is_some()),
             ("--controller", self.controller.is_some()),
             ("--torso-mass-scale", self.torso_mass_scale.is_some()),
-            ("--push", self.push.is_some()),
-            ("--push-step", self.push_step != 0),
             ("--noise", self.noise.is_some()),
             ("--seed", self.seed.is_some()),
             ("--dq5", self.dq5.is_some()),
@@ -199,6 +197,19 @@ impl RunArgs {
             set.iter().filter(|(_, s)| *s).map(|(n, _)| *n).collect();
         given.extend(self.mpc.given());
         given
+    }
+
+    /// `--push` during `--push-step`, as a push on the torso's centre of mass (a robot with
+    /// feet reads these two without a scenario).
+    pub fn push_flags(&self) -> Vec<PushSpec> {
+        self.push
+            .map(|force| PushSpec {
+                force,
+                step: Some(self.push_step),
+                ..PushSpec::default()
+            })
+            .into_iter()
+            .collect()
     }
 
     /// The scenario file (or the default) with the flags applied.

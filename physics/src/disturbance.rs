@@ -44,6 +44,18 @@ impl PushPoint {
 }
 
 impl External {
+    /// The sum of `pushes` acting at time `t` in step `step`, by point.
+    pub fn of(pushes: &[Push], t: f64, step: usize) -> External {
+        let mut e = External::default();
+        for p in pushes {
+            match p.at {
+                PushPoint::TorsoCom => e.torso += p.force_at(t, step),
+                PushPoint::Hip => e.hip += p.force_at(t, step),
+            }
+        }
+        e
+    }
+
     pub fn is_zero(&self) -> bool {
         self.torso == Vec2::zeros() && self.hip == Vec2::zeros()
     }
@@ -129,14 +141,7 @@ impl Disturbances {
 
     /// The pushes acting at time `t` in step `step`, by point.
     pub fn external_at(&self, t: f64, step: usize) -> External {
-        let mut e = External::default();
-        for p in &self.pushes {
-            match p.at {
-                PushPoint::TorsoCom => e.torso += p.force_at(t, step),
-                PushPoint::Hip => e.hip += p.force_at(t, step),
-            }
-        }
-        e
+        External::of(&self.pushes, t, step)
     }
 }
 

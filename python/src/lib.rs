@@ -8,6 +8,7 @@ mod analyses;
 mod arrays;
 mod convert;
 mod episode;
+mod feet;
 mod model;
 mod render;
 mod robot;

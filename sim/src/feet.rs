@@ -6,7 +6,10 @@ use crate::control::feet::FeetGait;
 use crate::control::feet::controller::FeetHzd;
 use crate::control::feet::design::{self, DesignSpec};
 use crate::control::feet::orbit::Orbit;
+use crate::control::scenario::PushSpec;
 use crate::error::{Error, Result};
+use crate::physics::Vec2;
+use crate::physics::disturbance::{Push, PushWindow};
 use crate::physics::feet::hybrid::{FootConfig, FootSample, FootState, FootedSim};
 use crate::physics::feet::{DOF, Feet};
 use crate::physics::robot::{self, Robot};
@@ -22,6 +25,15 @@ fn analysis(message: &str) -> Error {
 /// The model of `path` if it is a walker with feet (not of RABBIT's shape); `None` for a
 /// five-link robot or parameter file.
 pub fn footed(path: &Path) -> Result<Option<Feet>> {
+    // A robot's name (`robot = "feet7"` in a scenario), unless a file of that name is here.
+    let named;
+    let path = match path.to_str() {
+        Some(n) if robot::is_name(n) && !path.is_file() => {
+            named = robot::find(n);
+            named.as_path()
+        }
+        _ => path,
+    };
     // A robot file (whatever its name) has links; a five-link parameter file has none.
     let is_robot = crate::physics::text::read_text(path)
         .map(|t| t.contains("[[link]]"))
@@ -179,6 +191,66 @@ pub fn controller(model: &Feet, gait: &FeetGait) -> FeetHzd {
 /// Runs `steps` steps from the gait's orbit, its velocities scaled by `scale` (1: on the
 /// orbit).
 pub fn run(model: &Feet, gait: &FeetGait, steps: usize, scale: f64) -> Result<FeetRun> {
+    run_pushed(model, gait, steps, scale, &[])
+}
+
+/// The motors' effort over a run: peaks of the hips and knees (coordinates 0..4) and the
+/// positive work of every joint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Effort {
+    pub peak_torque: [f64; 4],
+    pub peak_power: [f64; 4],
+    /// J.
+    pub motor_work: f64,
+}
+
+/// The effort of a run's samples (each held over its control period).
+pub fn effort(samples: &[FootSample]) -> Effort {
+    let mut e = Effort {
+        peak_torque: [0.0; 4],
+        peak_power: [0.0; 4],
+        motor_work: 0.0,
+    };
+    for (i, s) in samples.iter().enumerate() {
+        let dt = samples.get(i + 1).map_or(0.0, |n| n.t - s.t);
+        for k in 0..s.u.len() {
+            let power = s.u[k] * s.x[DOF + k];
+            if k < 4 {
+                e.peak_torque[k] = e.peak_torque[k].max(s.u[k].abs());
+                e.peak_power[k] = e.peak_power[k].max(power.abs());
+            }
+            e.motor_work += power.max(0.0) * dt;
+        }
+    }
+    e
+}
+
+/// A scenario's push (`[[push]]`) as the simulator of feet takes it: during a whole step, a
+/// time window, or from the first tick of its step whose phase ([`FeetGait::step_phase`])
+/// reaches `onset_phase` (at the step's impact if it never does), for `duration`, as
+/// [`crate::control::scenario::Session`] fires RABBIT's.
+fn push_of(spec: &PushSpec) -> Option<Push> {
+    let force = Vec2::new(spec.force, spec.vertical);
+    let window = match (spec.step, spec.start, spec.end, spec.onset_phase) {
+        (Some(k), _, _, None) => PushWindow::Step(k),
+        (None, Some(start), Some(end), None) => PushWindow::Time { start, end },
+        _ => return None,
+    };
+    Some(Push {
+        force,
+        window,
+        at: spec.at,
+    })
+}
+
+/// [`run`] with a scenario's pushes (see [`push_of`]).
+pub fn run_pushed(
+    model: &Feet,
+    gait: &FeetGait,
+    steps: usize,
+    scale: f64,
+    pushes: &[PushSpec],
+) -> Result<FeetRun> {
     let orbit = orbit(model, gait)?;
     let mut x0 = orbit.x_plus;
     for v in x0.as_mut_slice()[DOF..].iter_mut() {
@@ -189,7 +261,31 @@ pub fn run(model: &Feet, gait: &FeetGait, steps: usize, scale: f64) -> Result<Fe
         ..FootConfig::default()
     };
     let mut sim = FootedSim::new(model.clone(), config, x0);
-    let outcome = sim.run(&mut controller(model, gait));
+    sim.pushes = pushes.iter().filter_map(push_of).collect();
+    let mut waiting: Vec<&PushSpec> = pushes.iter().filter(|p| p.by_phase()).collect();
+    let mut ctl = controller(model, gait);
+    let outcome = loop {
+        waiting.retain(|p| {
+            let (k, onset) = (p.step.unwrap_or(0), p.onset_phase.unwrap_or(0.0));
+            let q = nalgebra::DVector::from_column_slice(&sim.state().as_slice()[..DOF]);
+            let due = sim.step() > k || (sim.step() == k && gait.step_phase(model, &q) >= onset);
+            if due {
+                let start = sim.time();
+                sim.pushes.push(Push {
+                    force: Vec2::new(p.force, p.vertical),
+                    window: PushWindow::Time {
+                        start,
+                        end: start + p.duration.unwrap_or(0.0),
+                    },
+                    at: p.at,
+                });
+            }
+            !due
+        });
+        if let Some(outcome) = sim.tick(&mut ctl) {
+            break outcome;
+        }
+    };
     let samples = std::mem::take(&mut sim.samples);
     // Each finished step: from the previous impact (or the start) to its own; flat until
     // the roll's first sample (the switch is located, so a period starts there).

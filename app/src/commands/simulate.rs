@@ -88,7 +88,8 @@ fn simulate_feet(
     }
     if !unused.is_empty() {
         bail!(
-            "{} not yet for a robot with feet (robot `{}`: --gait, --steps and --json are)",
+            "{} not yet for a robot with feet (robot `{}`: --gait, --steps, --push, --push-step \
+             and --json are)",
             unused.join(", "),
             model.name
         );
@@ -98,7 +99,14 @@ fn simulate_feet(
         bail!("--steps must be in 1..=1000 for a robot with feet (got {steps})");
     }
     let gait = walker_sim::feet::load_gait(model, a.run.gait.as_deref())?;
-    let run = walker_sim::feet::run(model, &gait, steps, 1.0)?;
+    let pushes = a.run.push_flags();
+    if pushes
+        .iter()
+        .any(|p| !p.force.is_finite() || p.force.abs() > 1e4)
+    {
+        bail!("--push must be a finite force of at most 10000 N");
+    }
+    let run = walker_sim::feet::run_pushed(model, &gait, steps, 1.0, &pushes)?;
     if a.json {
         writeln!(out, "{}", serde_json::to_string_pretty(&run.report)?)?;
     } else {

@@ -177,6 +177,18 @@ impl FeetGait {
         }
     }
 
+    /// How far through its step the robot is at `q`, 0 at `θ_a+` and 1 at the step's
+    /// designed end (`θ_u-`, or `θ_a-` without a roll): the phase `θ` runs on through the
+    /// switch (`θ_u = θ_a` there).
+    pub fn step_phase(&self, model: &Feet, q: &DVector<f64>) -> f64 {
+        let end = if self.rolls() {
+            self.theta_u[1]
+        } else {
+            self.theta_a[1]
+        };
+        (phase_at(model, q) - self.theta_a[0]) / (end - self.theta_a[0])
+    }
+
     /// The shaping law's ankle torque at `θ_a` (N m); `None` for the other laws.
     pub fn shaping_torque(&self, theta: f64) -> Option<f64> {
         self.ankle_law.shaping(self.normalised(Phase::Flat, theta))

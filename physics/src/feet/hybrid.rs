@@ -14,6 +14,7 @@
 //! accelerations are not (torque discontinuities are allowed, §10.2.6).
 
 use super::{DOF, Feet, INPUTS, Motion, Phase, SOLE};
+use crate::disturbance::{External, Push};
 use crate::integrate::{self, Integrator};
 use crate::state::Vec2;
 use crate::trajectory::{FallReason, Outcome};
@@ -70,6 +71,8 @@ pub struct FootSample {
     pub fri: f64,
     /// The stance toe's `x` in the world (m).
     pub stance_x: f64,
+    /// The pushes acting over the period (N), by the point they act at.
+    pub push: External,
 }
 
 /// An impact of a run.
@@ -118,6 +121,9 @@ pub struct FootedSim {
     pub samples: Vec<FootSample>,
     /// Each impact, as it happened, with its time and the new stance toe's `x`.
     pub impacts: Vec<Landing>,
+    /// Pushes on the torso's centre of mass or the hip, each held over the control periods
+    /// it covers (sampled at each period's start, as the torques are).
+    pub pushes: Vec<Push>,
     x: FootState,
     phase: Phase,
     t: f64,
@@ -150,6 +156,7 @@ impl FootedSim {
             config,
             samples: Vec::new(),
             impacts: Vec::new(),
+            pushes: Vec::new(),
             x: x0,
             phase: Phase::Flat,
             t: 0.0,
@@ -205,8 +212,9 @@ impl FootedSim {
         }
         let u = DVector::from_column_slice(command.u.as_slice());
         let (q, dq) = split(&self.x);
+        let push = External::of(&self.pushes, self.t, self.step);
         let model = &self.model;
-        let Some(mut motion) = model.motion(self.phase, &q, &dq, &u) else {
+        let Some(mut motion) = model.motion_pushed(self.phase, &q, &dq, &u, &push) else {
             return self.fall(FallReason::Diverged);
         };
         if let Some(reason) = self.contact_violation(&motion) {
@@ -219,7 +227,7 @@ impl FootedSim {
                 }
                 // (10.8): the roll starts with the positions and velocities as they are.
                 self.phase = Phase::Roll;
-                let Some(m) = model.roll(&q, &dq, &u) else {
+                let Some(m) = model.motion_pushed(Phase::Roll, &q, &dq, &u, &push) else {
                     return self.fall(FallReason::Diverged);
                 };
                 motion = m;
@@ -240,12 +248,13 @@ impl FootedSim {
             cop: motion.cop,
             fri: motion.fri,
             stance_x: self.stance_x,
+            push,
         });
         let phase = self.phase;
         let mut f = |x: &FootState| -> FootState {
             let (q, dq) = split(x);
             let ddq = model
-                .accelerations(phase, &q, &dq, &u)
+                .accelerations(phase, &q, &dq, &u, &push)
                 .map(|(ddq, _)| ddq)
                 .unwrap_or_else(|| DVector::from_element(DOF, f64::NAN));
             join(&dq, &ddq)

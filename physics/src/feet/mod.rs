@@ -23,6 +23,7 @@
 pub mod hybrid;
 pub mod impact;
 
+use crate::disturbance::External;
 use crate::robot::Robot;
 use crate::robot::tree::Tree;
 use crate::state::Vec2;
@@ -93,7 +94,7 @@ pub struct Feet {
 pub struct Motion {
     /// `q''` (with `q_N'' = 0` while flat).
     pub ddq: DVector<f64>,
-    /// The ground's force on the stance foot (N): `m (p''_cm + g e_y)`.
+    /// The ground's force on the stance foot (N): `m (p''_cm + g e_y)` less the pushes.
     pub force: Vec2,
     /// The centre of pressure's `x` from the stance toe (m): the ground's moment about the
     /// toe over the normal force while flat (between `−sole` and 0 for the foot to stay
@@ -293,32 +294,51 @@ impl Feet {
         DVector::from_fn(DOF, |i, _| v[self.swap[i]])
     }
 
-    /// The generalised forces other than the inertial ones: `B u − C q' − G − F q'`.
-    fn forces(&self, q: &DVector<f64>, dq: &DVector<f64>, u: &DVector<f64>) -> DVector<f64> {
+    /// The generalised forces other than the inertial ones: `B u − C q' − G − F q' + Q`,
+    /// `Q` the pushes' (`J_torso,cmᵀ F_torso + J_hipᵀ F_hip`).
+    fn forces(
+        &self,
+        q: &DVector<f64>,
+        dq: &DVector<f64>,
+        u: &DVector<f64>,
+        external: &External,
+    ) -> DVector<f64> {
         let t = &self.tree;
-        &t.input * u - t.coriolis(q, dq) - t.gravity(q) - t.friction.component_mul(dq)
+        let mut f = &t.input * u - t.coriolis(q, dq) - t.gravity(q) - t.friction.component_mul(dq);
+        if !external.is_zero() {
+            let torso = t.com_jacobian(t.root_link, q).transpose()
+                * nalgebra::Vector2::new(external.torso.x, external.torso.y);
+            let hip = t.root_point_jacobian(q).transpose()
+                * nalgebra::Vector2::new(external.hip.x, external.hip.y);
+            f += torso + hip;
+        }
+        f
     }
 
-    /// The ground's force from the centre of mass's acceleration, and (10.24).
+    /// The ground's force from the centre of mass's acceleration and the pushes, and (10.24).
     fn ground(
         &self,
         q: &DVector<f64>,
         dq: &DVector<f64>,
         ddq: DVector<f64>,
         u: &DVector<f64>,
+        external: &External,
         cop: Option<f64>,
     ) -> Motion {
         let t = &self.tree;
         let (m, g) = (t.mass(), t.gravity_acceleration());
         let a = t.centre_of_mass_acceleration(q, dq, &ddq);
-        let force = Vec2::new(m * a.x, m * (a.y + g));
+        let push = external.total();
+        let force = Vec2::new(m * a.x - push.x, m * (a.y + g) - push.y);
         let ankle = self.ankle_of(0, q);
         let foot_com = t.com(self.feet[0].link, q);
-        // book (10.24); the book's u_A is the ankle's torque on the tibia (its q_{N−1} is
-        // the tibia's angle less the foot's), ours the torque on the foot.
+        // book (10.24), with the ground's force `F` for its `m p''_cm` (the same without
+        // pushes): the moments about the ankle on the still foot balance. The book's u_A is
+        // the ankle's torque on the tibia (its q_{N−1} is the tibia's angle less the foot's),
+        // ours the torque on the foot.
         let u_a = -u[STANCE_ANKLE];
         let fri = ankle.x
-            + (-m * ankle.y * a.x + self.foot_mass * g * (foot_com.x - ankle.x) + u_a) / force.y;
+            + (-ankle.y * force.x + self.foot_mass * g * (foot_com.x - ankle.x) + u_a) / force.y;
         Motion {
             ddq,
             force,
@@ -332,16 +352,12 @@ impl Feet {
     /// must apply about the toe to hold it (the last row of (10.1) with `q_N'' = 0`), whence
     /// the centre of pressure `λ / F_N`. `None` if `D_a` is singular.
     pub fn flat(&self, q: &DVector<f64>, dq: &DVector<f64>, u: &DVector<f64>) -> Option<Motion> {
-        let (ddq, lambda) = self.accelerations(Phase::Flat, q, dq, u)?;
-        let mut motion = self.ground(q, dq, ddq, u, None);
-        motion.cop = lambda / motion.force.y;
-        Some(motion)
+        self.motion_pushed(Phase::Flat, q, dq, u, &External::default())
     }
 
     /// The underactuated phase, (10.1)–(10.2): the toe a pivot, `q'' = D⁻¹ (B u − C q' − G)`.
     pub fn roll(&self, q: &DVector<f64>, dq: &DVector<f64>, u: &DVector<f64>) -> Option<Motion> {
-        let (ddq, _) = self.accelerations(Phase::Roll, q, dq, u)?;
-        Some(self.ground(q, dq, ddq, u, Some(0.0)))
+        self.motion_pushed(Phase::Roll, q, dq, u, &External::default())
     }
 
     /// The phase's `q''` and the ground's moment about the toe (`λ`, zero while rolling),
@@ -352,9 +368,10 @@ impl Feet {
         q: &DVector<f64>,
         dq: &DVector<f64>,
         u: &DVector<f64>,
+        external: &External,
     ) -> Option<(DVector<f64>, f64)> {
         let d = self.tree.mass_matrix(q);
-        let rhs = self.forces(q, dq, u);
+        let rhs = self.forces(q, dq, u, external);
         match phase {
             Phase::Flat => {
                 let n = INPUTS;
@@ -377,10 +394,24 @@ impl Feet {
         dq: &DVector<f64>,
         u: &DVector<f64>,
     ) -> Option<Motion> {
-        match phase {
-            Phase::Flat => self.flat(q, dq, u),
-            Phase::Roll => self.roll(q, dq, u),
+        self.motion_pushed(phase, q, dq, u, &External::default())
+    }
+
+    /// The phase's motion with pushes on the torso's centre of mass and the hip.
+    pub fn motion_pushed(
+        &self,
+        phase: Phase,
+        q: &DVector<f64>,
+        dq: &DVector<f64>,
+        u: &DVector<f64>,
+        external: &External,
+    ) -> Option<Motion> {
+        let (ddq, lambda) = self.accelerations(phase, q, dq, u, external)?;
+        let mut motion = self.ground(q, dq, ddq, u, external, Some(0.0));
+        if phase == Phase::Flat {
+            motion.cop = lambda / motion.force.y;
         }
+        Some(motion)
     }
 }
 

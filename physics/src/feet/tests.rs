@@ -273,3 +273,44 @@ fn a_flat_foot_stands_and_a_limp_robot_falls() {
     let outcome = FootedSim::new(m, config, x0).run(&mut Limp);
     assert!(matches!(outcome, Outcome::Fell { .. }), "{outcome}");
 }
+
+/// A push on the torso's centre of mass and one on the hip: the ground's force is the rate
+/// of momentum less the weight and the pushes (finite differences of the centre of mass's
+/// velocity under the pushed dynamics, which checks their generalised forces `Jᵀ F`), and
+/// while flat the FRI of (10.24) is still the centre of pressure.
+#[test]
+fn the_ground_balances_the_pushes() {
+    use crate::disturbance::External;
+    let m = feet7();
+    let t = &m.tree;
+    let mut rng = Numbers(0x2545f4914f6cdd1d);
+    for _ in 0..100 {
+        let push = External {
+            torso: Vec2::new(80.0 * rng.next(), 40.0 * rng.next()),
+            hip: Vec2::new(60.0 * rng.next(), 20.0 * rng.next()),
+        };
+        let q = rng.vector(DOF, 3.0);
+        let dq = rng.vector(DOF, 3.0);
+        let u = rng.vector(INPUTS, 100.0);
+        let roll = m.motion_pushed(Phase::Roll, &q, &dq, &u, &push).unwrap();
+        let unpushed = m.roll(&q, &dq, &u).unwrap();
+        assert!((&roll.ddq - &unpushed.ddq).amax() > 1e-3, "the pushes act");
+        let h = 1e-6;
+        let v = |s: f64| t.centre_of_mass_jacobian(&(&q + &dq * s)) * (&dq + &roll.ddq * s);
+        let a = (v(h) - v(-h)) / (2.0 * h);
+        let force = Vec2::new(a[0], a[1] + t.gravity_acceleration()) * t.mass() - push.total();
+        assert!(
+            (force - roll.force).amax() < 1e-5 * (1.0 + force.amax()),
+            "{force} {}",
+            roll.force
+        );
+        let (q, dq) = flat_state(&mut rng);
+        let flat = m.motion_pushed(Phase::Flat, &q, &dq, &u, &push).unwrap();
+        assert!(
+            (flat.cop - flat.fri).abs() < 1e-9 * (1.0 + flat.cop.abs()),
+            "cop {} fri {}",
+            flat.cop,
+            flat.fri
+        );
+    }
+}

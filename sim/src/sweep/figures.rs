@@ -72,6 +72,7 @@ pub fn label(field: Field) -> &'static str {
         Field::Gait => "gait",
         Field::Stride => "stride layer",
         Field::Lean => "lean layer",
+        Field::Robot => "robot",
     }
 }
 

@@ -28,6 +28,9 @@ pub struct Row {
 pub fn run(spec: &SweepSpec, run: u64) -> Result<Row> {
     let point = spec.point(run);
     let scenario = spec.scenario(&point);
+    if let Some(model) = crate::feet::footed_robot(scenario.params.as_deref())? {
+        return feet_row(run, point, &model, &scenario);
+    }
     let done = crate::run::run_untimed(&scenario)?;
     let s = &done.summary;
     let (distance, time) = s.steps.iter().fold((0.0, 0.0), |(d, t), st| {
@@ -51,5 +54,50 @@ pub fn run(spec: &SweepSpec, run: u64) -> Result<Row> {
         mean_speed_mps: walked_some.then(|| distance / time),
         energy_per_m_j: walked_some.then(|| s.motor_work_j / distance),
         fallback_ticks: s.fallback_ticks as u64,
+    })
+}
+
+/// A run of a robot with feet: its own gait (the scenario's if it is a gait with feet for this
+/// robot, else the robot's shipped one) under its own controller, with the scenario's pushes
+/// and steps; the peaks are of the hips and knees (its first four coordinates, as RABBIT's
+/// `q1..q4`), the work of all six joints.
+fn feet_row(
+    run: u64,
+    point: Vec<Value>,
+    model: &walker_physics::feet::Feet,
+    scenario: &walker_control::Scenario,
+) -> Result<Row> {
+    let own = scenario
+        .gait
+        .as_deref()
+        .and_then(|g| walker_control::feet::FeetGait::load(g).ok())
+        .filter(|g| g.robot == model.name);
+    let gait = match own {
+        Some(g) => g,
+        None => crate::feet::load_gait(model, None)?,
+    };
+    let done = crate::feet::run_pushed(model, &gait, scenario.steps, 1.0, &scenario.push)?;
+    let effort = crate::feet::effort(&done.samples);
+    let r = &done.report;
+    let distance: f64 = r.step_lengths.iter().sum();
+    let time: f64 = r.step_times.iter().sum();
+    let walked_some = !r.step_times.is_empty() && distance > 0.0;
+    let (walked, fall) = match done.outcome {
+        Outcome::Walked { .. } => (true, None),
+        Outcome::Fell { step, time, reason } => (false, Some((step as u32, time, reason.as_str()))),
+    };
+    Ok(Row {
+        run,
+        point,
+        walked,
+        steps_completed: r.step_times.len() as u32,
+        fall_step: fall.map(|f| f.0),
+        fall_time_s: fall.map(|f| f.1),
+        fall_reason: fall.map(|f| f.2),
+        peak_torque_nm: effort.peak_torque,
+        peak_power_w: effort.peak_power,
+        mean_speed_mps: walked_some.then(|| distance / time),
+        energy_per_m_j: walked_some.then(|| effort.motor_work / distance),
+        fallback_ticks: 0,
     })
 }

@@ -68,10 +68,14 @@ pub enum Field {
     Stride,
     /// The lean layer, `off` or `on` (`[lean] enabled`).
     Lean,
+    /// The robot: a name of `assets/robots/` or a robot file (the scenario's `robot`). A
+    /// robot with feet walks its own gait under its own controller (`sim/src/feet.rs`); the
+    /// other axes of RABBIT's controllers do not apply to it.
+    Robot,
 }
 
 impl Field {
-    pub const ALL: [(&'static str, Field); 15] = [
+    pub const ALL: [(&'static str, Field); 16] = [
         ("push.force", Field::PushForce),
         ("push.direction_deg", Field::PushDirection),
         ("push.onset_phase", Field::PushOnsetPhase),
@@ -87,6 +91,7 @@ impl Field {
         ("gait", Field::Gait),
         ("stride", Field::Stride),
         ("lean", Field::Lean),
+        ("robot", Field::Robot),
     ];
 
     pub fn name(self) -> &'static str {
@@ -97,7 +102,7 @@ impl Field {
     pub fn categorical(self) -> bool {
         matches!(
             self,
-            Field::Controller | Field::Gait | Field::Stride | Field::Lean
+            Field::Controller | Field::Gait | Field::Stride | Field::Lean | Field::Robot
         )
     }
 
@@ -412,6 +417,9 @@ impl SweepSpec {
                             "off" | "on" => Ok(()),
                             _ => Err(format!("unknown lean `{name}` (off, on)")),
                         },
+                        Field::Robot => walker_physics::Robot::load(&spec.robot_path(name))
+                            .map(|_| ())
+                            .map_err(|e| e.to_string()),
                         _ => walker_control::gait::Gait::load(&spec.gait_path(name))
                             .map(|_| ())
                             .map_err(|e| e.to_string()),
@@ -543,12 +551,23 @@ impl SweepSpec {
                     s.stride.mode = StrideMode::parse(v.name()).unwrap_or_default();
                 }
                 Field::Lean => s.lean.enabled = v.name() == "on",
+                Field::Robot => s.params = Some(self.robot_path(v.name())),
             }
         }
         if let Some(p) = push {
             s.push.push(p.spec());
         }
         s
+    }
+
+    /// The file of a `robot` axis value: a robot's name, or a file resolved from
+    /// `paths_from`.
+    pub fn robot_path(&self, value: &str) -> PathBuf {
+        if walker_physics::robot::is_name(value) {
+            walker_physics::robot::find(value)
+        } else {
+            resolved(self.paths_from.as_deref(), value)
+        }
     }
 
     /// The file of a `gait` axis value, resolved from `paths_from`.
@@ -820,11 +839,16 @@ pub fn input_files(spec: &SweepSpec) -> Vec<PathBuf> {
             .filter_map(|e| e.gait.as_deref().map(PathBuf::from)),
     );
     for (i, a) in spec.axes.iter().enumerate() {
-        if let (Field::Gait, Values::Names(names)) = (a.field, &a.values) {
+        if let (Field::Gait | Field::Robot, Values::Names(names)) = (a.field, &a.values) {
             let mut point = spec.point(0);
             for name in names {
                 point[i] = Value::Name(name.clone());
-                files.extend(spec.scenario(&point).gait);
+                let s = spec.scenario(&point);
+                files.extend(if a.field == Field::Gait {
+                    s.gait
+                } else {
+                    s.params
+                });
             }
         }
     }

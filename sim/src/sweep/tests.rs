@@ -58,3 +58,48 @@ fn a_sobol_sample_longer_than_the_sequence_is_refused() {
         assert!(!e.contains('\n'), "{e}");
     }
 }
+
+/// A `robot` axis: RABBIT and the walker with feet in one sweep. Each robot walks its own
+/// gait (RABBIT the base's, `feet7` its shipped one under the controller of book ch. 10), a
+/// push acts on each, and a shove that RABBIT walks through is not the same run for `feet7`.
+#[test]
+fn a_robot_axis_runs_each_robot_with_its_own_gait() {
+    let text = format!(
+        "base = \"{}/../assets/scenarios/nominal.toml\"\nsteps = 3\n\
+         [push]\nstep = 0\nduration_s = 0.2\n\
+         [[axis]]\nfield = \"push.force\"\nvalues = [0.0, 300.0]\n\
+         [[axis]]\nfield = \"robot\"\nvalues = [\"rabbit\", \"feet7\"]\n",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let spec = SweepSpec::parse(&text).unwrap();
+    assert_eq!(spec.runs().unwrap(), 4);
+    let rows: Vec<_> = (0..4).map(|k| super::row::run(&spec, k).unwrap()).collect();
+    let name = |k: usize| match &rows[k].point[1] {
+        super::spec::Value::Name(n) => n.clone(),
+        v => panic!("{v:?}"),
+    };
+    for (k, row) in rows.iter().enumerate() {
+        let force = rows[k].point[0].number();
+        if force == 0.0 {
+            assert!(row.walked, "{} undisturbed: {row:?}", name(k));
+            assert_eq!(row.steps_completed, 3);
+            assert!(row.mean_speed_mps.unwrap() > 0.3);
+            assert!(row.peak_torque_nm.iter().all(|t| *t > 0.0));
+        } else {
+            assert!(!row.walked, "{} under 300 N for 0.2 s: {row:?}", name(k));
+        }
+    }
+    // feet7 walks at its gait's speed, 1.0 m/s; RABBIT's thesis gait at about 0.8.
+    let speed = |n: &str| {
+        rows.iter()
+            .enumerate()
+            .find(|(k, r)| name(*k) == n && r.walked)
+            .map(|(_, r)| r.mean_speed_mps.unwrap())
+            .unwrap()
+    };
+    assert!((speed("feet7") - 1.0).abs() < 0.02, "{}", speed("feet7"));
+    assert!((speed("rabbit") - 0.8).abs() < 0.05, "{}", speed("rabbit"));
+    let bad = text.replace("\"feet7\"]", "\"zzz\"]");
+    let e = SweepSpec::parse(&bad).unwrap_err().to_string();
+    assert!(e.contains("axis[1].values") && e.contains("zzz"), "{e}");
+}
