@@ -38,7 +38,8 @@ class RobotTree:
     def contact_jacobian(self, name: str, q: ArrayLike) -> Array: ...
 
 class Model:
-    """The five-link walker's plant: RABBIT (thesis Table 2.1) or another parameter set."""
+    """The five-link walker's plant: RABBIT (thesis Table 2.1) or another parameter set;
+    Model("feet7") a walker with feet (book ch. 10, seven coordinates, a phase)."""
 
     POINTS: list[str]
     def __init__(self, params: PathArg | dict[str, Any] | None = None) -> None: ...
@@ -46,6 +47,14 @@ class Model:
     def params(self) -> dict[str, Any]: ...
     @property
     def total_mass(self) -> float: ...
+    @property
+    def coordinates(self) -> list[str]: ...
+    @property
+    def points(self) -> list[str]: ...
+    def centre_of_pressure(
+        self, q: ArrayLike, dq: ArrayLike, u: ArrayLike, push: ArrayLike | None = None, phase: str = "flat"
+    ) -> Array:
+        """A walker with feet: (CoP, FRI (10.24)), m from the stance toe."""
     def mass_matrix(self, q: ArrayLike) -> Array:
         """D(q), thesis (2.9): (5, 5) or (n, 5, 5)."""
     def coriolis(self, q: ArrayLike, dq: ArrayLike) -> Array:
@@ -53,13 +62,17 @@ class Model:
     def gravity(self, q: ArrayLike) -> Array:
         """G(q), thesis (2.10): (5,) or (n, 5)."""
     def friction(self, dq: ArrayLike) -> Array: ...
-    def forward_dynamics(self, q: ArrayLike, dq: ArrayLike, u: ArrayLike, push: ArrayLike | None = None) -> Array:
-        """q'' of thesis (2.12) under torques u (and a torso push, N)."""
+    def forward_dynamics(
+        self, q: ArrayLike, dq: ArrayLike, u: ArrayLike, push: ArrayLike | None = None, phase: str | None = None
+    ) -> Array:
+        """q'' of thesis (2.12) under torques u (and a torso push, N); with feet, of a phase."""
     def inverse_dynamics(self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike) -> Array:
         """Newton-Euler: D q'' + C q' + G."""
     def impact(self, q: ArrayLike, dq: ArrayLike) -> tuple[Array, Array, Array]:
         """Thesis (2.18)-(2.20): (q_plus, dq_plus, impulse F2)."""
-    def ground_reaction(self, q: ArrayLike, dq: ArrayLike, u: ArrayLike, push: ArrayLike | None = None) -> Array: ...
+    def ground_reaction(
+        self, q: ArrayLike, dq: ArrayLike, u: ArrayLike, push: ArrayLike | None = None, phase: str | None = None
+    ) -> Array: ...
     def position(self, point: str, q: ArrayLike) -> Array: ...
     def velocity(self, point: str, q: ArrayLike, dq: ArrayLike) -> Array: ...
     def jacobian(self, point: str, q: ArrayLike) -> Array: ...
