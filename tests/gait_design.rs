@@ -664,6 +664,48 @@ mod feet {
         }
     }
 
+    /// A scenario names a walker with feet (`robot = "feet7"`): `walker simulate --scenario`
+    /// runs it on its own gait with the scenario's push by phase (100 N for 0.2 s from
+    /// mid-step of its second step, `assets/scenarios/feet7-push.toml`): the pushed step is
+    /// quicker, the walker recovers its orbit's step time; the same push three times as
+    /// strong ends the run in the next step. `--steps` overrides the scenario's.
+    #[test]
+    fn a_scenario_pushes_a_walker_with_feet() {
+        let path = repo().join("assets/scenarios/feet7-push.toml");
+        let run = walker(&["simulate", "--scenario", path.to_str().unwrap(), "--json"]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let r: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+        assert_eq!(r["robot"], "feet7");
+        assert_eq!(r["outcome"], "walked 10 steps");
+        let times: Vec<f64> = serde_json::from_value(r["step_times"].clone()).unwrap();
+        let orbit = r["orbit_step_time"].as_f64().unwrap();
+        assert!((times[0] / orbit - 1.0).abs() < 5e-3, "{times:?}");
+        assert!(
+            times[1] < 0.95 * orbit && times[2] < 0.95 * orbit,
+            "{times:?}"
+        );
+        assert!((times[9] / orbit - 1.0).abs() < 0.01, "{times:?}");
+        let text = std::fs::read_to_string(&path)
+            .unwrap()
+            .replace("force = 100.0", "force = 300.0");
+        let strong = scratch("feet7-push-300.toml");
+        std::fs::write(&strong, text).unwrap();
+        let run = walker(&[
+            "simulate",
+            "--scenario",
+            strong.to_str().unwrap(),
+            "--steps",
+            "4",
+            "--json",
+        ]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let r: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+        assert!(
+            r["outcome"].as_str().unwrap().starts_with("fell in step 2"),
+            "{r}"
+        );
+    }
+
     /// `walker optimize --robot feet7 --speed 1.0` (book §10.5) converges from the stick
     /// figure, meets every constraint, writes a gait, and that gait walks.
     #[test]

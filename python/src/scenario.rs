@@ -279,6 +279,16 @@ pub fn simulate(
         spec.validate()
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
     }
+    if let Some(model) = walker_sim::feet::footed_robot(spec.params.as_deref())
+        .map_err(|e| PyValueError::new_err(e.to_string()))?
+    {
+        return Err(PyValueError::new_err(format!(
+            "walker.simulate runs the five-link walker's scenarios; robot `{}` has feet: \
+             `walker simulate --scenario FILE --json` runs it, walker.Model(\"{}\") has its \
+             dynamics",
+            model.name, model.name
+        )));
+    }
     let run = py
         .detach(|| walker_sim::run::run(&spec))
         .map_err(|e| PyValueError::new_err(e.to_string()))?;

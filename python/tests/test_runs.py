@@ -12,7 +12,11 @@ import pytest
 import walker
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-SCENARIOS = sorted((ROOT / "assets" / "scenarios").glob("*.toml"))
+# The five-link walker's scenarios (a walker with feet runs from the command line:
+# test_a_scenario_of_a_walker_with_feet_is_refused_clearly).
+SCENARIOS = sorted(
+    p for p in (ROOT / "assets" / "scenarios").glob("*.toml") if 'robot = "feet7"' not in p.read_text()
+)
 TIMING = "controller_tick_us"
 
 
@@ -29,6 +33,11 @@ def test_simulate_gives_the_command_lines_report(walker_bin, path):
     ours.pop(TIMING)
     theirs.pop(TIMING)
     assert ours == theirs
+
+
+def test_a_scenario_of_a_walker_with_feet_is_refused_clearly():
+    with pytest.raises(ValueError, match="robot `feet7` has feet"):
+        walker.simulate(str(ROOT / "assets" / "scenarios" / "feet7-push.toml"))
 
 
 def test_the_arrays_are_the_samples():

@@ -194,6 +194,34 @@ pub fn run(model: &Feet, gait: &FeetGait, steps: usize, scale: f64) -> Result<Fe
     run_pushed(model, gait, steps, scale, &[])
 }
 
+/// The fields of `scenario` a walker with feet does not run (yet): everything but its
+/// robot, gait, steps, pushes, name and description (and friction, always enforced with
+/// feet). Named as the scenario file names them.
+pub fn unsupported(scenario: &crate::control::Scenario) -> Vec<&'static str> {
+    let d = crate::control::Scenario::default();
+    let s = scenario;
+    [
+        ("controller", s.controller != d.controller),
+        ("torso_mass_scale", s.torso_mass_scale != d.torso_mass_scale),
+        ("noise_percent", s.noise_percent != d.noise_percent),
+        ("seed", s.seed != d.seed),
+        ("dq5", s.dq5 != d.dq5),
+        ("dq5dot", s.dq5dot != d.dq5dot),
+        ("pinned_stance_foot", s.pinned_stance_foot),
+        ("duration", s.duration.is_some()),
+        ("[mpc]", s.mpc != d.mpc),
+        ("[stride]", s.stride != d.stride),
+        ("[lean]", s.lean != d.lean),
+        ("[plant]", s.plant != d.plant),
+        ("phase", s.phase != d.phase),
+        ("[[event]]", !s.events.is_empty()),
+    ]
+    .iter()
+    .filter(|(_, given)| *given)
+    .map(|(name, _)| *name)
+    .collect()
+}
+
 /// The motors' effort over a run: peaks of the hips and knees (coordinates 0..4) and the
 /// positive work of every joint.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -24,9 +24,19 @@ pub struct SimulateArgs {
 
 pub fn simulate(a: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
     if let Some(model) = walker_sim::feet::footed_robot(a.run.params.as_deref())? {
-        return simulate_feet(a, &model, out);
+        let scenario = a
+            .run
+            .scenario
+            .is_some()
+            .then(|| a.run.scenario())
+            .transpose()?;
+        return simulate_feet(a, &model, scenario.as_ref(), out);
     }
     let scenario = a.run.scenario()?;
+    // A scenario whose robot has feet (`robot = "feet7"`).
+    if let Some(model) = walker_sim::feet::footed_robot(scenario.params.as_deref())? {
+        return simulate_feet(a, &model, Some(&scenario), out);
+    }
     let to_stdout = a.csv.as_deref().is_some_and(|p| p.as_os_str() == "-");
     if to_stdout && a.json {
         bail!("--csv - and --json would both write to stdout; give --csv a file name");
@@ -75,14 +85,20 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) -> R
     Ok(())
 }
 
-/// A walker with feet (book ch. 10): its gait (`--gait`, or the robot's shipped one) from
-/// its orbit, `--steps` steps (10 by default), the step table or `--json`.
+/// A walker with feet (book ch. 10): its gait (`--gait`, the scenario's, or the robot's
+/// shipped one) from its orbit, `--steps` steps (the scenario's, or 10), the pushes of the
+/// scenario and of `--push`, the step table or `--json`. A scenario with a field the walker
+/// with feet does not run is refused naming it.
 fn simulate_feet(
     a: &SimulateArgs,
     model: &walker_sim::physics::feet::Feet,
+    scenario: Option<&walker_sim::control::Scenario>,
     out: &mut dyn Write,
 ) -> Result<()> {
     let mut unused = a.run.point_foot_flags();
+    if scenario.is_some() {
+        unused.retain(|f| *f != "--scenario");
+    }
     if a.csv.is_some() {
         unused.push("--csv");
     }
@@ -94,12 +110,32 @@ fn simulate_feet(
             model.name
         );
     }
-    let steps = a.run.steps.unwrap_or(10);
+    if let Some(s) = scenario {
+        let fields = walker_sim::feet::unsupported(s);
+        if !fields.is_empty() {
+            bail!(
+                "{}: {} not yet for a robot with feet (robot `{}`: robot, gait, steps and \
+                 [[push]] are)",
+                a.run
+                    .scenario
+                    .as_deref()
+                    .map_or("the scenario".into(), |p| p.display().to_string()),
+                fields.join(", "),
+                model.name
+            );
+        }
+    }
+    let steps = a.run.steps.or(scenario.map(|s| s.steps)).unwrap_or(10);
     if steps == 0 || steps > 1000 {
         bail!("--steps must be in 1..=1000 for a robot with feet (got {steps})");
     }
-    let gait = walker_sim::feet::load_gait(model, a.run.gait.as_deref())?;
-    let pushes = a.run.push_flags();
+    let gait_path = a.run.gait.clone().or(scenario.and_then(|s| s.gait.clone()));
+    let gait = walker_sim::feet::load_gait(model, gait_path.as_deref())?;
+    // The flags' pushes are in the scenario already (`RunArgs::scenario`).
+    let pushes = match scenario {
+        Some(s) => s.push.clone(),
+        None => a.run.push_flags(),
+    };
     if pushes
         .iter()
         .any(|p| !p.force.is_finite() || p.force.abs() > 1e4)
