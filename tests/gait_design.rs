@@ -706,6 +706,58 @@ mod feet {
         );
     }
 
+    /// `walker optimize --from` a gait with feet: the design starts there and keeps its kind
+    /// (flat-footed, the FRI law and its path), so the shipped §11.4 gait, designed to its own
+    /// spec, is a solution at once; a gait for another robot is refused naming it.
+    #[test]
+    fn walker_optimize_from_a_gait_with_feet_keeps_its_kind() {
+        let gait = repo().join("assets/gaits/rabbit-feet-0.945.json");
+        let out = scratch("rabbit-feet-again.json");
+        let run = walker(&[
+            "optimize",
+            "--robot",
+            "rabbit-feet",
+            "--from",
+            gait.to_str().unwrap(),
+            "--speed",
+            "0.945",
+            "--mu",
+            "0.5",
+            "--max-iterations",
+            "30",
+            "--quiet",
+            "--json",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let r: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+        assert_eq!(r["converged"], true, "{r}");
+        assert!(r["iterations"].as_u64().unwrap() <= 3, "{r}");
+        let again = FeetGait::load(&out).unwrap();
+        assert!(!again.rolls());
+        assert_eq!(
+            again.ankle_law,
+            walker_sim::control::feet::AnkleLaw::Fri {
+                start: -0.23,
+                end: -0.08
+            }
+        );
+        let run = walker(&[
+            "optimize",
+            "--robot",
+            "feet7",
+            "--from",
+            gait.to_str().unwrap(),
+        ]);
+        assert_eq!(run.code, 2, "{}", run.stderr);
+        assert!(
+            run.stderr.contains("designed for robot `rabbit-feet`"),
+            "{}",
+            run.stderr
+        );
+    }
+
     /// `walker optimize --robot feet7 --speed 1.0` (book §10.5) converges from the stick
     /// figure, meets every constraint, writes a gait, and that gait walks.
     #[test]

@@ -568,10 +568,11 @@ impl fmt::Display for FeetDesignReport {
     }
 }
 
-/// Designs a gait for `spec` (book §10.5).
+/// Designs a gait for `spec` (book §10.5), from the stick figure or from `start`.
 pub fn optimize(
     model: &Feet,
     spec: &DesignSpec,
+    start: Option<FeetGait>,
     max_iterations: usize,
     name: Option<&str>,
     progress: &mut dyn FnMut(&nlp::Progress),
@@ -583,7 +584,11 @@ pub fn optimize(
         hessian: Hessian::DampedBfgs,
         ..SqpSettings::default()
     };
-    let designed = design::design(model, spec, &settings, progress).map_err(Error::Analysis)?;
+    let designed = match start {
+        Some(g) => design::design_from(model, spec, g, &settings, progress),
+        None => design::design(model, spec, &settings, progress),
+    }
+    .map_err(Error::Analysis)?;
     let mut gait = designed.gait;
     if let Some(n) = name {
         gait.name = n.to_string();

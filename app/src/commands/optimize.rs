@@ -193,9 +193,10 @@ pub fn optimize(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> R
 
 /// A walker with feet: book §10.5's design ([`walker_sim::feet::optimize`]). It reads
 /// `--speed`, `--mu`, `--min-hip-height`, `--samples` (half of it in each phase),
-/// `--max-iterations`, `--name`, `--out`, `--json`, `--quiet`; the point-foot design's other
-/// flags (step length, hip and knee limits: the robot file's torque limits hold, `--from`)
-/// are refused when given.
+/// `--max-iterations`, `--name`, `--out`, `--json`, `--quiet`, `--from` (a gait with feet
+/// for the robot: its kind, a roll or not and its ankle law, unless the flags say otherwise)
+/// and the feet-only flags; the point-foot design's other flags (step length, hip and knee
+/// limits: the robot file's torque limits hold) are refused when given.
 fn optimize_feet(
     a: &OptimizeArgs,
     model: &walker_sim::physics::feet::Feet,
@@ -203,7 +204,6 @@ fn optimize_feet(
     err: &mut dyn Write,
 ) -> Result<bool> {
     let unused: Vec<&str> = [
-        ("--from", a.from.is_some()),
         ("--step-length", a.step_length != "0.4"),
         ("--hip-limit", a.hip_limit != 75.0),
         ("--knee-limit", a.knee_limit != 50.0),
@@ -267,7 +267,23 @@ fn optimize_feet(
             }
         }
     };
-    let law = match (a.ankle_law, fri) {
+    // A start of one's own: its kind (a roll or not, its law) unless the flags say otherwise.
+    let start = a
+        .from
+        .as_deref()
+        .map(|p| walker_sim::feet::load_gait(model, Some(p)))
+        .transpose()?;
+    let start_law = start.as_ref().map(|g| match g.ankle_law {
+        AnkleLaw::ConvergenceRate => AnkleLawArg::ConvergenceRate,
+        AnkleLaw::Shaping { .. } => AnkleLawArg::Shaping,
+        AnkleLaw::Fri { .. } => AnkleLawArg::Fri,
+    });
+    let fri = fri.or(match start.as_ref().map(|g| &g.ankle_law) {
+        Some(&AnkleLaw::Fri { start, end }) if a.ankle_law.is_none() => Some((start, end)),
+        _ => None,
+    });
+    let flat_footed = a.flat_footed || start.as_ref().is_some_and(|g| !g.rolls());
+    let law = match (a.ankle_law.or(start_law), fri) {
         (None | Some(AnkleLawArg::ConvergenceRate), None) => AnkleLaw::ConvergenceRate,
         (Some(AnkleLawArg::Shaping), None) => AnkleLaw::Shaping { torque: Vec::new() },
         (Some(AnkleLawArg::Fri), Some((start, end))) => AnkleLaw::Fri { start, end },
@@ -286,14 +302,14 @@ fn optimize_feet(
         speed: a.speed,
         mu: a.mu,
         min_hip_height: a.min_hip_height,
-        roll: !a.flat_footed,
+        roll: !flat_footed,
         law,
         min_slope,
         // A flat-footed gait's stability comes from its impact alone (book §11.4: δ_FRI² is
         // close to 1), so its slope is allowed nearer 1.
         max_slope: if min_slope > 0.8 {
             3.0
-        } else if a.flat_footed {
+        } else if flat_footed {
             0.95
         } else {
             0.8
@@ -304,9 +320,14 @@ fn optimize_feet(
         ..Default::default()
     };
     let mut header = true;
+    let from = a
+        .from
+        .as_deref()
+        .map_or("a stick figure".to_string(), |p| p.display().to_string());
     let report = walker_sim::feet::optimize(
         model,
         &spec,
+        start,
         a.max_iterations,
         a.name.as_deref(),
         &mut |p| {
@@ -316,7 +337,7 @@ fn optimize_feet(
             if std::mem::take(&mut header) {
                 let _ = writeln!(
                     err,
-                    "designing a gait with feet for `{}` from a stick figure",
+                    "designing a gait with feet for `{}` from {from}",
                     model.name
                 );
                 let _ = writeln!(err, " iter          cost  max violation      step");
