@@ -15,7 +15,7 @@
 //! D depends only on angle differences, hence only on q1..q4 (q5 is cyclic).
 
 use crate::disturbance::External;
-use crate::kinematics::{self, Geometry, Link, Pose, Weights};
+use crate::kinematics::{self, Geometry, Link, Pose, Weights, to_absolute, to_relative};
 use crate::linalg::Cholesky5;
 use crate::params::{Params, ParamsError};
 use crate::state::{Config, Mat5, Rates, State, Torques, Vec2};
@@ -378,22 +378,6 @@ mod tests {
     }
 }
 
-/// `A^-T tau`: a generalised force on q expressed on the absolute angles.
-pub fn to_absolute(tau: &Rates) -> Weights {
-    Weights::new(
-        tau[0] - tau[2],
-        tau[1] - tau[3],
-        tau[2],
-        tau[3],
-        tau[4] - tau[0] - tau[1],
-    )
-}
-
-/// `A^-1 a`: absolute-angle accelerations as q''.
-fn to_relative(a: &Weights) -> Rates {
-    Rates::new(a[0] - a[4], a[1] - a[4], a[2] - a[0], a[3] - a[1], a[4])
-}
-
 /// The stance dynamics at one state in absolute link angles, where the mass matrix is
 /// `Dth = A^-T D A^-1` and the Coriolis and gravity terms are a few products (module docs).
 #[derive(Debug, Clone, Copy)]
@@ -452,5 +436,16 @@ impl Stance {
             Some(ch) => to_relative(&ch.solve(&to_absolute(b))),
             None => Rates::repeat(f64::NAN),
         }
+    }
+
+    /// `D^-1 B`, thesis (2.13): the accelerations per unit torque of each actuated joint
+    /// (q1..q4), one column each; the input matrix of the decoupling matrix (3.70) and of the
+    /// predictive controllers' linearisation (4.4).
+    pub fn input_response(&self) -> nalgebra::SMatrix<f64, 5, 4> {
+        let mut d_inv_b = nalgebra::SMatrix::<f64, 5, 4>::zeros();
+        for j in 0..4 {
+            d_inv_b.set_column(j, &self.solve(&Rates::ith(j, 1.0)));
+        }
+        d_inv_b
     }
 }

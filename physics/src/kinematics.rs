@@ -50,6 +50,13 @@ pub enum Point {
     Com(Link),
 }
 
+// The angle map of thesis (2.6), `th = A q + pi/2 (1,1,1,1,1)`, and the four ways the plant
+// uses it, written out for speed (a product of the constant 0/1 matrix costs more than these
+// few sums) and checked against each other in `the_angle_map_is_one_map`: `A` itself
+// ([`angle_map`]), `A q` ([`absolute_angles`], [`absolute_rates`]), `r A` ([`pull_back`]),
+// `A^-1` ([`to_relative`], [`relative_from_absolute`]) and `A^-T` ([`to_absolute`]). Link `l`
+// hangs from its parent by coordinate `l`; the torso (link 5) turns by q5 from the vertical.
+
 /// `th = A q + pi/2 (1,1,1,1,1)`: rows are the absolute link angles, columns q1..q5.
 pub fn angle_map() -> SMatrix<f64, 5, 5> {
     SMatrix::<f64, 5, 5>::from_row_slice(&[
@@ -94,6 +101,28 @@ pub(crate) fn pull_back(r: &SVector<f64, 5>) -> SVector<f64, 5> {
         r[3],
         r[0] + r[1] + r[2] + r[3] + r[4],
     )
+}
+
+/// `A^-T tau`: a generalised force on q expressed on the absolute angles.
+pub fn to_absolute(tau: &Rates) -> Weights {
+    Weights::new(
+        tau[0] - tau[2],
+        tau[1] - tau[3],
+        tau[2],
+        tau[3],
+        tau[4] - tau[0] - tau[1],
+    )
+}
+
+/// `A^-1 a`: absolute-angle rates or accelerations as `q'` or `q''`.
+pub fn to_relative(a: &Weights) -> Rates {
+    Rates::new(a[0] - a[4], a[1] - a[4], a[2] - a[0], a[3] - a[1], a[4])
+}
+
+/// The absolute angles `th` back to `q`: `A^-1 (th - pi/2)`.
+pub fn relative_from_absolute(th: &Weights) -> Config {
+    let q = to_relative(th);
+    Config::new(q[0], q[1], q[2], q[3], q[4] - std::f64::consts::FRAC_PI_2)
 }
 
 /// The weights `w` of each named point: `p = sum_j w_j e(th_j)`.
@@ -279,6 +308,34 @@ pub fn cross(a: &Vec2, b: &Vec2) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The written-out forms of the angle map (2.6) are one map: `A q`, `r A`, `A^-1`, `A^-T`
+    /// and the angles' offset, against the matrix `A`, at random vectors.
+    #[test]
+    fn the_angle_map_is_one_map() {
+        let a = angle_map();
+        let inv = a.try_inverse().unwrap();
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 6.0 - 3.0
+        };
+        for _ in 0..100 {
+            let v = Weights::from_fn(|_, _| next());
+            let close = |x: Weights, y: Weights| assert!((x - y).amax() < 1e-14, "{x} {y}");
+            close(absolute_rates(&v), a * v);
+            close(
+                absolute_angles(&v),
+                a * v + Weights::repeat(std::f64::consts::FRAC_PI_2),
+            );
+            close(pull_back(&v), a.transpose() * v);
+            close(to_relative(&v), inv * v);
+            close(to_absolute(&v), inv.transpose() * v);
+            close(relative_from_absolute(&absolute_angles(&v)), v);
+        }
+    }
 
     /// thesis (3.67): q = (3.0196, 3.5254, -0.0873, -0.0873, -0.0873) places the swing foot
     /// at (0.4, 0) with the stance foot at the origin.

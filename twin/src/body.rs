@@ -7,15 +7,20 @@
 //! centre of mass sits at `(l_cm, 0)` in the body frame.
 
 use rapier2d_f64::prelude::*;
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::f64::consts::PI;
 use walker_physics::kinematics::{Link, absolute_angles, absolute_rates};
 use walker_physics::{Config, Params, Rates, State};
 
-/// The absolute angles (or rates) `th` back to `q`: the inverse of `th = A q + pi/2`.
+/// The absolute angles (or rates) `th` back to `q`: the inverse of `th = A q + pi/2`
+/// ([`walker_physics::kinematics::relative_from_absolute`]).
 pub fn relative_from_absolute(th: &[f64; 5], rates: bool) -> [f64; 5] {
-    let [f1, f2, t1, t2, torso] = *th;
-    let offset = if rates { 0.0 } else { FRAC_PI_2 };
-    [f1 - torso, f2 - torso, t1 - f1, t2 - f2, torso - offset]
+    let th = walker_physics::kinematics::Weights::from(*th);
+    let q = if rates {
+        walker_physics::kinematics::to_relative(&th)
+    } else {
+        walker_physics::kinematics::relative_from_absolute(&th)
+    };
+    std::array::from_fn(|i| q[i])
 }
 
 /// `q` with each angle brought to its natural branch: hips in (0, 2π], knees and torso in

@@ -376,8 +376,8 @@ pub fn desired_state(gait: &Gait, x: &State) -> State {
     let dtheta = phase_rate(&x.dq);
     let hd = gait.constraint(gait.normalised_phase(theta));
     let dhd = hd.d1 * (dtheta / span);
-    let q5 = -theta - hd.value[0] - 0.5 * hd.value[2];
-    let dq5 = -dtheta - dhd[0] - 0.5 * dhd[2];
+    let q5 = crate::gait::torso_for_phase(theta, hd.value.as_slice());
+    let dq5 = crate::gait::torso_for_phase(dtheta, dhd.as_slice());
     State::new(
         walker_physics::Config::new(hd.value[0], hd.value[1], hd.value[2], hd.value[3], q5),
         Rates::new(dhd[0], dhd[1], dhd[2], dhd[3], dq5),
@@ -473,10 +473,7 @@ impl Mpc {
                 break;
             }
             let st = self.model.stance_at(pose, &x);
-            let mut d_inv_b = SMatrix::<f64, 5, 4>::zeros();
-            for j in 0..4 {
-                d_inv_b.set_column(j, &st.solve(&Rates::ith(j, 1.0)));
-            }
+            let d_inv_b = st.input_response();
             let drift = st.acceleration(&(-st.terms.friction));
             let inner = match s.inner {
                 InnerInput::Zero => Torques::zeros(),

@@ -326,7 +326,7 @@ pub fn gait_of(model: &Model, z: &DVector<f64>, name: &str) -> Option<Gait> {
         dqb[1],
         dqb[2],
         dqb[3],
-        -(1.0 + dqb[0] + 0.5 * dqb[2]),
+        crate::gait::torso_for_phase(1.0, &dqb),
     );
     // (3.43): alpha_1 = H0 Δ omega- span / (M c Δ omega-) + alpha_0.
     let post = model.impact(&State::new(q_minus, omega)).post.dq;

@@ -65,10 +65,7 @@ impl OutputDynamics {
         let outputs = Outputs::new(gait, x);
         let st = model.stance(x);
         let drift = st.acceleration(&(-st.terms.friction));
-        let mut d_inv_b = SMatrix::<f64, 5, 4>::zeros();
-        for j in 0..4 {
-            d_inv_b.set_column(j, &st.solve(&walker_physics::Rates::ith(j, 1.0)));
-        }
+        let d_inv_b = st.input_response();
         OutputDynamics {
             lf2h: outputs.h * drift - outputs.curvature,
             decoupling: outputs.h * d_inv_b,
@@ -101,9 +98,8 @@ pub fn on_manifold(gait: &Gait, theta: f64) -> (Config, Rates) {
     let hd = bezier::evaluate(&gait.alpha, gait.normalised_phase(theta));
     let qb = hd.value;
     let dqb = hd.d1 / span;
-    // θ = -q1 - q3/2 - q5 (3.2)
-    let q5 = -(theta + qb[0] + 0.5 * qb[2]);
-    let dq5 = -(1.0 + dqb[0] + 0.5 * dqb[2]);
+    let q5 = crate::gait::torso_for_phase(theta, qb.as_slice());
+    let dq5 = crate::gait::torso_for_phase(1.0, dqb.as_slice());
     (
         Config::new(qb[0], qb[1], qb[2], qb[3], q5),
         Rates::new(dqb[0], dqb[1], dqb[2], dqb[3], dq5),

@@ -14,14 +14,33 @@ use std::path::Path;
 use walker_physics::state::relabel;
 use walker_physics::{Config, State};
 
-/// The phase variable (internal clock) of thesis (3.2): `theta = c q`, `c = [-1 0 -1/2 0 -1]`.
+/// `c` of the phase variable (internal clock) of thesis (3.2): `theta = c q`, the one place
+/// it is written.
+pub const PHASE_ROW: [f64; 5] = [-1.0, 0.0, -0.5, 0.0, -1.0];
+
+/// `c v`, summed in coordinate order.
+fn phase_of(v: &[f64]) -> f64 {
+    PHASE_ROW.iter().zip(v).fold(0.0, |acc, (c, x)| acc + c * x)
+}
+
+/// The phase variable of thesis (3.2): `theta = c q`.
 pub fn phase(q: &Config) -> f64 {
-    -q[0] - 0.5 * q[2] - q[4]
+    phase_of(q.as_slice())
 }
 
 /// Its rate, `theta' = c q'`.
 pub fn phase_rate(dq: &walker_physics::Rates) -> f64 {
-    -dq[0] - 0.5 * dq[2] - dq[4]
+    phase_of(dq.as_slice())
+}
+
+/// (3.2) solved for the torso: the `q5` that puts the phase at `theta` with the actuated
+/// joints at `qb` (q1..q4); with `theta'` and `qb'` the torso's rate.
+pub fn torso_for_phase(theta: f64, qb: &[f64]) -> f64 {
+    let rest = PHASE_ROW[..4]
+        .iter()
+        .zip(qb)
+        .fold(theta, |acc, (c, x)| acc - c * x);
+    rest / PHASE_ROW[4]
 }
 
 /// How the virtual constraints treat a phase outside the step, s < 0 (a state behind θ+, as
