@@ -8,7 +8,7 @@ use std::fmt;
 use std::fmt::Write as _;
 use walker_control::Scenario;
 use walker_control::stability::basin::{Basin, BasinSpec};
-use walker_control::stability::figures;
+use crate::chart::analyses as figures;
 
 /// Sweeps `spec` around `scenario` (its controller, gait, plant error and disturbances; its
 /// own offsets are added to the swept ones). `progress` is called once per finished cell,

@@ -4,7 +4,7 @@
 use walker_control::controllers::ControllerError;
 use walker_control::gait::GaitError;
 use walker_control::scenario::ScenarioError;
-use walker_control::stability::plot::PlotError;
+use crate::chart::PlotError;
 use walker_physics::{ParamsError, RobotError};
 
 #[derive(Debug, thiserror::Error)]

@@ -39,6 +39,7 @@
 pub mod animation;
 pub mod basin;
 pub mod bench;
+pub mod chart;
 pub mod crosscheck;
 pub mod design;
 pub mod error;

@@ -7,7 +7,7 @@ use serde::Serialize;
 use std::fmt;
 use walker_control::gait::Gait;
 use walker_control::gait::zero_dynamics::ZeroDynamics;
-use walker_control::stability::figures;
+use crate::chart::analyses as figures;
 use walker_physics::Model;
 
 /// Phase samples of the zero-dynamics integrals.

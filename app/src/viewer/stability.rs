@@ -108,7 +108,7 @@ fn peek<T: Clone>(slot: &Option<Slot<T>>) -> Option<Option<Result<T, String>>> {
 
 /// Steps to the same viridis colours as the basin PNG (`plot::viridis`).
 fn colour(v: u32, max: u32) -> egui::Color32 {
-    let c = walker_sim::control::stability::plot::viridis(v as f64 / max.max(1) as f64);
+    let c = walker_sim::chart::viridis(v as f64 / max.max(1) as f64);
     egui::Color32::from_rgb(c.0, c.1, c.2)
 }
 

@@ -1,13 +1,13 @@
 //! A sweep's figures: over two of its numeric axes, a heatmap of the fraction of runs that
 //! walked, one per value of the categorical axes (a controller, a gait), in the basin PNGs'
-//! style (viridis, `walker_control::stability::plot`), with the thesis' disturbances marked;
+//! style (viridis, `crate::chart`), with the thesis' disturbances marked;
 //! and a page with all of them side by side. The other axes (and a sampled axis' points in one
 //! cell) are pooled: a cell's colour is the fraction of its runs that walked.
 
 use super::spec::{Field, SweepSpec, Values};
 use super::table::Point;
 use crate::{Error, Result};
-use walker_control::stability::plot::{self, Heatmap, Marker};
+use crate::chart::{self as plot, Heatmap, Marker};
 
 /// Width and height of one map (the comparison page's panels too).
 pub const MAP_SIZE: (u32, u32) = (900, 640);

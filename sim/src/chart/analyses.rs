@@ -1,10 +1,10 @@
-//! The figures of the analyses, drawn with [`crate::stability::plot`]: the zero dynamics of a
+//! The figures of the analyses, drawn with [`crate::chart`]: the zero dynamics of a
 //! gait (V_zero(θ) and the restricted Poincaré map, thesis 3.46–3.50) and the basin of
 //! attraction (thesis Fig. 6.1).
 
-use crate::gait::zero_dynamics::ZeroDynamics;
-use crate::stability::basin::Basin;
-use crate::stability::plot::{self, Heatmap, Marker, Panel, PlotError, Series};
+use crate::chart::{self as plot, Heatmap, Marker, Panel, PlotError, Series};
+use walker_control::gait::zero_dynamics::ZeroDynamics;
+use walker_control::stability::basin::Basin;
 
 const BLUE: (u8, u8, u8) = (40, 90, 200);
 const RED: (u8, u8, u8) = (200, 60, 50);

@@ -1,9 +1,12 @@
-//! PNG charts: multi-panel line charts and integer heatmaps.
+//! PNG charts: multi-panel line charts and integer heatmaps, the one chart toolkit of the
+//! front ends (the analyses' figures, [`analyses`]; the sweeps' maps, `crate::sweep`).
 //!
 //! Everything is rendered in memory with `plotters`' bitmap backend, using the TTF fonts that
 //! egui ships (`epaint_default_fonts`, a font crate without egui itself), so no system fonts
 //! are needed at run time. The PNG is encoded with the `image` crate and returned as bytes;
-//! whoever asked for it writes it (atomically, `walker_sim::files`).
+//! whoever asked for it writes it (atomically, [`crate::files`]).
+
+pub mod analyses;
 
 use std::sync::OnceLock;
 
