@@ -117,6 +117,51 @@ fn checked(name: &str, shape: &[usize], flat: &[f64], width: usize) -> PyResult<
     Ok(batched)
 }
 
+/// The arguments of a driven state: `q`, `dq` (`N` each), torques `u` (`M`) and an optional
+/// `push` (2), checked and of one common length.
+pub struct Driven<const N: usize, const M: usize> {
+    pub q: Rows<N>,
+    pub dq: Rows<N>,
+    pub u: Rows<M>,
+    pub push: Option<Rows<2>>,
+    pub n: usize,
+    pub batched: bool,
+}
+
+impl<const N: usize, const M: usize> Driven<N, M> {
+    pub fn read(
+        q: &Bound<'_, PyAny>,
+        dq: &Bound<'_, PyAny>,
+        u: &Bound<'_, PyAny>,
+        push: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Driven<N, M>> {
+        let (q, dq, u) = (rows::<N>("q", q)?, rows::<N>("dq", dq)?, rows::<M>("u", u)?);
+        let push = push.map(|p| rows::<2>("push", p)).transpose()?;
+        let mut args = vec![
+            ("q", q.len(), q.batched),
+            ("dq", dq.len(), dq.batched),
+            ("u", u.len(), u.batched),
+        ];
+        if let Some(p) = &push {
+            args.push(("push", p.len(), p.batched));
+        }
+        let (n, batched) = common_len(&args)?;
+        Ok(Driven {
+            q,
+            dq,
+            u,
+            push,
+            n,
+            batched,
+        })
+    }
+
+    /// Row `i`'s push (zero if none was given).
+    pub fn push_at(&self, i: usize) -> Option<SVector<f64, 2>> {
+        self.push.as_ref().map(|p| *at(p, i))
+    }
+}
+
 /// Checks that batched arguments agree on `n` (a single vector goes with any `n`), and returns
 /// the number of rows to compute and whether the result is batched.
 pub fn common_len(args: &[(&str, usize, bool)]) -> PyResult<(usize, bool)> {

@@ -5,7 +5,7 @@
 //! `phase="flat"` (held flat: the fully actuated phase (10.3)–(10.4)) or `"roll"` (pivoting
 //! on its toe, (10.1)–(10.2)). Every function takes one state or `n` of them.
 
-use crate::arrays::{Rows, at, common_len, map_rows, matrices_out, rows, vectors_out};
+use crate::arrays::{at, common_len, map_rows, matrices_out, rows, vectors_out};
 use nalgebra::{DVector, SVector};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -28,85 +28,51 @@ fn dv<const N: usize>(v: &SVector<f64, N>) -> DVector<f64> {
     DVector::from_column_slice(v.as_slice())
 }
 
-/// The driven state's arguments, checked and of one length.
-pub struct Driven {
-    q: Rows<DOF>,
-    dq: Rows<DOF>,
-    u: Rows<INPUTS>,
-    push: Option<Rows<2>>,
-    pub n: usize,
-    pub batched: bool,
+/// The driven arguments of a walker with feet.
+pub type Driven = crate::arrays::Driven<DOF, INPUTS>;
+
+/// The stance dynamics of row `i` (the push on the torso's centre of mass).
+fn motion(args: &Driven, model: &Feet, phase: Phase, i: usize) -> Option<Motion> {
+    let external = External {
+        torso: args.push_at(i).unwrap_or(Vec2::zeros()),
+        hip: Vec2::zeros(),
+    };
+    model.motion(
+        phase,
+        &dv(at(&args.q, i)),
+        &dv(at(&args.dq, i)),
+        &dv(at(&args.u, i)),
+        &external,
+    )
 }
 
-impl Driven {
-    pub fn read(
-        q: &Bound<'_, PyAny>,
-        dq: &Bound<'_, PyAny>,
-        u: &Bound<'_, PyAny>,
-        push: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Driven> {
-        let (q, dq, u) = (
-            rows::<DOF>("q", q)?,
-            rows::<DOF>("dq", dq)?,
-            rows::<INPUTS>("u", u)?,
-        );
-        let push = push.map(|p| rows::<2>("push", p)).transpose()?;
-        let mut args = vec![
-            ("q", q.len(), q.batched),
-            ("dq", dq.len(), dq.batched),
-            ("u", u.len(), u.batched),
-        ];
-        if let Some(p) = &push {
-            args.push(("push", p.len(), p.batched));
-        }
-        let (n, batched) = common_len(&args)?;
-        Ok(Driven {
-            q,
-            dq,
-            u,
-            push,
-            n,
-            batched,
-        })
+/// `K` numbers of the stance dynamics of each row of `q`, `dq`, `u` (and `push`) under
+/// `phase`, or an error naming the first row the model cannot solve (a singular mass
+/// matrix).
+pub fn each_motion<'py, const K: usize>(
+    model: &Feet,
+    (q, dq, u, push): (
+        &Bound<'py, PyAny>,
+        &Bound<'py, PyAny>,
+        &Bound<'py, PyAny>,
+        Option<&Bound<'py, PyAny>>,
+    ),
+    phase_name: &str,
+    f: impl Fn(&Motion) -> [f64; K] + Send + Sync,
+) -> PyResult<Bound<'py, PyAny>> {
+    let py = q.py();
+    let args = Driven::read(q, dq, u, push)?;
+    let phase = phase(phase_name)?;
+    let out = map_rows::<K>(py, args.n, |i| {
+        motion(&args, model, phase, i).map_or([f64::NAN; K], |m| f(&m))
+    });
+    if let Some(i) = out.iter().position(|v| v.is_nan()) {
+        return Err(PyValueError::new_err(format!(
+            "the mass matrix is singular at row {}",
+            i / K
+        )));
     }
-
-    /// The stance dynamics of row `i` (the push on the torso's centre of mass).
-    fn motion(&self, model: &Feet, phase: Phase, i: usize) -> Option<Motion> {
-        let torso = self.push.as_ref().map_or(Vec2::zeros(), |p| *at(p, i));
-        let external = External {
-            torso,
-            hip: Vec2::zeros(),
-        };
-        model.motion_pushed(
-            phase,
-            &dv(at(&self.q, i)),
-            &dv(at(&self.dq, i)),
-            &dv(at(&self.u, i)),
-            &external,
-        )
-    }
-
-    /// `K` numbers of each row's motion, or an error naming the first row the model cannot
-    /// solve (a singular mass matrix).
-    pub fn map<'py, const K: usize>(
-        &self,
-        py: Python<'py>,
-        model: &Feet,
-        phase: Phase,
-        f: impl Fn(&Motion) -> [f64; K] + Send + Sync,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let out = map_rows::<K>(py, self.n, |i| {
-            self.motion(model, phase, i)
-                .map_or([f64::NAN; K], |m| f(&m))
-        });
-        if let Some(i) = out.iter().position(|v| v.is_nan()) {
-            return Err(PyValueError::new_err(format!(
-                "the mass matrix is singular at row {}",
-                i / K
-            )));
-        }
-        Ok(vectors_out(py, out, K, self.batched))
-    }
+    Ok(vectors_out(py, out, K, args.batched))
 }
 
 /// `D(q)`: `(7, 7)` or `(n, 7, 7)`.

@@ -2,9 +2,7 @@
 //! method takes one state (`(5,)` arrays) or `n` of them (`(n, 5)`) and computes in Rust; the
 //! numbers are the Rust crate's own (`walker_physics::Model`), bit for bit.
 
-use crate::arrays::{
-    Rows, at, common_len, flat, map_rows, matrices_out, row_major, rows, vectors_out,
-};
+use crate::arrays::{at, common_len, flat, map_rows, matrices_out, row_major, rows, vectors_out};
 use crate::convert::toml_value;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -160,8 +158,7 @@ impl Model {
                  foot's centre of pressure is the foot",
             ));
         };
-        let args = crate::feet::Driven::read(q, dq, u, push)?;
-        args.map(q.py(), f, crate::feet::phase(phase)?, |m| [m.cop, m.fri])
+        crate::feet::each_motion(f, (q, dq, u, push), phase, |m| [m.cop, m.fri])
     }
 
     /// The parameters as a dict (the layout of a parameter file).
@@ -244,9 +241,10 @@ impl Model {
         phase: Option<&str>,
     ) -> PyResult<Bound<'py, PyAny>> {
         if let Some(f) = self.feet() {
-            let args = crate::feet::Driven::read(q, dq, u, push)?;
-            let phase = crate::feet::phase(phase.unwrap_or("flat"))?;
-            return args.map::<7>(q.py(), f, phase, |m| std::array::from_fn(|k| m.ddq[k]));
+            let phase = phase.unwrap_or("flat");
+            return crate::feet::each_motion::<7>(f, (q, dq, u, push), phase, |m| {
+                std::array::from_fn(|k| m.ddq[k])
+            });
         }
         no_phase(phase)?;
         let plant = self.plant("forward_dynamics")?;
@@ -338,9 +336,10 @@ impl Model {
         phase: Option<&str>,
     ) -> PyResult<Bound<'py, PyAny>> {
         if let Some(f) = self.feet() {
-            let args = crate::feet::Driven::read(q, dq, u, push)?;
-            let phase = crate::feet::phase(phase.unwrap_or("flat"))?;
-            return args.map(q.py(), f, phase, |m| [m.force.x, m.force.y]);
+            let phase = phase.unwrap_or("flat");
+            return crate::feet::each_motion(f, (q, dq, u, push), phase, |m| {
+                [m.force.x, m.force.y]
+            });
         }
         no_phase(phase)?;
         let plant = self.plant("ground_reaction")?;
@@ -480,51 +479,20 @@ impl Model {
     }
 }
 
-/// The arguments of a driven state: `q`, `dq`, torques `u` and an optional torso `push`,
-/// checked and of one common length.
-struct Driven {
-    q: Rows<5>,
-    dq: Rows<5>,
-    u: Rows<4>,
-    push: Option<Rows<2>>,
-    n: usize,
-    batched: bool,
+/// The five-link walker's driven arguments.
+type Driven = crate::arrays::Driven<5, 4>;
+
+/// Row `i` of the five-link walker's driven arguments as a state, torques and push.
+trait FiveLinkRow {
+    fn at(&self, i: usize) -> (State, &Torques, Option<Vec2>);
 }
 
-impl Driven {
-    fn read(
-        q: &Bound<'_, PyAny>,
-        dq: &Bound<'_, PyAny>,
-        u: &Bound<'_, PyAny>,
-        push: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Driven> {
-        let (q, dq, u) = (rows::<5>("q", q)?, rows::<5>("dq", dq)?, rows::<4>("u", u)?);
-        let push = push.map(|p| rows::<2>("push", p)).transpose()?;
-        let mut args = vec![
-            ("q", q.len(), q.batched),
-            ("dq", dq.len(), dq.batched),
-            ("u", u.len(), u.batched),
-        ];
-        if let Some(p) = &push {
-            args.push(("push", p.len(), p.batched));
-        }
-        let (n, batched) = common_len(&args)?;
-        Ok(Driven {
-            q,
-            dq,
-            u,
-            push,
-            n,
-            batched,
-        })
-    }
-
-    /// Row `i` as a state, torques and push.
+impl FiveLinkRow for Driven {
     fn at(&self, i: usize) -> (State, &Torques, Option<Vec2>) {
         (
             State::new(*at(&self.q, i), *at(&self.dq, i)),
             at(&self.u, i),
-            self.push.as_ref().map(|p| *at(p, i)),
+            self.push_at(i),
         )
     }
 }

@@ -266,7 +266,7 @@ fn on_state(
     let ddq = &on.lambda * accel + &on.lambda2 * (rate * rate);
     let full = &d * &ddq + &c1 * (rate * rate) + &grav + t.friction.component_mul(&dq);
     let u = full.rows(0, INPUTS).clone_owned();
-    let motion = model.motion(phase, &on.q, &dq, &u)?;
+    let motion = model.motion(phase, &on.q, &dq, &u, &Default::default())?;
     Some(ManifoldState { dq, ddq, u, motion })
 }
 

@@ -214,7 +214,7 @@ impl FootedSim {
         let (q, dq) = split(&self.x);
         let push = External::of(&self.pushes, self.t, self.step);
         let model = &self.model;
-        let Some(mut motion) = model.motion_pushed(self.phase, &q, &dq, &u, &push) else {
+        let Some(mut motion) = model.motion(self.phase, &q, &dq, &u, &push) else {
             return self.fall(FallReason::Diverged);
         };
         if let Some(reason) = self.contact_violation(&motion) {
@@ -227,7 +227,7 @@ impl FootedSim {
                 }
                 // (10.8): the roll starts with the positions and velocities as they are.
                 self.phase = Phase::Roll;
-                let Some(m) = model.motion_pushed(Phase::Roll, &q, &dq, &u, &push) else {
+                let Some(m) = model.motion(Phase::Roll, &q, &dq, &u, &push) else {
                     return self.fall(FallReason::Diverged);
                 };
                 motion = m;

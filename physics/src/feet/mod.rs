@@ -352,12 +352,12 @@ impl Feet {
     /// must apply about the toe to hold it (the last row of (10.1) with `q_N'' = 0`), whence
     /// the centre of pressure `λ / F_N`. `None` if `D_a` is singular.
     pub fn flat(&self, q: &DVector<f64>, dq: &DVector<f64>, u: &DVector<f64>) -> Option<Motion> {
-        self.motion_pushed(Phase::Flat, q, dq, u, &External::default())
+        self.motion(Phase::Flat, q, dq, u, &External::default())
     }
 
     /// The underactuated phase, (10.1)–(10.2): the toe a pivot, `q'' = D⁻¹ (B u − C q' − G)`.
     pub fn roll(&self, q: &DVector<f64>, dq: &DVector<f64>, u: &DVector<f64>) -> Option<Motion> {
-        self.motion_pushed(Phase::Roll, q, dq, u, &External::default())
+        self.motion(Phase::Roll, q, dq, u, &External::default())
     }
 
     /// The phase's `q''` and the ground's moment about the toe (`λ`, zero while rolling),
@@ -386,19 +386,8 @@ impl Feet {
         }
     }
 
-    /// The phase's motion.
+    /// The phase's motion, with pushes on the torso's centre of mass and the hip.
     pub fn motion(
-        &self,
-        phase: Phase,
-        q: &DVector<f64>,
-        dq: &DVector<f64>,
-        u: &DVector<f64>,
-    ) -> Option<Motion> {
-        self.motion_pushed(phase, q, dq, u, &External::default())
-    }
-
-    /// The phase's motion with pushes on the torso's centre of mass and the hip.
-    pub fn motion_pushed(
         &self,
         phase: Phase,
         q: &DVector<f64>,

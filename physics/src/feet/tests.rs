@@ -292,7 +292,7 @@ fn the_ground_balances_the_pushes() {
         let q = rng.vector(DOF, 3.0);
         let dq = rng.vector(DOF, 3.0);
         let u = rng.vector(INPUTS, 100.0);
-        let roll = m.motion_pushed(Phase::Roll, &q, &dq, &u, &push).unwrap();
+        let roll = m.motion(Phase::Roll, &q, &dq, &u, &push).unwrap();
         let unpushed = m.roll(&q, &dq, &u).unwrap();
         assert!((&roll.ddq - &unpushed.ddq).amax() > 1e-3, "the pushes act");
         let h = 1e-6;
@@ -305,7 +305,7 @@ fn the_ground_balances_the_pushes() {
             roll.force
         );
         let (q, dq) = flat_state(&mut rng);
-        let flat = m.motion_pushed(Phase::Flat, &q, &dq, &u, &push).unwrap();
+        let flat = m.motion(Phase::Flat, &q, &dq, &u, &push).unwrap();
         assert!(
             (flat.cop - flat.fri).abs() < 1e-9 * (1.0 + flat.cop.abs()),
             "cop {} fri {}",

@@ -36,25 +36,55 @@ pub fn run(spec: &SweepSpec, run: u64) -> Result<Row> {
     let (distance, time) = s.steps.iter().fold((0.0, 0.0), |(d, t), st| {
         (d + st.length_m, t + st.duration_s)
     });
-    let walked_some = !s.steps.is_empty() && distance > 0.0;
-    let (walked, fall) = match done.outcome {
+    Ok(row_of(
+        run,
+        point,
+        done.outcome,
+        Stats {
+            steps: s.steps.len() as u32,
+            distance,
+            time,
+            peak_torque: s.peak_abs_torque_nm,
+            peak_power: s.peak_power_w,
+            work: s.motor_work_j,
+            fallback_ticks: s.fallback_ticks as u64,
+        },
+    ))
+}
+
+/// What a row takes from a finished run, whichever the robot.
+struct Stats {
+    /// The completed steps, their total length (m) and duration (s).
+    steps: u32,
+    distance: f64,
+    time: f64,
+    peak_torque: [f64; 4],
+    peak_power: [f64; 4],
+    /// Positive motor work, J.
+    work: f64,
+    fallback_ticks: u64,
+}
+
+fn row_of(run: u64, point: Vec<Value>, outcome: Outcome, s: Stats) -> Row {
+    let walked_some = s.steps > 0 && s.distance > 0.0;
+    let (walked, fall) = match outcome {
         Outcome::Walked { .. } => (true, None),
         Outcome::Fell { step, time, reason } => (false, Some((step as u32, time, reason.as_str()))),
     };
-    Ok(Row {
+    Row {
         run,
         point,
         walked,
-        steps_completed: s.steps.len() as u32,
+        steps_completed: s.steps,
         fall_step: fall.map(|f| f.0),
         fall_time_s: fall.map(|f| f.1),
         fall_reason: fall.map(|f| f.2),
-        peak_torque_nm: s.peak_abs_torque_nm,
-        peak_power_w: s.peak_power_w,
-        mean_speed_mps: walked_some.then(|| distance / time),
-        energy_per_m_j: walked_some.then(|| s.motor_work_j / distance),
-        fallback_ticks: s.fallback_ticks as u64,
-    })
+        peak_torque_nm: s.peak_torque,
+        peak_power_w: s.peak_power,
+        mean_speed_mps: walked_some.then(|| s.distance / s.time),
+        energy_per_m_j: walked_some.then(|| s.work / s.distance),
+        fallback_ticks: s.fallback_ticks,
+    }
 }
 
 /// A run of a robot with feet: its own gait (the scenario's if it is a gait with feet for this
@@ -79,25 +109,18 @@ fn feet_row(
     let done = crate::feet::run_pushed(model, &gait, scenario.steps, 1.0, &scenario.push)?;
     let effort = crate::feet::effort(&done.samples);
     let r = &done.report;
-    let distance: f64 = r.step_lengths.iter().sum();
-    let time: f64 = r.step_times.iter().sum();
-    let walked_some = !r.step_times.is_empty() && distance > 0.0;
-    let (walked, fall) = match done.outcome {
-        Outcome::Walked { .. } => (true, None),
-        Outcome::Fell { step, time, reason } => (false, Some((step as u32, time, reason.as_str()))),
-    };
-    Ok(Row {
+    Ok(row_of(
         run,
         point,
-        walked,
-        steps_completed: r.step_times.len() as u32,
-        fall_step: fall.map(|f| f.0),
-        fall_time_s: fall.map(|f| f.1),
-        fall_reason: fall.map(|f| f.2),
-        peak_torque_nm: effort.peak_torque,
-        peak_power_w: effort.peak_power,
-        mean_speed_mps: walked_some.then(|| distance / time),
-        energy_per_m_j: walked_some.then(|| effort.motor_work / distance),
-        fallback_ticks: 0,
-    })
+        done.outcome,
+        Stats {
+            steps: r.step_times.len() as u32,
+            distance: r.step_lengths.iter().sum(),
+            time: r.step_times.iter().sum(),
+            peak_torque: effort.peak_torque,
+            peak_power: effort.peak_power,
+            work: effort.motor_work,
+            fallback_ticks: 0,
+        },
+    ))
 }
