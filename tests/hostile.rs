@@ -723,7 +723,7 @@ fn bad_robot_files_are_refused_naming_the_file_and_field() {
     // An unknown name lists the robots.
     refused(
         &["simulate", "--robot", "zzz"],
-        "unknown robot `zzz` (robots: feet7, rabbit;",
+        "unknown robot `zzz` (robots: feet7, rabbit, rabbit-feet;",
     );
     std::fs::remove_dir_all(&dir).unwrap();
     println!("bad robot files: {} cases", 3 * cases.len() + 1);
@@ -735,11 +735,9 @@ fn bad_robot_files_are_refused_naming_the_file_and_field() {
 #[test]
 fn a_robot_with_feet_refuses_what_it_cannot_run() {
     for flags in [
-        &["--push", "40"][..],
-        &["--noise", "5", "--seed", "3"],
+        &["--noise", "5", "--seed", "3"][..],
         &["--controller", "mpc"],
         &["--torso-mass-scale", "2"],
-        &["--scenario", "assets/scenarios/book-7.4.2.toml"],
         &["--csv", "/tmp/never.csv"],
     ] {
         let mut args = vec!["simulate", "--robot", "feet7", "--steps", "2"];
@@ -747,6 +745,49 @@ fn a_robot_with_feet_refuses_what_it_cannot_run() {
         let run = refused(&args, "not yet for a robot with feet");
         assert!(run.stderr.contains(flags[0]), "{}", run.stderr);
     }
+    // The window and headless frames show a walker with feet, but not what only RABBIT runs
+    // (refused before a display or a renderer is looked for, and before --out is made).
+    let out = std::env::temp_dir().join(format!("walker-feet-refused-{}", std::process::id()));
+    let out = out.to_str().expect("a UTF-8 temporary folder");
+    for (command, flags) in [
+        ("headless", &["--dq5", "0.1"][..]),
+        ("headless", &["--scenario", "assets/scenarios/push-40.toml"]),
+        ("headless", &["--twin"]),
+        ("headless", &["--overlay", "all"]),
+        ("headless", &["--controller", "ctpd"]),
+        (
+            "window",
+            &["--lesson", "assets/lessons/1-virtual-constraints.toml"],
+        ),
+        ("window", &["--record", "/tmp/never.toml"]),
+        ("window", &["--noise", "5"]),
+    ] {
+        let mut args = vec![command, "--robot", "feet7"];
+        if command == "headless" {
+            args.extend_from_slice(&["--frames", "2", "--out", out]);
+        }
+        args.extend_from_slice(flags);
+        let run = refused(&args, "not yet for a robot with feet");
+        assert!(run.stderr.contains(flags[0]), "{}", run.stderr);
+        assert!(!std::path::Path::new(out).exists(), "{args:?} made {out}");
+    }
+    // A scenario for a walker with feet: the fields it does not run are named.
+    let book = repo().join("assets/scenarios/book-7.4.2.toml");
+    let run = refused(
+        &[
+            "simulate",
+            "--robot",
+            "feet7",
+            "--scenario",
+            book.to_str().unwrap(),
+        ],
+        "not yet for a robot with feet",
+    );
+    assert!(
+        run.stderr.contains("book-7.4.2.toml: [stride] not yet"),
+        "{}",
+        run.stderr
+    );
     refused(
         &["poincare", "--robot", "feet7", "--controller", "mpc"],
         "--controller not yet for a robot with feet",

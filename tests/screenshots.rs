@@ -32,17 +32,22 @@ fn repo() -> PathBuf {
 
 /// Renders `scenario` headless and returns the frame at simulation time `frame / FPS`.
 fn render(scenario: &str, frame: u32, extra: &[&str]) -> image::RgbImage {
-    let out = std::env::temp_dir().join(format!(
-        "walker-shots-{}-{scenario}-{frame}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&out);
     let scenario_path = repo().join(format!("assets/scenarios/{scenario}.toml"));
+    let scenario_path = scenario_path.to_str().expect("a UTF-8 repository path");
+    render_run(scenario, &["--scenario", scenario_path], frame, extra)
+}
+
+/// Renders the run `run` names (`--scenario FILE`, `--robot feet7`, ...) headless and
+/// returns the frame at simulation time `frame / FPS`; `tag` names its temporary folder.
+fn render_run(tag: &str, run: &[&str], frame: u32, extra: &[&str]) -> image::RgbImage {
+    let out =
+        std::env::temp_dir().join(format!("walker-shots-{}-{tag}-{frame}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
     let status = Command::new(env!("CARGO_BIN_EXE_walker"))
         .current_dir(repo())
         .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .args(["headless", "--scenario"])
-        .arg(&scenario_path)
+        .arg("headless")
+        .args(run)
         .args([
             "--frames",
             &(frame + 1).to_string(),
@@ -62,7 +67,7 @@ fn render(scenario: &str, frame: u32, extra: &[&str]) -> image::RgbImage {
         .expect("walker runs");
     assert!(
         status.status.success(),
-        "walker headless {scenario} failed: {}",
+        "walker headless {tag} failed: {}",
         String::from_utf8_lossy(&status.stderr)
     );
     let path = out.join(format!("frame_{frame:05}.png"));
@@ -315,6 +320,68 @@ fn headless_frames_are_deterministic() {
     let a = render("noise-30", 12, &[]);
     let b = render("noise-30", 12, &[]);
     assert!(a == b, "two renders of the same frame differ");
+}
+
+/// The pixels of the scene (left of the control panel, above the plots) within 3/255 of
+/// `rgb` in every channel.
+fn scene_pixels_of(img: &image::RgbImage, rgb: [u8; 3]) -> usize {
+    img.enumerate_pixels()
+        .filter(|(x, y, p)| {
+            *x < 1280 - 330 && *y < 720 - 270 && (0..3).all(|c| p[c].abs_diff(rgb[c]) <= 3)
+        })
+        .count()
+}
+
+/// A walker with feet (book ch. 10) renders headless: the same frame twice is the same bytes,
+/// and the scene shows both legs in their colours (red, blue), the centre of pressure's
+/// marker and the support interval in its phase's colour (flat or rolling).
+#[test]
+fn a_walker_with_feet_renders_deterministically_with_its_markers() {
+    use walker_sim::picture::palette;
+    let rgb = |c: palette::Rgba| {
+        let [r, g, b, _] = c.to_u8();
+        [r, g, b]
+    };
+    for (robot, frame) in [("feet7", 12), ("rabbit-feet", 20)] {
+        let a = render_run(robot, &["--robot", robot], frame, &[]);
+        let b = render_run(robot, &["--robot", robot], frame, &[]);
+        assert!(a == b, "{robot}: two renders of the same frame differ");
+        for (what, colour, least) in [
+            ("leg 1", palette::LEG1, 1000),
+            ("leg 2", palette::LEG2, 1000),
+            ("the centre of pressure", palette::COP, 40),
+        ] {
+            let n = scene_pixels_of(&a, rgb(colour));
+            assert!(
+                n >= least,
+                "{robot}: {what} shows on {n} pixels (< {least})"
+            );
+        }
+        let support = scene_pixels_of(&a, rgb(palette::SUPPORT_FLAT))
+            + scene_pixels_of(&a, rgb(palette::SUPPORT_ROLL));
+        assert!(
+            support >= 100,
+            "{robot}: the support interval shows on {support} pixels"
+        );
+    }
+}
+
+/// A walker with feet that falls (the unstable flat-footed gait of book §10.8, within
+/// seven steps) renders the fall and its banner, without NaN or a panic.
+#[test]
+fn a_walker_with_feet_renders_its_fall() {
+    let gait = "assets/gaits/feet7-flat-unstable-0.8.json";
+    let run = [
+        "--robot", "feet7", "--gait", gait, "--steps", "30", "--from", "6.4",
+    ];
+    let img = render_run("feet7-fall", &run, 6, &[]);
+    assert_eq!(img.dimensions(), (1280, 720));
+    use walker_sim::picture::palette;
+    let [r, g, b, _] = palette::LEG1.to_u8();
+    assert!(
+        scene_pixels_of(&img, [r, g, b]) > 1000,
+        "the fallen walker is drawn"
+    );
 }
 
 /// An absurd push ends in a reported fall, rendered, without NaN or a panic.

@@ -95,7 +95,7 @@ fn every_shipped_file_loads_from_another_folder() {
         assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1, "one frame");
     }
     let sweeps = files("assets/sweeps");
-    assert_eq!(sweeps.len(), 3);
+    assert_eq!(sweeps.len(), 4);
     for (i, s) in sweeps.iter().enumerate() {
         // One shard of many: a run or two of the sweep, enough to build its scenario.
         let out = cwd.join(format!("sweep-{i}"));

@@ -46,17 +46,20 @@ fn motion(args: &Driven, model: &Feet, phase: Phase, i: usize) -> Option<Motion>
     )
 }
 
+/// The driven arguments as Python gave them: `q`, `dq`, `u` and an optional `push`.
+pub type DrivenArgs<'a, 'py> = (
+    &'a Bound<'py, PyAny>,
+    &'a Bound<'py, PyAny>,
+    &'a Bound<'py, PyAny>,
+    Option<&'a Bound<'py, PyAny>>,
+);
+
 /// `K` numbers of the stance dynamics of each row of `q`, `dq`, `u` (and `push`) under
 /// `phase`, or an error naming the first row the model cannot solve (a singular mass
 /// matrix).
 pub fn each_motion<'py, const K: usize>(
     model: &Feet,
-    (q, dq, u, push): (
-        &Bound<'py, PyAny>,
-        &Bound<'py, PyAny>,
-        &Bound<'py, PyAny>,
-        Option<&Bound<'py, PyAny>>,
-    ),
+    (q, dq, u, push): DrivenArgs<'_, 'py>,
     phase_name: &str,
     f: impl Fn(&Motion) -> [f64; K] + Send + Sync,
 ) -> PyResult<Bound<'py, PyAny>> {

@@ -45,7 +45,7 @@ pub struct Model {
 
 /// The model behind a `Model`.
 enum Body {
-    FiveLink(Plant),
+    FiveLink(Box<Plant>),
     Feet(Box<Feet>),
 }
 
@@ -117,7 +117,7 @@ impl Model {
         };
         let plant = Plant::new(params).map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(Model {
-            body: Body::FiveLink(plant),
+            body: Body::FiveLink(Box::new(plant)),
         })
     }
 

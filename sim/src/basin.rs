@@ -1,6 +1,7 @@
 //! The basin of attraction over torso offsets of the initial state (thesis 6.1, Fig. 6.1) as
 //! a report, a CSV of every cell and a heatmap (`walker basin`, the window's **basin**).
 
+use crate::chart::analyses as figures;
 use crate::error::{Error, Result};
 use crate::report::SCHEMA_VERSION;
 use serde::Serialize;
@@ -8,7 +9,6 @@ use std::fmt;
 use std::fmt::Write as _;
 use walker_control::Scenario;
 use walker_control::stability::basin::{Basin, BasinSpec};
-use crate::chart::analyses as figures;
 
 /// Sweeps `spec` around `scenario` (its controller, gait, plant error and disturbances; its
 /// own offsets are added to the swept ones). `progress` is called once per finished cell,

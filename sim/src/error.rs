@@ -1,10 +1,10 @@
 //! What can go wrong in the library, each as one line naming the input (the front ends print
 //! it and exit 2, or raise it).
 
+use crate::chart::PlotError;
 use walker_control::controllers::ControllerError;
 use walker_control::gait::GaitError;
 use walker_control::scenario::ScenarioError;
-use crate::chart::PlotError;
 use walker_physics::{ParamsError, RobotError};
 
 #[derive(Debug, thiserror::Error)]

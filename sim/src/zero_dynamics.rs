@@ -1,13 +1,13 @@
 //! The hybrid zero dynamics of a gait (thesis 3.19–3.53, book 5.4) as a report and a figure
 //! (`walker zero-dynamics`).
 
+use crate::chart::analyses as figures;
 use crate::error::{Error, Result};
 use crate::report::{SCHEMA_VERSION, range};
 use serde::Serialize;
 use std::fmt;
 use walker_control::gait::Gait;
 use walker_control::gait::zero_dynamics::ZeroDynamics;
-use crate::chart::analyses as figures;
 use walker_physics::Model;
 
 /// Phase samples of the zero-dynamics integrals.

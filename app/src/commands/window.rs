@@ -6,6 +6,8 @@ use anyhow::{Result, bail};
 use clap::Args;
 use std::io::Write;
 use std::path::PathBuf;
+use walker_sim::physics::Vec2;
+use walker_sim::physics::disturbance::{Push, PushWindow};
 
 #[derive(Args, Debug, Default)]
 pub struct WindowArgs {
@@ -72,6 +74,26 @@ pub struct HeadlessArgs {
 }
 
 pub fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
+    if let Some(robot) = robot_with_feet(&w.run)? {
+        let unused = not_for_feet(
+            &w.run,
+            &[
+                ("--twin", w.twin),
+                ("--record", w.record.is_some()),
+                ("--overlay", w.overlay.is_some()),
+                ("--lesson", w.lesson.is_some()),
+            ],
+        );
+        refuse_for_feet(
+            &unused,
+            &robot,
+            "--gait, --steps, --push, --push-step and --exit-after",
+        )?;
+        check_exit_after(w.exit_after)?;
+        let live = feet_live(&robot, &w.run, 100_000)?;
+        let stats = viewer::run_feet_window(live, w.exit_after)?;
+        return print_stats(&stats, w.exit_after, out);
+    }
     let (lesson, views) = lesson_and_views(&w.lesson, &w.overlay, w.run.scenario.is_some())?;
     let mut scenario = match &lesson {
         Some(l) => l.scenario.clone(),
@@ -83,11 +105,7 @@ pub fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
     }
     // The window walks until the user stops it, unless told otherwise.
     scenario.steps = w.run.steps.unwrap_or(100_000);
-    if let Some(s) = w.exit_after
-        && !(s.is_finite() && s > 0.0)
-    {
-        bail!("--exit-after must be a positive number of seconds (got {s})");
-    }
+    check_exit_after(w.exit_after)?;
     // A recording opened in the window plays on past its end.
     scenario.duration = None;
     let stats = viewer::run_window(
@@ -103,7 +121,25 @@ pub fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
         Some(Err(e)) => bail!("{e}"),
         None => {}
     }
-    if w.exit_after.is_some() {
+    print_stats(&stats, w.exit_after, out)
+}
+
+fn check_exit_after(exit_after: Option<f64>) -> Result<()> {
+    if let Some(s) = exit_after
+        && !(s.is_finite() && s > 0.0)
+    {
+        bail!("--exit-after must be a positive number of seconds (got {s})");
+    }
+    Ok(())
+}
+
+/// With `--exit-after`, the frame rate and the simulated time.
+fn print_stats(
+    stats: &viewer::WindowStats,
+    exit_after: Option<f64>,
+    out: &mut dyn Write,
+) -> Result<()> {
+    if exit_after.is_some() {
         writeln!(
             out,
             "window: {} frames in {:.1} s ({:.1} frames/s); simulated {:.2} s in {:.2} s of wall time ({:.2}x real time)",
@@ -119,10 +155,27 @@ pub fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
 }
 
 pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
+    let feet = robot_with_feet(&h.run)?;
+    if let Some(robot) = &feet {
+        let unused = not_for_feet(
+            &h.run,
+            &[
+                ("--twin", h.twin),
+                ("--overlay", h.overlay.is_some()),
+                ("--lesson", h.lesson.is_some()),
+            ],
+        );
+        refuse_for_feet(
+            &unused,
+            robot,
+            "--gait, --steps, --push, --push-step and the frame, size and output flags",
+        )?;
+    }
     let (lesson, views) = lesson_and_views(&h.lesson, &h.overlay, h.run.scenario.is_some())?;
-    let scenario = match &lesson {
-        Some(l) => l.scenario.clone(),
-        None => h.run.scenario()?,
+    let scenario = match (&feet, &lesson) {
+        (Some(_), _) => None,
+        (None, Some(l)) => Some(l.scenario.clone()),
+        (None, None) => Some(h.run.scenario()?),
     };
     let (width, height) = parse_dims(&h.size, "--size", "1280x720")?;
     let opts = viewer::Headless {
@@ -141,7 +194,12 @@ pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
         overlays: views,
         lesson,
     };
-    let report = viewer::run_headless(scenario, opts)?;
+    let report = match (&feet, scenario) {
+        (_, Some(scenario)) => viewer::run_headless(scenario, opts)?,
+        // As `walker simulate --robot feet7`: 10 steps unless told.
+        (Some(robot), None) => viewer::run_feet_headless(feet_live(robot, &h.run, 10)?, opts)?,
+        (None, None) => unreachable!("a point-foot run has its scenario"),
+    };
     if let Some(dir) = &h.out {
         writeln!(
             out,
@@ -174,6 +232,69 @@ pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
         )?;
     }
     Ok(())
+}
+
+/// The robot file of `--robot` when it is a walker with feet (book ch. 10).
+fn robot_with_feet(run: &RunArgs) -> Result<Option<PathBuf>> {
+    Ok(match &run.params {
+        Some(p) if walker_sim::feet::footed(p)?.is_some() => Some(p.clone()),
+        _ => None,
+    })
+}
+
+/// The flags given that the window and headless cannot show for a walker with feet: the
+/// point-foot ones and `extra`'s.
+fn not_for_feet<'a>(run: &RunArgs, extra: &[(&'a str, bool)]) -> Vec<&'a str> {
+    let mut unused = run.point_foot_flags();
+    unused.extend(extra.iter().filter(|(_, given)| *given).map(|(f, _)| *f));
+    unused
+}
+
+/// Refuses, in one line, the flags a walker with feet cannot run yet (as `walker simulate`).
+fn refuse_for_feet(unused: &[&str], robot: &std::path::Path, allowed: &str) -> Result<()> {
+    if !unused.is_empty() {
+        let name = robot.file_stem().map_or_else(
+            || robot.display().to_string(),
+            |s| s.to_string_lossy().into(),
+        );
+        bail!(
+            "{} not yet for a robot with feet (robot `{name}`: {allowed} are)",
+            unused.join(", ")
+        );
+    }
+    Ok(())
+}
+
+/// The run of a walker with feet: `--gait` (or the robot's shipped gait), `--steps` (or
+/// `default_steps`), from the gait's orbit, pushed by `--push` during `--push-step` (as
+/// `walker simulate --robot feet7 --push` is).
+fn feet_live(
+    robot: &std::path::Path,
+    run: &RunArgs,
+    default_steps: usize,
+) -> Result<viewer::feet::FeetLive> {
+    let steps = run.steps.unwrap_or(default_steps);
+    if !(1..=100_000).contains(&steps) {
+        bail!(
+            "--steps must be in 1..=100000 for a robot with feet in the window and headless (got {steps})"
+        );
+    }
+    let pushes = run.push_flags();
+    if pushes
+        .iter()
+        .any(|p| !p.force.is_finite() || p.force.abs() > 1e4)
+    {
+        bail!("--push must be a finite force of at most 10000 N");
+    }
+    let pushes = pushes
+        .iter()
+        .map(|p| Push {
+            force: Vec2::new(p.force, p.vertical),
+            window: PushWindow::Step(p.step.unwrap_or(0)),
+            at: p.at,
+        })
+        .collect();
+    viewer::feet::FeetLive::new(robot, run.gait.as_deref(), steps, pushes)
 }
 
 /// The lesson of `--lesson`, if any, and the views: `--overlay`'s, else the lesson's.

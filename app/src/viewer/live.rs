@@ -872,6 +872,24 @@ impl Live {
     }
 }
 
+impl super::body::Shown for Live {
+    fn advance(&mut self, dt: f64) {
+        Live::advance(self, dt);
+    }
+
+    fn time(&self) -> f64 {
+        self.sim().time()
+    }
+
+    fn points(&self) -> Vec<bevy::math::Vec2> {
+        super::body::rabbit_points(&self.skeleton(), self.stance_leg())
+    }
+
+    fn focus(&self) -> bevy::math::Vec2 {
+        super::body::v2(self.skeleton().hip)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

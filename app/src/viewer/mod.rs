@@ -2,6 +2,8 @@
 //! is the only clock the picture depends on: the window advances it by wall-clock time
 //! (times the speed setting), the headless renderer by exactly 1/fps per frame.
 
+mod body;
+pub mod feet;
 mod headless;
 mod input;
 pub mod lesson;
@@ -26,6 +28,7 @@ use bevy::winit::WinitPlugin;
 use bevy_egui::{
     EguiGlobalSettings, EguiInput, EguiPlugin, EguiPreUpdateSet, EguiPrimaryContextPass,
 };
+use body::Shown;
 pub use input::Pointer;
 use live::Live;
 pub use resources::Headless;
@@ -40,8 +43,14 @@ use walker_sim::library::GaitLibrary;
 const SIDE_PANEL: f32 = 330.0;
 const BOTTOM_PANEL: f32 = 270.0;
 
-fn app_with(live: Live, layout: Layout, overlays: Overlays, lesson: Option<lesson::Lesson>) -> App {
-    let mut app = App::new();
+/// RABBIT's resources: the run, the teaching views, the lesson, the gait files.
+fn insert_rabbit(
+    app: &mut App,
+    live: Live,
+    layout: Layout,
+    overlays: Overlays,
+    lesson: Option<lesson::Lesson>,
+) {
     app.insert_resource(live)
         .insert_resource(overlays)
         .insert_resource(lesson::ActiveLesson(lesson))
@@ -53,17 +62,31 @@ fn app_with(live: Live, layout: Layout, overlays: Overlays, lesson: Option<lesso
         )))
         .init_resource::<stability::Stability>()
         .init_resource::<FrameClock>();
-    app
 }
 
 fn add_common(app: &mut App) {
+    add_egui(app);
+    app.add_plugins(scene::ScenePlugin)
+        .add_systems(EguiPrimaryContextPass, panel::panels);
+}
+
+/// egui on the scene's second camera (scene.rs), whichever walker is shown.
+fn add_egui(app: &mut App) {
     app.insert_resource(EguiGlobalSettings {
         auto_create_primary_context: false,
         ..default()
     })
-    .add_plugins(EguiPlugin::default())
-    .add_plugins(scene::ScenePlugin)
-    .add_systems(EguiPrimaryContextPass, panel::panels);
+    .add_plugins(EguiPlugin::default());
+}
+
+/// The picture's size and the panels', at `width`x`height`.
+fn layout(width: f32, height: f32) -> Layout {
+    Layout {
+        width,
+        height,
+        side_panel: SIDE_PANEL,
+        bottom_panel: BOTTOM_PANEL,
+    }
 }
 
 fn quiet_log() -> LogPlugin {
@@ -128,9 +151,9 @@ fn save_on_exit(
     }
 }
 
-fn count_window_frames(
+fn count_window_frames<L: Shown>(
     mut run: ResMut<WindowRun>,
-    live: Res<Live>,
+    live: Res<L>,
     mut exit: MessageWriter<AppExit>,
 ) {
     let wall = run
@@ -138,7 +161,7 @@ fn count_window_frames(
         .get_or_insert_with(std::time::Instant::now)
         .elapsed()
         .as_secs_f64();
-    let t = live.sim().time();
+    let t = live.time();
     let start = *run.sim_start.get_or_insert(t);
     {
         let mut s = run.stats.lock().expect("stats lock");
@@ -172,6 +195,38 @@ pub fn run_window(
         live.record_path = path.clone();
     }
     let save_at_exit = SaveAtExit(record.is_some());
+    open_window(
+        "walker — RABBIT, underactuated planar walking",
+        exit_after,
+        move |app| insert_rabbit(app, live, layout(1280.0, 720.0), overlays, lesson),
+        move |app| {
+            add_common(app);
+            app.insert_resource(save_at_exit)
+                .add_systems(Update, input::read_pointer.before(input::drag_torso))
+                .add_systems(
+                    Last,
+                    (
+                        advance_by_wall_clock,
+                        count_window_frames::<Live>,
+                        save_on_exit,
+                    )
+                        .chain(),
+                );
+            input::add_input_systems(app);
+        },
+    )
+}
+
+/// Opens the window (1280x720) titled `title`: `resources` inserts the walker's resources
+/// (before the engine's plugins), `systems` its plugins and systems, which must count the
+/// frames with [`count_window_frames`] after advancing the clock. Returns frame and time
+/// counts.
+fn open_window(
+    title: &str,
+    exit_after: Option<f64>,
+    resources: impl FnOnce(&mut App),
+    systems: impl FnOnce(&mut App),
+) -> Result<WindowStats> {
     // winit panics without a display server; say so instead.
     if cfg!(target_os = "linux") && !has_display() {
         bail!(
@@ -181,23 +236,15 @@ pub fn run_window(
     }
     let stats = std::sync::Arc::new(std::sync::Mutex::new(WindowStats::default()));
     let shared = stats.clone();
+    let title = title.to_string();
     let result = guarded(move || {
-        let mut app = app_with(
-            live,
-            Layout {
-                width: 1280.0,
-                height: 720.0,
-                side_panel: SIDE_PANEL,
-                bottom_panel: BOTTOM_PANEL,
-            },
-            overlays,
-            lesson,
-        );
+        let mut app = App::new();
+        resources(&mut app);
         app.add_plugins(
             DefaultPlugins
                 .set(WindowPlugin {
                     primary_window: Some(Window {
-                        title: "walker — RABBIT, underactuated planar walking".into(),
+                        title,
                         resolution: WindowResolution::new(1280, 720),
                         ..default()
                     }),
@@ -205,21 +252,14 @@ pub fn run_window(
                 })
                 .set(quiet_log()),
         );
-        add_common(&mut app);
-        app.insert_resource(save_at_exit)
-            .insert_resource(WindowRun {
-                started: None,
-                exit_after,
-                stats: shared,
-                sim_start: None,
-            })
-            .add_systems(PreUpdate, window_layout)
-            .add_systems(Update, input::read_pointer.before(input::drag_torso))
-            .add_systems(
-                Last,
-                (advance_by_wall_clock, count_window_frames, save_on_exit).chain(),
-            );
-        input::add_input_systems(&mut app);
+        app.insert_resource(WindowRun {
+            started: None,
+            exit_after,
+            stats: shared,
+            sim_start: None,
+        })
+        .add_systems(PreUpdate, window_layout);
+        systems(&mut app);
         app.run()
     })?;
     let stats = stats.lock().expect("stats lock").clone();
@@ -229,6 +269,31 @@ pub fn run_window(
     }
 }
 
+/// Opens the window on a walker with feet (book ch. 10).
+pub fn run_feet_window(live: feet::FeetLive, exit_after: Option<f64>) -> Result<WindowStats> {
+    let title = format!("walker — {}, walking with feet", live.model.name);
+    open_window(
+        &title,
+        exit_after,
+        move |app| {
+            app.insert_resource(live)
+                .insert_resource(layout(1280.0, 720.0))
+                .init_resource::<FrameClock>();
+        },
+        |app| {
+            add_egui(app);
+            app.add_plugins(feet::FeetPlugin).add_systems(
+                Last,
+                (
+                    advance_by_wall_clock_plain::<feet::FeetLive>,
+                    count_window_frames::<feet::FeetLive>,
+                )
+                    .chain(),
+            );
+        },
+    )
+}
+
 /// Renders `scenario` off-screen to numbered PNGs and animations.
 /// Every input is checked before anything is created; after the render, frames of an earlier,
 /// longer render in the same folder are removed (the folder then holds this render only).
@@ -236,6 +301,41 @@ pub fn run_headless(scenario: Scenario, opts: Headless) -> Result<headless::Repo
     opts.validate()?;
     live::check_ranges(&scenario)?;
     let mut live = Live::new(scenario)?;
+    check_outputs(&opts)?;
+    // Frame 0 shows `--from`; the twin walks along from the start.
+    live.set_twin(opts.twin);
+    live.run_for(opts.from);
+    let (overlays, lesson) = (opts.overlays, opts.lesson.clone());
+    let size = (opts.width as f32, opts.height as f32);
+    render_headless::<Live>(
+        opts,
+        move |app| insert_rabbit(app, live, layout(size.0, size.1), overlays, lesson),
+        add_common,
+    )
+}
+
+/// Renders a walker with feet off-screen, as [`run_headless`] does RABBIT.
+pub fn run_feet_headless(mut live: feet::FeetLive, opts: Headless) -> Result<headless::Report> {
+    opts.validate()?;
+    check_outputs(&opts)?;
+    live.run_for(opts.from);
+    let size = (opts.width as f32, opts.height as f32);
+    render_headless::<feet::FeetLive>(
+        opts,
+        move |app| {
+            app.insert_resource(live)
+                .insert_resource(layout(size.0, size.1))
+                .init_resource::<FrameClock>();
+        },
+        |app| {
+            add_egui(app);
+            app.add_plugins(feet::FeetPlugin);
+        },
+    )
+}
+
+/// The animations' and the frames' places can be written (before anything is simulated).
+fn check_outputs(opts: &Headless) -> Result<()> {
     for (what, path) in [("--gif", &opts.gif), ("--apng", &opts.apng)] {
         if let Some(p) = path {
             walker_sim::files::check_writable(what, p)?;
@@ -247,26 +347,25 @@ pub fn run_headless(scenario: Scenario, opts: Headless) -> Result<headless::Repo
         }
         walker_sim::files::check_writable("--out", &out.join("frame_00000.png"))?;
     }
-    // Frame 0 shows `--from`; the twin walks along from the start.
-    live.set_twin(opts.twin);
-    live.run_for(opts.from);
+    Ok(())
+}
+
+/// The headless app of a walker `L`: `resources` inserts its resources (before the
+/// engine's plugins), `systems` its plugins and systems (after the capture's); every frame
+/// advances `L` by 1/fps.
+fn render_headless<L: Shown>(
+    opts: Headless,
+    resources: impl FnOnce(&mut App),
+    systems: impl FnOnce(&mut App),
+) -> Result<headless::Report> {
     if let Some(out) = &opts.out {
         std::fs::create_dir_all(out)
             .with_context(|| format!("--out {}: cannot create the directory", out.display()))?;
     }
     let out_dir = opts.out.clone();
     let (exit, report) = guarded(move || {
-        let mut app = app_with(
-            live,
-            Layout {
-                width: opts.width as f32,
-                height: opts.height as f32,
-                side_panel: SIDE_PANEL,
-                bottom_panel: BOTTOM_PANEL,
-            },
-            opts.overlays,
-            opts.lesson.clone(),
-        );
+        let mut app = App::new();
+        resources(&mut app);
         app.add_plugins(
             DefaultPlugins
                 .set(WindowPlugin {
@@ -291,9 +390,9 @@ pub fn run_headless(scenario: Scenario, opts: Headless) -> Result<headless::Repo
                 .after(EguiPreUpdateSet::ProcessInput)
                 .before(EguiPreUpdateSet::BeginPass),
         )
-        .add_systems(Last, advance_by_frame);
+        .add_systems(Last, advance_by_frame::<L>);
         let report = headless::install(&mut app, opts);
-        add_common(&mut app);
+        systems(&mut app);
         (app.run(), report)
     })?;
     match exit {
@@ -543,8 +642,17 @@ fn advance_by_wall_clock(time: Res<Time<Real>>, overlays: Res<Overlays>, mut liv
     live.advance(time.delta_secs_f64() * factor);
 }
 
+/// A walker's window clock without slow motion: wall-clock time.
+fn advance_by_wall_clock_plain<L: Shown>(time: Res<Time<Real>>, mut live: ResMut<L>) {
+    live.advance(time.delta_secs_f64());
+}
+
 /// At the end of frame i (which showed simulation time i / fps), advance by 1 / fps.
-fn advance_by_frame(mut clock: ResMut<FrameClock>, h: Res<Headless>, mut live: ResMut<Live>) {
+fn advance_by_frame<L: Shown>(
+    mut clock: ResMut<FrameClock>,
+    h: Res<Headless>,
+    mut live: ResMut<L>,
+) {
     if clock.hold {
         return;
     }

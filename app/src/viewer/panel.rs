@@ -15,14 +15,14 @@ use walker_sim::control::scenario::StrideMode;
 use walker_sim::physics::{Outcome, Sample};
 use walker_sim::picture::palette;
 
-const JOINT_COLORS: [egui::Color32; 5] = [
+pub const JOINT_COLORS: [egui::Color32; 5] = [
     egui::Color32::from_rgb(215, 60, 50),
     egui::Color32::from_rgb(50, 105, 215),
     egui::Color32::from_rgb(240, 150, 40),
     egui::Color32::from_rgb(60, 170, 200),
     egui::Color32::from_rgb(120, 120, 130),
 ];
-const LIMIT_COLOR: egui::Color32 = egui::Color32::from_rgb(220, 70, 70);
+pub const LIMIT_COLOR: egui::Color32 = egui::Color32::from_rgb(220, 70, 70);
 const KNEE_LIMIT_COLOR: egui::Color32 = egui::Color32::from_rgb(230, 150, 90);
 const JOINT_NAMES: [&str; 5] = ["q1", "q2", "q3", "q4", "q5"];
 /// Points per plotted line (the 1 kHz history is thinned to this).
@@ -46,6 +46,52 @@ pub fn panels(
     mut teach: Teach,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
+    let live: &mut Live = &mut live;
+    side_and_bottom(
+        ctx,
+        &layout,
+        live,
+        |ui, live| {
+            controls(ui, live, &gaits, headless.is_some());
+            ui.separator();
+            super::stability::panel(ui, live, &mut stability);
+            teach_section(ui, live, &mut teach);
+        },
+        plots,
+    );
+    let scene = egui::vec2(
+        layout.width - layout.side_panel,
+        layout.height - layout.bottom_panel,
+    );
+    let views = super::teach::windows(
+        ctx,
+        live,
+        &teach.overlays,
+        scene.x,
+        stability.max_abs_eigenvalue(),
+    );
+    if let Some(l) = &teach.lesson.0 {
+        super::lesson::caption(ctx, l, live.view_time(), scene, &views);
+    }
+    if let Some(outcome) = live.outcome().filter(|_| live.viewed().is_none())
+        && banner(ctx, outcome)
+    {
+        live.reset();
+    }
+    Ok(())
+}
+
+/// The control panel on the right (`side`, scrolling when it outgrows the window) and the
+/// plot panel along the bottom (`bottom`), both unfilled over the scene camera's clear
+/// colour, with the settings every frame needs (the window's and the headless renderer's
+/// alike, whichever walker is shown).
+pub fn side_and_bottom<S: ?Sized>(
+    ctx: &egui::Context,
+    layout: &Layout,
+    state: &mut S,
+    side: impl FnOnce(&mut egui::Ui, &mut S),
+    bottom: impl FnOnce(&mut egui::Ui, &mut S),
+) {
     // Lavapipe rasterises on the CPU: egui's anti-aliasing fringe doubles the triangles of
     // every plotted line and costs a third of the frame rate; at plot scale it is not missed.
     ctx.tessellation_options_mut(|t| t.feathering = false);
@@ -56,7 +102,6 @@ pub fn panels(
     if ctx.global_style().visuals.text_options.subpixel_binning {
         ctx.all_styles_mut(|s| s.visuals.text_options.subpixel_binning = false);
     }
-    let live: &mut Live = &mut live;
     let mut root = egui::Ui::new(
         ctx.clone(),
         "root".into(),
@@ -76,12 +121,7 @@ pub fn panels(
             ui.spacing_mut().scroll = egui::style::ScrollStyle::solid();
             egui::ScrollArea::vertical()
                 .auto_shrink([false, false])
-                .show(ui, |ui| {
-                    controls(ui, live, &gaits, headless.is_some());
-                    ui.separator();
-                    super::stability::panel(ui, live, &mut stability);
-                    teach_section(ui, live, &mut teach);
-                });
+                .show(ui, |ui| side(ui, state));
             // Laid out below the visible panel: invisible, and no cause to scroll.
             warm_glyphs(ui);
         });
@@ -89,25 +129,7 @@ pub fn panels(
         .frame(frame)
         .exact_size(layout.bottom_panel)
         .resizable(false)
-        .show(&mut root, |ui| plots(ui, live));
-    let scene = egui::vec2(
-        layout.width - layout.side_panel,
-        layout.height - layout.bottom_panel,
-    );
-    let views = super::teach::windows(
-        ctx,
-        live,
-        &teach.overlays,
-        scene.x,
-        stability.max_abs_eigenvalue(),
-    );
-    if let Some(l) = &teach.lesson.0 {
-        super::lesson::caption(ctx, l, live.view_time(), scene, &views);
-    }
-    if let Some(outcome) = live.outcome().filter(|_| live.viewed().is_none()) {
-        banner(ctx, live, outcome);
-    }
-    Ok(())
+        .show(&mut root, |ui| bottom(ui, state));
 }
 
 fn status(ui: &mut egui::Ui, live: &Live, headless: bool) {
@@ -588,7 +610,7 @@ fn recent(live: &Live) -> impl Iterator<Item = &Sample> {
 
 /// A small fixed plot with a title line whose series names are drawn in their colours (a
 /// legend would cover the data at this size).
-fn small_plot(
+pub fn small_plot(
     ui: &mut egui::Ui,
     id: &str,
     title: &str,
@@ -616,7 +638,8 @@ fn per_joint(
     }
 }
 
-fn plots(ui: &mut egui::Ui, live: &Live) {
+fn plots(ui: &mut egui::Ui, live: &mut Live) {
+    let live: &Live = live;
     let size = (
         (ui.available_width() - 16.0) / 3.0,
         (ui.available_height() - 44.0) / 2.0,
@@ -725,8 +748,10 @@ fn plots(ui: &mut egui::Ui, live: &Live) {
     });
 }
 
-/// Over the top-left of the scene: the fall's reason and a reset button.
-fn banner(ctx: &egui::Context, live: &mut Live, outcome: Outcome) {
+/// Over the top-left of the scene: the fall's reason (or the steps walked) and a reset
+/// button; whether it was pressed.
+pub fn banner(ctx: &egui::Context, outcome: Outcome) -> bool {
+    let mut reset = false;
     let text = match outcome {
         Outcome::Fell { step, time, reason } => {
             format!("Fell: {reason} in step {step} at t = {time:.2} s")
@@ -745,10 +770,9 @@ fn banner(ctx: &egui::Context, live: &mut Live, outcome: Outcome) {
                         color32(palette::BANNER_FELL)
                     };
                     ui.label(egui::RichText::new(text).size(18.0).color(color).strong());
-                    if ui.button("⟲ reset").clicked() {
-                        live.reset();
-                    }
+                    reset = ui.button("⟲ reset").clicked();
                 });
             });
         });
+    reset
 }

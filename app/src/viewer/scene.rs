@@ -2,12 +2,14 @@
 //! (leg 1 red, leg 2 blue, as in the thesis figures), the stance-foot marker, the fading hip
 //! trail, the stance ground-reaction arrow, push and drag arrows. The camera follows the hip.
 
+use super::body::{Body, Part, Shape, Shown, rabbit_points, v2};
 use super::live::Live;
 use super::palette::color;
 use super::resources::{Layout, OffscreenTarget};
 use bevy::camera::visibility::RenderLayers;
 use bevy::camera::{CameraOutputMode, RenderTarget, Viewport};
 use bevy::core_pipeline::tonemapping::Tonemapping;
+use bevy::ecs::system::ScheduleSystem;
 use bevy::prelude::*;
 use bevy_egui::PrimaryEguiContext;
 use walker_sim::physics::Leg;
@@ -20,10 +22,10 @@ pub const LEG1_COLOR: Color = color(palette::LEG1);
 pub const LEG2_COLOR: Color = color(palette::LEG2);
 const TORSO_COLOR: Color = color(palette::TORSO);
 const JOINT_COLOR: Color = color(palette::JOINT);
-const GROUND_COLOR: Color = color(palette::GROUND);
+pub const GROUND_COLOR: Color = color(palette::GROUND);
 const GROUND_FILL: Color = color(palette::GROUND_FILL);
-const GRF_COLOR: Color = color(palette::GRF);
-const PUSH_COLOR: Color = color(palette::PUSH);
+pub const GRF_COLOR: Color = color(palette::GRF);
+pub const PUSH_COLOR: Color = color(palette::PUSH);
 const DRAG_COLOR: Color = color(palette::DRAG);
 /// The rapier twin's ghost: translucent, so the analytic walker shows through.
 const TWIN_COLOR: Color = color(palette::TWIN);
@@ -32,8 +34,8 @@ const SKY_COLOR: Color = color(palette::SKY);
 const PANEL_COLOR: Color = color(palette::PANEL);
 
 /// Metres of arrow per newton.
-const GRF_SCALE: f32 = 0.0012;
-const PUSH_SCALE: f32 = 0.004;
+pub const GRF_SCALE: f32 = 0.0012;
+pub const PUSH_SCALE: f32 = 0.004;
 /// Longest arrow drawn (m); longer forces are drawn at this length.
 const MAX_ARROW: f32 = 1.2;
 const LABEL_POOL: usize = 24;
@@ -41,21 +43,9 @@ const LABEL_POOL: usize = 24;
 #[derive(Component)]
 pub struct MainCamera;
 
-/// One drawn link: a leg segment of a physical leg, or the torso.
+/// One piece of the body (a bone or a joint's disc), placed on the run's points.
 #[derive(Component, Clone, Copy, PartialEq)]
-enum Segment {
-    Femur(Leg),
-    Tibia(Leg),
-    Torso,
-}
-
-#[derive(Component, Clone, Copy)]
-enum Joint {
-    Knee(Leg),
-    Foot(Leg),
-    Hip,
-    Head,
-}
+struct Placed(Shape);
 
 #[derive(Component)]
 struct GroundFill;
@@ -65,23 +55,36 @@ struct GroundLabel(usize);
 
 /// Thick lines (ground, arrows).
 #[derive(Default, Reflect, GizmoConfigGroup)]
-struct ThickGizmos;
+pub struct ThickGizmos;
 
+/// RABBIT's scene.
 pub struct ScenePlugin;
 
 impl Plugin for ScenePlugin {
     fn build(&self, app: &mut App) {
-        app.init_gizmo_group::<ThickGizmos>()
-            .add_systems(Startup, (setup_camera, setup_scene, setup_gizmos))
-            .add_systems(PreUpdate, fit_viewport)
-            .add_systems(
-                Update,
-                (
-                    (place_walker, follow_camera).chain(),
-                    (update_labels, move_ground_fill, draw_gizmos).after(follow_camera),
-                ),
-            );
+        add_scene::<Live, _, _>(app, setup_scene, draw_gizmos);
     }
+}
+
+/// The scene of a walker `L`: the cameras, the ground and its labels, the body placed on
+/// `L`'s points and the camera following it; `setup` spawns the body (with
+/// [`spawn_body`]) and the ground ([`spawn_ground`]), `draw` the gizmos over it (the ground
+/// line with [`draw_ground`] first).
+pub fn add_scene<L: Shown, M1, M2>(
+    app: &mut App,
+    setup: impl IntoScheduleConfigs<ScheduleSystem, M1>,
+    draw: impl IntoScheduleConfigs<ScheduleSystem, M2>,
+) {
+    app.init_gizmo_group::<ThickGizmos>()
+        .add_systems(Startup, (setup_camera, setup, setup_gizmos))
+        .add_systems(PreUpdate, fit_viewport)
+        .add_systems(
+            Update,
+            (
+                (place_body::<L>, follow_camera::<L>).chain(),
+                (update_labels, move_ground_fill, draw).after(follow_camera::<L>),
+            ),
+        );
 }
 
 /// Two cameras. The scene's draws only the part of the window the panels leave free (its
@@ -156,62 +159,92 @@ fn fit_viewport(layout: Res<Layout>, mut cam: Single<&mut Camera, With<MainCamer
     }
 }
 
+/// RABBIT's body with the run's plant's lengths.
+fn rabbit_body(live: &Live) -> Body {
+    let p = &live.sim().plant.params;
+    Body::rabbit(p.femur.length, p.tibia.length, p.torso.length)
+}
+
 fn setup_scene(
     mut commands: Commands,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<ColorMaterial>>,
     live: Res<Live>,
 ) {
-    let p = &live.sim().plant.params;
-    let leg1 = materials.add(LEG1_COLOR);
-    let leg2 = materials.add(LEG2_COLOR);
-    let torso = materials.add(TORSO_COLOR);
-    let joint = materials.add(JOINT_COLOR);
-    let femur_mesh = meshes.add(Capsule2d::new(0.038, p.femur.length as f32));
-    let tibia_mesh = meshes.add(Capsule2d::new(0.033, p.tibia.length as f32));
-    let torso_mesh = meshes.add(Capsule2d::new(0.05, p.torso.length as f32));
-    let joint_mesh = meshes.add(Circle::new(0.026));
-    let head_mesh = meshes.add(Circle::new(0.075));
-    // Leg 2 behind the torso, leg 1 in front.
-    for (leg, mat, z) in [(Leg::Two, &leg2, 0.1), (Leg::One, &leg1, 0.3)] {
-        for (seg, mesh) in [
-            (Segment::Femur(leg), &femur_mesh),
-            (Segment::Tibia(leg), &tibia_mesh),
-        ] {
-            commands.spawn((
-                seg,
-                Mesh2d(mesh.clone()),
-                MeshMaterial2d(mat.clone()),
-                Transform::from_xyz(0.0, 0.0, z),
-            ));
-        }
-        for j in [Joint::Knee(leg), Joint::Foot(leg)] {
-            commands.spawn((
-                j,
-                Mesh2d(joint_mesh.clone()),
-                MeshMaterial2d(joint.clone()),
-                Transform::from_xyz(0.0, 0.0, z + 0.05),
-            ));
-        }
+    spawn_body(
+        &mut commands,
+        &mut meshes,
+        &mut materials,
+        &rabbit_body(&live),
+    );
+    spawn_ground(&mut commands, &mut meshes, &mut materials);
+}
+
+/// The material of each [`Part`].
+pub fn part_color(part: Part) -> Color {
+    match part {
+        Part::Leg(Leg::One) => LEG1_COLOR,
+        Part::Leg(Leg::Two) => LEG2_COLOR,
+        Part::Torso => TORSO_COLOR,
+        Part::Joint => JOINT_COLOR,
     }
-    commands.spawn((
-        Segment::Torso,
-        Mesh2d(torso_mesh),
-        MeshMaterial2d(torso.clone()),
-        Transform::from_xyz(0.0, 0.0, 0.2),
-    ));
-    commands.spawn((
-        Joint::Hip,
-        Mesh2d(joint_mesh),
-        MeshMaterial2d(joint),
-        Transform::from_xyz(0.0, 0.0, 0.4),
-    ));
-    commands.spawn((
-        Joint::Head,
-        Mesh2d(head_mesh),
-        MeshMaterial2d(torso),
-        Transform::from_xyz(0.0, 0.0, 0.2),
-    ));
+}
+
+/// One entity per piece of `body`, in its order (a capsule per bone, a disc per joint).
+pub fn spawn_body(
+    commands: &mut Commands,
+    meshes: &mut Assets<Mesh>,
+    materials: &mut Assets<ColorMaterial>,
+    body: &Body,
+) {
+    let parts = [
+        Part::Leg(Leg::One),
+        Part::Leg(Leg::Two),
+        Part::Torso,
+        Part::Joint,
+    ];
+    let mats: Vec<_> = parts
+        .iter()
+        .map(|&p| (p, materials.add(part_color(p))))
+        .collect();
+    // One mesh per shape and size, shared by the pieces that have it.
+    let mut cache: Vec<((bool, u32, u32), Handle<Mesh>)> = Vec::new();
+    for piece in &body.pieces {
+        let key = match piece.shape {
+            Shape::Bone { length, .. } => (true, piece.radius.to_bits(), length.to_bits()),
+            Shape::Disc { .. } => (false, piece.radius.to_bits(), 0),
+        };
+        let mesh = match cache.iter().find(|(k, _)| *k == key) {
+            Some((_, m)) => m.clone(),
+            None => {
+                let m = match piece.shape {
+                    Shape::Bone { length, .. } => meshes.add(Capsule2d::new(piece.radius, length)),
+                    Shape::Disc { .. } => meshes.add(Circle::new(piece.radius)),
+                };
+                cache.push((key, m.clone()));
+                m
+            }
+        };
+        let mat = mats
+            .iter()
+            .find(|(p, _)| *p == piece.part)
+            .map(|(_, m)| m.clone())
+            .expect("every part has a material");
+        commands.spawn((
+            Placed(piece.shape),
+            Mesh2d(mesh),
+            MeshMaterial2d(mat),
+            Transform::from_xyz(0.0, 0.0, piece.z),
+        ));
+    }
+}
+
+/// The earth below the ground line and the pool of the ground's labels.
+pub fn spawn_ground(
+    commands: &mut Commands,
+    meshes: &mut Assets<Mesh>,
+    materials: &mut Assets<ColorMaterial>,
+) {
     commands.spawn((
         GroundFill,
         Mesh2d(meshes.add(Rectangle::new(20.0, 3.0))),
@@ -237,15 +270,6 @@ fn setup_gizmos(mut store: ResMut<GizmoConfigStore>) {
     cfg.line.joints = GizmoLineJoint::Round(4);
 }
 
-fn v2(p: walker_sim::physics::Vec2) -> Vec2 {
-    // Non-finite points (never expected: the simulator stops first) are drawn at the origin.
-    if p.x.is_finite() && p.y.is_finite() {
-        Vec2::new(p.x as f32, p.y as f32)
-    } else {
-        Vec2::ZERO
-    }
-}
-
 /// Places a capsule (aligned with +Y) on the segment a-b.
 fn segment_transform(tf: &mut Transform, a: Vec2, b: Vec2) {
     let d = b - a;
@@ -255,64 +279,37 @@ fn segment_transform(tf: &mut Transform, a: Vec2, b: Vec2) {
     tf.rotation = Quat::from_rotation_z(Vec2::Y.angle_to(d));
 }
 
-fn place_walker(
-    live: Res<Live>,
-    mut segments: Query<(&Segment, &mut Transform), Without<Joint>>,
-    mut joints: Query<(&Joint, &mut Transform), Without<Segment>>,
-) {
-    let s = live.skeleton();
-    let stance = live.stance_leg();
-    let (hip, top) = (v2(s.hip), v2(s.torso_top));
-    // Which physical leg is which role this step.
-    let knee = |leg: Leg| {
-        v2(if leg == stance {
-            s.stance_knee
-        } else {
-            s.swing_knee
-        })
-    };
-    let foot = |leg: Leg| {
-        v2(if leg == stance {
-            s.stance_foot
-        } else {
-            s.swing_foot
-        })
-    };
-    for (seg, mut tf) in &mut segments {
-        match *seg {
-            Segment::Femur(leg) => segment_transform(&mut tf, hip, knee(leg)),
-            Segment::Tibia(leg) => segment_transform(&mut tf, knee(leg), foot(leg)),
-            Segment::Torso => segment_transform(&mut tf, hip, top),
+/// Places every piece of the body on the run's points.
+fn place_body<L: Shown>(live: Res<L>, mut pieces: Query<(&Placed, &mut Transform)>) {
+    let p = live.points();
+    let at = |i: usize| p.get(i).copied().unwrap_or(Vec2::ZERO);
+    for (Placed(shape), mut tf) in &mut pieces {
+        match *shape {
+            Shape::Bone { from, to, .. } => segment_transform(&mut tf, at(from), at(to)),
+            Shape::Disc { at: i } => {
+                let c = at(i);
+                tf.translation.x = c.x;
+                tf.translation.y = c.y;
+            }
         }
-    }
-    let head = top + (top - hip).normalize_or_zero() * 0.1;
-    for (j, mut tf) in &mut joints {
-        let p = match *j {
-            Joint::Knee(leg) => knee(leg),
-            Joint::Foot(leg) => foot(leg),
-            Joint::Hip => hip,
-            Joint::Head => head,
-        };
-        tf.translation.x = p.x;
-        tf.translation.y = p.y;
     }
 }
 
 /// The camera centre that puts the hip in the middle of the area the panels leave free,
 /// with the ground near the bottom of that area.
 /// The hip in the middle of the scene's viewport, the ground at 88 % of its height.
-fn camera_centre(live: &Live, layout: &Layout) -> Vec2 {
-    let hip_x = v2(live.skeleton().hip).x;
+fn camera_centre(live: &impl Shown, layout: &Layout) -> Vec2 {
+    let hip_x = live.focus().x;
     let free_h = layout.height - layout.bottom_panel;
     Vec2::new(hip_x, 0.38 * free_h / PX_PER_M)
 }
 
-fn follow_camera(
-    live: Res<Live>,
+fn follow_camera<L: Shown>(
+    live: Res<L>,
     layout: Res<Layout>,
     mut cam: Single<&mut Transform, With<MainCamera>>,
 ) {
-    let c = camera_centre(&live, &layout);
+    let c = camera_centre(&*live, &layout);
     cam.translation.x = c.x;
     cam.translation.y = c.y;
 }
@@ -325,7 +322,7 @@ fn move_ground_fill(
 }
 
 /// Horizontal extent of the visible world.
-fn visible_x(cam_x: f32, layout: &Layout) -> (f32, f32) {
+pub fn visible_x(cam_x: f32, layout: &Layout) -> (f32, f32) {
     let half = 0.5 * (layout.width - layout.side_panel) / PX_PER_M + 0.2;
     (cam_x - half, cam_x + half)
 }
@@ -348,7 +345,7 @@ fn update_labels(
 }
 
 /// An arrow from `from` along `force` (N) at `scale` m/N, capped at [`MAX_ARROW`].
-fn arrow(g: &mut Gizmos<ThickGizmos>, from: Vec2, force: Vec2, scale: f32, color: Color) {
+pub fn arrow(g: &mut Gizmos<ThickGizmos>, from: Vec2, force: Vec2, scale: f32, color: Color) {
     let mut d = force * scale;
     if !d.is_finite() || d.length() < 1e-3 {
         return;
@@ -369,24 +366,24 @@ const IMPULSE_COLOR: Color = color(palette::IMPULSE);
 /// The desired pose's outline (the `constraints` teaching view).
 const DESIRED_COLOR: Color = color(palette::DESIRED);
 
-fn draw_gizmos(
-    live: Res<Live>,
-    layout: Res<Layout>,
-    overlays: Res<super::teach::Overlays>,
-    cam: Single<&Transform, With<MainCamera>>,
-    mut gizmos: Gizmos,
-    mut thick: Gizmos<ThickGizmos>,
+/// The ground line over the visible world, with ticks every 0.1 m (longer every 0.5 m).
+pub fn draw_ground(
+    gizmos: &mut Gizmos,
+    thick: &mut Gizmos<ThickGizmos>,
+    cam_x: f32,
+    layout: &Layout,
 ) {
-    let (x0, x1) = visible_x(cam.translation.x, &layout);
+    let (x0, x1) = visible_x(cam_x, layout);
     thick.line_2d(Vec2::new(x0, 0.0), Vec2::new(x1, 0.0), GROUND_COLOR);
     for k in (x0 / 0.1).floor() as i64..=(x1 / 0.1).ceil() as i64 {
         let x = k as f32 * 0.1;
         let len = if k.rem_euclid(5) == 0 { 0.06 } else { 0.03 };
         gizmos.line_2d(Vec2::new(x, 0.0), Vec2::new(x, -len), GROUND_COLOR);
     }
+}
 
-    // Fading hip trail.
-    let trail = live.trail_shown();
+/// The hip's fading trail: (simulated time, world point), oldest first.
+pub fn draw_trail(gizmos: &mut Gizmos, trail: &[(f64, walker_sim::physics::Vec2)]) {
     let n = trail.len();
     for (i, (_, p)) in trail.iter().enumerate() {
         let alpha = 0.8 * (i + 1) as f32 / n as f32;
@@ -398,20 +395,26 @@ fn draw_gizmos(
             )
             .resolution(10);
     }
+}
+
+fn draw_gizmos(
+    live: Res<Live>,
+    layout: Res<Layout>,
+    overlays: Res<super::teach::Overlays>,
+    cam: Single<&Transform, With<MainCamera>>,
+    mut gizmos: Gizmos,
+    mut thick: Gizmos<ThickGizmos>,
+) {
+    draw_ground(&mut gizmos, &mut thick, cam.translation.x, &layout);
+    draw_trail(&mut gizmos, live.trail_shown());
 
     if overlays.constraints
         && let Some(d) = super::teach::desired_pose(&live)
     {
-        // The pose the virtual constraints ask for, as a thin outline.
-        let p = |v| v2(v);
-        for (a, b) in [
-            (d.hip, d.torso_top),
-            (d.hip, d.stance_knee),
-            (d.stance_knee, d.stance_foot),
-            (d.hip, d.swing_knee),
-            (d.swing_knee, d.swing_foot),
-        ] {
-            gizmos.line_2d(p(a), p(b), DESIRED_COLOR);
+        // The pose the virtual constraints ask for, as a thin outline of the body's bones.
+        let p = rabbit_points(&d, live.stance_leg());
+        for (a, b) in rabbit_body(&live).bones() {
+            gizmos.line_2d(p[a], p[b], DESIRED_COLOR);
         }
     }
     if overlays.impact
@@ -451,16 +454,12 @@ fn draw_gizmos(
         );
     }
     if let Some(t) = live.twin_skeleton() {
-        let p = |v| v2(v);
-        for (a, b) in [
-            (t.stance_foot, t.stance_knee),
-            (t.stance_knee, t.hip),
-            (t.hip, t.swing_knee),
-            (t.swing_knee, t.swing_foot),
-            (t.hip, t.torso_top),
-        ] {
-            thick.line_2d(p(a), p(b), TWIN_COLOR);
+        // One colour for both legs: which physical leg the twin stands on does not matter.
+        let bones = rabbit_points(&t, live.stance_leg());
+        for (a, b) in rabbit_body(&live).bones() {
+            thick.line_2d(bones[a], bones[b], TWIN_COLOR);
         }
+        let p = |v| v2(v);
         for j in [t.stance_knee, t.hip, t.swing_knee] {
             gizmos
                 .circle_2d(Isometry2d::from_translation(p(j)), 0.018, TWIN_COLOR)

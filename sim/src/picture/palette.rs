@@ -71,6 +71,14 @@ pub const TWIN: Rgba = Rgba {
 pub const SKY: Rgba = Rgba::rgb(0.93, 0.95, 0.97);
 /// egui's dark panel fill (`Visuals::dark().panel_fill`, grey 27): the panels draw none.
 pub const PANEL: Rgba = Rgba::gray_u8(27);
+/// Walking with feet: the stance foot's support interval (heel to toe) while it is flat,
+/// and while it rolls on its toe.
+pub const SUPPORT_FLAT: Rgba = Rgba::rgb(0.92, 0.68, 0.08);
+pub const SUPPORT_ROLL: Rgba = Rgba::rgb(0.62, 0.22, 0.78);
+/// Walking with feet: the centre of pressure's marker on the ground, and the
+/// foot-rotation indicator's ring.
+pub const COP: Rgba = Rgba::rgb(0.88, 0.10, 0.52);
+pub const FRI: Rgba = Rgba::rgb(0.0, 0.55, 0.70);
 /// The `impact` view: velocities before and after, the impulse.
 pub const IMPACT_PRE: Rgba = Rgba::rgb(0.55, 0.55, 0.6);
 pub const IMPACT_POST: Rgba = Rgba::rgb(0.1, 0.1, 0.12);

@@ -6,8 +6,8 @@
 
 use super::spec::{Field, SweepSpec, Values};
 use super::table::Point;
-use crate::{Error, Result};
 use crate::chart::{self as plot, Heatmap, Marker};
+use crate::{Error, Result};
 
 /// Width and height of one map (the comparison page's panels too).
 pub const MAP_SIZE: (u32, u32) = (900, 640);

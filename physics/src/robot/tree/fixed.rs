@@ -96,7 +96,7 @@ mod tests {
 
     fn compare<const N: usize>(tree: &Tree, name: &str) {
         let pinned = &tree.pinned;
-        let fixed = FixedTree::<N>::new(&tree).unwrap();
+        let fixed = FixedTree::<N>::new(tree).unwrap();
         let mut rng = Numbers(N as u64 * 7 + 1);
         let mut worst: f64 = 0.0;
         for _ in 0..1000 {
