@@ -743,6 +743,29 @@ mod feet {
                 end: -0.08
             }
         );
+        // A leftover ζ_a* of another law in the file changes nothing.
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&gait).unwrap()).unwrap();
+        v["gamma"] = serde_json::json!([1.0, 1.0, 1.0, 1.0, 1.0, 1.0]);
+        let leftover = scratch("rabbit-feet-gamma.json");
+        std::fs::write(&leftover, v.to_string()).unwrap();
+        let run = walker(&[
+            "optimize",
+            "--robot",
+            "rabbit-feet",
+            "--from",
+            leftover.to_str().unwrap(),
+            "--speed",
+            "0.945",
+            "--mu",
+            "0.5",
+            "--max-iterations",
+            "30",
+            "--quiet",
+            "--json",
+        ]);
+        let r: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+        assert_eq!(r["converged"], true, "{r}");
         let run = walker(&[
             "optimize",
             "--robot",

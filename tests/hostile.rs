@@ -840,6 +840,19 @@ fn a_robot_with_feet_refuses_what_it_cannot_run() {
         &["simulate", "--robot", "feet7", "--gait", &pushing],
         "has no orbit robot `feet7` can walk",
     );
+    // An FRI path off the sole, and a --push-step without its push.
+    let mut fri = serde_json::from_str::<serde_json::Value>(&flat).unwrap();
+    fri["ankle_law"] = serde_json::json!({"kind": "fri", "start": 5.0, "end": -3.0});
+    fri["gamma"] = serde_json::json!([]);
+    let off = raw_file(&dir, "fri-off.json", fri.to_string().as_bytes());
+    refused(
+        &["simulate", "--robot", "feet7", "--gait", &off],
+        "outside robot `feet7`'s sole",
+    );
+    refused(
+        &["simulate", "--robot", "feet7", "--push-step", "3"],
+        "--push-step needs --push",
+    );
     // A flat-footed gait's laws are checked as the rest of the file is.
     v["ankle_law"]["torque"] = serde_json::json!([]);
     let bad = raw_file(&dir, "no-torque.json", v.to_string().as_bytes());

@@ -199,6 +199,11 @@ impl RunArgs {
         given
     }
 
+    /// `--push-step` given without `--push`.
+    pub fn push_step_without_push(&self) -> bool {
+        self.push.is_none() && self.push_step != 0
+    }
+
     /// `--push` during `--push-step`, as a push on the torso's centre of mass (a robot with
     /// feet reads these two without a scenario).
     pub fn push_flags(&self) -> Vec<PushSpec> {

@@ -105,6 +105,17 @@ pub fn load_gait(model: &Feet, gait: Option<&Path>) -> Result<FeetGait> {
             model.name
         )));
     }
+    if let crate::control::feet::AnkleLaw::Fri { start, end } = gait.ankle_law
+        && (!(-model.sole..=0.0).contains(&start) || !(-model.sole..=0.0).contains(&end))
+    {
+        return Err(Error::Input(format!(
+            "{}: `ankle_law` puts the FRI at {start} to {end} m from the toe, outside robot `{}`'s \
+             sole ({:.3} to 0)",
+            path.display(),
+            model.name,
+            -model.sole
+        )));
+    }
     Ok(gait)
 }
 
@@ -450,6 +461,9 @@ pub fn poincare(model: &Feet, gait: &FeetGait) -> Result<FeetPoincareReport> {
     // Iterating the map finds a stable fixed point; an unstable one (book §10.8) runs away
     // from it, and then Newton's method on P(x) − x takes over from the closest iterate.
     let mut x = orbit.x_plus;
+    if stride(model, gait, &x).is_none() {
+        return Err(analysis("the gait falls from its own orbit"));
+    }
     let mut best = (f64::INFINITY, x);
     for _ in 0..60 {
         let Some(next) = stride(model, gait, &x) else {

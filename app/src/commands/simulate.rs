@@ -125,6 +125,9 @@ fn simulate_feet(
             );
         }
     }
+    if a.run.push_step_without_push() {
+        bail!("--push-step needs --push");
+    }
     let steps = a.run.steps.or(scenario.map(|s| s.steps)).unwrap_or(10);
     if steps == 0 || steps > 1000 {
         bail!("--steps must be in 1..=1000 for a robot with feet (got {steps})");

@@ -151,7 +151,8 @@ impl FeetHzd {
                 let zeta = 0.5 * sigma * sigma;
                 let on = self.gait.on_manifold(&self.model, Phase::Flat, s);
                 let inertia = (t.mass_matrix(&on.q) * &on.lambda)[STANCE_ANKLE];
-                let (target, slope) = self.gait.momentum(theta);
+                let [a, b] = self.gait.theta_a;
+                let (target, slope) = self.gait.momentum(a + s * (b - a));
                 let kappa2 =
                     -frame.gravity[STANCE_ANKLE] - t.friction[STANCE_ANKLE] * dq[STANCE_ANKLE];
                 -kappa2 + (self.gait.k_a * (zeta - target) + slope) / inertia

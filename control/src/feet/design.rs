@@ -337,8 +337,10 @@ impl<'a> FeetDesign<'a> {
             (-model.sole + 0.005 - imp.impulse_cop) / 0.01,
         ));
         r.ineq.push((Constraint::Liftoff, (0.05 - imp.lift) / 0.05));
-        for gk in &g.gamma {
-            r.ineq.push((Constraint::Momentum, (50.0 - gk) / 100.0));
+        if g.ankle_law == AnkleLaw::ConvergenceRate {
+            for gk in &g.gamma {
+                r.ineq.push((Constraint::Momentum, (50.0 - gk) / 100.0));
+            }
         }
         r.ineq
             .push((Constraint::Momentum, (50.0 - o.zeta_a_minus) / 100.0));
@@ -606,6 +608,11 @@ pub fn design_from(
     let mut start = start;
     if let (AnkleLaw::Fri { .. }, law) = (&start.ankle_law, &spec.law) {
         start.ankle_law = law.clone();
+    }
+    // Another law's ζ_a* and k_a (a file may carry them) are neither variables nor used.
+    if start.ankle_law != AnkleLaw::ConvergenceRate {
+        start.gamma.clear();
+        start.k_a = 0.0;
     }
     let start = complete(model, &start, spec.samples);
     let problem = FeetDesign::new(model, spec, start.clone());

@@ -88,7 +88,8 @@ fn row_of(run: u64, point: Vec<Value>, outcome: Outcome, s: Stats) -> Row {
 }
 
 /// A run of a robot with feet: its own gait (the scenario's if it is a gait with feet for this
-/// robot, else the robot's shipped one) under its own controller, with the scenario's pushes
+/// robot, else the robot's shipped one; a gait file that is neither RABBIT's nor a usable gait
+/// with feet is an error) under its own controller, with the scenario's pushes
 /// and steps; the peaks are of the hips and knees (its first four coordinates, as RABBIT's
 /// `q1..q4`), the work of all six joints.
 fn feet_row(
@@ -97,13 +98,16 @@ fn feet_row(
     model: &walker_physics::feet::Feet,
     scenario: &walker_control::Scenario,
 ) -> Result<Row> {
-    let own = scenario
-        .gait
-        .as_deref()
-        .and_then(|g| walker_control::feet::FeetGait::load(g).ok())
-        .filter(|g| g.robot == model.name);
-    let gait = match own {
-        Some(g) => g,
+    let gait = match scenario.gait.as_deref() {
+        Some(path) => match walker_control::feet::FeetGait::load(path) {
+            Ok(g) if g.robot == model.name => crate::feet::load_gait(model, Some(path))?,
+            Ok(_) => crate::feet::load_gait(model, None)?,
+            // RABBIT's gait (the base's, for the point-foot runs of the sweep): the robot's own.
+            Err(_) if walker_control::gait::Gait::load(path).is_ok() => {
+                crate::feet::load_gait(model, None)?
+            }
+            Err(e) => return Err(crate::Error::Input(e.to_string())),
+        },
         None => crate::feet::load_gait(model, None)?,
     };
     let done = crate::feet::run_pushed(model, &gait, scenario.steps, 1.0, &scenario.push)?;

@@ -99,6 +99,29 @@ fn a_robot_axis_runs_each_robot_with_its_own_gait() {
     };
     assert!((speed("feet7") - 1.0).abs() < 0.02, "{}", speed("feet7"));
     assert!((speed("rabbit") - 0.8).abs() < 0.05, "{}", speed("rabbit"));
+    // A scenario's gait that is not a usable gait is an error of the run, not the robot's
+    // shipped gait in its place.
+    let dir = std::env::temp_dir().join(format!("walker-sweep-gait-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let broken = dir.join("broken.json");
+    std::fs::write(&broken, "{\"name\": 1}").unwrap();
+    let base = dir.join("base.toml");
+    std::fs::write(
+        &base,
+        format!(
+            "robot = \"feet7\"\ngait = {:?}\nsteps = 1\n",
+            broken.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let spec = SweepSpec::parse(&format!(
+        "base = {:?}\nsteps = 1\n[[axis]]\nfield = \"seed\"\nvalues = [1.0]\n",
+        base.to_str().unwrap()
+    ))
+    .unwrap();
+    let e = super::row::run(&spec, 0).unwrap_err().to_string();
+    assert!(e.contains("broken.json"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
     let bad = text.replace("\"feet7\"]", "\"zzz\"]");
     let e = SweepSpec::parse(&bad).unwrap_err().to_string();
     assert!(e.contains("axis[1].values") && e.contains("zzz"), "{e}");

@@ -1,6 +1,7 @@
 //! [`Tree`] at a size known when compiling: the same formulation (see [`super`]) on
 //! stack-allocated matrices, for the loops that call the forward dynamics millions of times
-//! (a simulation's integrator, a batch from Python, `walker bench`). The generic [`Tree`]
+//! (a batch from Python's `RobotTree.forward_dynamics`, `walker bench`; the simulators of
+//! RABBIT and of walking with feet do not use it yet). The generic [`Tree`]
 //! allocates each of its matrices on the heap; this one allocates nothing, fuses `D_θ`,
 //! `C θ'` and `G_θ` into one pass over the link pairs (`M` is Hermitian, so each pair once),
 //! and factors `D` by a fixed-size Cholesky.
