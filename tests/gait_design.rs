@@ -629,6 +629,66 @@ mod feet {
         assert!(!table[3].exists && table[3].zeta < table[3].least_zeta);
     }
 
+    /// Book Table 11.2 on `rabbit-feet`: the same kinematics and the same speed (our §11.4
+    /// gait's, on its orbit), the FRI travelling 0, 5, 10, 15 and 20 cm over the step, its
+    /// mean found for the speed. As in the book, a longer travel needs the mean nearer the
+    /// toe and raises `δ_FRI²` (from 1 for a still FRI, (11.16a)) and
+    /// `(δ_FRI^FRI)²`, while `ζ_FRI*` falls.
+    #[test]
+    fn rabbit_feet_at_one_speed_follows_table_11_2() {
+        use walker_sim::control::feet::AnkleLaw;
+        use walker_sim::control::feet::fri::FriMap;
+        let model = Feet::load("rabbit-feet").unwrap();
+        let gait = FeetGait::load(&repo().join("assets/gaits/rabbit-feet-0.945.json")).unwrap();
+        let target = FriMap::new(&model, &gait, 200).unwrap().speed;
+        let map = |mean: f64, travel: f64| {
+            let mut g = gait.clone();
+            g.ankle_law = AnkleLaw::Fri {
+                start: mean - 0.5 * travel,
+                end: mean + 0.5 * travel,
+            };
+            FriMap::new(&model, &g, 200).unwrap()
+        };
+        let rows: Vec<(f64, FriMap)> = [0.0, 0.05, 0.10, 0.15, 0.20]
+            .iter()
+            .map(|&travel| {
+                // The speed falls as the mean moves toward the toe (Table 11.1): bisect.
+                let (mut lo, mut hi) = (-0.28 + 0.5 * travel, -0.5 * travel);
+                for _ in 0..40 {
+                    let mid = 0.5 * (lo + hi);
+                    let m = map(mid, travel);
+                    if m.exists && m.speed > target {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                (lo, map(lo, travel))
+            })
+            .collect();
+        for (mean, m) in &rows {
+            println!(
+                "mean {:.2} cm: zeta* {:.1}, delta_FRI^2 {:.5}, (delta_FRI^FRI)^2 {:.4}, speed {:.4}",
+                mean * 100.0,
+                m.zeta,
+                m.delta_fri_squared,
+                m.delta_impact_squared,
+                m.speed
+            );
+            assert!((m.speed / target - 1.0).abs() < 1e-3, "{}", m.speed);
+        }
+        // Exactly 1 in theory (κ_3FRI = 0); ours solves the flat phase in ζ_a on 200 samples.
+        let still = rows[0].1.delta_fri_squared;
+        println!("a still FRI: delta_FRI^2 - 1 = {:.1e}", still - 1.0);
+        assert!((still - 1.0).abs() < 1e-4, "{still}");
+        for w in rows.windows(2) {
+            assert!(w[1].0 > w[0].0, "the mean moves toward the toe");
+            assert!(w[1].1.delta_fri_squared > w[0].1.delta_fri_squared);
+            assert!(w[1].1.delta_impact_squared > w[0].1.delta_impact_squared);
+            assert!(w[1].1.zeta < w[0].1.zeta);
+        }
+    }
+
     /// Book §10.4.4: an exponentially stable orbit of the hybrid zero dynamics is
     /// exponentially stable in the full model. The closed loop's stride map (its fixed point
     /// by iteration, the Jacobian by central differences, the controller's switch located as
