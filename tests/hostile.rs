@@ -751,7 +751,6 @@ fn a_robot_with_feet_refuses_what_it_cannot_run() {
     let out = out.to_str().expect("a UTF-8 temporary folder");
     for (command, flags) in [
         ("headless", &["--dq5", "0.1"][..]),
-        ("headless", &["--scenario", "assets/scenarios/push-40.toml"]),
         ("headless", &["--twin"]),
         ("headless", &["--overlay", "all"]),
         ("headless", &["--controller", "ctpd"]),
@@ -773,6 +772,21 @@ fn a_robot_with_feet_refuses_what_it_cannot_run() {
     }
     // A scenario for a walker with feet: the fields it does not run are named.
     let book = repo().join("assets/scenarios/book-7.4.2.toml");
+    let run = refused(
+        &[
+            "headless",
+            "--robot",
+            "feet7",
+            "--frames",
+            "1",
+            "--out",
+            std::env::temp_dir().join("walker-never").to_str().unwrap(),
+            "--scenario",
+            book.to_str().unwrap(),
+        ],
+        "not yet for a robot with feet",
+    );
+    assert!(run.stderr.contains("[stride]"), "{}", run.stderr);
     let run = refused(
         &[
             "simulate",

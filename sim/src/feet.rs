@@ -282,6 +282,52 @@ fn push_of(spec: &PushSpec) -> Option<Push> {
     })
 }
 
+/// A scenario's pushes on a run of a walker with feet: those of a fixed window given to the
+/// simulator at the start, those by phase each given when its step reaches its phase
+/// ([`push_of`]). Call [`PushSchedule::fire`] before every tick.
+#[derive(Debug, Clone, Default)]
+pub struct PushSchedule {
+    waiting: Vec<PushSpec>,
+}
+
+impl PushSchedule {
+    /// Gives `sim` the pushes of a fixed window; keeps the others.
+    pub fn start(sim: &mut FootedSim, pushes: &[PushSpec]) -> PushSchedule {
+        sim.pushes = pushes.iter().filter_map(push_of).collect();
+        PushSchedule {
+            waiting: pushes.iter().filter(|p| p.by_phase()).cloned().collect(),
+        }
+    }
+
+    /// Gives `sim` each waiting push whose step has reached its phase (or has ended), from
+    /// now for its duration.
+    pub fn fire(&mut self, sim: &mut FootedSim, gait: &FeetGait) {
+        if self.waiting.is_empty() {
+            return;
+        }
+        let q = nalgebra::DVector::from_column_slice(&sim.state().as_slice()[..DOF]);
+        let phase = gait.step_phase(&sim.model, &q);
+        let (step, now) = (sim.step(), sim.time());
+        let mut fired = Vec::new();
+        self.waiting.retain(|p| {
+            let (k, onset) = (p.step.unwrap_or(0), p.onset_phase.unwrap_or(0.0));
+            let due = step > k || (step == k && phase >= onset);
+            if due {
+                fired.push(Push {
+                    force: Vec2::new(p.force, p.vertical),
+                    window: PushWindow::Time {
+                        start: now,
+                        end: now + p.duration.unwrap_or(0.0),
+                    },
+                    at: p.at,
+                });
+            }
+            !due
+        });
+        sim.pushes.extend(fired);
+    }
+}
+
 /// [`run`] with a scenario's pushes (see [`push_of`]).
 pub fn run_pushed(
     model: &Feet,
@@ -300,27 +346,10 @@ pub fn run_pushed(
         ..FootConfig::default()
     };
     let mut sim = FootedSim::new(model.clone(), config, x0);
-    sim.pushes = pushes.iter().filter_map(push_of).collect();
-    let mut waiting: Vec<&PushSpec> = pushes.iter().filter(|p| p.by_phase()).collect();
+    let mut schedule = PushSchedule::start(&mut sim, pushes);
     let mut ctl = controller(model, gait);
     let outcome = loop {
-        waiting.retain(|p| {
-            let (k, onset) = (p.step.unwrap_or(0), p.onset_phase.unwrap_or(0.0));
-            let q = nalgebra::DVector::from_column_slice(&sim.state().as_slice()[..DOF]);
-            let due = sim.step() > k || (sim.step() == k && gait.step_phase(model, &q) >= onset);
-            if due {
-                let start = sim.time();
-                sim.pushes.push(Push {
-                    force: Vec2::new(p.force, p.vertical),
-                    window: PushWindow::Time {
-                        start,
-                        end: start + p.duration.unwrap_or(0.0),
-                    },
-                    at: p.at,
-                });
-            }
-            !due
-        });
+        schedule.fire(&mut sim, gait);
         if let Some(outcome) = sim.tick(&mut ctl) {
             break outcome;
         }

@@ -121,24 +121,32 @@ fn render(
     let frames =
         std::env::temp_dir().join(format!("walker-golden-{}-{}", std::process::id(), g.name));
     let _ = std::fs::remove_dir_all(&frames);
-    let report = viewer::run_headless(
-        scenario,
-        Headless {
-            frames: 1,
-            fps: FPS,
-            width: SIZE.0,
-            height: SIZE.1,
-            out: Some(frames.clone()),
-            gif: None,
-            apng: None,
-            from: g.at,
-            every: 1,
-            twin: g.twin,
-            progress: false,
-            overlays: views,
-            lesson,
-        },
-    )?;
+    // A walker with feet (`robot = "feet7"`): its own window, without the views RABBIT's has.
+    let feet = super::window::feet_scenario(scenario.clone())?;
+    if feet.is_some() && (g.twin || g.overlay.is_some() || lesson.is_some()) {
+        bail!("a golden of a walker with feet has no twin, teaching views or lesson yet");
+    }
+    let opts = Headless {
+        frames: 1,
+        fps: FPS,
+        width: SIZE.0,
+        height: SIZE.1,
+        out: Some(frames.clone()),
+        gif: None,
+        apng: None,
+        from: g.at,
+        every: 1,
+        twin: g.twin,
+        progress: false,
+        overlays: views,
+        lesson,
+    };
+    let report = match feet {
+        Some((robot, s)) => {
+            viewer::run_feet_headless(super::window::feet_live_of(&robot, &s, None)?, opts)?
+        }
+        None => viewer::run_headless(scenario, opts)?,
+    };
     let png = report
         .written
         .first()

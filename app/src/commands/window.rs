@@ -6,8 +6,7 @@ use anyhow::{Result, bail};
 use clap::Args;
 use std::io::Write;
 use std::path::PathBuf;
-use walker_sim::physics::Vec2;
-use walker_sim::physics::disturbance::{Push, PushWindow};
+use walker_sim::control::Scenario;
 
 #[derive(Args, Debug, Default)]
 pub struct WindowArgs {
@@ -74,7 +73,7 @@ pub struct HeadlessArgs {
 }
 
 pub fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
-    if let Some(robot) = robot_with_feet(&w.run)? {
+    if let Some((robot, scenario)) = feet_run(&w.run)? {
         let unused = not_for_feet(
             &w.run,
             &[
@@ -87,10 +86,10 @@ pub fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
         refuse_for_feet(
             &unused,
             &robot,
-            "--gait, --steps, --push, --push-step and --exit-after",
+            "--scenario, --gait, --steps, --push, --push-step and --exit-after",
         )?;
         check_exit_after(w.exit_after)?;
-        let live = feet_live(&robot, &w.run, 100_000)?;
+        let live = feet_live(&robot, &w.run, scenario.as_ref(), 100_000)?;
         let stats = viewer::run_feet_window(live, w.exit_after)?;
         return print_stats(&stats, w.exit_after, out);
     }
@@ -155,8 +154,8 @@ fn print_stats(
 }
 
 pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
-    let feet = robot_with_feet(&h.run)?;
-    if let Some(robot) = &feet {
+    let feet = feet_run(&h.run)?;
+    if let Some((robot, _)) = &feet {
         let unused = not_for_feet(
             &h.run,
             &[
@@ -168,7 +167,8 @@ pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
         refuse_for_feet(
             &unused,
             robot,
-            "--gait, --steps, --push, --push-step and the frame, size and output flags",
+            "--scenario, --gait, --steps, --push, --push-step and the frame, size and output \
+             flags",
         )?;
     }
     let (lesson, views) = lesson_and_views(&h.lesson, &h.overlay, h.run.scenario.is_some())?;
@@ -197,7 +197,9 @@ pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
     let report = match (&feet, scenario) {
         (_, Some(scenario)) => viewer::run_headless(scenario, opts)?,
         // As `walker simulate --robot feet7`: 10 steps unless told.
-        (Some(robot), None) => viewer::run_feet_headless(feet_live(robot, &h.run, 10)?, opts)?,
+        (Some((robot, s)), None) => {
+            viewer::run_feet_headless(feet_live(robot, &h.run, s.as_ref(), 10)?, opts)?
+        }
         (None, None) => unreachable!("a point-foot run has its scenario"),
     };
     if let Some(dir) = &h.out {
@@ -242,10 +244,40 @@ fn robot_with_feet(run: &RunArgs) -> Result<Option<PathBuf>> {
     })
 }
 
+/// A run of a walker with feet: its robot file and its scenario, if any (`--robot` a walker
+/// with feet and maybe `--scenario`, or a `--scenario` whose robot is one, `robot = "feet7"`),
+/// the flags applied to it. `None` for RABBIT.
+pub fn feet_run(run: &RunArgs) -> Result<Option<(PathBuf, Option<Scenario>)>> {
+    if let Some(robot) = robot_with_feet(run)? {
+        let scenario = run.scenario.is_some().then(|| run.scenario()).transpose()?;
+        return Ok(Some((robot, scenario)));
+    }
+    if run.scenario.is_none() {
+        return Ok(None);
+    }
+    let scenario = run.scenario()?;
+    feet_scenario(scenario).map(|f| f.map(|(robot, s)| (robot, Some(s))))
+}
+
+/// The robot file of `scenario` if its robot is a walker with feet.
+pub fn feet_scenario(scenario: Scenario) -> Result<Option<(PathBuf, Scenario)>> {
+    let Some(p) = scenario.params.clone() else {
+        return Ok(None);
+    };
+    let path = match p.to_str() {
+        Some(n) if walker_sim::physics::robot::is_name(n) && !p.is_file() => {
+            walker_sim::physics::robot::find(n)
+        }
+        _ => p,
+    };
+    Ok(walker_sim::feet::footed(&path)?.map(|_| (path, scenario)))
+}
+
 /// The flags given that the window and headless cannot show for a walker with feet: the
-/// point-foot ones and `extra`'s.
+/// point-foot ones (less `--scenario`, which they take) and `extra`'s.
 fn not_for_feet<'a>(run: &RunArgs, extra: &[(&'a str, bool)]) -> Vec<&'a str> {
     let mut unused = run.point_foot_flags();
+    unused.retain(|f| *f != "--scenario");
     unused.extend(extra.iter().filter(|(_, given)| *given).map(|(f, _)| *f));
     unused
 }
@@ -268,16 +300,23 @@ fn refuse_for_feet(unused: &[&str], robot: &std::path::Path, allowed: &str) -> R
 /// The run of a walker with feet: `--gait` (or the robot's shipped gait), `--steps` (or
 /// `default_steps`), from the gait's orbit, pushed by `--push` during `--push-step` (as
 /// `walker simulate --robot feet7 --push` is).
-fn feet_live(
+pub fn feet_live(
     robot: &std::path::Path,
     run: &RunArgs,
+    scenario: Option<&Scenario>,
     default_steps: usize,
 ) -> Result<viewer::feet::FeetLive> {
+    if let Some(s) = scenario {
+        return feet_live_of(robot, s, run.scenario.as_deref());
+    }
     let steps = run.steps.unwrap_or(default_steps);
     if !(1..=100_000).contains(&steps) {
         bail!(
             "--steps must be in 1..=100000 for a robot with feet in the window and headless (got {steps})"
         );
+    }
+    if run.push_step_without_push() {
+        bail!("--push-step needs --push");
     }
     let pushes = run.push_flags();
     if pushes
@@ -286,15 +325,37 @@ fn feet_live(
     {
         bail!("--push must be a finite force of at most 10000 N");
     }
-    let pushes = pushes
-        .iter()
-        .map(|p| Push {
-            force: Vec2::new(p.force, p.vertical),
-            window: PushWindow::Step(p.step.unwrap_or(0)),
-            at: p.at,
-        })
-        .collect();
     viewer::feet::FeetLive::new(robot, run.gait.as_deref(), steps, pushes)
+}
+
+/// The run of a walker with feet that `scenario` (from the file `path`, for messages)
+/// describes, the flags applied to it: its gait, steps and pushes; the fields it does not
+/// run yet are refused by name.
+pub fn feet_live_of(
+    robot: &std::path::Path,
+    scenario: &Scenario,
+    path: Option<&std::path::Path>,
+) -> Result<viewer::feet::FeetLive> {
+    let fields = walker_sim::feet::unsupported(scenario);
+    if !fields.is_empty() {
+        bail!(
+            "{}: {} not yet for a robot with feet (its robot, gait, steps and [[push]] are)",
+            path.map_or("the scenario".into(), |p| p.display().to_string()),
+            fields.join(", ")
+        );
+    }
+    if !(1..=100_000).contains(&scenario.steps) {
+        bail!(
+            "steps must be in 1..=100000 for a robot with feet (got {})",
+            scenario.steps
+        );
+    }
+    viewer::feet::FeetLive::new(
+        robot,
+        scenario.gait.as_deref(),
+        scenario.steps,
+        scenario.push.clone(),
+    )
 }
 
 /// The lesson of `--lesson`, if any, and the views: `--overlay`'s, else the lesson's.

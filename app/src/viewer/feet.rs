@@ -22,8 +22,9 @@ use std::path::{Path, PathBuf};
 use walker_sim::control::feet::FeetGait;
 use walker_sim::control::feet::controller::FeetHzd;
 use walker_sim::control::feet::orbit::Orbit;
+use walker_sim::control::scenario::PushSpec;
+use walker_sim::feet::PushSchedule;
 use walker_sim::physics::Leg;
-use walker_sim::physics::disturbance::Push;
 use walker_sim::physics::feet::hybrid::{FootConfig, FootSample, FootedSim};
 use walker_sim::physics::feet::{DOF, Feet, Phase};
 use walker_sim::physics::robot::Robot;
@@ -305,8 +306,10 @@ pub struct FeetLive {
     pub gaits: Vec<PathBuf>,
     /// Impacts after which the run has walked.
     pub steps: usize,
-    /// The pushes of every run (`--push` during `--push-step`).
-    pushes: Vec<Push>,
+    /// The pushes of every run (`--push` during `--push-step`, or a scenario's `[[push]]`).
+    pushes: Vec<PushSpec>,
+    /// Those waiting for their step's phase.
+    schedule: PushSchedule,
     pub sim: FootedSim,
     controller: FeetHzd,
     /// Simulated time the display has asked for.
@@ -328,8 +331,8 @@ fn start(
     model: &Feet,
     gait: &FeetGait,
     steps: usize,
-    pushes: &[Push],
-) -> Result<(FootedSim, FeetHzd)> {
+    pushes: &[PushSpec],
+) -> Result<(FootedSim, FeetHzd, PushSchedule)> {
     let orbit = match Orbit::new(model, gait, 200) {
         Some(o) if o.exists => o,
         _ => bail!(
@@ -343,8 +346,8 @@ fn start(
         ..FootConfig::default()
     };
     let mut sim = FootedSim::new(model.clone(), config, orbit.x_plus);
-    sim.pushes = pushes.to_vec();
-    Ok((sim, walker_sim::feet::controller(model, gait)))
+    let schedule = PushSchedule::start(&mut sim, pushes);
+    Ok((sim, walker_sim::feet::controller(model, gait), schedule))
 }
 
 impl FeetLive {
@@ -354,7 +357,7 @@ impl FeetLive {
         robot: &Path,
         gait: Option<&Path>,
         steps: usize,
-        pushes: Vec<Push>,
+        pushes: Vec<PushSpec>,
     ) -> Result<FeetLive> {
         let Some(model) = walker_sim::feet::footed(robot)? else {
             bail!("{}: not a walker with feet", robot.display());
@@ -362,7 +365,7 @@ impl FeetLive {
         let file = Robot::load(robot)?;
         let geometry = Geometry::new(&file, &model)?;
         let g = walker_sim::feet::load_gait(&model, gait)?;
-        let (sim, controller) = start(&model, &g, steps, &pushes)?;
+        let (sim, controller, schedule) = start(&model, &g, steps, &pushes)?;
         let q0 = nalgebra::DVector::from_column_slice(&sim.state().as_slice()[..DOF]);
         let points = geometry.points(&model, &q0, false);
         let body = geometry.body(&model, &points);
@@ -387,6 +390,7 @@ impl FeetLive {
             gaits,
             steps,
             pushes,
+            schedule,
             sim,
             controller,
             target: 0.0,
@@ -409,13 +413,14 @@ impl FeetLive {
         let started =
             gait.and_then(|g| start(&self.model, &g, self.steps, &self.pushes).map(|s| (g, s)));
         match started {
-            Ok((g, (sim, controller))) => {
+            Ok((g, (sim, controller, schedule))) => {
                 self.gait = g;
                 if path.is_some() {
                     self.gait_path = path;
                 }
                 self.sim = sim;
                 self.controller = controller;
+                self.schedule = schedule;
                 self.target = 0.0;
                 self.trail.clear();
                 self.error = None;
@@ -429,6 +434,7 @@ impl FeetLive {
     pub fn run_for(&mut self, seconds: f64) {
         self.target += seconds;
         while self.sim.outcome().is_none() && self.sim.time() + 1e-9 < self.target {
+            self.schedule.fire(&mut self.sim, &self.gait);
             self.sim.tick(&mut self.controller);
             let t = self.sim.time();
             if self.trail.last().is_none_or(|(tl, _)| t - tl >= 0.02) {
@@ -862,7 +868,7 @@ fn controls(ui: &mut egui::Ui, live: &mut FeetLive, headless: bool) {
     ui.separator();
     ui.label(
         egui::RichText::new(
-            "Walking with feet (book ch. 10): --push pushes every run; the mouse spring, the \
+            "Walking with feet (book ch. 10): --push, or a scenario's [[push]], pushes every run; the mouse spring, the \
              push button, controllers, the twin, the timeline and the teaching views are \
              RABBIT's only for now.",
         )
