@@ -305,7 +305,7 @@ impl PushSchedule {
         if self.waiting.is_empty() {
             return;
         }
-        let q = nalgebra::DVector::from_column_slice(&sim.state().as_slice()[..DOF]);
+        let q = walker_physics::feet::hybrid::split(sim.state()).0;
         let phase = gait.step_phase(&sim.model, &q);
         let (step, now) = (sim.step(), sim.time());
         let mut fired = Vec::new();

@@ -12,7 +12,7 @@ use super::plot::finite;
 use super::resources::{Headless, Layout};
 use super::scene::{
     GRF_COLOR, GRF_SCALE, MainCamera, PUSH_COLOR, PUSH_SCALE, ThickGizmos, arrow, draw_ground,
-    draw_trail, spawn_body, spawn_ground,
+    draw_spring, draw_trail, spawn_body, spawn_ground,
 };
 use anyhow::{Result, bail};
 use bevy::prelude::*;
@@ -25,7 +25,8 @@ use walker_sim::control::feet::orbit::Orbit;
 use walker_sim::control::scenario::PushSpec;
 use walker_sim::feet::PushSchedule;
 use walker_sim::physics::Leg;
-use walker_sim::physics::feet::hybrid::{FootConfig, FootSample, FootedSim};
+use walker_sim::physics::disturbance::{Push, PushPoint, PushWindow};
+use walker_sim::physics::feet::hybrid::{FootConfig, FootSample, FootedSim, split};
 use walker_sim::physics::feet::{DOF, Feet, Phase};
 use walker_sim::physics::robot::Robot;
 use walker_sim::physics::trajectory::Outcome;
@@ -324,6 +325,12 @@ pub struct FeetLive {
     pub error: Option<String>,
     /// Simulated time at which the run ended.
     ended_at: Option<f64>,
+    /// The panel's push: force (N), direction (deg, 0 forward, 90 up), duration (s).
+    pub push_force: f64,
+    pub push_direction_deg: f64,
+    pub push_duration: f64,
+    /// The mouse spring's anchor (world, m) while the torso is held.
+    pub drag_anchor: Option<P2>,
 }
 
 /// The simulator and controller of `gait` from its orbit, pushed by `pushes`.
@@ -366,7 +373,7 @@ impl FeetLive {
         let geometry = Geometry::new(&file, &model)?;
         let g = walker_sim::feet::load_gait(&model, gait)?;
         let (sim, controller, schedule) = start(&model, &g, steps, &pushes)?;
-        let q0 = nalgebra::DVector::from_column_slice(&sim.state().as_slice()[..DOF]);
+        let q0 = split(sim.state()).0;
         let points = geometry.points(&model, &q0, false);
         let body = geometry.body(&model, &points);
         let prefix = format!("{}-", model.name);
@@ -400,6 +407,10 @@ impl FeetLive {
             trail: Vec::new(),
             error: None,
             ended_at: None,
+            push_force: 40.0,
+            push_direction_deg: 0.0,
+            push_duration: 0.2,
+            drag_anchor: None,
         })
     }
 
@@ -425,6 +436,7 @@ impl FeetLive {
                 self.trail.clear();
                 self.error = None;
                 self.ended_at = None;
+                self.drag_anchor = None;
             }
             Err(e) => self.error = Some(format!("{e:#}")),
         }
@@ -435,6 +447,7 @@ impl FeetLive {
         self.target += seconds;
         while self.sim.outcome().is_none() && self.sim.time() + 1e-9 < self.target {
             self.schedule.fire(&mut self.sim, &self.gait);
+            self.pull();
             self.sim.tick(&mut self.controller);
             let t = self.sim.time();
             if self.trail.last().is_none_or(|(tl, _)| t - tl >= 0.02) {
@@ -480,7 +493,7 @@ impl FeetLive {
 
     /// The joint angles now.
     fn q(&self) -> nalgebra::DVector<f64> {
-        nalgebra::DVector::from_column_slice(&self.sim.state().as_slice()[..DOF])
+        split(self.sim.state()).0
     }
 
     /// The stance toe's place in the world (m): the last landing's, or the start's.
@@ -552,6 +565,60 @@ impl FeetLive {
         self.sim.outcome()
     }
 
+    /// A push on the torso's centre of mass of `force` (N) for `duration` (s) from now (the
+    /// panel's button; the page's). Not finite, or not a positive duration: nothing.
+    pub fn push_now(&mut self, force: P2, duration: f64) {
+        if !(force.iter().all(|f| f.is_finite()) && duration.is_finite() && duration > 0.0) {
+            return;
+        }
+        let start = self.sim.time();
+        self.sim.pushes.push(Push {
+            force,
+            window: PushWindow::Time {
+                start,
+                end: start + duration,
+            },
+            at: PushPoint::TorsoCom,
+        });
+    }
+
+    /// Sets the mouse spring's anchor (world, m), or releases it (`None`, or not finite).
+    pub fn set_drag(&mut self, anchor: Option<P2>) {
+        self.drag_anchor = anchor.filter(|a| a.iter().all(|v| v.is_finite()));
+    }
+
+    /// Before a tick: forgets the pushes that have ended, and gives the simulator the mouse
+    /// spring's force for this control period, from the torso's centre of mass now.
+    fn pull(&mut self) {
+        let now = self.sim.time();
+        self.sim
+            .pushes
+            .retain(|p| !matches!(p.window, PushWindow::Time { end, .. } if end <= now));
+        let Some(anchor) = self.drag_anchor else {
+            return;
+        };
+        let (p, v) = self.torso_com();
+        self.sim.pushes.push(Push {
+            force: super::live::spring_force(anchor, p, v),
+            window: PushWindow::Time {
+                start: now,
+                end: now + self.sim.config.control_period,
+            },
+            at: PushPoint::TorsoCom,
+        });
+    }
+
+    /// The torso's centre of mass in the world and its velocity (m, m/s).
+    fn torso_com(&self) -> (P2, P2) {
+        let (q, dq) = split(self.sim.state());
+        let root = self.geometry.root;
+        let v = self.model.tree.com_jacobian(root, &q) * dq;
+        (
+            self.world(self.model.tree.com(root, &q)),
+            P2::new(v[0], v[1]),
+        )
+    }
+
     /// The gait's name as the panel shows it.
     pub fn gait_label(&self) -> String {
         match &self.gait_path {
@@ -588,6 +655,39 @@ impl Shown for FeetLive {
 
     fn focus(&self) -> Vec2 {
         v2(self.world(self.model.tree.root_point(&self.q())))
+    }
+}
+
+impl super::input::Grabbable for FeetLive {
+    fn torso(&self) -> (P2, P2) {
+        let q = self.q();
+        let r = self.geometry.root;
+        let n = self.geometry.links.len();
+        let points = self.geometry.points(&self.model, &q, false);
+        (
+            self.world(points[Points::prox(r)]),
+            self.world(points[Points::far(n, r)]),
+        )
+    }
+    fn can_grab(&self) -> bool {
+        self.outcome().is_none()
+    }
+    fn dragging(&self) -> bool {
+        self.drag_anchor.is_some()
+    }
+    fn set_drag(&mut self, anchor: Option<P2>) {
+        FeetLive::set_drag(self, anchor);
+    }
+}
+
+/// Space pauses and runs (the window only).
+pub fn pause_key(
+    keys: Res<ButtonInput<KeyCode>>,
+    pointer: Res<super::input::Pointer>,
+    mut live: ResMut<FeetLive>,
+) {
+    if !pointer.ui_wants_keys && keys.just_pressed(KeyCode::Space) {
+        live.paused = !live.paused;
     }
 }
 
@@ -685,6 +785,9 @@ fn draw_feet(
         // A push, where it acts (the torso's centre of mass, the hip), as RABBIT's.
         for (at, f) in live.push_points(s) {
             arrow(&mut thick, v2(at), v2(f), PUSH_SCALE, PUSH_COLOR);
+        }
+        if let Some(anchor) = live.drag_anchor {
+            draw_spring(&mut gizmos, v2(live.torso_com().0), v2(anchor));
         }
         let fri = Vec2::new((s.stance_x + s.fri) as f32, FRI_Y);
         gizmos
@@ -862,15 +965,26 @@ fn controls(ui: &mut egui::Ui, live: &mut FeetLive, headless: bool) {
         }
     });
     ui.checkbox(&mut live.auto_reset, "reset automatically after a fall");
+    ui.separator();
+    if super::panel::push_controls(
+        ui,
+        &mut live.push_force,
+        &mut live.push_direction_deg,
+        &mut live.push_duration,
+    ) {
+        let (f, d) =
+            super::live::button_push(live.push_force, live.push_direction_deg, live.push_duration);
+        live.push_now(f, d);
+    }
     if headless {
         ui.label(egui::RichText::new("rendered headless").small());
     }
     ui.separator();
     ui.label(
         egui::RichText::new(
-            "Walking with feet (book ch. 10): --push, or a scenario's [[push]], pushes every run; the mouse spring, the \
-             push button, controllers, the twin, the timeline and the teaching views are \
-             RABBIT's only for now.",
+            "Walking with feet (book ch. 10): --push, or a scenario's [[push]], pushes every \
+             run; the button and the mouse (drag the torso) push now. Controllers, the twin \
+             and the timeline are RABBIT's only for now.",
         )
         .small(),
     );
@@ -1046,5 +1160,50 @@ mod tests {
         assert!(l.trail.len() <= 2 * (2.0 * HISTORY_S / 0.02) as usize);
         let v = l.last_step_speed().unwrap();
         assert!((v - 1.0).abs() < 0.05, "{v}");
+    }
+
+    #[test]
+    fn the_push_button_and_the_mouse_spring_push_the_torso() {
+        use super::super::input::Grabbable;
+        // Unpushed, pushed by the button, pulled by the spring: same start, 0.3 s.
+        let run = |act: &dyn Fn(&mut FeetLive)| {
+            let mut l = live("feet7", None, 10);
+            l.run_for(0.1);
+            act(&mut l);
+            l.run_for(0.3);
+            l
+        };
+        let hip_x = |l: &FeetLive| l.torso().0.x;
+        let free = run(&|_| {});
+        let pushed = run(&|l| l.push_now(P2::new(150.0, 0.0), 0.2));
+        // The button's push acted for its 0.2 s on the torso's centre of mass (200 periods
+        // of 1 ms, or 201 as the summed clock rounds), then ended and was forgotten.
+        let acted = pushed.sim.samples.iter().filter(|s| s.push.torso.x == 150.0);
+        assert!((200..=201).contains(&acted.count()));
+        assert!(pushed.sim.pushes.is_empty());
+        assert!(hip_x(&pushed) > hip_x(&free) + 0.005);
+        // The spring pulls the torso back toward an anchor behind it, at most DRAG_MAX_N.
+        let pulled = run(&|l| {
+            let (hip, _) = l.torso();
+            l.set_drag(Some(hip - P2::new(0.5, 0.0)));
+        });
+        assert!(pulled.dragging());
+        let forces: Vec<f64> = pulled.sim.samples.iter().map(|s| s.push.torso.x).collect();
+        assert!(forces.iter().rev().take(300).all(|f| *f < 0.0));
+        assert!(forces.iter().all(|f| f.abs() <= super::super::live::DRAG_MAX_N));
+        assert!(hip_x(&pulled) < hip_x(&free) - 0.005);
+        // Only this period's pull is held: the list stays one push long.
+        assert_eq!(pulled.sim.pushes.len(), 1);
+        // Released, or NaN: no spring; a NaN push is ignored.
+        let mut l = run(&|l| {
+            l.set_drag(Some(P2::new(f64::NAN, 0.0)));
+            l.push_now(P2::new(f64::NAN, 0.0), 0.2);
+            l.push_now(P2::new(10.0, 0.0), -1.0);
+        });
+        assert!(!l.dragging() && l.sim.pushes.is_empty());
+        assert_eq!(l.torso(), free.torso());
+        l.set_drag(Some(P2::new(0.0, 1.0)));
+        l.set_drag(None);
+        assert!(!l.dragging());
     }
 }

@@ -25,7 +25,7 @@ pub struct Pointer {
 /// a scripted test).
 pub fn add_input_systems(app: &mut App) {
     app.init_resource::<Pointer>()
-        .add_systems(Update, (drag_torso, timeline_keys).chain());
+        .add_systems(Update, (drag_torso::<Live>, timeline_keys).chain());
 }
 
 /// Reads the cursor through the camera (the window only).
@@ -49,10 +49,42 @@ pub fn read_pointer(
     };
 }
 
-pub fn drag_torso(
+/// A walker the mouse spring can pull (RABBIT's run, a walker with feet's).
+pub trait Grabbable: Resource + Component<Mutability = bevy::ecs::component::Mutable> {
+    /// The torso in the world, hip to top (m), at the tick shown.
+    fn torso(&self) -> (walker_sim::physics::Vec2, walker_sim::physics::Vec2);
+    /// Whether a press may grab it now.
+    fn can_grab(&self) -> bool;
+    /// Whether the spring holds it.
+    fn dragging(&self) -> bool;
+    /// Sets the spring's anchor (world, m), or releases it.
+    fn set_drag(&mut self, anchor: Option<walker_sim::physics::Vec2>);
+}
+
+impl Grabbable for Live {
+    fn torso(&self) -> (walker_sim::physics::Vec2, walker_sim::physics::Vec2) {
+        let s = self.skeleton();
+        (s.hip, s.torso_top)
+    }
+    /// A fallen walker can be grabbed at a tick looked back at, before the fall: the press
+    /// branches the run there.
+    fn can_grab(&self) -> bool {
+        self.outcome().is_none() || self.viewed().is_some()
+    }
+    fn dragging(&self) -> bool {
+        self.drag_anchor.is_some()
+    }
+    fn set_drag(&mut self, anchor: Option<walker_sim::physics::Vec2>) {
+        Live::set_drag(self, anchor);
+    }
+}
+
+/// A press near the torso grabs it with the spring, dragging moves the spring's anchor, the
+/// release lets go.
+pub fn drag_torso<L: Grabbable>(
     buttons: Res<ButtonInput<MouseButton>>,
     pointer: Res<Pointer>,
-    mut live: ResMut<Live>,
+    mut live: ResMut<L>,
 ) {
     if buttons.just_released(MouseButton::Left) {
         live.set_drag(None);
@@ -61,15 +93,12 @@ pub fn drag_torso(
     let Some(world) = pointer.world else {
         return;
     };
-    // A fallen walker can be grabbed at a tick looked back at, before the fall: the press
-    // branches the run there.
-    let grabbable = live.outcome().is_none() || live.viewed().is_some();
-    if buttons.just_pressed(MouseButton::Left) && !pointer.over_ui && grabbable {
-        let s = live.skeleton();
-        if distance_to_segment(world, s.hip, s.torso_top) < GRAB_RADIUS {
+    if buttons.just_pressed(MouseButton::Left) && !pointer.over_ui && live.can_grab() {
+        let (hip, top) = live.torso();
+        if distance_to_segment(world, hip, top) < GRAB_RADIUS {
             live.set_drag(Some(world));
         }
-    } else if buttons.pressed(MouseButton::Left) && live.drag_anchor.is_some() {
+    } else if buttons.pressed(MouseButton::Left) && live.dragging() {
         live.set_drag(Some(world));
     }
 }

@@ -28,6 +28,32 @@ pub const DRAG_STIFFNESS: f64 = 300.0;
 pub const DRAG_DAMPING: f64 = 30.0;
 pub const DRAG_MAX_N: f64 = 2000.0;
 
+/// The push button's force (N, at `direction_deg` from forward, 90 up) and duration (s), from
+/// the panel's settings, clamped to what the panel offers.
+pub fn button_push(force: f64, direction_deg: f64, duration: f64) -> (Vec2, f64) {
+    let f = clamp(force, (0.0, DRAG_MAX_N));
+    let a = direction_deg.to_radians();
+    (
+        Vec2::new(f * a.cos(), f * a.sin()),
+        clamp(duration, (0.01, 2.0)),
+    )
+}
+
+/// The mouse spring's force (N) on the torso's centre of mass at `p` moving at `v`, pulled
+/// toward `anchor` (world, m): a damped spring, at most [`DRAG_MAX_N`]; nothing if it is not
+/// finite.
+pub fn spring_force(anchor: Vec2, p: Vec2, v: Vec2) -> Vec2 {
+    let f = (anchor - p) * DRAG_STIFFNESS - v * DRAG_DAMPING;
+    let n = f.norm();
+    if !n.is_finite() {
+        Vec2::zeros()
+    } else if n > DRAG_MAX_N {
+        f * (DRAG_MAX_N / n)
+    } else {
+        f
+    }
+}
+
 /// Clamps to a range, mapping NaN to the range's low end.
 pub fn clamp(v: f64, (lo, hi): (f64, f64)) -> f64 {
     if v.is_nan() { lo } else { v.clamp(lo, hi) }
@@ -415,10 +441,9 @@ impl Live {
     /// next tick.
     pub fn push_now(&mut self) {
         self.go_live();
-        let f = clamp(self.settings.push_force, (0.0, DRAG_MAX_N));
-        let a = self.settings.push_direction_deg.to_radians();
-        let d = clamp(self.settings.push_duration, (0.01, 2.0));
-        self.button_push = Some((Vec2::new(f * a.cos(), f * a.sin()), self.sim().time() + d));
+        let s = &self.settings;
+        let (f, d) = button_push(s.push_force, s.push_direction_deg, s.push_duration);
+        self.button_push = Some((f, self.sim().time() + d));
     }
 
     /// The run so far as a scenario that replays it bit for bit (`walker simulate`,
@@ -732,15 +757,7 @@ impl Live {
         self.drag = match self.drag_anchor {
             Some(a) => {
                 let (p, v) = self.torso_com();
-                let f = (a - p) * DRAG_STIFFNESS - v * DRAG_DAMPING;
-                let n = f.norm();
-                if n.is_finite() && n > DRAG_MAX_N {
-                    f * (DRAG_MAX_N / n)
-                } else if n.is_finite() {
-                    f
-                } else {
-                    Vec2::zeros()
-                }
+                spring_force(a, p, v)
             }
             None => Vec2::zeros(),
         };

@@ -202,7 +202,10 @@ pub fn run_window(
         move |app| {
             add_common(app);
             app.insert_resource(save_at_exit)
-                .add_systems(Update, input::read_pointer.before(input::drag_torso))
+                .add_systems(
+                    Update,
+                    input::read_pointer.before(input::drag_torso::<Live>),
+                )
                 .add_systems(
                     Last,
                     (
@@ -282,14 +285,25 @@ pub fn run_feet_window(live: feet::FeetLive, exit_after: Option<f64>) -> Result<
         },
         |app| {
             add_egui(app);
-            app.add_plugins(feet::FeetPlugin).add_systems(
-                Last,
-                (
-                    advance_by_wall_clock_plain::<feet::FeetLive>,
-                    count_window_frames::<feet::FeetLive>,
+            app.add_plugins(feet::FeetPlugin)
+                .init_resource::<Pointer>()
+                .add_systems(
+                    Update,
+                    (
+                        input::read_pointer,
+                        input::drag_torso::<feet::FeetLive>,
+                        feet::pause_key,
+                    )
+                        .chain(),
                 )
-                    .chain(),
-            );
+                .add_systems(
+                    Last,
+                    (
+                        advance_by_wall_clock_plain::<feet::FeetLive>,
+                        count_window_frames::<feet::FeetLive>,
+                    )
+                        .chain(),
+                );
         },
     )
 }

@@ -569,24 +569,35 @@ fn controls(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles, headless: boo
     }
 
     ui.separator();
-    ui.label("push the torso (or drag it with the mouse)");
     let s = &mut live.settings;
+    if push_controls(
+        ui,
+        &mut s.push_force,
+        &mut s.push_direction_deg,
+        &mut s.push_duration,
+    ) {
+        live.push_now();
+    }
+}
+
+/// The push button and its force, direction and duration (either walker's panel); whether
+/// it was clicked.
+pub fn push_controls(
+    ui: &mut egui::Ui,
+    force: &mut f64,
+    direction_deg: &mut f64,
+    duration: &mut f64,
+) -> bool {
+    ui.label("push the torso (or drag it with the mouse)");
     ui.add(
-        egui::Slider::new(&mut s.push_force, 0.0..=live::DRAG_MAX_N)
+        egui::Slider::new(force, 0.0..=live::DRAG_MAX_N)
             .logarithmic(true)
             .clamping(egui::SliderClamping::Always)
             .text("force N"),
     );
-    slider(
-        ui,
-        &mut s.push_direction_deg,
-        (-180.0, 180.0),
-        "direction °",
-    );
-    slider(ui, &mut s.push_duration, (0.01, 1.0), "duration s");
-    if ui.button("push").clicked() {
-        live.push_now();
-    }
+    slider(ui, direction_deg, (-180.0, 180.0), "direction °");
+    slider(ui, duration, (0.01, 1.0), "duration s");
+    ui.button("push").clicked()
 }
 
 /// Lays out every glyph the panels can show, invisibly, from the first frame: egui adds a

@@ -515,27 +515,31 @@ fn draw_gizmos(
     if let Some(anchor) = live.drag_anchor {
         let (com, _) = live.torso_com();
         let (a, b) = (v2(com), v2(anchor));
-        // The mouse spring as a zig-zag from the torso to the cursor.
-        let d = b - a;
-        let normal = d.perp().normalize_or_zero() * 0.025;
-        let mut prev = a;
-        for i in 1..=12 {
-            let t = i as f32 / 12.0;
-            let wiggle = if i == 12 {
-                0.0
-            } else if i % 2 == 0 {
-                1.0
-            } else {
-                -1.0
-            };
-            let p = a + d * t + normal * wiggle;
-            gizmos.line_2d(prev, p, DRAG_COLOR);
-            prev = p;
-        }
-        gizmos
-            .circle_2d(Isometry2d::from_translation(b), 0.02, DRAG_COLOR)
-            .resolution(16);
+        draw_spring(&mut gizmos, a, b);
         let f = Vec2::new(live.drag.x as f32, live.drag.y as f32);
         arrow(&mut thick, a, f, PUSH_SCALE, DRAG_COLOR);
     }
+}
+
+/// The mouse spring as a zig-zag from the torso's centre of mass `a` to the cursor `b`.
+pub fn draw_spring(gizmos: &mut Gizmos, a: Vec2, b: Vec2) {
+    let d = b - a;
+    let normal = d.perp().normalize_or_zero() * 0.025;
+    let mut prev = a;
+    for i in 1..=12 {
+        let t = i as f32 / 12.0;
+        let wiggle = if i == 12 {
+            0.0
+        } else if i % 2 == 0 {
+            1.0
+        } else {
+            -1.0
+        };
+        let p = a + d * t + normal * wiggle;
+        gizmos.line_2d(prev, p, DRAG_COLOR);
+        prev = p;
+    }
+    gizmos
+        .circle_2d(Isometry2d::from_translation(b), 0.02, DRAG_COLOR)
+        .resolution(16);
 }

@@ -22,8 +22,8 @@
 
 use super::{AnkleLaw, FLAT_OUTPUTS, FeetGait, Phase};
 use nalgebra::{DMatrix, DVector};
-use walker_physics::feet::hybrid::{FootCommand, FootController, FootState, FootTorques};
-use walker_physics::feet::{DOF, Feet, INPUTS, STANCE_ANKLE};
+use walker_physics::feet::hybrid::{FootCommand, FootController, FootState, FootTorques, split};
+use walker_physics::feet::{Feet, INPUTS, STANCE_ANKLE};
 
 /// The flat phase's law at one state (see [`FeetHzd::flat_frame`]).
 struct FlatFrame {
@@ -173,8 +173,7 @@ impl FeetHzd {
 
     /// The torques at a state (before clipping).
     pub fn torques(&mut self, x: &FootState, phase: Phase) -> DVector<f64> {
-        let q = DVector::from_column_slice(&x.as_slice()[..DOF]);
-        let dq = DVector::from_column_slice(&x.as_slice()[DOF..]);
+        let (q, dq) = split(x);
         if phase == Phase::Roll
             || (self.gait.rolls() && super::phase_at(&self.model, &q) >= self.gait.theta_a[1])
         {
@@ -212,7 +211,7 @@ impl FootController for FeetHzd {
         if self.rolling || !self.gait.rolls() {
             return f64::INFINITY;
         }
-        let q = DVector::from_column_slice(&x.as_slice()[..DOF]);
+        let q = split(x).0;
         self.gait.theta_a[1] - super::phase_at(&self.model, &q)
     }
 }

@@ -136,7 +136,8 @@ pub struct FootedSim {
     outcome: Option<Outcome>,
 }
 
-fn split(x: &FootState) -> (DVector<f64>, DVector<f64>) {
+/// A state's angles and rates.
+pub fn split(x: &FootState) -> (DVector<f64>, DVector<f64>) {
     (
         DVector::from_column_slice(&x.as_slice()[..DOF]),
         DVector::from_column_slice(&x.as_slice()[DOF..]),
