@@ -121,10 +121,11 @@ fn render(
     let frames =
         std::env::temp_dir().join(format!("walker-golden-{}-{}", std::process::id(), g.name));
     let _ = std::fs::remove_dir_all(&frames);
-    // A walker with feet (`robot = "feet7"`): its own window, without the views RABBIT's has.
+    // A walker with feet (`robot = "feet7"`): its own window and views (run_feet_headless
+    // refuses the views it lacks).
     let feet = super::window::feet_scenario(scenario.clone())?;
-    if feet.is_some() && (g.twin || g.overlay.is_some() || lesson.is_some()) {
-        bail!("a golden of a walker with feet has no twin, teaching views or lesson yet");
+    if feet.is_some() && (g.twin || lesson.is_some()) {
+        bail!("a golden of a walker with feet has no twin or lesson yet");
     }
     let opts = Headless {
         frames: 1,

@@ -79,18 +79,18 @@ pub fn window(w: &WindowArgs, out: &mut dyn Write) -> Result<()> {
             &[
                 ("--twin", w.twin),
                 ("--record", w.record.is_some()),
-                ("--overlay", w.overlay.is_some()),
                 ("--lesson", w.lesson.is_some()),
             ],
         );
         refuse_for_feet(
             &unused,
             &robot,
-            "--scenario, --gait, --steps, --push, --push-step and --exit-after",
+            "--scenario, --gait, --steps, --push, --push-step, --overlay and --exit-after",
         )?;
         check_exit_after(w.exit_after)?;
+        let views = feet_views(&w.overlay)?;
         let live = feet_live(&robot, &w.run, scenario.as_ref(), 100_000)?;
-        let stats = viewer::run_feet_window(live, w.exit_after)?;
+        let stats = viewer::run_feet_window(live, views, w.exit_after)?;
         return print_stats(&stats, w.exit_after, out);
     }
     let (lesson, views) = lesson_and_views(&w.lesson, &w.overlay, w.run.scenario.is_some())?;
@@ -158,18 +158,15 @@ pub fn headless(h: &HeadlessArgs, out: &mut dyn Write) -> Result<()> {
     if let Some((robot, _)) = &feet {
         let unused = not_for_feet(
             &h.run,
-            &[
-                ("--twin", h.twin),
-                ("--overlay", h.overlay.is_some()),
-                ("--lesson", h.lesson.is_some()),
-            ],
+            &[("--twin", h.twin), ("--lesson", h.lesson.is_some())],
         );
         refuse_for_feet(
             &unused,
             robot,
-            "--scenario, --gait, --steps, --push, --push-step and the frame, size and output \
-             flags",
+            "--scenario, --gait, --steps, --push, --push-step, --overlay and the frame, size \
+             and output flags",
         )?;
+        feet_views(&h.overlay)?;
     }
     let (lesson, views) = lesson_and_views(&h.lesson, &h.overlay, h.run.scenario.is_some())?;
     let scenario = match (&feet, &lesson) {
@@ -356,6 +353,15 @@ pub fn feet_live_of(
         scenario.steps,
         scenario.push.clone(),
     )
+}
+
+/// The teaching views of `--overlay` for a walker with feet (those it has).
+pub fn feet_views(overlay: &Option<String>) -> Result<viewer::Overlays> {
+    let views = overlay
+        .as_deref()
+        .map_or(Ok(viewer::Overlays::default()), viewer::Overlays::parse)?;
+    viewer::teach::feet::check(&views)?;
+    Ok(views)
 }
 
 /// The lesson of `--lesson`, if any, and the views: `--overlay`'s, else the lesson's.

@@ -14,6 +14,8 @@ use super::scene::{
     GRF_COLOR, GRF_SCALE, MainCamera, PUSH_COLOR, PUSH_SCALE, ThickGizmos, arrow, draw_ground,
     draw_spring, draw_trail, spawn_body, spawn_ground,
 };
+use super::teach::Overlays;
+use super::teach::feet::FeetView;
 use anyhow::{Result, bail};
 use bevy::prelude::*;
 use bevy_egui::{EguiContexts, EguiPrimaryContextPass, egui};
@@ -313,6 +315,8 @@ pub struct FeetLive {
     schedule: PushSchedule,
     pub sim: FootedSim,
     controller: FeetHzd,
+    /// The gait's orbit (the teaching views draw it).
+    pub orbit: Orbit,
     /// Simulated time the display has asked for.
     target: f64,
     pub paused: bool,
@@ -333,13 +337,11 @@ pub struct FeetLive {
     pub drag_anchor: Option<P2>,
 }
 
+/// A run started: the simulator, the controller, the pushes waiting, the orbit.
+type Started = (FootedSim, FeetHzd, PushSchedule, Box<Orbit>);
+
 /// The simulator and controller of `gait` from its orbit, pushed by `pushes`.
-fn start(
-    model: &Feet,
-    gait: &FeetGait,
-    steps: usize,
-    pushes: &[PushSpec],
-) -> Result<(FootedSim, FeetHzd, PushSchedule)> {
+fn start(model: &Feet, gait: &FeetGait, steps: usize, pushes: &[PushSpec]) -> Result<Started> {
     let orbit = match Orbit::new(model, gait, 200) {
         Some(o) if o.exists => o,
         _ => bail!(
@@ -354,7 +356,8 @@ fn start(
     };
     let mut sim = FootedSim::new(model.clone(), config, orbit.x_plus);
     let schedule = PushSchedule::start(&mut sim, pushes);
-    Ok((sim, walker_sim::feet::controller(model, gait), schedule))
+    let controller = walker_sim::feet::controller(model, gait);
+    Ok((sim, controller, schedule, Box::new(orbit)))
 }
 
 impl FeetLive {
@@ -372,7 +375,7 @@ impl FeetLive {
         let file = Robot::load(robot)?;
         let geometry = Geometry::new(&file, &model)?;
         let g = walker_sim::feet::load_gait(&model, gait)?;
-        let (sim, controller, schedule) = start(&model, &g, steps, &pushes)?;
+        let (sim, controller, schedule, orbit) = start(&model, &g, steps, &pushes)?;
         let q0 = split(sim.state()).0;
         let points = geometry.points(&model, &q0, false);
         let body = geometry.body(&model, &points);
@@ -400,6 +403,7 @@ impl FeetLive {
             schedule,
             sim,
             controller,
+            orbit: *orbit,
             target: 0.0,
             paused: false,
             speed: 1.0,
@@ -424,7 +428,7 @@ impl FeetLive {
         let started =
             gait.and_then(|g| start(&self.model, &g, self.steps, &self.pushes).map(|s| (g, s)));
         match started {
-            Ok((g, (sim, controller, schedule))) => {
+            Ok((g, (sim, controller, schedule, orbit))) => {
                 self.gait = g;
                 if path.is_some() {
                     self.gait_path = path;
@@ -432,6 +436,7 @@ impl FeetLive {
                 self.sim = sim;
                 self.controller = controller;
                 self.schedule = schedule;
+                self.orbit = *orbit;
                 self.target = 0.0;
                 self.trail.clear();
                 self.error = None;
@@ -809,6 +814,7 @@ fn feet_panels(
     mut live: ResMut<FeetLive>,
     layout: Res<Layout>,
     headless: Option<Res<Headless>>,
+    mut overlays: ResMut<Overlays>,
 ) -> bevy::prelude::Result {
     let ctx = contexts.ctx_mut()?;
     let live: &mut FeetLive = &mut live;
@@ -817,9 +823,23 @@ fn feet_panels(
         ctx,
         &layout,
         live,
-        |ui, live| controls(ui, live, headless),
+        |ui, live| {
+            controls(ui, live, headless);
+            ui.separator();
+            ui.label("teach");
+            ui.checkbox(&mut overlays.zero_dynamics, "zero dynamics of both phases");
+            ui.checkbox(&mut overlays.stride_map, "stride map");
+        },
         plots,
     );
+    let view = FeetView {
+        model: &live.model,
+        orbit: &live.orbit,
+        samples: &live.sim.samples,
+        impacts: &live.sim.impacts,
+        step: live.sim.step(),
+    };
+    super::teach::feet::windows(ctx, &view, &overlays, layout.width - layout.side_panel);
     if let Some(outcome) = live.outcome()
         && banner(ctx, outcome)
     {
@@ -1178,7 +1198,11 @@ mod tests {
         let pushed = run(&|l| l.push_now(P2::new(150.0, 0.0), 0.2));
         // The button's push acted for its 0.2 s on the torso's centre of mass (200 periods
         // of 1 ms, or 201 as the summed clock rounds), then ended and was forgotten.
-        let acted = pushed.sim.samples.iter().filter(|s| s.push.torso.x == 150.0);
+        let acted = pushed
+            .sim
+            .samples
+            .iter()
+            .filter(|s| s.push.torso.x == 150.0);
         assert!((200..=201).contains(&acted.count()));
         assert!(pushed.sim.pushes.is_empty());
         assert!(hip_x(&pushed) > hip_x(&free) + 0.005);
@@ -1190,7 +1214,11 @@ mod tests {
         assert!(pulled.dragging());
         let forces: Vec<f64> = pulled.sim.samples.iter().map(|s| s.push.torso.x).collect();
         assert!(forces.iter().rev().take(300).all(|f| *f < 0.0));
-        assert!(forces.iter().all(|f| f.abs() <= super::super::live::DRAG_MAX_N));
+        assert!(
+            forces
+                .iter()
+                .all(|f| f.abs() <= super::super::live::DRAG_MAX_N)
+        );
         assert!(hip_x(&pulled) < hip_x(&free) - 0.005);
         // Only this period's pull is held: the list stays one push long.
         assert_eq!(pulled.sim.pushes.len(), 1);
@@ -1205,5 +1233,35 @@ mod tests {
         l.set_drag(Some(P2::new(0.0, 1.0)));
         l.set_drag(None);
         assert!(!l.dragging());
+    }
+
+    /// The stride map's dots are the run's own `ζ_a-`, at the section exactly: on feet7 (a
+    /// roll) and rabbit-feet (flat-footed) they sit at the orbit's fixed point, within what
+    /// the discrete controller (and rabbit-feet's clipped torques, docs/robots.md) move it.
+    #[test]
+    fn the_stride_map_measures_each_steps_zeta_at_the_end_of_its_flat_phase() {
+        for (robot, within) in [("feet7", 0.01), ("rabbit-feet", 0.03)] {
+            let mut l = live(robot, None, 12);
+            l.run_for(20.0);
+            assert!(
+                matches!(l.outcome(), Some(Outcome::Walked { .. })),
+                "{robot}"
+            );
+            let z =
+                super::super::teach::feet::zeta_a_minus(&l.model, &l.sim.samples, &l.sim.impacts);
+            assert!(z.len() >= 11, "{robot}: {}", z.len());
+            let star = l.orbit.zeta_a_minus;
+            for v in &z {
+                assert!(
+                    (v / star - 1.0).abs() < within,
+                    "{robot}: {v} against {star}"
+                );
+            }
+            // Settling: the change from step to step shrinks (the closed loop's map is a
+            // contraction near its fixed point).
+            let change = |k: usize| (z[k + 1] - z[k]).abs();
+            let (first, last) = (change(1), change(z.len() - 2));
+            assert!(last < 0.5 * first, "{robot}: {z:?}");
+        }
     }
 }

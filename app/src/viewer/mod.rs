@@ -273,13 +273,18 @@ fn open_window(
 }
 
 /// Opens the window on a walker with feet (book ch. 10).
-pub fn run_feet_window(live: feet::FeetLive, exit_after: Option<f64>) -> Result<WindowStats> {
+pub fn run_feet_window(
+    live: feet::FeetLive,
+    overlays: Overlays,
+    exit_after: Option<f64>,
+) -> Result<WindowStats> {
     let title = format!("walker — {}, walking with feet", live.model.name);
     open_window(
         &title,
         exit_after,
         move |app| {
             app.insert_resource(live)
+                .insert_resource(overlays)
                 .insert_resource(layout(1280.0, 720.0))
                 .init_resource::<FrameClock>();
         },
@@ -332,12 +337,15 @@ pub fn run_headless(scenario: Scenario, opts: Headless) -> Result<headless::Repo
 pub fn run_feet_headless(mut live: feet::FeetLive, opts: Headless) -> Result<headless::Report> {
     opts.validate()?;
     check_outputs(&opts)?;
+    teach::feet::check(&opts.overlays)?;
     live.run_for(opts.from);
     let size = (opts.width as f32, opts.height as f32);
+    let overlays = opts.overlays;
     render_headless::<feet::FeetLive>(
         opts,
         move |app| {
             app.insert_resource(live)
+                .insert_resource(overlays)
                 .insert_resource(layout(size.0, size.1))
                 .init_resource::<FrameClock>();
         },

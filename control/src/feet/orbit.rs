@@ -128,6 +128,21 @@ fn momentum_row(phase: Phase) -> usize {
     }
 }
 
+/// The robot's point `(θ, ζ)` on its phase's zero dynamics at `(q, q')`, as the orbit's
+/// samples have it: the phase `θ` and `ζ = σ² / 2`, `σ` the phase's momentum, the stance
+/// ankle's while flat ((10.48)) and `q_N`'s while rolling ((10.43)): a row of `D(q) q'`.
+/// Off the manifold (a push) it is the momentum the robot has, which the zero dynamics
+/// carry on from when the outputs have converged.
+pub fn zero_dynamics_point(
+    model: &Feet,
+    phase: Phase,
+    q: &DVector<f64>,
+    dq: &DVector<f64>,
+) -> (f64, f64) {
+    let sigma = (model.tree.mass_matrix(q) * dq)[momentum_row(phase)];
+    (phase_at(model, q), 0.5 * sigma * sigma)
+}
+
 /// Fills the coefficients impact invariance fixes (see the module's documentation), in the
 /// order they depend on each other: the impact's configuration needs only the step's last
 /// pose and gives `θ_a+`; the landing rates need the last phase's span (for a flat-footed
@@ -539,5 +554,21 @@ mod tests {
         // And the flat phase's momentum on the orbit is the desired one (10.79a).
         let s = &orbit.samples[0];
         assert!((s.zeta - gait.gamma[0]).abs() < 1e-9 * s.zeta);
+    }
+
+    /// The robot's `(θ, ζ)` from its state is the orbit's own at every sample of both
+    /// phases: what the window plots against the orbit is the same quantity.
+    #[test]
+    fn the_zero_dynamics_point_of_a_state_on_the_orbit_is_the_orbits() {
+        let (model, gait) = shipped();
+        let orbit = Orbit::new(&model, &gait, 200).unwrap();
+        let mut phases = std::collections::HashSet::new();
+        for s in &orbit.samples {
+            let (theta, zeta) = zero_dynamics_point(&model, s.phase, &s.q, &s.dq);
+            assert!((theta - s.theta).abs() < 1e-12, "{theta} {}", s.theta);
+            assert!((zeta - s.zeta).abs() < 1e-9 * s.zeta, "{zeta} {}", s.zeta);
+            phases.insert(s.phase);
+        }
+        assert_eq!(phases.len(), 2);
     }
 }

@@ -81,6 +81,8 @@ pub struct Landing {
     pub t: f64,
     /// The new stance toe's `x` in the world (m).
     pub stance_x: f64,
+    /// The state just before, in the step's own labels.
+    pub pre: FootState,
     pub impact: super::impact::FootImpact,
 }
 
@@ -343,12 +345,14 @@ impl FootedSim {
         if let Some(reason) = reason {
             return self.fall(reason);
         }
+        let pre = self.x;
         self.x = join(&impact.q, &impact.dq);
         self.landed = impact.q[SOLE];
         self.stance_x += toe.x;
         self.impacts.push(Landing {
             t: self.t,
             stance_x: self.stance_x,
+            pre,
             impact,
         });
         self.step += 1;

@@ -10,6 +10,7 @@
 //!   of the last step ([`walker_sim::physics::energy`]): motor work, friction, pushes, the
 //!   impact's loss, and the residual of the balance.
 
+pub mod feet;
 pub mod quantities;
 
 pub use quantities::*;
@@ -267,7 +268,9 @@ fn stride_map_view(ui: &mut egui::Ui, live: &Live, zd: &ZeroDynamics, eigenvalue
         });
     let pad = 0.15 * (hi - lo).max(0.05 * zd.zeta_star.abs());
     let (lo, hi) = (lo - pad, hi + pad);
-    let web = measured.first().map_or(Vec::new(), |z| cobweb(zd, *z, 8));
+    let web = measured
+        .first()
+        .map_or(Vec::new(), |z| cobweb(|z| zd.rho(z), *z, 8));
     let pairs: Vec<[f64; 2]> = measured.windows(2).map(|w| [w[0], w[1]]).collect();
     plot_with(
         ui,

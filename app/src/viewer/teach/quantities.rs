@@ -105,12 +105,13 @@ pub fn zeta_minus_shown(live: &Live) -> Vec<f64> {
         .collect()
 }
 
-/// The cobweb of the restricted Poincaré map `ρ(ζ) = δ² ζ − V_zero(θ-)` (thesis (3.49), book
-/// Theorem 5.5) from `zeta`, `n` iterations: up to the map, across to the identity.
-pub fn cobweb(zd: &ZeroDynamics, mut zeta: f64, n: usize) -> Vec<[f64; 2]> {
+/// The cobweb of a restricted Poincaré map `rho` (RABBIT's `ρ(ζ) = δ² ζ − V_zero(θ-)`,
+/// thesis (3.49), book Theorem 5.5; a walker with feet's affine map in `ζ_a-`, (10.85)) from
+/// `zeta`, `n` iterations: up to the map, across to the identity.
+pub fn cobweb(rho: impl Fn(f64) -> f64, mut zeta: f64, n: usize) -> Vec<[f64; 2]> {
     let mut out = vec![[zeta, zeta]];
     for _ in 0..n {
-        let next = zd.rho(zeta);
+        let next = rho(zeta);
         out.push([zeta, next]);
         out.push([next, next]);
         zeta = next;
