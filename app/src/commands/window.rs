@@ -2,7 +2,7 @@
 
 use crate::args::{RunArgs, parse_dims};
 use crate::viewer;
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use std::io::Write;
 use std::path::PathBuf;
@@ -132,12 +132,38 @@ fn check_exit_after(exit_after: Option<f64>) -> Result<()> {
     Ok(())
 }
 
-/// With `--exit-after`, the frame rate and the simulated time.
+/// Opens a window on `robot` in this process's place (the panel's robot picker closed the
+/// window: one event loop per process).
+fn reopen(robot: &str) -> Result<()> {
+    let exe = std::env::current_exe().context("the walker binary")?;
+    let mut command = std::process::Command::new(exe);
+    command.args(["window", "--robot", robot]);
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::CommandExt;
+        // exec returns only if it failed.
+        let e = command.exec();
+        bail!("cannot open the window on robot {robot}: {e}")
+    }
+    #[cfg(not(unix))]
+    {
+        command
+            .spawn()
+            .with_context(|| format!("cannot open the window on robot {robot}"))?;
+        Ok(())
+    }
+}
+
+/// With `--exit-after`, the frame rate and the simulated time; after a pick of the robot
+/// picker, the window on it.
 fn print_stats(
     stats: &viewer::WindowStats,
     exit_after: Option<f64>,
     out: &mut dyn Write,
 ) -> Result<()> {
+    if let Some(robot) = &stats.switch_robot {
+        return reopen(robot);
+    }
     if exit_after.is_some() {
         writeln!(
             out,

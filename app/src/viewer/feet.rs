@@ -9,7 +9,7 @@ use super::body::{self, Body, Part, Piece, Shape, Shown, v2};
 use super::palette::{color, color32};
 use super::panel::{JOINT_COLORS, LIMIT_COLOR, banner, side_and_bottom, small_plot};
 use super::plot::finite;
-use super::resources::{Headless, Layout};
+use super::resources::{Headless, Layout, RobotChoice};
 use super::scene::{
     GRF_COLOR, GRF_SCALE, MainCamera, PUSH_COLOR, PUSH_SCALE, ThickGizmos, arrow, draw_ground,
     draw_spring, draw_trail, spawn_body, spawn_ground,
@@ -624,6 +624,11 @@ impl FeetLive {
         )
     }
 
+    /// The robot's name (its file's `name`, `feet7`).
+    pub fn robot_name(&self) -> String {
+        self.model.name.clone()
+    }
+
     /// The gait's name as the panel shows it.
     pub fn gait_label(&self) -> String {
         match &self.gait_path {
@@ -815,6 +820,7 @@ fn feet_panels(
     layout: Res<Layout>,
     headless: Option<Res<Headless>>,
     mut overlays: ResMut<Overlays>,
+    choice: Option<ResMut<RobotChoice>>,
 ) -> bevy::prelude::Result {
     let ctx = contexts.ctx_mut()?;
     let live: &mut FeetLive = &mut live;
@@ -824,6 +830,7 @@ fn feet_panels(
         &layout,
         live,
         |ui, live| {
+            super::panel::robot_picker(ui, choice);
             controls(ui, live, headless);
             ui.separator();
             ui.label("teach");

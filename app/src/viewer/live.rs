@@ -314,6 +314,15 @@ impl Live {
         }
     }
 
+    /// The robot walked: its parameter or robot file's name (`rabbit` without one).
+    pub fn robot_name(&self) -> String {
+        self.base
+            .params
+            .as_deref()
+            .and_then(|p| p.file_stem()?.to_str().map(str::to_string))
+            .unwrap_or_else(|| "rabbit".into())
+    }
+
     /// Restarts from the gait's x- with the current settings, without the opening scenario's
     /// events: a new run, and a new recording. A bad gait keeps the old run and says why.
     pub fn reset(&mut self) {

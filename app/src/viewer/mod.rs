@@ -117,6 +117,20 @@ pub struct WindowStats {
     pub simulated_s: f64,
     /// What `--record` did when the window closed: the panel's notice, or the error.
     pub record: Option<std::result::Result<String, String>>,
+    /// The robot picked in the panel, which closed the window to open on it.
+    pub switch_robot: Option<String>,
+}
+
+/// Closes the window once a robot has been picked, and says which.
+fn switch_robot(
+    choice: Res<resources::RobotChoice>,
+    run: Res<WindowRun>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    if let Some(name) = choice.picked.as_ref().filter(|n| **n != choice.current) {
+        run.stats.lock().expect("stats lock").switch_robot = Some(name.clone());
+        exit.write(AppExit::Success);
+    }
 }
 
 #[derive(Resource)]
@@ -195,8 +209,10 @@ pub fn run_window(
         live.record_path = path.clone();
     }
     let save_at_exit = SaveAtExit(record.is_some());
+    let robot = live.robot_name();
     open_window(
         "walker — RABBIT, underactuated planar walking",
+        &robot,
         exit_after,
         move |app| insert_rabbit(app, live, layout(1280.0, 720.0), overlays, lesson),
         move |app| {
@@ -226,6 +242,7 @@ pub fn run_window(
 /// counts.
 fn open_window(
     title: &str,
+    robot: &str,
     exit_after: Option<f64>,
     resources: impl FnOnce(&mut App),
     systems: impl FnOnce(&mut App),
@@ -240,6 +257,11 @@ fn open_window(
     let stats = std::sync::Arc::new(std::sync::Mutex::new(WindowStats::default()));
     let shared = stats.clone();
     let title = title.to_string();
+    let choice = resources::RobotChoice {
+        names: walker_sim::physics::robot::names(),
+        current: robot.to_string(),
+        picked: None,
+    };
     let result = guarded(move || {
         let mut app = App::new();
         resources(&mut app);
@@ -261,7 +283,9 @@ fn open_window(
             stats: shared,
             sim_start: None,
         })
-        .add_systems(PreUpdate, window_layout);
+        .insert_resource(choice)
+        .add_systems(PreUpdate, window_layout)
+        .add_systems(Last, switch_robot);
         systems(&mut app);
         app.run()
     })?;
@@ -279,8 +303,10 @@ pub fn run_feet_window(
     exit_after: Option<f64>,
 ) -> Result<WindowStats> {
     let title = format!("walker — {}, walking with feet", live.model.name);
+    let robot = live.robot_name();
     open_window(
         &title,
+        &robot,
         exit_after,
         move |app| {
             app.insert_resource(live)

@@ -4,7 +4,7 @@
 use super::live::{self, Live};
 use super::palette::color32;
 use super::plot::{finite, fixed, legend};
-use super::resources::{GaitFiles, Headless, Layout};
+use super::resources::{GaitFiles, Headless, Layout, RobotChoice};
 use bevy::prelude::*;
 use bevy_egui::{EguiContexts, egui};
 use egui_plot::{HLine, Line, LineStyle, Points};
@@ -44,6 +44,7 @@ pub fn panels(
     headless: Option<Res<Headless>>,
     mut stability: ResMut<super::stability::Stability>,
     mut teach: Teach,
+    choice: Option<ResMut<RobotChoice>>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     let live: &mut Live = &mut live;
@@ -52,6 +53,7 @@ pub fn panels(
         &layout,
         live,
         |ui, live| {
+            robot_picker(ui, choice);
             controls(ui, live, &gaits, headless.is_some());
             ui.separator();
             super::stability::panel(ui, live, &mut stability);
@@ -577,6 +579,28 @@ fn controls(ui: &mut egui::Ui, live: &mut Live, gaits: &GaitFiles, headless: boo
         &mut s.push_duration,
     ) {
         live.push_now();
+    }
+}
+
+/// The robot picker (the window's only: a headless render shows one robot): picking one
+/// closes the window and opens one on it.
+pub fn robot_picker(ui: &mut egui::Ui, choice: Option<ResMut<RobotChoice>>) {
+    let Some(mut choice) = choice else {
+        return;
+    };
+    let mut picked = choice.current.clone();
+    ui.horizontal(|ui| {
+        egui::ComboBox::from_id_salt("robot")
+            .selected_text(&picked)
+            .show_ui(ui, |ui| {
+                for n in &choice.names {
+                    ui.selectable_value(&mut picked, n.clone(), n);
+                }
+            });
+        ui.label("robot (opens a new window)");
+    });
+    if picked != choice.current {
+        choice.picked = Some(picked);
     }
 }
 

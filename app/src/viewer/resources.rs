@@ -111,3 +111,13 @@ pub struct FrameClock {
     pub frames: u64,
     pub hold: bool,
 }
+
+/// The window's robot picker: the robots in `assets/robots`, the one shown, and the one
+/// picked. The window closes on a pick and the command opens a new one on it (a window
+/// holds one walker's systems; winit opens one event loop per process).
+#[derive(Resource, Debug, Clone, Default)]
+pub struct RobotChoice {
+    pub names: Vec<String>,
+    pub current: String,
+    pub picked: Option<String>,
+}
