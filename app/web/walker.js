@@ -1,18 +1,22 @@
 // walker serve: the page. It draws what its session sends (links and contact points, not a
-// hard-coded robot) and sends what the user does; the simulation runs in the server.
+// hard-coded robot; for a walker with feet its bones, soles and markers) and sends what the
+// user does; the simulation runs in the server.
 "use strict";
 
 const $ = (id) => document.getElementById(id);
 const scene = $("scene");
 const ctx = scene.getContext("2d");
 const HISTORY_S = 10;
-const COLORS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd"];
+// (A walker with feet has seven coordinates: two more, the window's.)
+const COLORS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#6eb450", "#be78c8"];
 let hello = null;
 let frame = null;
 let views = null;
 let historyReceived = false;
 let history = [];
 let dragging = false;
+// A follower's tab, or one whose session ended: its controls stay disabled.
+let watchOnly = false;
 let frames = 0, received = 0, fps = 0, rate = 0, lastCount = performance.now();
 let view = { scale: 200, x0: 0, y0: 0 };
 
@@ -35,14 +39,14 @@ if (!REC) {
   ws.onmessage = (event) => {
     const msg = JSON.parse(event.data);
     if (msg.type === "hello") {
-      hello = msg; fillSelectors(msg);
+      hello = msg; history = []; views = null; fillSelectors(msg);
       if (msg.session !== undefined) {
         $("share").textContent = `session ${msg.session}: the class follows it at\n${location.origin}/?follow=${msg.session}`;
       }
     }
     else if (msg.type === "following") {
       $("share").textContent = `following session ${msg.session} (watch only)`;
-      for (const el of document.querySelectorAll("#panel button, #panel select, #panel input:not(#teach-on)")) el.disabled = true;
+      watchOnly = true; disableAll();
       scene.style.cursor = "default";
     }
     else if (msg.type === "ended") { status(msg.message); }
@@ -56,7 +60,7 @@ if (!REC) {
   };
   ws.onclose = () => {
     if (!$("status").textContent) status("the session has ended: reload the page for a new one");
-    for (const el of document.querySelectorAll("#panel button, #panel select, #panel input:not(#teach-on)")) el.disabled = true;
+    watchOnly = true; disableAll();
   };
 } else {
   hello = REC.hello;
@@ -90,6 +94,13 @@ function playback(now) {
   $("pause").textContent = play.paused ? "run" : "pause";
 }
 
+function disableAll() {
+  for (const el of document.querySelectorAll("#panel button, #panel select, #panel input:not(#teach-on)")) el.disabled = true;
+}
+
+// RABBIT's controls a walker with feet cannot use yet: greyed out, with the server's reason.
+const RABBIT_ONLY = ["controller", "speed", "stride", "mass", "noise", "timeline", "teach-on", "save", "export"];
+
 function fillSelectors(h) {
   const fill = (select, values, label, chosen) => {
     select.innerHTML = "";
@@ -102,9 +113,22 @@ function fillSelectors(h) {
   fill($("controller"), h.controllers.map((c) => c.name), (n) => n, h.controller);
   fill($("speed"), ["", ...h.speeds.map(String)], (v) => v ? `${Number(v).toFixed(1)} m/s` : "(the gait's own)", "");
   fill($("stride"), h.strides, (s) => s, "off");
-  fill($("gait"), ["", ...h.gaits], (g) => g || "(the scenario's)", "");
+  const feet = Boolean(h.feet);
+  fill($("gait"), ["", ...h.gaits], (g) => g || (feet ? "(the robot's own)" : "(the scenario's)"), h.gait && feet ? h.gait : "");
   fill($("robot"), h.robots, (r) => r, h.robot);
   $("robot").disabled = h.robots.length < 2;
+  for (const id of RABBIT_ONLY) {
+    $(id).disabled = feet;
+    for (const el of [$(id), document.querySelector(`label[for=${id}]`), $(id).closest("label")]) if (el) el.classList.toggle("off", feet);
+  }
+  $("gait").previousElementSibling.textContent = feet ? "gait (restarts the run)" : "gait (at the next impact)";
+  $("intro").textContent = feet ? `${h.robot}: walking with feet (book ch. 10)` : "Drag the torso to push it on a spring.";
+  $("note").textContent = feet ? h.feet.not_yet : "";
+  $("feet-panel").hidden = !feet;
+  $("teach").hidden = feet || !$("teach-on").checked;
+  if (feet) feetKey(h.feet.palette);
+  if (watchOnly) disableAll();
+  resize();
 }
 
 function onFrame(f) {
@@ -123,6 +147,10 @@ function onFrame(f) {
   $("pause").textContent = f.paused ? "run" : "pause";
   if ($("controller").value !== f.controller && document.activeElement !== $("controller")) $("controller").value = f.controller;
   if (f.robot && $("robot").value !== f.robot && document.activeElement !== $("robot")) $("robot").value = f.robot;
+  if (f.rate !== undefined && document.activeElement !== $("rate")) {
+    $("rate").value = Math.log10(f.rate); $("rate-value").textContent = f.rate.toFixed(2);
+  }
+  if (f.feet) feetPanel(f);
   // The sliders show the session's values (a scenario's, a branch's, the teacher's).
   for (const [id, value, label] of [["mass", f.mass, (v) => `×${v.toFixed(2)}`], ["noise", f.noise, (v) => `${v.toFixed(0)} %`]]) {
     if (value === undefined || document.activeElement === $(id)) continue;
@@ -138,7 +166,8 @@ $("teach").hidden = !$("teach-on").checked;
 // the plots' history. The page's goldens wait for it.
 function ready() {
   // (A follower follows: `at` is the followed session's business.)
-  return Boolean(frame && frame.paused && views && (startAt === null || followed || historyReceived));
+  // (A walker with feet has no teaching views.)
+  return Boolean(frame && frame.paused && (views || (hello && hello.feet)) && (startAt === null || followed || historyReceived));
 }
 
 function resize() {
@@ -163,9 +192,9 @@ function draw() {
     frames = 0; received = 0; lastCount = now;
   }
   ctx.clearRect(0, 0, scene.width, scene.height);
-  if (frame && frame.joints.length) {
+  if (frame && (frame.joints.length || frame.bones)) {
     view.scale = scene.height / 2.0;
-    const hip = frame.joints[1];
+    const hip = frame.hip || frame.joints[1];
     view.x0 = hip[0] - scene.width / view.scale / 2; view.y0 = -0.15;
     // Ground, with ticks every 0.5 m so that walking shows.
     ctx.strokeStyle = "#8c7f6a"; ctx.lineWidth = 2;
@@ -175,6 +204,7 @@ function draw() {
     for (let x = Math.floor(view.x0 * 2) / 2; x < view.x0 + scene.width / view.scale; x += 0.5) {
       const [px, py] = toScreen(x, 0); ctx.fillRect(px - 1, py, 2, 8);
     }
+    if (frame.feet) drawFeet(frame, hello.feet);
     // Links, joints and the points that touch the ground.
     ctx.lineCap = "round"; ctx.strokeStyle = "#2b3a55"; ctx.lineWidth = 0.05 * view.scale;
     for (const [x1, y1, x2, y2] of frame.links) {
@@ -192,7 +222,7 @@ function draw() {
       ctx.strokeStyle = "#c0392b"; ctx.lineWidth = 3; ctx.setLineDash([6, 4]);
       ctx.beginPath(); ctx.moveTo(...grab); ctx.lineTo(...a); ctx.stroke(); ctx.setLineDash([]);
     }
-    arrow(frame.grab, frame.push.torso); arrow(frame.joints[1], frame.push.hip);
+    if (!frame.feet) { arrow(frame.grab, frame.push.torso); arrow(hip, frame.push.hip); }
     // The clock and the fall banner.
     ctx.fillStyle = "#333"; ctx.font = `${14 * devicePixelRatio}px system-ui`;
     ctx.fillText(`t = ${frame.t.toFixed(2)} s${frame.live ? "" : " (timeline)"}${frame.paused ? ", paused" : ""}`, 12, 22 * devicePixelRatio);
@@ -219,6 +249,93 @@ function draw() {
     : frame && frame.paused ? `paused${followers}`
     : `page ${fps.toFixed(0)} frames/s, ${rate.toFixed(0)} from the server${followers}${behind}`;
   requestAnimationFrame(draw);
+}
+
+// A walker with feet as the window draws it: the stance foot's support interval under the
+// ground line in its phase's colour (flat / roll), every bone and sole in its leg's colour
+// with its joints, the centre of pressure (a triangle, apex at the ground) with the ground's
+// force there, the foot-rotation indicator (a ring), and the pushes where they act.
+function drawFeet(f, style) {
+  const P = style.palette, ft = f.feet, s = view.scale;
+  const [x0, y0] = toScreen(ft.support[0], -0.005), [x1, y1] = toScreen(ft.support[1], -0.055);
+  ctx.fillStyle = P[ft.phase]; ctx.fillRect(x0, y0, Math.max(x1 - x0, 2), y1 - y0);
+  ctx.lineCap = "round";
+  for (const [ax, ay, bx, by, r, part] of f.bones) {
+    const [a, b] = toScreen(ax, ay), [c, d] = toScreen(bx, by);
+    ctx.strokeStyle = P[part]; ctx.lineWidth = 2 * r * s;
+    ctx.beginPath(); ctx.moveTo(a, b); ctx.lineTo(c, d); ctx.stroke();
+  }
+  for (const [x, y, r, part] of f.discs) {
+    const [a, b] = toScreen(x, y);
+    ctx.fillStyle = P[part]; ctx.beginPath(); ctx.arc(a, b, r * s, 0, 7); ctx.fill();
+  }
+  if (ft.cop !== null) {
+    const [a, b] = toScreen(ft.cop, 0);
+    ctx.fillStyle = P.cop; ctx.beginPath(); ctx.moveTo(a, b + 0.004 * s);
+    ctx.lineTo(a - 0.0375 * s, b + 0.09 * s); ctx.lineTo(a + 0.0375 * s, b + 0.09 * s); ctx.fill();
+    if (ft.force) scaledArrow([ft.cop, 0], ft.force, style.grf_scale, style.max_arrow, P.grf);
+  }
+  if (ft.fri !== null) {
+    const [a, b] = toScreen(ft.fri, -0.06);
+    ctx.strokeStyle = P.fri; ctx.lineWidth = 2 * devicePixelRatio;
+    ctx.beginPath(); ctx.arc(a, b, 0.05 * s, 0, 7); ctx.stroke();
+  }
+  scaledArrow(f.grab, f.push.torso, style.push_scale, style.max_arrow, P.push);
+  scaledArrow(f.hip, f.push.hip, style.push_scale, style.max_arrow, P.push);
+}
+
+// An arrow from `from` along `force` (N) at `scale` m/N, at most `max` m long (the window's).
+function scaledArrow(from, force, scale, max, color) {
+  let [dx, dy] = [force[0] * scale, force[1] * scale];
+  const n = Math.hypot(dx, dy);
+  if (!(n >= 1e-3)) return;
+  if (n > max) { dx *= max / n; dy *= max / n; }
+  const [a, b] = toScreen(...from), [c, d] = toScreen(from[0] + dx, from[1] + dy);
+  ctx.strokeStyle = color; ctx.fillStyle = color; ctx.lineWidth = 4;
+  ctx.beginPath(); ctx.moveTo(a, b); ctx.lineTo(c, d); ctx.stroke();
+  const h = 10 * devicePixelRatio, ang = Math.atan2(d - b, c - a);
+  ctx.beginPath(); ctx.moveTo(c, d);
+  ctx.lineTo(c - h * Math.cos(ang - 0.4), d - h * Math.sin(ang - 0.4));
+  ctx.lineTo(c - h * Math.cos(ang + 0.4), d - h * Math.sin(ang + 0.4)); ctx.fill();
+}
+
+// The panel of a walker with feet: the window's numbers.
+function feetPanel(f) {
+  const ft = f.feet, m = (v) => v === null || v === undefined ? "—" : `${v >= 0 ? "+" : ""}${v.toFixed(3)} m`;
+  const push = Math.hypot(f.push.torso[0] + f.push.hip[0], f.push.torso[1] + f.push.hip[1]) > 0
+    ? `${(f.push.torso[0] + f.push.hip[0]).toFixed(0)}, ${(f.push.torso[1] + f.push.hip[1]).toFixed(0)} N` : "none";
+  const rows = [
+    ["gait", f.gait],
+    ["steps", `${ft.step} (${ft.stance} stands)`],
+    ["phase", ft.phase === "roll" ? "toe roll (underactuated)" : "flat (fully actuated)", hello.feet.palette[ft.phase]],
+    ["CoP from the toe", m(ft.cop_from_toe)],
+    ["FRI from the toe", m(ft.fri_from_toe)],
+    ["sole, heel to toe", `${(-hello.feet.sole).toFixed(3)} to 0 m`],
+    ["ground force", ft.force ? `${ft.force[0].toFixed(0)}, ${ft.force[1].toFixed(0)} N` : "—"],
+    ["push", push],
+    ["speed (last step)", ft.speed === null ? "—" : `${ft.speed.toFixed(3)} m/s`],
+  ];
+  const table = $("feet-table");
+  if (table.rows.length !== rows.length) {
+    table.innerHTML = "";
+    for (let i = 0; i < rows.length; i++) { const r = table.insertRow(); r.insertCell(); r.insertCell(); }
+  }
+  rows.forEach(([k, v, color], i) => {
+    const [a, b] = table.rows[i].cells;
+    a.textContent = k; b.textContent = v; b.style.color = color || ""; b.style.fontWeight = color ? "600" : "";
+  });
+}
+
+// What the marks on the ground are, each beside a swatch of its colour (the window's key).
+function feetKey(P) {
+  const key = $("feet-key");
+  key.innerHTML = "";
+  for (const [c, text] of [[P.flat, "support, heel to toe: the foot flat"], [P.roll, "support: the foot rolling on its toe"],
+    [P.cop, "centre of pressure (CoP), the triangle"], [P.fri, "foot-rotation indicator (FRI), the ring"],
+    [P.grf, "ground reaction force, at the CoP"]]) {
+    const d = document.createElement("div"), sw = document.createElement("span");
+    sw.style.background = c; d.appendChild(sw); d.appendChild(document.createTextNode(text)); key.appendChild(d);
+  }
 }
 
 function arrow(at, force) {
@@ -291,20 +408,27 @@ function plots() {
   // The last HISTORY_S seconds, or what there is of them.
   const t1 = shown.length ? shown[shown.length - 1].t : 0;
   const tr = [Math.max(t1 - HISTORY_S, shown.length ? shown[0].t : 0), t1];
+  const feet = hello && hello.feet;
   const series = [
-    ["plot-angles", "joint angles (rad)", (s) => s.q, null],
+    ["plot-angles", feet ? "angles (rad), the sole's last" : "joint angles (rad)", (s) => s.q, null],
     ["plot-torques", "torques (N·m)", (s) => s.u, hello ? hello.limits : null],
     ["plot-friction", "|F_T / F_N|", (s) => [s.ratio], [0.6]],
-    ["plot-steps", "step", (s) => [s.step], null],
+    // A walker with feet: where the centre of pressure and the FRI are on the sole.
+    feet ? ["plot-steps", "CoP, FRI (m from the toe)", (s) => [s.cop, Math.max(-1, Math.min(1, s.fri))], null,
+      [feet.palette.cop, feet.palette.fri]]
+      : ["plot-steps", "step", (s) => [s.step], null],
   ];
-  for (const [id, title, pick, limits] of series) {
+  for (const [id, title, pick, limits, colors] of series) {
     if (shown.length < 2) { chart(id, title, []); continue; }
     const values = shown.map(pick);
     let [lo, hi] = extent(values.flat());
     if (limits) for (const l of limits) { hi = Math.max(hi, l); lo = Math.min(lo, id === "plot-friction" ? 0 : -l); }
+    // The sole, heel to toe, in view.
+    if (id === "plot-steps" && feet) { lo = Math.min(lo, -feet.sole); hi = Math.max(hi, 0); }
     const p = chart(id, title, [], tr, [lo, hi]);
     if (limits) for (const l of limits) for (const v of id === "plot-friction" ? [l] : [l, -l]) p.path([[tr[0], v], [tr[1], v]], "#bbb", [4, 4], 1);
-    for (let k = 0; k < values[0].length; k++) p.path(shown.map((s, i) => [s.t, values[i][k]]), COLORS[k % COLORS.length]);
+    if (id === "plot-steps" && feet) for (const v of [0, -feet.sole]) p.path([[tr[0], v], [tr[1], v]], "#bbb", [4, 4], 1);
+    for (let k = 0; k < values[0].length; k++) p.path(shown.map((s, i) => [s.t, values[i][k]]), (colors || COLORS)[k % COLORS.length]);
   }
   if (!$("teach").hidden) teaching(shown, tr);
 }
@@ -406,6 +530,10 @@ $("speed").onchange = (e) => { if (e.target.value) send({ type: "speed", speed: 
 $("stride").onchange = (e) => send({ type: "stride", mode: e.target.value });
 $("robot").onchange = (e) => { history = []; send({ type: "robot", name: e.target.value }); };
 $("gait").onchange = (e) => { if (e.target.value) send({ type: "gait", name: e.target.value }); };
+$("rate").oninput = (e) => {
+  const times = Math.min(4, Math.max(0.1, Math.round(10 ** Number(e.target.value) * 100) / 100));
+  $("rate-value").textContent = times.toFixed(2); send({ type: "rate", scale: times });
+};
 $("mass").oninput = (e) => { $("mass-value").textContent = `×${Number(e.target.value).toFixed(2)}`; send({ type: "mass", scale: Number(e.target.value) }); };
 $("noise").oninput = (e) => { $("noise-value").textContent = `${e.target.value} %`; send({ type: "noise", percent: Number(e.target.value) }); };
 $("timeline").oninput = (e) => {

@@ -121,6 +121,17 @@ impl Broadcast {
         });
     }
 
+    /// A new hello (the tab switched robots): the followers get it now, and late joiners
+    /// first; what stood for the robot before (its curves, its history, its frames) goes.
+    pub fn hello(&self, hello: &str) {
+        self.with_channel(|channel| {
+            channel.hello = hello.to_string();
+            channel.standing.clear();
+            channel.recent.clear();
+            channel.send(hello);
+        });
+    }
+
     fn with_channel(&self, f: impl FnOnce(&mut Channel)) {
         let mut channels = self
             .board
@@ -177,6 +188,11 @@ mod tests {
         assert_eq!(session.followers(), 1);
         session.publish("next");
         assert_eq!(rx.recv().unwrap(), "next");
+        // Another robot: a new hello for the followers now and for late joiners, and nothing
+        // of the robot before.
+        session.hello("hello 2");
+        assert_eq!(rx.recv().unwrap(), "hello 2");
+        assert_eq!(board.follow(session.id).unwrap().0, ["hello 2"]);
         // The session ends: it leaves the board, and the follower's channel closes.
         let id = session.id;
         drop(session);

@@ -10,6 +10,7 @@
 //! ([`protocol`]); the sessions are capped by `--max-sessions`, and so are the connections
 //! waiting for their request.
 
+pub mod feet;
 pub mod follow;
 pub mod page;
 pub mod places;

@@ -11,7 +11,7 @@
 //! skeleton as links and contact points, the push, the fall, the clock, the latest sample for
 //! the plots), `recording` (the run as a scenario file, on `save`), and `error`.
 
-use crate::viewer::live::{MASS_SCALE_RANGE, NOISE_RANGE};
+use crate::viewer::live::{MASS_SCALE_RANGE, NOISE_RANGE, SPEED_RANGE};
 use serde::Deserialize;
 use std::time::Instant;
 use walker_sim::control::controllers::CONTROLLERS;
@@ -57,6 +57,10 @@ pub enum Input {
         paused: bool,
     },
     Reset {},
+    /// Simulated seconds per wall second (the window's *speed ×* slider).
+    Rate {
+        scale: f64,
+    },
     Mass {
         scale: f64,
     },
@@ -99,6 +103,7 @@ pub enum Action {
     Push,
     Pause(bool),
     Reset,
+    Rate(f64),
     Mass(f64),
     Noise(f64),
     Controller(String),
@@ -123,15 +128,18 @@ pub struct Choices {
 }
 
 impl Choices {
-    /// The robots of `assets/robots/` the simulator runs (of RABBIT's shape, for now).
+    /// The robots of `assets/robots/` the simulator runs: RABBIT's shape, or a walker with
+    /// feet (book ch. 10).
     pub fn runnable_robots() -> Vec<String> {
         use walker_sim::physics::robot;
         robot::names()
             .into_iter()
             .filter(|n| {
-                walker_sim::physics::Robot::load(&robot::find(n))
+                let file = robot::find(n);
+                walker_sim::physics::Robot::load(&file)
                     .and_then(|r| r.five_link())
                     .is_ok()
+                    || walker_sim::feet::footed(&file).is_ok_and(|f| f.is_some())
             })
             .collect()
     }
@@ -167,6 +175,7 @@ pub fn parse(text: &str, choices: &Choices) -> Result<Action, String> {
         Input::Push {} => Action::Push,
         Input::Pause { paused } => Action::Pause(paused),
         Input::Reset {} => Action::Reset,
+        Input::Rate { scale } => Action::Rate(within("speed ×", scale, SPEED_RANGE)?),
         Input::Mass { scale } => Action::Mass(within("torso mass scale", scale, MASS_SCALE_RANGE)?),
         Input::Noise { percent } => Action::Noise(within("noise percent", percent, NOISE_RANGE)?),
         Input::Controller { name } => {
@@ -270,7 +279,7 @@ mod tests {
         Choices {
             speeds: vec![0.5, 0.6],
             gaits: vec!["hzd-0.5.json".into(), "thesis.json".into()],
-            robots: vec!["rabbit".into()],
+            robots: vec!["rabbit".into(), "feet7".into()],
         }
     }
 
@@ -304,9 +313,19 @@ mod tests {
             parse(r#"{"type":"robot","name":"rabbit"}"#, &choices()),
             Ok(Action::Robot(walker_sim::physics::robot::find("rabbit")))
         );
-        // The robots the page offers: those of RABBIT's shape (feet7 is a robot, not yet one
-        // the simulator runs).
-        assert_eq!(Choices::runnable_robots(), ["rabbit"]);
+        assert_eq!(
+            parse(r#"{"type":"robot","name":"feet7"}"#, &choices()),
+            Ok(Action::Robot(walker_sim::physics::robot::find("feet7")))
+        );
+        assert_eq!(
+            parse(r#"{"type":"rate","scale":0.25}"#, &choices()),
+            Ok(Action::Rate(0.25))
+        );
+        // The robots the page offers: RABBIT and the walkers with feet of assets/robots.
+        assert_eq!(
+            Choices::runnable_robots(),
+            ["feet7", "rabbit", "rabbit-feet"]
+        );
     }
 
     /// Every hostile message is refused in one line, naming what is wrong.
@@ -318,9 +337,11 @@ mod tests {
             ("[1,2]", "bad message"),
             (r#"{"type":"teleport"}"#, "unknown variant"),
             (
-                r#"{"type":"robot","name":"feet7"}"#,
-                "no robot `feet7` the simulator runs (robots: rabbit)",
+                r#"{"type":"robot","name":"atlas"}"#,
+                "no robot `atlas` the simulator runs (robots: rabbit, feet7)",
             ),
+            (r#"{"type":"rate","scale":0}"#, "speed × must be in [0.1, 4]"),
+            (r#"{"type":"rate","scale":"fast"}"#, "bad message"),
             (
                 r#"{"type":"robot","name":"../../etc/passwd"}"#,
                 "no robot `../../etc/passwd`",

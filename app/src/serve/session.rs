@@ -1,12 +1,15 @@
-//! One browser tab's simulation: a [`Live`] (the window's model) driven by the tab's messages
-//! and by the wall clock, sending a frame about 60 times a second.
+//! One browser tab's simulation: a [`Live`] (the window's model) or, for a walker with feet,
+//! a [`FeetSession`] (the window's `FeetLive`), driven by the tab's messages and by the wall
+//! clock, sending a frame about 60 times a second.
 
+use crate::serve::feet::FeetSession;
 use crate::serve::follow::Board;
 use crate::serve::places::Slot;
 use crate::serve::protocol::{self, Action, Choices, RateLimit};
 use crate::serve::views::{Curves, Steps, curves, sample_values};
 use crate::serve::websocket::{Message, WebSocket};
-use crate::viewer::live::{Live, MASS_SCALE_RANGE, NOISE_RANGE};
+use crate::viewer::body::Shown;
+use crate::viewer::live::{Live, MASS_SCALE_RANGE, NOISE_RANGE, SPEED_RANGE};
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
 use walker_sim::control::controllers::CONTROLLERS;
@@ -30,6 +33,170 @@ const MESSAGES_PER_TURN: usize = 64;
 /// fills them with.
 pub const PAGE_HISTORY_S: f64 = 10.0;
 
+/// A tab's walker: one of RABBIT's shape, a [`Live`] (the window's model, with its timeline,
+/// teaching views and recording), or a walker with feet, a [`FeetSession`] (the window's
+/// `FeetLive`). An enum, not a trait both implement: the two share the loop (its clock, its
+/// messages, its frames to the page and the followers) but little of what they do, so a
+/// trait would be RABBIT's methods with stubs for feet; each variant keeps its own code.
+enum Walker {
+    Point(Box<Live>),
+    Feet(Box<FeetSession>),
+}
+
+impl Walker {
+    /// The run `scenario` describes: a walker with feet if its robot is one (`robot =
+    /// "feet7"`), else RABBIT's shape, walking until the user stops it.
+    fn start(scenario: &Scenario) -> anyhow::Result<Walker> {
+        if let Some((robot, s)) = crate::commands::window::feet_scenario(scenario.clone())? {
+            return Ok(Walker::Feet(Box::new(FeetSession::start(&robot, &s)?)));
+        }
+        let mut base = scenario.clone();
+        base.steps = 100_000;
+        base.duration = None;
+        Ok(Walker::Point(Box::new(Live::new(base)?)))
+    }
+
+    /// Switches to the robot file `file` (a name of [`Choices::robots`]): the server's own
+    /// scenario if it is that robot's, a walker with feet on its shipped gait, or RABBIT's
+    /// shape with the tab's settings (the server's scenario's, from a walker with feet). A
+    /// robot that does not start keeps the walker and says why.
+    fn switch(&mut self, file: std::path::PathBuf, server: &Scenario) -> Result<(), String> {
+        let own = crate::commands::window::feet_scenario(server.clone())
+            .ok()
+            .flatten()
+            .is_some_and(|(robot, _)| robot == file);
+        let footed = walker_sim::feet::footed(&file).map_err(|e| format!("{e:#}"))?;
+        let next = match (own, footed, &mut *self) {
+            (true, ..) => Walker::start(server),
+            (false, Some(_), _) => {
+                FeetSession::start(&file, &Scenario::default()).map(|f| Walker::Feet(Box::new(f)))
+            }
+            (false, None, Walker::Point(live)) => {
+                let mut scenario = live.current_scenario();
+                scenario.params = Some(file);
+                live.open(scenario);
+                return live.error.take().map_or(Ok(()), Err);
+            }
+            (false, None, Walker::Feet(_)) => {
+                let mut scenario = match crate::commands::window::feet_scenario(server.clone()) {
+                    Ok(None) => server.clone(),
+                    _ => Scenario {
+                        controller: "mpc".into(),
+                        ..Scenario::default()
+                    },
+                };
+                scenario.params = Some(file);
+                Walker::start(&scenario)
+            }
+        };
+        *self = next.map_err(|e| format!("{e:#}"))?;
+        Ok(())
+    }
+
+    /// The `hello` (without the session's number) and what its page may choose from.
+    fn hello(&self, library: &GaitLibrary) -> (Value, Choices) {
+        let speeds: Vec<f64> = library.speeds.iter().map(|g| g.speed).collect();
+        let robots = Choices::runnable_robots();
+        match self {
+            Walker::Feet(feet) => (feet.hello(&robots), feet.choices(speeds, robots)),
+            Walker::Point(live) => {
+                let choices = Choices {
+                    speeds,
+                    gaits: library
+                        .files
+                        .iter()
+                        .filter_map(|p| p.file_name()?.to_str().map(str::to_string))
+                        .collect(),
+                    robots,
+                };
+                let hello = json!({
+                    "type": "hello",
+                    "controllers": CONTROLLERS.iter().map(|c| json!({"name": c.name, "summary": c.summary})).collect::<Vec<_>>(),
+                    "controller": live.settings.controller,
+                    "speeds": choices.speeds,
+                    "gaits": choices.gaits,
+                    "gait": live.settings.gait.as_ref().and_then(|p| p.file_name()).and_then(|n| n.to_str()),
+                    // The robots of assets/robots/ the simulator runs, and the scenario's.
+                    "robots": choices.robots,
+                    "robot": robot_name(live),
+                    "strides": ["off", "pi", "library", "library+pi"],
+                    "mass_range": [MASS_SCALE_RANGE.0, MASS_SCALE_RANGE.1],
+                    "noise_range": [NOISE_RANGE.0, NOISE_RANGE.1],
+                    "rate_range": [SPEED_RANGE.0, SPEED_RANGE.1],
+                    "limits": walker_sim::control::THESIS_LIMITS,
+                });
+                (hello, choices)
+            }
+        }
+    }
+
+    /// The robot's name, as the frames give it.
+    fn robot(&self) -> String {
+        match self {
+            Walker::Point(live) => robot_name(live),
+            Walker::Feet(feet) => feet.robot.clone(),
+        }
+    }
+
+    /// Runs `seconds` of simulated time and pauses there (`?at=T`).
+    fn run_to(&mut self, seconds: f64) {
+        match self {
+            Walker::Point(live) => {
+                live.run_for(seconds);
+                live.set_paused(true);
+            }
+            Walker::Feet(feet) => {
+                feet.live.run_for(seconds);
+                feet.live.paused = true;
+            }
+        }
+    }
+
+    /// Advances by `dt` seconds of wall time, at the run's speed ×.
+    fn advance(&mut self, dt: f64) {
+        match self {
+            Walker::Point(live) => live.advance(dt),
+            Walker::Feet(feet) => feet.live.advance(dt),
+        }
+    }
+
+    fn time(&self) -> f64 {
+        match self {
+            Walker::Point(live) => live.sim().time(),
+            Walker::Feet(feet) => feet.live.time(),
+        }
+    }
+
+    /// Simulated seconds per wall second asked for (the speed × slider).
+    fn rate(&self) -> f64 {
+        crate::viewer::live::clamp(
+            match self {
+                Walker::Point(live) => live.settings.speed,
+                Walker::Feet(feet) => feet.live.speed,
+            },
+            SPEED_RANGE,
+        )
+    }
+
+    /// Whether the clock runs: not paused, not ended, not looking back.
+    fn running(&self) -> bool {
+        match self {
+            Walker::Point(live) => {
+                !live.settings.paused && live.outcome().is_none() && live.viewed().is_none()
+            }
+            Walker::Feet(feet) => !feet.live.paused && feet.outcome().is_none(),
+        }
+    }
+
+    /// The history that fills the page's plots up to now.
+    fn history(&self) -> Value {
+        match self {
+            Walker::Point(live) => history(live),
+            Walker::Feet(feet) => feet.history(PAGE_HISTORY_S, FRAME.as_secs_f64()),
+        }
+    }
+}
+
 /// Serves one session until the page closes (or breaks the protocol). Without a `slot` the
 /// cap is reached: the page is told so, and the connection closed. With `at` (the page's
 /// `?at=T`) the session starts paused at simulated time T, its plots filled.
@@ -52,12 +219,8 @@ pub(crate) fn run(
         ws.close(1013, "sessions full");
         return;
     };
-    let mut base = scenario.clone();
-    // The page walks until the user stops it.
-    base.steps = 100_000;
-    base.duration = None;
-    let mut live = match Live::new(base) {
-        Ok(l) => l,
+    let mut walker = match Walker::start(scenario) {
+        Ok(w) => w,
         Err(e) => {
             let _ = ws.send_text(&error(&format!("{e:#}")));
             ws.close(1011, "cannot start the scenario");
@@ -73,45 +236,24 @@ pub(crate) fn run(
         }
     };
     if let Some(t) = at {
-        live.run_for(t);
-        live.set_paused(true);
+        walker.run_to(t);
     }
     let library = GaitLibrary::scan(&default_dir());
-    let choices = Choices {
-        speeds: library.speeds.iter().map(|g| g.speed).collect(),
-        gaits: library
-            .files
-            .iter()
-            .filter_map(|p| p.file_name()?.to_str().map(str::to_string))
-            .collect(),
-        robots: Choices::runnable_robots(),
-    };
-    let hello = json!({
-        "type": "hello",
-        "controllers": CONTROLLERS.iter().map(|c| json!({"name": c.name, "summary": c.summary})).collect::<Vec<_>>(),
-        "controller": live.settings.controller,
-        "speeds": choices.speeds,
-        "gaits": choices.gaits,
-        "gait": live.settings.gait.as_ref().and_then(|p| p.file_name()).and_then(|n| n.to_str()),
-        // The robots of assets/robots/ the simulator runs, and the scenario's.
-        "robots": choices.robots,
-        "robot": robot_name(&live),
-        "strides": ["off", "pi", "library", "library+pi"],
-        "mass_range": [MASS_SCALE_RANGE.0, MASS_SCALE_RANGE.1],
-        "noise_range": [NOISE_RANGE.0, NOISE_RANGE.1],
-        "limits": walker_sim::control::THESIS_LIMITS,
-    });
+    let (mut hello, mut choices) = walker.hello(&library);
     // On the board, so that other tabs can follow it; the page learns its number.
     let broadcast = board.open(hello.to_string());
-    let mut hello = hello;
-    hello["session"] = broadcast.id.into();
-    if ws.send_text(&hello.to_string()).is_err() {
+    let with_number = |hello: &Value| {
+        let mut h = hello.clone();
+        h["session"] = broadcast.id.into();
+        h.to_string()
+    };
+    if ws.send_text(&with_number(&hello)).is_err() {
         return;
     }
     let mut curves = Curves::default();
     let mut steps = Steps::default();
     if at.is_some() {
-        let text = history(&live).to_string();
+        let text = walker.history().to_string();
         broadcast.retain("history", &text);
         if ws.send_text(&text).is_err() {
             return;
@@ -122,13 +264,13 @@ pub(crate) fn run(
     let mut history_at: Option<u64> = None;
     let mut next_history = Instant::now();
     // The clock of the last frame (a reset or a branch takes it back).
-    let mut shown_before = live.view_time();
+    let mut shown_before = walker.time();
     // The session's robot, as the frames name it (it changes only by a robot message).
-    let mut robot = robot_name(&live);
+    let mut robot = walker.robot();
     let mut limit = RateLimit::default();
     let mut last = Instant::now();
     let mut next_frame = last;
-    let mut pace = Pace::new(last, live.sim().time());
+    let mut pace = Pace::new(last, walker.time());
     loop {
         // What the page sent (at most a budget a turn, so that a flood cannot starve the
         // simulation), then the simulation up to now, then a frame when due.
@@ -140,24 +282,30 @@ pub(crate) fn run(
                         Some(false) => continue,
                         Some(true) => {}
                     }
-                    match protocol::parse(&text, &choices) {
-                        Ok(action) => {
-                            let switches_robot = matches!(action, Action::Robot(_));
-                            let reply = act(&mut live, action, &hello, &library);
-                            if switches_robot {
-                                robot = robot_name(&live);
+                    let reply = match protocol::parse(&text, &choices) {
+                        // Another robot: a new run, a new hello (for the followers too).
+                        Ok(Action::Robot(file)) => match walker.switch(file, scenario) {
+                            Ok(()) => {
+                                (hello, choices) = walker.hello(&library);
+                                broadcast.hello(&hello.to_string());
+                                robot = walker.robot();
+                                (curves, steps, history_at) =
+                                    (Curves::default(), Steps::default(), None);
+                                shown_before = walker.time();
+                                Some(with_number(&hello))
                             }
-                            if let Some(reply) = reply
-                                && ws.send_text(&reply).is_err()
-                            {
-                                return;
-                            }
-                        }
-                        Err(e) => {
-                            if ws.send_text(&error(&e)).is_err() {
-                                return;
-                            }
-                        }
+                            Err(e) => Some(error(&e)),
+                        },
+                        Ok(action) => match &mut walker {
+                            Walker::Point(live) => act(live, action, &hello, &library),
+                            Walker::Feet(feet) => feet.act(action).err().map(|e| error(&e)),
+                        },
+                        Err(e) => Some(error(&e)),
+                    };
+                    if let Some(reply) = reply
+                        && ws.send_text(&reply).is_err()
+                    {
+                        return;
                     }
                 }
                 Ok(Some(Message::Control)) => {
@@ -170,44 +318,60 @@ pub(crate) fn run(
             }
         }
         let now = Instant::now();
-        live.advance(now.duration_since(last).as_secs_f64());
+        walker.advance(now.duration_since(last).as_secs_f64());
         last = now;
-        let running = !live.settings.paused && live.outcome().is_none() && live.viewed().is_none();
-        pace.update(now, live.sim().time(), running);
+        pace.update(now, walker.time(), walker.running());
         if now >= next_frame {
-            if let Some(views) = curves.changed(&live) {
-                let text = views.to_string();
-                broadcast.retain("views", &text);
-                if ws.send_text(&text).is_err() {
-                    return;
+            let mut f = match &walker {
+                Walker::Point(live) => {
+                    if let Some(views) = curves.changed(live) {
+                        let text = views.to_string();
+                        broadcast.retain("views", &text);
+                        if ws.send_text(&text).is_err() {
+                            return;
+                        }
+                    }
+                    let viewed = live.viewed().map(|s| s.t.to_bits());
+                    let shown = live.view_time();
+                    // Back to live after a look back, or a new run (a reset, another robot, a
+                    // branch: the clock went back): the history that stands for late
+                    // followers is this run's, up to now.
+                    let restarted =
+                        viewed.is_none() && (history_at.is_some() || shown < shown_before);
+                    shown_before = shown;
+                    if restarted {
+                        let text = history(live).to_string();
+                        broadcast.retain("history", &text);
+                        if ws.send_text(&text).is_err() {
+                            return;
+                        }
+                        history_at = None;
+                    } else if viewed.is_some() && viewed != history_at && now >= next_history {
+                        let text = history(live).to_string();
+                        broadcast.retain("history", &text);
+                        if ws.send_text(&text).is_err() {
+                            return;
+                        }
+                        (history_at, next_history) = (viewed, now + HISTORY_EVERY);
+                    }
+                    frame(live, &mut steps)
                 }
-            }
-            let viewed = live.viewed().map(|s| s.t.to_bits());
-            let shown = live.view_time();
-            // Back to live after a look back, or a new run (a reset, another robot, a
-            // branch: the clock went back): the history that stands for late followers is
-            // this run's, up to now.
-            let restarted = viewed.is_none() && (history_at.is_some() || shown < shown_before);
-            shown_before = shown;
-            if restarted {
-                let text = history(&live).to_string();
-                broadcast.retain("history", &text);
-                if ws.send_text(&text).is_err() {
-                    return;
+                Walker::Feet(feet) => {
+                    // A new run (a reset, another gait): the late followers' history is its.
+                    let shown = feet.live.time();
+                    if shown < shown_before {
+                        broadcast.retain("history", &walker.history().to_string());
+                    }
+                    shown_before = shown;
+                    let mut f = feet.frame();
+                    f["fell"] = fell(feet.outcome());
+                    f
                 }
-                history_at = None;
-            } else if viewed.is_some() && viewed != history_at && now >= next_history {
-                let text = history(&live).to_string();
-                broadcast.retain("history", &text);
-                if ws.send_text(&text).is_err() {
-                    return;
-                }
-                (history_at, next_history) = (viewed, now + HISTORY_EVERY);
-            }
-            let mut f = frame(&live, &mut steps);
+            };
             f["followers"] = broadcast.followers().into();
             f["robot"] = robot.as_str().into();
-            f["realtime"] = pace.factor.into();
+            // Real time is the speed × asked for (a slow motion is not a slow server).
+            f["realtime"] = (pace.factor / walker.rate()).into();
             let text = f.to_string();
             broadcast.publish(&text);
             if ws.send_text(&text).is_err() {
@@ -381,11 +545,9 @@ fn act(live: &mut Live, action: Action, hello: &Value, library: &GaitLibrary) ->
         Action::Speed(speed) => live.request_speed(speed),
         Action::Gait(i) => live.request_gait(&library.files[i]),
         Action::Stride(mode) => live.set_stride(mode),
-        Action::Robot(file) => {
-            let mut scenario = live.current_scenario();
-            scenario.params = Some(file);
-            live.open(scenario);
-        }
+        Action::Rate(times) => live.settings.speed = times,
+        // Another robot is the session's ([`Walker::switch`]).
+        Action::Robot(_) => {}
         Action::Seek(t) => {
             live.set_paused(true);
             live.seek(t);
@@ -441,6 +603,7 @@ fn picture(plant: &Model, gait: &Gait, s: &Sample) -> Value {
         "contacts": contacts,
         "joints": [[k.stance_knee.x, k.stance_knee.y], [k.hip.x, k.hip.y], [k.swing_knee.x, k.swing_knee.y]],
         "grab": [com.x, com.y],
+        "hip": [k.hip.x, k.hip.y],
         "push": {"torso": [torso.x, torso.y], "hip": [hip.x, hip.y], "anchor": null},
         "fell": null,
         "sample": plotted(plant, gait, s),
@@ -542,6 +705,7 @@ fn frame(live: &Live, steps: &mut Steps) -> Value {
     f["controller"] = live.settings.controller.clone().into();
     f["mass"] = live.settings.torso_mass_scale.into();
     f["noise"] = live.settings.noise_percent.into();
+    f["rate"] = live.settings.speed.into();
     f["gait"] = live
         .settings
         .gait

@@ -562,6 +562,22 @@ impl FeetLive {
             None => self.gait.name.clone(),
         }
     }
+
+    /// The body the window draws (its bones, soles and discs over [`Points`]' layout) and
+    /// its points in the world (m) now: what the browser page draws (`serve/feet.rs`).
+    pub fn body_in_world(&self) -> (&Body, Vec<P2>) {
+        let swapped = self.stance_leg() == Leg::Two;
+        let points = self.geometry.points(&self.model, &self.q(), swapped);
+        (&self.body, points.into_iter().map(|p| self.world(p)).collect())
+    }
+
+    /// The torso's centre of mass and the hip in the world (m) now: where a push acts and
+    /// the mouse spring pulls ([`Self::push_points`]).
+    pub fn torso_com_and_hip(&self) -> (P2, P2) {
+        let q = self.q();
+        let com = self.model.tree.com(self.geometry.root, &q);
+        (self.world(com), self.world(self.model.tree.root_point(&q)))
+    }
 }
 
 impl Shown for FeetLive {

@@ -2,7 +2,7 @@
 //! is the only clock the picture depends on: the window advances it by wall-clock time
 //! (times the speed setting), the headless renderer by exactly 1/fps per frame.
 
-mod body;
+pub mod body;
 pub mod feet;
 mod headless;
 mod input;
@@ -12,7 +12,7 @@ mod palette;
 mod panel;
 mod plot;
 mod resources;
-mod scene;
+pub mod scene;
 mod stability;
 pub mod teach;
 pub mod twin;

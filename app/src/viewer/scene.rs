@@ -37,7 +37,7 @@ const PANEL_COLOR: Color = color(palette::PANEL);
 pub const GRF_SCALE: f32 = 0.0012;
 pub const PUSH_SCALE: f32 = 0.004;
 /// Longest arrow drawn (m); longer forces are drawn at this length.
-const MAX_ARROW: f32 = 1.2;
+pub const MAX_ARROW: f32 = 1.2;
 const LABEL_POOL: usize = 24;
 
 #[derive(Component)]
