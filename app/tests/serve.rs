@@ -676,3 +676,269 @@ fn a_tab_at_a_time_starts_there_paused_with_its_plots_and_teaching_views_filled(
         assert_eq!(tab.next("hello").err(), Some(1008));
     }
 }
+
+/// The frames of a tab until simulated time `t`, each checked by `check`.
+fn frames_until(
+    tab: &mut Tab,
+    t: f64,
+    mut check: impl FnMut(&serde_json::Value),
+) -> serde_json::Value {
+    loop {
+        let f = tab.next("frame").unwrap();
+        check(&f);
+        if f["t"].as_f64().unwrap() >= t {
+            return f;
+        }
+    }
+}
+
+/// A walker with feet in the browser (`walker serve --robot feet7`, book ch. 10): the hello
+/// names its gaits, the robots and the window's colours; every frame carries its seven bones
+/// and the feet's markers, the centre of pressure inside the support interval, both phases
+/// in a step; pause, speed ×, reset and the gait selector act; what is RABBIT's only is
+/// refused in one line, naming it; the robot selector switches the tab (and its followers)
+/// between RABBIT and the walkers with feet, and an unknown robot is an error.
+#[test]
+fn a_walker_with_feet_walks_in_the_page_and_the_robot_selector_switches_it() {
+    let server = Server::start(&["--robot", "feet7"]);
+    let mut tab = Tab::open(&server);
+    let hello = tab.next("hello").unwrap();
+    let id = hello["session"].as_u64().unwrap();
+    assert_eq!(hello["robot"], "feet7");
+    assert_eq!(
+        hello["robots"],
+        serde_json::json!(["feet7", "rabbit", "rabbit-feet"])
+    );
+    let gaits: Vec<&str> = hello["gaits"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g.as_str().unwrap())
+        .collect();
+    assert!(gaits.contains(&"feet7-0.8.json"), "{gaits:?}");
+    assert!(gaits.iter().all(|g| g.starts_with("feet7-")), "{gaits:?}");
+    // The window's colours of the support interval (walker_sim::picture::palette).
+    let palette = &hello["feet"]["palette"];
+    assert_eq!(
+        (palette["flat"].as_str(), palette["roll"].as_str()),
+        (Some("#ebad14"), Some("#9e38c7"))
+    );
+    assert!(
+        hello["feet"]["not_yet"]
+            .as_str()
+            .unwrap()
+            .contains("timeline")
+    );
+    assert!((hello["feet"]["sole"].as_f64().unwrap() - 0.16).abs() < 1e-9);
+
+    let mut phases = std::collections::BTreeSet::new();
+    let mut cops = 0;
+    let f = frames_until(&mut tab, 1.6, |f| {
+        assert_eq!(f["bones"].as_array().unwrap().len(), 7, "{f}");
+        assert_eq!(f["robot"], "feet7");
+        let ft = &f["feet"];
+        phases.insert(ft["phase"].as_str().unwrap().to_string());
+        let (x0, x1) = (
+            ft["support"][0].as_f64().unwrap(),
+            ft["support"][1].as_f64().unwrap(),
+        );
+        assert!(x1 - x0 > 0.05 && x1 - x0 < 0.161, "{ft}");
+        if let Some(cop) = ft["cop"].as_f64() {
+            cops += 1;
+            assert!(cop >= x0 - 1e-9 && cop <= x1 + 1e-9, "{ft}");
+            assert!(ft["force"][1].as_f64().unwrap() > 100.0, "{ft}");
+            assert!(ft["fri"].as_f64().unwrap().is_finite());
+            let s = &f["sample"];
+            assert_eq!(
+                (
+                    s["q"].as_array().unwrap().len(),
+                    s["u"].as_array().unwrap().len()
+                ),
+                (7, 6)
+            );
+        }
+    });
+    assert_eq!(phases.into_iter().collect::<Vec<_>>(), ["flat", "roll"]);
+    assert!(cops > 50, "{cops}");
+    // The 1.0 m/s gait: a step of it.
+    let ft = &f["feet"];
+    assert!(ft["step"].as_u64().unwrap() >= 2, "{ft}");
+    assert!((ft["speed"].as_f64().unwrap() - 1.0).abs() < 0.05, "{ft}");
+
+    // What a walker with feet cannot do yet: refused, naming it; checked first as ever.
+    for (message, needle) in [
+        (
+            r#"{"type":"mass","scale":2}"#,
+            "the torso mass: not yet for a robot with feet (robot `feet7`)",
+        ),
+        (
+            r#"{"type":"controller","name":"mpc"}"#,
+            "another controller: not yet",
+        ),
+        (r#"{"type":"seek","t":0.5}"#, "the timeline: not yet"),
+        (r#"{"type":"save"}"#, "save run: not yet"),
+        (
+            r#"{"type":"mass","scale":9}"#,
+            "torso mass scale must be in [0.5, 3]",
+        ),
+        (
+            r#"{"type":"gait","name":"hzd-0.8.json"}"#,
+            "no gait `hzd-0.8.json`",
+        ),
+        (
+            r#"{"type":"robot","name":"atlas"}"#,
+            "no robot `atlas` the simulator runs (robots: feet7, rabbit, rabbit-feet)",
+        ),
+    ] {
+        tab.send(message);
+        let e = tab.said("error");
+        assert!(e.contains(needle) && !e.contains('\n'), "{message}: {e}");
+    }
+    // Pause: the clock stays. Speed ×: a quarter of real time.
+    tab.send(r#"{"type":"pause","paused":true}"#);
+    let t0 = frames_until(&mut tab, 0.0, |_| {})["t"].as_f64().unwrap();
+    let paused = frames_until(&mut tab, 0.0, |_| {});
+    assert_eq!(paused["paused"], true);
+    std::thread::sleep(Duration::from_millis(200));
+    let later = frames_until(&mut tab, 0.0, |_| {});
+    assert_eq!(later["t"], paused["t"]);
+    assert!(later["t"].as_f64().unwrap() - t0 < 0.05);
+    tab.send(r#"{"type":"rate","scale":0.25}"#);
+    tab.send(r#"{"type":"pause","paused":false}"#);
+    let a = loop {
+        let f = tab.next("frame").unwrap();
+        if f["paused"] == false && f["rate"] == 0.25 {
+            break f;
+        }
+    };
+    // Frames as they come for 1.2 s (read as they come, none queued).
+    let wall = Instant::now();
+    let mut b = a.clone();
+    while wall.elapsed() < Duration::from_millis(1200) {
+        b = tab.next("frame").unwrap();
+    }
+    let ratio =
+        (b["t"].as_f64().unwrap() - a["t"].as_f64().unwrap()) / wall.elapsed().as_secs_f64();
+    assert!(ratio > 0.1 && ratio < 0.35, "simulated/wall {ratio}");
+    assert!(
+        (b["realtime"].as_f64().unwrap() - 1.0).abs() < 0.2,
+        "{}",
+        b["realtime"]
+    );
+    tab.send(r#"{"type":"rate","scale":1}"#);
+    // Another gait restarts the run on it.
+    tab.send(r#"{"type":"gait","name":"feet7-0.8.json"}"#);
+    let f = loop {
+        let f = tab.next("frame").unwrap();
+        if f["gait"] == "feet7-0.8" {
+            break f;
+        }
+    };
+    assert!(f["t"].as_f64().unwrap() < 0.1, "{}", f["t"]);
+    frames_until(&mut tab, 0.3, |_| {});
+    tab.send(r#"{"type":"reset"}"#);
+    let f = loop {
+        let f = tab.next("frame").unwrap();
+        if f["t"].as_f64().unwrap() < 0.2 {
+            break f;
+        }
+    };
+    assert_eq!(f["gait"], "feet7-0.8", "a reset keeps the gait");
+
+    // The robot selector: RABBIT, then rabbit-feet (its ankle 8 cm above its sole: four struts
+    // more), then feet7 again; a follower sees each switch.
+    let mut student = Tab::open_at(&server, &format!("/ws?follow={id}"));
+    assert_eq!(student.next("hello").unwrap()["robot"], "feet7");
+    tab.send(r#"{"type":"robot","name":"rabbit"}"#);
+    let h = tab.next("hello").unwrap();
+    assert_eq!(
+        (h["robot"].as_str(), h["session"].as_u64()),
+        (Some("rabbit"), Some(id))
+    );
+    assert_eq!(h["controllers"].as_array().unwrap().len(), 6);
+    assert!(h["feet"].is_null());
+    let f = tab.next("frame").unwrap();
+    assert_eq!(f["links"].as_array().unwrap().len(), 5);
+    assert!(f["feet"].is_null() && f["robot"] == "rabbit", "{f}");
+    assert_eq!(student.next("hello").unwrap()["robot"], "rabbit");
+    tab.send(r#"{"type":"mass","scale":2}"#);
+    while tab.next("frame").unwrap()["mass"] != 2.0 {}
+    tab.send(r#"{"type":"robot","name":"rabbit-feet"}"#);
+    assert_eq!(tab.next("hello").unwrap()["robot"], "rabbit-feet");
+    let f = tab.next("frame").unwrap();
+    assert_eq!(f["bones"].as_array().unwrap().len(), 11, "{f}");
+    assert_eq!(student.next("hello").unwrap()["robot"], "rabbit-feet");
+    tab.send(r#"{"type":"robot","name":"feet7"}"#);
+    assert_eq!(tab.next("hello").unwrap()["robot"], "feet7");
+    assert_eq!(
+        tab.next("frame").unwrap()["bones"]
+            .as_array()
+            .unwrap()
+            .len(),
+        7
+    );
+}
+
+/// The same messages give the same frames: two tabs at `?at=T` of a walker with feet get
+/// the same paused frame and the same history; a scenario whose robot is `feet7` pushes
+/// every run (`assets/scenarios/feet7-push.toml`: 100 N from mid-step of its second step); a
+/// scenario of RABBIT's given with `--robot feet7` is refused, naming its fields.
+#[test]
+fn a_walker_with_feet_is_deterministic_and_takes_its_scenario() {
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/scenarios/feet7-push.toml"
+    );
+    let server = Server::start(&["--scenario", scenario]);
+    let open = || {
+        let mut tab = Tab::open_at(&server, "/ws?at=0.85");
+        assert_eq!(tab.next("hello").unwrap()["robot"], "feet7");
+        let history = tab.next("history").unwrap();
+        let frame = tab.next("frame").unwrap();
+        (history, frame)
+    };
+    let (history, frame) = open();
+    assert_eq!(open(), (history.clone(), frame.clone()), "the same frame");
+    assert_eq!(frame["paused"], true);
+    assert!(
+        (frame["t"].as_f64().unwrap() - 0.85).abs() < 2e-3,
+        "{}",
+        frame["t"]
+    );
+    let samples = history["samples"].as_array().unwrap();
+    // 60 a second, ending at the frame's sample.
+    assert!((48..=53).contains(&samples.len()), "{}", samples.len());
+    assert_eq!(samples.last(), Some(&frame["sample"]));
+    // The push, 100 N forward on the torso, drawn where it acts.
+    assert_eq!(
+        frame["push"]["torso"],
+        serde_json::json!([100.0, 0.0]),
+        "{frame}"
+    );
+    assert_eq!(frame["feet"]["step"], 1);
+
+    let heavy = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/scenarios/heavy-torso.toml"
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_walker"))
+        .args([
+            "serve",
+            "--bind",
+            "127.0.0.1:0",
+            "--robot",
+            "feet7",
+            "--scenario",
+            heavy,
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("torso_mass_scale")
+            && err.contains("not yet for a robot with feet")
+            && err.trim().lines().count() == 1,
+        "{err}"
+    );
+}

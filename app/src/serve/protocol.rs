@@ -340,7 +340,10 @@ mod tests {
                 r#"{"type":"robot","name":"atlas"}"#,
                 "no robot `atlas` the simulator runs (robots: rabbit, feet7)",
             ),
-            (r#"{"type":"rate","scale":0}"#, "speed × must be in [0.1, 4]"),
+            (
+                r#"{"type":"rate","scale":0}"#,
+                "speed × must be in [0.1, 4]",
+            ),
             (r#"{"type":"rate","scale":"fast"}"#, "bad message"),
             (
                 r#"{"type":"robot","name":"../../etc/passwd"}"#,

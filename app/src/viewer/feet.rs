@@ -568,7 +568,10 @@ impl FeetLive {
     pub fn body_in_world(&self) -> (&Body, Vec<P2>) {
         let swapped = self.stance_leg() == Leg::Two;
         let points = self.geometry.points(&self.model, &self.q(), swapped);
-        (&self.body, points.into_iter().map(|p| self.world(p)).collect())
+        (
+            &self.body,
+            points.into_iter().map(|p| self.world(p)).collect(),
+        )
     }
 
     /// The torso's centre of mass and the hip in the world (m) now: where a push acts and
