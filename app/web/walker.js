@@ -414,7 +414,7 @@ function plots() {
     ["plot-torques", "torques (N·m)", (s) => s.u, hello ? hello.limits : null],
     ["plot-friction", "|F_T / F_N|", (s) => [s.ratio], [0.6]],
     // A walker with feet: where the centre of pressure and the FRI are on the sole.
-    feet ? ["plot-steps", "CoP, FRI (m from the toe)", (s) => [s.cop, Math.max(-1, Math.min(1, s.fri))], null,
+    feet ? ["plot-steps", "CoP, FRI (m)", (s) => [s.cop, Math.max(-1, Math.min(1, s.fri))], null,
       [feet.palette.cop, feet.palette.fri]]
       : ["plot-steps", "step", (s) => [s.step], null],
   ];
@@ -425,7 +425,7 @@ function plots() {
     if (limits) for (const l of limits) { hi = Math.max(hi, l); lo = Math.min(lo, id === "plot-friction" ? 0 : -l); }
     // The sole, heel to toe, in view.
     if (id === "plot-steps" && feet) { lo = Math.min(lo, -feet.sole); hi = Math.max(hi, 0); }
-    const p = chart(id, title, [], tr, [lo, hi]);
+    const p = chart(id, title, colors ? [["CoP", colors[0]], ["FRI", colors[1]]] : [], tr, [lo, hi]);
     if (limits) for (const l of limits) for (const v of id === "plot-friction" ? [l] : [l, -l]) p.path([[tr[0], v], [tr[1], v]], "#bbb", [4, 4], 1);
     if (id === "plot-steps" && feet) for (const v of [0, -feet.sole]) p.path([[tr[0], v], [tr[1], v]], "#bbb", [4, 4], 1);
     for (let k = 0; k < values[0].length; k++) p.path(shown.map((s, i) => [s.t, values[i][k]]), (colors || COLORS)[k % COLORS.length]);
