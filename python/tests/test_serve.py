@@ -1,8 +1,10 @@
 """`walker serve` in a real browser (Debian's Chromium and ChromeDriver, which `scripts/test`
 installs; nothing is downloaded): the page opens and the walker walks, a drag on the torso
 pushes it until it falls and the banner gives the reason, the mass slider reaches the
-session, the saved run replays in the CLI to the same fall tick, and the exported HTML plays
-the run offline, with its scrub bar and plots."""
+session, the saved run replays in the CLI to the same fall tick, the exported HTML plays
+the run offline, with its scrub bar and plots, and the robot selector switches the tab to a
+walker with feet (its bones, support interval and centre of pressure in the window's
+colours, RABBIT's own controls greyed out) and back."""
 
 import json
 import pathlib
@@ -163,3 +165,46 @@ def test_the_teaching_views_plot_the_session_and_a_tab_can_start_paused_at_a_tim
     # A new step's balance appears as the walker walks on.
     step = browser.execute_script("return frame.steps.account.step")
     assert wait(browser, "return frame.steps.account.step > arguments[0]", step, timeout=30)
+
+
+def test_the_robot_selector_switches_the_tab_to_a_walker_with_feet_and_back(server, browser):
+    from selenium.webdriver.support.ui import Select
+
+    browser.get(f"http://{server}/")
+    wait(browser, "return frame && frame.links.length === 5")
+    Select(browser.find_element(By.ID, "robot")).select_by_value("feet7")
+    # Its bones and markers, its panel; RABBIT's own controls greyed out, with the reason.
+    assert wait(browser, "return frame && frame.feet && frame.bones.length") == 7
+    assert browser.find_element(By.ID, "feet-panel").is_displayed()
+    for control in ["controller", "mass", "noise", "timeline", "save", "export", "teach-on"]:
+        assert not browser.find_element(By.ID, control).is_enabled(), control
+    assert "not yet" not in browser.find_element(By.ID, "note").text
+    assert "RABBIT's only" in browser.find_element(By.ID, "note").text
+    # The support interval is drawn in its phase's colour (the window's), the centre of
+    # pressure in its own.
+    colour_pixels = (
+        "const hex = (h) => [1, 3, 5].map((i) => parseInt(h.slice(i, i + 2), 16));"
+        "const d = ctx.getImageData(0, 0, scene.width, scene.height).data;"
+        "const want = hex(arguments[0]); let n = 0;"
+        "for (let i = 0; i < d.length; i += 4)"
+        "  if (Math.abs(d[i] - want[0]) + Math.abs(d[i + 1] - want[1]) + Math.abs(d[i + 2] - want[2]) < 6) n++;"
+        "return n;"
+    )
+    palette = browser.execute_script("return hello.feet.palette")
+    browser.find_element(By.ID, "pause").click()
+    phase = wait(browser, "return frame.paused && frame.feet.phase")
+    assert browser.execute_script(colour_pixels, palette[phase]) > 100, phase
+    assert browser.execute_script(colour_pixels, palette["cop"]) > 50
+    browser.find_element(By.ID, "pause").click()
+    # The gait selector restarts the run on another gait; speed × reaches the session.
+    Select(browser.find_element(By.ID, "gait")).select_by_value("feet7-0.8.json")
+    assert wait(browser, "return frame.gait === 'feet7-0.8' && frame.t < 0.5")
+    rate = browser.find_element(By.ID, "rate")
+    rate.click()
+    rate.send_keys(Keys.END)
+    assert wait(browser, "return frame.rate > 3.9 && frame.rate") == pytest.approx(3.98, abs=0.02)
+    # Back to RABBIT: its links and its controls again.
+    Select(browser.find_element(By.ID, "robot")).select_by_value("rabbit")
+    assert wait(browser, "return frame && !frame.feet && frame.links.length") == 5
+    assert browser.find_element(By.ID, "mass").is_enabled()
+    assert not browser.find_element(By.ID, "feet-panel").is_displayed()

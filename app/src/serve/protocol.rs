@@ -7,9 +7,11 @@
 //! reply, and a client that keeps flooding is disconnected.
 //!
 //! Server → page: `hello` (the choices: controllers, library speeds, stride layers, the
-//! sliders' ranges and the torque limits), then a `frame` about 60 times a second (the
-//! skeleton as links and contact points, the push, the fall, the clock, the latest sample for
-//! the plots), `recording` (the run as a scenario file, on `save`), and `error`.
+//! sliders' ranges and the torque limits; for a walker with feet its gaits, the window's
+//! colours and what is not yet for it, `serve/feet.rs`), again after a robot switch, then a
+//! `frame` about 60 times a second (the skeleton as links and contact points, or a walker
+//! with feet's bones and markers; the push, the fall, the clock, the latest sample for the
+//! plots), `recording` (the run as a scenario file, on `save`), and `error`.
 
 use crate::viewer::live::{MASS_SCALE_RANGE, NOISE_RANGE, SPEED_RANGE};
 use serde::Deserialize;
