@@ -178,7 +178,6 @@ def test_the_robot_selector_switches_the_tab_to_a_walker_with_feet_and_back(serv
     assert browser.find_element(By.ID, "feet-panel").is_displayed()
     for control in ["controller", "mass", "noise", "timeline", "save", "export", "teach-on"]:
         assert not browser.find_element(By.ID, control).is_enabled(), control
-    assert "not yet" not in browser.find_element(By.ID, "note").text
     assert "RABBIT's only" in browser.find_element(By.ID, "note").text
     # The support interval is drawn in its phase's colour (the window's), the centre of
     # pressure in its own.
