@@ -30,11 +30,10 @@ pub const NOT_YET: &str = "A walker with feet runs its gait's controller (book c
 const PUSH_N: f64 = 40.0;
 const PUSH_S: f64 = 0.2;
 
-/// A tab's walker with feet: the run, its robot's name, and the mouse spring's anchor.
+/// A tab's walker with feet: the run and its robot's name.
 pub struct FeetSession {
     pub live: FeetLive,
     pub robot: String,
-    anchor: Option<Vec2>,
 }
 
 impl FeetSession {
@@ -49,11 +48,7 @@ impl FeetSession {
             .file_stem()
             .and_then(|n| n.to_str())
             .map_or_else(|| live.model.name.clone(), str::to_string);
-        Ok(FeetSession {
-            live,
-            robot,
-            anchor: None,
-        })
+        Ok(FeetSession { live, robot })
     }
 
     /// What a page may choose for this robot: RABBIT's library speeds (so that such a message
@@ -135,9 +130,9 @@ impl FeetSession {
             ))
         };
         match action {
-            Action::Drag(anchor) => self.drag(Some(anchor)),
-            Action::Release => self.drag(None),
-            Action::Push => push_now(&mut self.live, Vec2::new(PUSH_N, 0.0), PUSH_S),
+            Action::Drag(anchor) => self.live.set_drag(Some(anchor)),
+            Action::Release => self.live.set_drag(None),
+            Action::Push => self.live.push_now(Vec2::new(PUSH_N, 0.0), PUSH_S),
             Action::Pause(paused) => self.live.paused = paused,
             Action::Reset => self.live.reset_to(None),
             Action::Rate(times) => self.live.speed = times,
@@ -159,11 +154,6 @@ impl FeetSession {
             Some(e) => Err(e),
             None => Ok(()),
         }
-    }
-
-    fn drag(&mut self, anchor: Option<Vec2>) {
-        self.anchor = anchor;
-        set_drag(&mut self.live, anchor);
     }
 
     /// What the page draws now: the body's bones (ends, radius, part) and discs, the support
@@ -216,7 +206,7 @@ impl FeetSession {
             "push": {
                 "torso": [push.torso.x, push.torso.y],
                 "hip": [push.hip.x, push.hip.y],
-                "anchor": self.anchor.map(|a| [a.x, a.y]),
+                "anchor": self.live.drag_anchor.map(|a| [a.x, a.y]),
             },
             "feet": {
                 "phase": live.sim.phase().as_str(),
@@ -262,22 +252,6 @@ impl FeetSession {
     pub fn outcome(&self) -> Option<Outcome> {
         self.live.outcome()
     }
-}
-
-/// The push button for a walker with feet: `force` (N) on the torso for `duration` (s).
-///
-/// NOT WIRED YET: a no-op until `FeetLive::push_now(force, duration)` is in this branch (the
-/// lead adds it); then this body is `live.push_now(force, duration)`.
-fn push_now(live: &mut FeetLive, force: Vec2, duration: f64) {
-    let _ = (live, force, duration);
-}
-
-/// The mouse spring for a walker with feet: its anchor (world, m), `None` released.
-///
-/// NOT WIRED YET: a no-op until `FeetLive::set_drag(anchor)` is in this branch (the lead adds
-/// it); then this body is `live.set_drag(anchor)`.
-fn set_drag(live: &mut FeetLive, anchor: Option<Vec2>) {
-    let _ = (live, anchor);
 }
 
 /// What the plots show of one period: the angles (the stance sole's last), the torques, the
