@@ -303,7 +303,7 @@ fn the_zero_dynamics_views_draw_the_hzd_and_the_walk_converges_onto_it() {
         worst < 2e-3,
         "the settled walk is {worst:.3} of ζ* off the HZD orbit"
     );
-    let web = cobweb(&zd, zeta[0], 100);
+    let web = cobweb(|z| zd.rho(z), zeta[0], 100);
     let end = web.last().unwrap();
     assert!(
         (end[0] - z_star).abs() < 1e-9 && (end[1] - z_star).abs() < 1e-9,
