@@ -9,6 +9,7 @@ mod arrays;
 mod convert;
 mod episode;
 mod feet;
+mod feet_run;
 mod model;
 mod render;
 mod robot;
@@ -23,6 +24,7 @@ fn _walker(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::RobotTree>()?;
     m.add_class::<scenario::Scenario>()?;
     m.add_class::<scenario::RunResult>()?;
+    m.add_class::<feet_run::FeetRunResult>()?;
     m.add_class::<episode::Episode>()?;
     m.add_function(wrap_pyfunction!(scenario::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(analyses::zero_dynamics, m)?)?;

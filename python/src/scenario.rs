@@ -265,14 +265,15 @@ impl RunResult {
 }
 
 /// Runs `scenario` (a `Scenario`, a path or a dict; `fields` laid over it) to its end, as
-/// `walker simulate` does, and returns its report and samples.
+/// `walker simulate` does, and returns its report and samples: a `RunResult`, or a
+/// `FeetRunResult` for a robot with feet (`robot = "feet7"`).
 #[pyfunction]
 #[pyo3(signature = (scenario = None, /, **fields))]
 pub fn simulate(
     py: Python<'_>,
     scenario: Option<&Bound<'_, PyAny>>,
     fields: Option<&Bound<'_, PyDict>>,
-) -> PyResult<RunResult> {
+) -> PyResult<Py<PyAny>> {
     let mut spec = scenario_arg(scenario)?;
     if let Some(f) = fields.filter(|f| !f.is_empty()) {
         spec = with_fields(&spec, f)?;
@@ -282,12 +283,8 @@ pub fn simulate(
     if let Some(model) = walker_sim::feet::footed_robot(spec.params.as_deref())
         .map_err(|e| PyValueError::new_err(e.to_string()))?
     {
-        return Err(PyValueError::new_err(format!(
-            "walker.simulate runs the five-link walker's scenarios; robot `{}` has feet: \
-             `walker simulate --scenario FILE --json` runs it, walker.Model(\"{}\") has its \
-             dynamics",
-            model.name, model.name
-        )));
+        let run = crate::feet_run::simulate(py, &model, &spec)?;
+        return Ok(Bound::new(py, run)?.into_any().unbind());
     }
     let run = py
         .detach(|| walker_sim::run::run(&spec))
@@ -311,7 +308,7 @@ pub fn simulate(
             .into_any()
             .unbind()
     };
-    Ok(RunResult {
+    let result = RunResult {
         report: to_python(py, &run.report())?.unbind(),
         t: column(&|s| s.t),
         q: matrix(5, &|s| s.state.q.as_slice().to_vec()),
@@ -342,7 +339,8 @@ pub fn simulate(
             .into_pyarray(py)
             .into_any()
             .unbind(),
-    })
+    };
+    Ok(Bound::new(py, result)?.into_any().unbind())
 }
 
 /// Leg 1 or 2 (thesis Fig. 2.1: leg 1 is the stance leg of step 0).

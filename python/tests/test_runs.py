@@ -5,6 +5,7 @@ and its arrays are the run's samples."""
 import json
 import pathlib
 import subprocess
+import tomllib
 
 import numpy as np
 import pytest
@@ -12,10 +13,11 @@ import pytest
 import walker
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-# The five-link walker's scenarios (a walker with feet runs from the command line:
-# test_a_scenario_of_a_walker_with_feet_is_refused_clearly).
+# The five-link walker's scenarios (those of a walker with feet: FEET_SCENARIOS).
 SCENARIOS = sorted(
-    p for p in (ROOT / "assets" / "scenarios").glob("*.toml") if 'robot = "feet7"' not in p.read_text()
+    p
+    for p in (ROOT / "assets" / "scenarios").glob("*.toml")
+    if "feet" not in tomllib.loads(p.read_text()).get("robot", "rabbit")
 )
 TIMING = "controller_tick_us"
 
@@ -35,9 +37,38 @@ def test_simulate_gives_the_command_lines_report(walker_bin, path):
     assert ours == theirs
 
 
-def test_a_scenario_of_a_walker_with_feet_is_refused_clearly():
-    with pytest.raises(ValueError, match="robot `feet7` has feet"):
-        walker.simulate(str(ROOT / "assets" / "scenarios" / "feet7-push.toml"))
+FEET_SCENARIOS = sorted(p for p in (ROOT / "assets" / "scenarios").glob("*.toml") if p not in SCENARIOS)
+
+
+@pytest.mark.parametrize("path", FEET_SCENARIOS, ids=lambda p: p.stem)
+def test_simulate_of_a_walker_with_feet_gives_the_command_lines_report(walker_bin, path):
+    rel = str(path.relative_to(ROOT))
+    run = walker.simulate(rel)
+    assert isinstance(run, walker.FeetRunResult)
+    assert run.report == cli_json(walker_bin, "simulate", "--scenario", rel)
+    # The arrays are the run's samples: seven coordinates, six torques, the stance foot's
+    # centre of pressure on its sole, the roll where the steps have one, every step.
+    n = len(run.t)
+    assert run.q.shape == run.dq.shape == (n, 7) and run.u.shape == (n, 6)
+    assert np.all(np.diff(run.t) > 0) and np.isfinite(run.q).all()
+    r = run.report
+    rolls = any(f < t - 1e-9 for f, t in zip(r["flat_times"], r["step_times"]))
+    assert run.rolling.any() == rolls and not run.rolling.all()
+    assert set(np.unique(run.step)) == set(range(run.report["steps"] + (run.outcome == "fell")))
+    assert (run.cop <= 1e-9).all() and (run.force[:, 1] > 0).all()
+    assert np.abs(run.u).max() == pytest.approx(run.report["max_torque"], rel=1e-12)
+
+
+def test_a_walker_with_feet_takes_fields_and_refuses_what_it_does_not_run():
+    shoved = str(ROOT / "assets" / "scenarios" / "feet7-push.toml")
+    pushed, calm = walker.simulate(shoved), walker.simulate(shoved, push=[])
+    # 0.2 s at 1 kHz: 200 periods, or 201 as the summed clock rounds.
+    assert (pushed.push[:, 0] == 100.0).sum() in (200, 201) and not calm.push.any()
+    assert pushed.report["step_times"] != calm.report["step_times"]
+    with pytest.raises(ValueError, match="noise_percent not yet for a robot with feet"):
+        walker.simulate(shoved, noise_percent=5.0)
+    with pytest.raises(ValueError, match="steps must be in 1..=1000"):
+        walker.simulate(shoved, steps=5000)
 
 
 def test_the_arrays_are_the_samples():

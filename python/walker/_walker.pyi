@@ -106,6 +106,25 @@ class RunResult:
     def outcome(self) -> str: ...
     def dataframe(self, library: Literal["pandas", "polars"] = "pandas") -> Any: ...
 
+class FeetRunResult:
+    """One finished run of a walker with feet (``robot = "feet7"``): its report and its 1 kHz
+    samples (seven coordinates, six torques)."""
+
+    report: dict[str, Any]
+    t: Array
+    q: Array
+    dq: Array
+    u: Array
+    force: Array
+    cop: Array
+    fri: Array
+    rolling: npt.NDArray[np.bool_]
+    step: npt.NDArray[np.int64]
+    stance_x: Array
+    push: Array
+    @property
+    def outcome(self) -> str: ...
+
 class Episode:
     """A run stepped tick by tick (1 kHz), for learning code."""
 
@@ -131,7 +150,7 @@ class Episode:
     @property
     def fall(self) -> tuple[int, float] | None: ...
 
-def simulate(scenario: Scenario | PathArg | dict[str, Any] | None = None, /, **fields: Any) -> RunResult: ...
+def simulate(scenario: Scenario | PathArg | dict[str, Any] | None = None, /, **fields: Any) -> RunResult | FeetRunResult: ...
 def zero_dynamics(gait: PathArg | None = None, params: PathArg | None = None) -> dict[str, Any]: ...
 def poincare(controller: str = "ctpd", torso_mass_scale: float = 1.0, gait: PathArg | None = None, params: PathArg | None = None, method: Literal["variational", "stencil", "both"] = "variational") -> dict[str, Any]: ...
 def basin(scenario: Scenario | PathArg | dict[str, Any] | None = None, nx: int = 21, ny: int = 21, q5_range: tuple[float, float] = (-0.2, 0.2), dq5dot_range: tuple[float, float] = (-1.5, 1.5), steps: int = 6) -> dict[str, Any]: ...

@@ -205,6 +205,43 @@ pub fn run(model: &Feet, gait: &FeetGait, steps: usize, scale: f64) -> Result<Fe
     run_pushed(model, gait, steps, scale, &[])
 }
 
+/// Runs `scenario` (from `origin`, for messages: its file, or "the scenario") on the walker
+/// with feet `model`, as `walker simulate --scenario` and `walker.simulate` do: its gait
+/// (or the robot's shipped one) from the orbit, its steps (1 to 1000), its pushes; a field
+/// a walker with feet does not run is refused by name.
+pub fn run_scenario(
+    model: &Feet,
+    scenario: &crate::control::Scenario,
+    origin: &str,
+) -> Result<FeetRun> {
+    let fields = unsupported(scenario);
+    if !fields.is_empty() {
+        return Err(Error::Input(format!(
+            "{origin}: {} not yet for a robot with feet (robot `{}`: robot, gait, steps and \
+             [[push]] are)",
+            fields.join(", "),
+            model.name
+        )));
+    }
+    let steps = scenario.steps;
+    if steps == 0 || steps > 1000 {
+        return Err(Error::Input(format!(
+            "{origin}: steps must be in 1..=1000 for a robot with feet (got {steps})"
+        )));
+    }
+    if scenario
+        .push
+        .iter()
+        .any(|p| !(p.force.is_finite() && p.vertical.is_finite()) || p.force.abs() > 1e4)
+    {
+        return Err(Error::Input(format!(
+            "{origin}: a push must be a finite force of at most 10000 N"
+        )));
+    }
+    let gait = load_gait(model, scenario.gait.as_deref())?;
+    run_pushed(model, &gait, steps, 1.0, &scenario.push)
+}
+
 /// The fields of `scenario` a walker with feet does not run (yet): everything but its
 /// robot, gait, steps, pushes, name and description (and friction, always enforced with
 /// feet). Named as the scenario file names them.

@@ -110,42 +110,35 @@ fn simulate_feet(
             model.name
         );
     }
-    if let Some(s) = scenario {
-        let fields = walker_sim::feet::unsupported(s);
-        if !fields.is_empty() {
-            bail!(
-                "{}: {} not yet for a robot with feet (robot `{}`: robot, gait, steps and \
-                 [[push]] are)",
-                a.run
-                    .scenario
-                    .as_deref()
-                    .map_or("the scenario".into(), |p| p.display().to_string()),
-                fields.join(", "),
-                model.name
-            );
-        }
-    }
     if a.run.push_step_without_push() {
         bail!("--push-step needs --push");
     }
-    let steps = a.run.steps.or(scenario.map(|s| s.steps)).unwrap_or(10);
-    if steps == 0 || steps > 1000 {
-        bail!("--steps must be in 1..=1000 for a robot with feet (got {steps})");
-    }
-    let gait_path = a.run.gait.clone().or(scenario.and_then(|s| s.gait.clone()));
-    let gait = walker_sim::feet::load_gait(model, gait_path.as_deref())?;
-    // The flags' pushes are in the scenario already (`RunArgs::scenario`).
-    let pushes = match scenario {
-        Some(s) => s.push.clone(),
-        None => a.run.push_flags(),
+    // The flags (--gait, --steps, --push) are in the scenario already (`RunArgs::scenario`).
+    let run = match scenario {
+        Some(s) => {
+            let origin = a
+                .run
+                .scenario
+                .as_deref()
+                .map_or("the scenario".into(), |p| p.display().to_string());
+            walker_sim::feet::run_scenario(model, s, &origin)?
+        }
+        None => {
+            let steps = a.run.steps.unwrap_or(10);
+            if steps == 0 || steps > 1000 {
+                bail!("--steps must be in 1..=1000 for a robot with feet (got {steps})");
+            }
+            let gait = walker_sim::feet::load_gait(model, a.run.gait.as_deref())?;
+            let pushes = a.run.push_flags();
+            if pushes
+                .iter()
+                .any(|p| !p.force.is_finite() || p.force.abs() > 1e4)
+            {
+                bail!("--push must be a finite force of at most 10000 N");
+            }
+            walker_sim::feet::run_pushed(model, &gait, steps, 1.0, &pushes)?
+        }
     };
-    if pushes
-        .iter()
-        .any(|p| !p.force.is_finite() || p.force.abs() > 1e4)
-    {
-        bail!("--push must be a finite force of at most 10000 N");
-    }
-    let run = walker_sim::feet::run_pushed(model, &gait, steps, 1.0, &pushes)?;
     if a.json {
         writeln!(out, "{}", serde_json::to_string_pretty(&run.report)?)?;
     } else {
