@@ -1,21 +1,54 @@
 //! The analytic plant against its rapier2d multibody twins, each metric with its tolerance and
 //! the reason for it (`walker crosscheck`).
 
+use crate::error::{Error, Result};
 use crate::report::SCHEMA_VERSION;
 use serde::Serialize;
 use std::fmt;
-use walker_physics::Model;
+use std::path::Path;
+use walker_physics::robot::{self, Robot};
+use walker_physics::{Model, Params};
+use walker_twin::footed::Skeleton;
 use walker_twin::metric::Metric;
 
 /// Runs every check on RABBIT (`quick`: 100 random states instead of 1000 for the
 /// instantaneous one).
 pub fn crosscheck(quick: bool) -> CrosscheckReport {
-    let metrics: Vec<MetricReport> = walker_twin::crosscheck::run(&Model::rabbit(), quick)
-        .iter()
-        .map(MetricReport::from)
-        .collect();
+    report("rabbit", walker_twin::crosscheck::run(&Model::rabbit(), quick))
+}
+
+/// Runs every check on a robot (`walker crosscheck --robot NAME|FILE`; none: RABBIT): a
+/// five-link robot or parameter file gets RABBIT's checks on its parameters, a walker with feet
+/// those of [`walker_twin::crosscheck::run_feet`] on its shipped gait
+/// ([`crate::feet::load_gait`]), from the gait's orbit (`quick`: 100 random states and 5
+/// steps, not 1000 and 10).
+pub fn crosscheck_robot(path: Option<&Path>, quick: bool) -> Result<CrosscheckReport> {
+    let Some(path) = path else {
+        return Ok(crosscheck(quick));
+    };
+    if let Some(model) = crate::feet::footed(path)? {
+        let file = if robot::is_name(&path.to_string_lossy()) && !path.is_file() {
+            robot::find(&path.to_string_lossy())
+        } else {
+            path.to_path_buf()
+        };
+        let sk = Skeleton::new(&Robot::load(&file)?)
+            .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
+        let gait = crate::feet::load_gait(&model, None)?;
+        let orbit = crate::feet::orbit(&model, &gait)?;
+        let metrics = walker_twin::crosscheck::run_feet(&sk, &gait, &orbit.x_plus, quick);
+        return Ok(report(&model.name, metrics));
+    }
+    let params: Params = robot::load_params(Some(path))?;
+    let name = path.file_stem().map_or("robot".into(), |s| s.to_string_lossy());
+    Ok(report(&name, walker_twin::crosscheck::run(&Model::new(params)?, quick)))
+}
+
+fn report(robot: &str, metrics: Vec<Metric>) -> CrosscheckReport {
+    let metrics: Vec<MetricReport> = metrics.iter().map(MetricReport::from).collect();
     CrosscheckReport {
         schema_version: SCHEMA_VERSION,
+        robot: robot.into(),
         failed: metrics.iter().filter(|m| !m.passed).count(),
         metrics,
     }
@@ -50,6 +83,8 @@ impl From<&Metric> for MetricReport {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CrosscheckReport {
     pub schema_version: u32,
+    /// The robot checked (`rabbit` by default).
+    pub robot: String,
     pub metrics: Vec<MetricReport>,
     /// How many metrics are outside their tolerance.
     pub failed: usize,

@@ -120,7 +120,7 @@ pub fn load_gait(model: &Feet, gait: Option<&Path>) -> Result<FeetGait> {
 }
 
 /// The gait's periodic orbit, if it has one the robot can walk (every momentum positive).
-fn orbit(model: &Feet, gait: &FeetGait) -> Result<Orbit> {
+pub fn orbit(model: &Feet, gait: &FeetGait) -> Result<Orbit> {
     match Orbit::new(model, gait, 200) {
         Some(o) if o.exists => Ok(o),
         Some(_) => Err(analysis(&format!(
@@ -196,7 +196,7 @@ pub struct FeetRun {
 
 /// The controller a gait runs under.
 pub fn controller(model: &Feet, gait: &FeetGait) -> FeetHzd {
-    FeetHzd::new(model.clone(), gait.clone(), 20.0)
+    FeetHzd::new(model.clone(), gait.clone(), FeetHzd::OMEGA)
 }
 
 /// Runs `steps` steps from the gait's orbit, its velocities scaled by `scale` (1: on the

@@ -64,9 +64,9 @@ pub fn state_from_absolute(th: &[f64; 5], w: &[f64; 5]) -> State {
 }
 
 /// The generalised coordinates of a multibody in dof order: a free root's x, y and angle, then
-/// one angle per revolute joint.
-pub fn coordinates<const N: usize>(mb: &Multibody) -> [f64; N] {
-    let mut r = [0.0; N];
+/// one angle per revolute joint (a welded link has none).
+pub fn coordinates(mb: &Multibody) -> Vec<f64> {
+    let mut r = vec![0.0; mb.ndofs()];
     for link in mb.links() {
         let (c, id) = (link.joint().coords(), link.assembly_id());
         match link.joint().ndofs() {
@@ -80,18 +80,18 @@ pub fn coordinates<const N: usize>(mb: &Multibody) -> [f64; N] {
 
 /// Puts the multibody holding `joint` at coordinates `target` and velocities `rates` (dof
 /// order), and moves its link bodies there.
-pub fn place<const N: usize>(
+pub fn place(
     world: &mut PhysicsWorld,
     joint: MultibodyJointHandle,
-    target: &[f64; N],
-    rates: &[f64; N],
+    target: &[f64],
+    rates: &[f64],
 ) {
     let (mb, _) = world
         .multibody_joints
         .get_mut(joint)
         .expect("the walker's multibody");
-    let current: [f64; N] = coordinates(mb);
-    let disp: Vec<f64> = (0..N).map(|i| target[i] - current[i]).collect();
+    let current = coordinates(mb);
+    let disp: Vec<f64> = target.iter().zip(&current).map(|(t, c)| t - c).collect();
     mb.apply_displacements(&disp);
     mb.generalized_velocity_mut().copy_from_slice(rates);
     mb.forward_kinematics(&world.bodies, false);
@@ -99,16 +99,42 @@ pub fn place<const N: usize>(
 }
 
 /// The coordinates and velocities of the multibody holding `joint` (dof order).
-pub fn read<const N: usize>(
-    world: &PhysicsWorld,
-    joint: MultibodyJointHandle,
-) -> ([f64; N], [f64; N]) {
+pub fn read_all(world: &PhysicsWorld, joint: MultibodyJointHandle) -> (Vec<f64>, Vec<f64>) {
     let (mb, _) = world
         .multibody_joints
         .get(joint)
         .expect("the walker's multibody");
-    let v = mb.generalized_velocity();
-    (coordinates(mb), std::array::from_fn(|i| v[i]))
+    (coordinates(mb), mb.generalized_velocity().iter().copied().collect())
+}
+
+/// [`read_all`] of a multibody of `N` dofs.
+pub fn read<const N: usize>(
+    world: &PhysicsWorld,
+    joint: MultibodyJointHandle,
+) -> ([f64; N], [f64; N]) {
+    let (c, v) = read_all(world, joint);
+    (std::array::from_fn(|i| c[i]), std::array::from_fn(|i| v[i]))
+}
+
+/// Torques in equal and opposite pairs: each `(child, parent, u)` adds `u` to the body of link
+/// `child` and `−u` to that of `parent` (indices into `bodies`), so that the pair's work is `u`
+/// times the joint's relative rate. Replaces the bodies' previous torques.
+pub fn apply_pair_torques(
+    set: &mut RigidBodySet,
+    bodies: &[RigidBodyHandle],
+    pairs: impl IntoIterator<Item = (usize, usize, f64)>,
+) {
+    let mut torque = vec![0.0; bodies.len()];
+    for (child, parent, u) in pairs {
+        torque[child] += u;
+        torque[parent] -= u;
+    }
+    for (handle, t) in bodies.iter().zip(torque) {
+        if let Some(b) = set.get_mut(*handle) {
+            b.reset_torques(true);
+            b.add_torque(t, true);
+        }
+    }
 }
 
 /// The rotation angle of a rapier body.

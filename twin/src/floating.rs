@@ -26,6 +26,39 @@ const FOOT: InteractionGroups =
 const GROUND: InteractionGroups =
     InteractionGroups::new(Group::GROUP_2, Group::GROUP_1, InteractionTestMode::And);
 
+/// The ground: a fixed box whose top is at `y = −FOOT_RADIUS`, so that a foot ball's centre
+/// (the contact point) rests at `y = 0`; friction `mu`, no restitution, touched by the feet
+/// only.
+pub(crate) fn ground(world: &mut PhysicsWorld, mu: f64) -> ColliderHandle {
+    world
+        .insert(
+            RigidBodyBuilder::fixed().translation(Vector::new(0.0, -FOOT_RADIUS - 0.5)),
+            ColliderBuilder::cuboid(1.0e4, 0.5)
+                .friction(mu)
+                .restitution(0.0)
+                .collision_groups(GROUND),
+        )
+        .1
+}
+
+/// A foot ball of [`FOOT_RADIUS`] at `at` on `body` (no mass of its own), friction `mu`.
+pub(crate) fn foot_ball(
+    world: &mut PhysicsWorld,
+    body: RigidBodyHandle,
+    at: Vector,
+    mu: f64,
+) -> ColliderHandle {
+    world.insert_collider(
+        ColliderBuilder::ball(FOOT_RADIUS)
+            .translation(at)
+            .density(0.0)
+            .friction(mu)
+            .restitution(0.0)
+            .collision_groups(FOOT),
+        Some(body),
+    )
+}
+
 /// The physical legs' bodies: femur and tibia of leg 0 and leg 1.
 struct Leg {
     femur: RigidBodyHandle,
@@ -63,13 +96,7 @@ impl FloatingTwin {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, -params.gravity);
         world.integration_parameters.dt = dt;
-        world.insert(
-            RigidBodyBuilder::fixed().translation(Vector::new(0.0, -FOOT_RADIUS - 0.5)),
-            ColliderBuilder::cuboid(1.0e4, 0.5)
-                .friction(MU)
-                .restitution(0.0)
-                .collision_groups(GROUND),
-        );
+        ground(&mut world, MU);
         let body = |world: &mut PhysicsWorld, link: Link| {
             world.insert_body(
                 RigidBodyBuilder::dynamic()
@@ -100,15 +127,7 @@ impl FloatingTwin {
             };
             let femur = body(&mut world, femur_link);
             let tibia = body(&mut world, tibia_link);
-            world.insert_collider(
-                ColliderBuilder::ball(FOOT_RADIUS)
-                    .translation(Vector::new(lt, 0.0))
-                    .density(0.0)
-                    .friction(MU)
-                    .restitution(0.0)
-                    .collision_groups(FOOT),
-                Some(tibia),
-            );
+            foot_ball(&mut world, tibia, Vector::new(lt, 0.0), MU);
             Leg { femur, tibia }
         });
         let joint = |a1: f64| {

@@ -10,6 +10,7 @@
 pub mod body;
 pub mod crosscheck;
 pub mod floating;
+pub mod footed;
 pub mod metric;
 pub mod pinned;
 

@@ -131,25 +131,17 @@ impl PinnedTwin {
 /// (femur, torso), `u2` swing hip, `u3` stance knee (tibia, femur), `u4` swing knee. The
 /// work of each pair is `u_i` times the relative joint rate `q_i'`.
 pub fn apply_joint_torques(set: &mut RigidBodySet, bodies: &[RigidBodyHandle; 5], u: &Torques) {
-    let mut torque = [0.0; 5];
-    for (i, (child, parent)) in [
+    let pairs = [
         (STANCE_FEMUR, TORSO),
         (SWING_FEMUR, TORSO),
         (STANCE_TIBIA, STANCE_FEMUR),
         (SWING_TIBIA, SWING_FEMUR),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        torque[child] += u[i];
-        torque[parent] -= u[i];
-    }
-    for (handle, t) in bodies.iter().zip(torque) {
-        if let Some(b) = set.get_mut(*handle) {
-            b.reset_torques(true);
-            b.add_torque(t, true);
-        }
-    }
+    ];
+    let pairs = pairs
+        .into_iter()
+        .enumerate()
+        .map(|(i, (child, parent))| (child, parent, u[i]));
+    body::apply_pair_torques(set, bodies, pairs);
 }
 
 /// Tree coordinates from absolute angles (or rates), indexed like [`Link::ALL`].

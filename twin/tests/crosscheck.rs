@@ -61,3 +61,65 @@ fn floating_twin_walks_with_rapier_contacts_and_impacts() {
     assert!(run.max_slip < 5e-3, "{}", run.max_slip);
     assert!(run.max_penetration < 1e-3, "{}", run.max_penetration);
 }
+
+mod feet {
+    use std::path::Path;
+    use walker_control::feet::FeetGait;
+    use walker_control::feet::orbit::Orbit;
+    use walker_physics::feet::hybrid::FootState;
+    use walker_physics::robot::Robot;
+    use walker_twin::footed::Skeleton;
+
+    fn assets() -> &'static Path {
+        Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets"))
+    }
+
+    /// The skeleton of a robot, its gait and the gait's post-impact state on its orbit.
+    pub fn setup(robot: &str, gait: &str) -> (Skeleton, FeetGait, FootState) {
+        let robot = Robot::load(&assets().join(format!("robots/{robot}.toml"))).unwrap();
+        let sk = Skeleton::new(&robot).unwrap();
+        let gait = FeetGait::load(&assets().join(format!("gaits/{gait}.json"))).unwrap();
+        let orbit = Orbit::new(&sk.model, &gait, 200).unwrap();
+        (sk, gait, orbit.x_plus)
+    }
+
+    #[test]
+    fn scratch_feet7() {
+        let (r, g) = std::env::var("TWIN_ROBOT").map(|r| (r.clone(), std::env::var("TWIN_GAIT").unwrap())).unwrap_or(("feet7".into(), "feet7-1.0".into()));
+        let (sk, gait, x0) = setup(&r, &g);
+        let t = std::time::Instant::now();
+        for m in walker_twin::crosscheck::run_feet(&sk, &gait, &x0, true) {
+            println!("{} {:.3e} {} (tol {:.1e}) {}", m.name, m.value, m.unit, m.tolerance, m.why);
+        }
+        println!("{:?}", t.elapsed());
+    }
+}
+
+#[test]
+fn scratch_detail() {
+    use walker_physics::feet::hybrid::FootConfig;
+    use walker_twin::crosscheck::FootSteps;
+    use walker_twin::footed::FootedLoop;
+    let (sk, gait, x0) = feet::setup("feet7", "feet7-1.0");
+    let a = FootSteps::analytic(&sk.model, &gait, &x0, 10, &FootConfig::default());
+    println!("analytic {:?}", a);
+    for dt in [2e-4, 1e-4, 5e-5] {
+        let run = FootedLoop::run(&sk, &gait, &x0, 10, &FootConfig::default(), dt);
+        let t = FootSteps::of_twin(&run);
+        println!("dt {dt}: {:?}\n impact {:?}\n slip {} pen {} speed {} vs {}", t, run.impact_rate_error, run.max_slip, run.max_penetration, t.speed(), a.speed());
+        let cop = run.contact.iter().fold(0.0f64, |w, c| w.max((c.cop - c.model_cop).abs()));
+        let copr = run.contact.iter().fold((1.0f64, -1.0f64), |w, c| (w.0.min(c.cop), w.1.max(c.cop)));
+        println!(" cop {cop} range {copr:?}");
+    }
+}
+
+#[test]
+fn scratch_rf() {
+    use walker_physics::feet::hybrid::FootConfig;
+    use walker_twin::footed::FootedLoop;
+    let (sk, gait, x0) = feet::setup("rabbit-feet", "rabbit-feet-0.945");
+    for dt in [1e-4, 2e-5, 1e-5] {
+        let run = FootedLoop::run(&sk, &gait, &x0, 3, &FootConfig::default(), dt);
+        println!("dt {dt}: landings {} fell {:?} pen {} first contacts {:?}", run.landings.len(), run.fell, run.max_penetration, run.contact.iter().take(3).collect::<Vec<_>>());
+    }
+}

@@ -16,9 +16,14 @@ pub struct CrosscheckArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
-    /// 100 random states instead of 1000 for the instantaneous check.
+    /// 100 random states instead of 1000 for the instantaneous checks (and 5 steps, not 10,
+    /// for a walker with feet).
     #[arg(long)]
     pub quick: bool,
+    /// The robot: a name or a robot file (default: RABBIT); a walker with feet (`feet7`,
+    /// `rabbit-feet`) is checked on its shipped gait.
+    #[arg(long = "robot", visible_alias = "params", value_name = "NAME|FILE", value_parser = crate::args::robot)]
+    pub robot: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -368,7 +373,7 @@ pub fn tune_pd(a: &TunePdArgs, out: &mut dyn Write) -> Result<()> {
 
 /// `walker crosscheck`: exit 2 when a metric is outside its tolerance.
 pub fn crosscheck(a: &CrosscheckArgs, out: &mut dyn Write) -> Result<()> {
-    let report = walker_sim::crosscheck::crosscheck(a.quick);
+    let report = walker_sim::crosscheck::crosscheck_robot(a.robot.as_deref(), a.quick)?;
     print(&report, a.json, out)?;
     if report.failed > 0 {
         bail!(

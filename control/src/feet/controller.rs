@@ -48,6 +48,10 @@ pub struct FeetHzd {
 }
 
 impl FeetHzd {
+    /// The pole `ω` (rad/s) of every run of a gait: the simulator's, `walker poincare`'s and
+    /// the rapier twin's.
+    pub const OMEGA: f64 = 20.0;
+
     /// The gait's law, with PD gains placing both poles of each output's error at `−ω`
     /// (`K_P = ω²`, `K_D = 2ω`).
     pub fn new(model: Feet, gait: FeetGait, omega: f64) -> FeetHzd {
