@@ -151,6 +151,29 @@ fn crosscheck_reports_every_metric_within_its_tolerance() {
     let text = walker(&["crosscheck", "--quick"]);
     assert_eq!(text.code, 0);
     assert_eq!(text.stdout.matches("ok   ").count(), 8, "{}", text.stdout);
+    assert_eq!(v["robot"], "rabbit");
+}
+
+/// `walker crosscheck --robot feet7` checks the walker with feet against its rapier twin with
+/// heel and toe contacts: 14 metrics, all within their tolerances (their numbers are tested in
+/// `twin/tests/crosscheck.rs`).
+#[test]
+fn crosscheck_of_the_walker_with_feet_holds() {
+    let run = walker(&["crosscheck", "--robot", "feet7", "--json", "--quick"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let v = run.json();
+    assert_eq!(v["robot"], "feet7");
+    let metrics = v["metrics"].as_array().unwrap();
+    assert_eq!(metrics.len(), 14);
+    for m in metrics {
+        assert_eq!(m["passed"], true, "{m}");
+    }
+    assert!(
+        metrics
+            .iter()
+            .any(|m| m["name"].as_str().unwrap().contains("centre of pressure"))
+    );
+    assert_eq!(v["failed"], 0);
 }
 
 /// The top-level fields of an object, sorted.
@@ -231,7 +254,10 @@ fn json_reports_keep_their_fields_and_carry_a_schema_version() {
             &["tune-pd", "--json", "--max-sweeps", "1"],
             &["cost", "kd", "kp", "max_abs_eigenvalue", "path"],
         ),
-        (&["crosscheck", "--json", "--quick"], &["failed", "metrics"]),
+        (
+            &["crosscheck", "--json", "--quick"],
+            &["failed", "metrics", "robot"],
+        ),
         (
             &["optimize", "--json", "--quiet", "--max-iterations", "1"],
             &[

@@ -714,6 +714,7 @@ fn bad_robot_files_are_refused_naming_the_file_and_field() {
         &["simulate", "--robot", "{}"][..],
         &["zero-dynamics", "--robot", "{}"],
         &["poincare", "--robot", "{}"],
+        &["crosscheck", "--quick", "--robot", "{}"],
     ] {
         for (path, needle) in &cases {
             let run = refused(&fill(command, path), needle);
@@ -726,7 +727,7 @@ fn bad_robot_files_are_refused_naming_the_file_and_field() {
         "unknown robot `zzz` (robots: feet7, rabbit, rabbit-feet;",
     );
     std::fs::remove_dir_all(&dir).unwrap();
-    println!("bad robot files: {} cases", 3 * cases.len() + 1);
+    println!("bad robot files: {} cases", 4 * cases.len() + 1);
 }
 
 /// A robot with feet runs only what it can: the point-foot flags are refused, not silently

@@ -14,7 +14,10 @@ use walker_twin::metric::Metric;
 /// Runs every check on RABBIT (`quick`: 100 random states instead of 1000 for the
 /// instantaneous one).
 pub fn crosscheck(quick: bool) -> CrosscheckReport {
-    report("rabbit", walker_twin::crosscheck::run(&Model::rabbit(), quick))
+    report(
+        "rabbit",
+        walker_twin::crosscheck::run(&Model::rabbit(), quick),
+    )
 }
 
 /// Runs every check on a robot (`walker crosscheck --robot NAME|FILE`; none: RABBIT): a
@@ -40,8 +43,13 @@ pub fn crosscheck_robot(path: Option<&Path>, quick: bool) -> Result<CrosscheckRe
         return Ok(report(&model.name, metrics));
     }
     let params: Params = robot::load_params(Some(path))?;
-    let name = path.file_stem().map_or("robot".into(), |s| s.to_string_lossy());
-    Ok(report(&name, walker_twin::crosscheck::run(&Model::new(params)?, quick)))
+    let name = path
+        .file_stem()
+        .map_or("robot".into(), |s| s.to_string_lossy());
+    Ok(report(
+        &name,
+        walker_twin::crosscheck::run(&Model::new(params)?, quick),
+    ))
 }
 
 fn report(robot: &str, metrics: Vec<Metric>) -> CrosscheckReport {

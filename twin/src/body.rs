@@ -80,12 +80,7 @@ pub fn coordinates(mb: &Multibody) -> Vec<f64> {
 
 /// Puts the multibody holding `joint` at coordinates `target` and velocities `rates` (dof
 /// order), and moves its link bodies there.
-pub fn place(
-    world: &mut PhysicsWorld,
-    joint: MultibodyJointHandle,
-    target: &[f64],
-    rates: &[f64],
-) {
+pub fn place(world: &mut PhysicsWorld, joint: MultibodyJointHandle, target: &[f64], rates: &[f64]) {
     let (mb, _) = world
         .multibody_joints
         .get_mut(joint)
@@ -104,7 +99,10 @@ pub fn read_all(world: &PhysicsWorld, joint: MultibodyJointHandle) -> (Vec<f64>,
         .multibody_joints
         .get(joint)
         .expect("the walker's multibody");
-    (coordinates(mb), mb.generalized_velocity().iter().copied().collect())
+    (
+        coordinates(mb),
+        mb.generalized_velocity().iter().copied().collect(),
+    )
 }
 
 /// [`read_all`] of a multibody of `N` dofs.

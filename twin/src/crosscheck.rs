@@ -6,17 +6,17 @@
 use crate::floating::ClosedLoop;
 use crate::floating::FOOT_RADIUS;
 use crate::footed::{FootedLoop, IMPACT_TICKS, Pinned, SETTLE, Skeleton};
+use crate::metric::Metric;
+use crate::pinned::PinnedTwin;
 use nalgebra::DVector;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use walker_control::feet::FeetGait;
 use walker_control::feet::controller::FeetHzd;
+use walker_control::{ComputedTorque, Gains, Gait};
 use walker_physics::External;
 use walker_physics::feet::hybrid::{FootConfig, FootState, FootedSim};
 use walker_physics::feet::{DOF, Feet, Phase, SOLE};
-use crate::metric::Metric;
-use crate::pinned::PinnedTwin;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use walker_control::{ComputedTorque, Gains, Gait};
 use walker_physics::{
     Config, Disturbances, HybridSim, Model, Rates, SimConfig, State, Torques, Trajectory,
 };
@@ -183,13 +183,7 @@ pub fn run(model: &Model, quick: bool) -> Vec<Metric> {
 /// (`q_N` as at `x0`, `q_N' = 0`), hinged there against the roll (10.1) (the sole 0 to 0.3
 /// rad up from flat). Richardson-extrapolated as [`instantaneous`]; the largest error relative
 /// to `1 + |q''|`.
-pub fn feet_instantaneous(
-    sk: &Skeleton,
-    x0: &FootState,
-    phase: Phase,
-    n: usize,
-    seed: u64,
-) -> f64 {
+pub fn feet_instantaneous(sk: &Skeleton, x0: &FootState, phase: Phase, n: usize, seed: u64) -> f64 {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let model = &sk.model;
     let limits = model.tree.torque_limits.clone();
@@ -201,11 +195,8 @@ pub fn feet_instantaneous(
             Phase::Flat => (q[SOLE], dq[SOLE]) = (x0[SOLE], 0.0),
             Phase::Roll => q[SOLE] = x0[SOLE] - rng.random_range(0.0..0.3),
         }
-        let u = DVector::from_fn(limits.len(), |i, _| {
-            rng.random_range(-limits[i]..limits[i])
-        });
-        let Some((exact, _)) = model.accelerations(phase, &q, &dq, &u, &External::default())
-        else {
+        let u = DVector::from_fn(limits.len(), |i, _| rng.random_range(-limits[i]..limits[i]));
+        let Some((exact, _)) = model.accelerations(phase, &q, &dq, &u, &External::default()) else {
             return f64::NAN;
         };
         let one_step = |dt: f64| {
@@ -486,7 +477,9 @@ pub fn feet_closed_loop_metrics(
 
 /// The least and largest of a series.
 fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
-    v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)))
+    v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    })
 }
 
 fn mean(v: &[f64]) -> f64 {

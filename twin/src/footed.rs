@@ -27,9 +27,9 @@ use crate::body;
 use crate::floating::{FOOT_RADIUS, foot_ball, ground};
 use nalgebra::{DMatrix, DVector};
 use rapier2d_f64::prelude::*;
-use walker_physics::Vec2;
 use walker_control::feet::FeetGait;
 use walker_control::feet::controller::FeetHzd;
+use walker_physics::Vec2;
 use walker_physics::feet::hybrid::{FootConfig, FootController, FootState};
 use walker_physics::feet::{DOF, Feet, Phase};
 use walker_physics::robot::Robot;
@@ -86,7 +86,12 @@ impl Skeleton {
         let f = &robot.file;
         let link = |n: &str| f.links.iter().position(|l| l.name == n).expect("checked");
         let joint = |n: &str| f.joints.iter().position(|j| j.name == n).expect("checked");
-        let contact = |n: &str| f.contacts.iter().position(|c| c.name == n).expect("checked");
+        let contact = |n: &str| {
+            f.contacts
+                .iter()
+                .position(|c| c.name == n)
+                .expect("checked")
+        };
         let parts = f
             .links
             .iter()
@@ -334,9 +339,15 @@ enum Root {
     /// Free (x, y, angle): the floating twin's torso.
     Free,
     /// Welded at the point `at` of the root link to the fixed body `ground`.
-    Welded { ground: RigidBodyHandle, at: [f64; 2] },
+    Welded {
+        ground: RigidBodyHandle,
+        at: [f64; 2],
+    },
     /// Hinged there.
-    Hinged { ground: RigidBodyHandle, at: [f64; 2] },
+    Hinged {
+        ground: RigidBodyHandle,
+        at: [f64; 2],
+    },
 }
 
 /// One link in the multibody's order: the link it hangs from there, its coordinate.
@@ -515,7 +526,9 @@ impl Floating {
     /// it; the model's toe is a point and does not roll).
     pub fn toe_material_x(&self, sk: &Skeleton, leg: usize) -> f64 {
         let foot = sk.model.feet[leg].link;
-        let angle = self.world.bodies[self.assembly.bodies[foot]].rotation().angle();
+        let angle = self.world.bodies[self.assembly.bodies[foot]]
+            .rotation()
+            .angle();
         self.point(sk, sk.toe[leg]).x + FOOT_RADIUS * angle
     }
 
@@ -538,7 +551,12 @@ impl Floating {
 
     /// One rapier step with the model's torques `u` (labelled by the stance leg).
     pub fn step(&mut self, sk: &Skeleton, u: &[f64]) {
-        sk.apply(&mut self.world.bodies, &self.assembly.bodies, self.stance, u);
+        sk.apply(
+            &mut self.world.bodies,
+            &self.assembly.bodies,
+            self.stance,
+            u,
+        );
         self.world.step();
         self.t += self.world.integration_parameters.dt;
     }
@@ -662,9 +680,8 @@ impl FootedLoop {
                     let (qp, dqp) = split(&pre);
                     if let Some(i) = model.impact(&qp, &dqp) {
                         out.impact_rate_error.push((&dq - &i.dq).amax());
-                        out.impact_jump = out
-                            .impact_jump
-                            .max((&i.dq - model.swap_legs(&dqp)).amax());
+                        out.impact_jump =
+                            out.impact_jump.max((&i.dq - model.swap_legs(&dqp)).amax());
                     }
                 } else {
                     pending = Some((pre, ticks - 1));
@@ -753,5 +770,53 @@ impl FootedLoop {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn skeleton(name: &str) -> Skeleton {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join(format!("../assets/robots/{name}.toml"));
+        Skeleton::new(&Robot::load(&path).unwrap()).unwrap()
+    }
+
+    /// The maps between rapier's bodies and the model's coordinates: a state put into the
+    /// pinned and the floating twin reads back the same, for either leg standing (the
+    /// relabelling of (10.6)), and the twin's contacts are where the model puts them.
+    #[test]
+    fn states_round_trip_through_the_twins() {
+        for name in ["feet7", "rabbit-feet"] {
+            let sk = skeleton(name);
+            let m = &sk.model;
+            let mut q = DVector::from_fn(DOF, |i, _| 0.1 * i as f64 - 0.2);
+            q[walker_physics::feet::SOLE] = std::f64::consts::PI - 0.1;
+            let dq = DVector::from_fn(DOF, |i, _| 0.3 * i as f64 - 1.0);
+            for stance in [0, 1] {
+                let (th, w) = sk.angles_of(stance, &q, &dq);
+                let (q2, dq2) = sk.state_of(stance, &th, &w);
+                assert!((&q2 - &q).amax() < 1e-12 && (&dq2 - &dq).amax() < 1e-12);
+            }
+            let (qr, dqr) = Pinned::new(&sk, Phase::Roll, &q, &dq, 1e-4).state(&sk);
+            assert!(
+                (&qr - &q).amax() < 1e-12 && (&dqr - &dq).amax() < 1e-12,
+                "{name}"
+            );
+            let twin = Floating::new(&sk, &q, &dq, 0.6, 1e-4);
+            let (qf, dqf) = twin.state(&sk);
+            assert!(
+                (&qf - &q).amax() < 1e-12 && (&dqf - &dq).amax() < 1e-12,
+                "{name}"
+            );
+            for leg in [0, 1] {
+                let (toe, heel) = m.toe_heel(leg, &q);
+                assert!((twin.point(&sk, sk.toe[leg]) - toe).amax() < 1e-12);
+                assert!((twin.point(&sk, sk.heel[leg]) - heel).amax() < 1e-12);
+            }
+            let hip = m.tree.root_point(&q);
+            assert!((twin.hip() - hip).amax() < 1e-12, "{name}");
+        }
     }
 }

@@ -82,44 +82,68 @@ mod feet {
         let orbit = Orbit::new(&sk.model, &gait, 200).unwrap();
         (sk, gait, orbit.x_plus)
     }
+}
 
-    #[test]
-    fn scratch_feet7() {
-        let (r, g) = std::env::var("TWIN_ROBOT").map(|r| (r.clone(), std::env::var("TWIN_GAIT").unwrap())).unwrap_or(("feet7".into(), "feet7-1.0".into()));
-        let (sk, gait, x0) = setup(&r, &g);
-        let t = std::time::Instant::now();
-        for m in walker_twin::crosscheck::run_feet(&sk, &gait, &x0, true) {
-            println!("{} {:.3e} {} (tol {:.1e}) {}", m.name, m.value, m.unit, m.tolerance, m.why);
+/// The rapier twin of feet7 built from its robot file: at 1000 random states and torques,
+/// welded at the stance toe its accelerations are the flat phase's (10.3) and hinged there the
+/// toe roll's (10.1), to 1e-6 of `1 + |q''|` (4e-8 here, Richardson-extrapolated as RABBIT's).
+/// rabbit-feet's massless feet (1e-12 kg in rapier, 0 in the model) agree as well (1e-10).
+#[test]
+fn twin_accelerations_of_the_walkers_with_feet_equal_the_flat_and_roll_dynamics() {
+    use walker_physics::feet::Phase;
+    for (robot, gait, n, bound) in [
+        ("feet7", "feet7-1.0", 1000, 1e-7),
+        ("rabbit-feet", "rabbit-feet-0.945", 100, 1e-9),
+    ] {
+        let (sk, _, x0) = feet::setup(robot, gait);
+        for phase in [Phase::Flat, Phase::Roll] {
+            let worst = crosscheck::feet_instantaneous(&sk, &x0, phase, n, 7);
+            assert!(worst < bound, "{robot} {phase:?}: {worst:e}");
         }
-        println!("{:?}", t.elapsed());
     }
 }
 
+/// The floating twin of feet7 with heel and toe balls walks the 1.0 m/s gait under its own
+/// controller for 10 steps as the analytic run does: the same step length to 3 mm (1.3 mm
+/// here: the toe ball rolls as the foot turns), period to 8 ms (4.6), speed to 1.5 % (0.65),
+/// the foot flat while the controller is (the heel never rises) and rolling on its toe before
+/// each landing (the heel 4.9 cm up, the model's 5.0), the centre of pressure of rapier's
+/// heel and toe impulses at the model's (10.3) to 2 mm (0.4), the normal force to 1 % of the
+/// weight (0.2), and every metric of `walker crosscheck --robot feet7` within its tolerance.
 #[test]
-fn scratch_detail() {
+fn floating_twin_with_feet_walks_like_the_analytic_run() {
     use walker_physics::feet::hybrid::FootConfig;
     use walker_twin::crosscheck::FootSteps;
     use walker_twin::footed::FootedLoop;
     let (sk, gait, x0) = feet::setup("feet7", "feet7-1.0");
-    let a = FootSteps::analytic(&sk.model, &gait, &x0, 10, &FootConfig::default());
-    println!("analytic {:?}", a);
-    for dt in [2e-4, 1e-4, 5e-5] {
-        let run = FootedLoop::run(&sk, &gait, &x0, 10, &FootConfig::default(), dt);
-        let t = FootSteps::of_twin(&run);
-        println!("dt {dt}: {:?}\n impact {:?}\n slip {} pen {} speed {} vs {}", t, run.impact_rate_error, run.max_slip, run.max_penetration, t.speed(), a.speed());
-        let cop = run.contact.iter().fold(0.0f64, |w, c| w.max((c.cop - c.model_cop).abs()));
-        let copr = run.contact.iter().fold((1.0f64, -1.0f64), |w, c| (w.0.min(c.cop), w.1.max(c.cop)));
-        println!(" cop {cop} range {copr:?}");
+    let config = FootConfig::default();
+    let run = FootedLoop::run(&sk, &gait, &x0, 10, &config, crosscheck::FLOATING_DT);
+    assert_eq!(run.landings.len(), 10, "{:?}", run.fell);
+    let (ours, theirs) = (
+        FootSteps::of_twin(&run),
+        FootSteps::analytic(&sk.model, &gait, &x0, 10, &config),
+    );
+    assert!((theirs.speed() - 0.998).abs() < 1e-3, "{}", theirs.speed());
+    assert!((ours.speed() - theirs.speed()).abs() < 0.015 * theirs.speed());
+    for (a, b) in ours.lengths.iter().zip(&theirs.lengths) {
+        assert!(
+            (a - b).abs() < 3e-3,
+            "{:?} {:?}",
+            ours.lengths,
+            theirs.lengths
+        );
     }
-}
-
-#[test]
-fn scratch_rf() {
-    use walker_physics::feet::hybrid::FootConfig;
-    use walker_twin::footed::FootedLoop;
-    let (sk, gait, x0) = feet::setup("rabbit-feet", "rabbit-feet-0.945");
-    for dt in [1e-4, 2e-5, 1e-5] {
-        let run = FootedLoop::run(&sk, &gait, &x0, 3, &FootConfig::default(), dt);
-        println!("dt {dt}: landings {} fell {:?} pen {} first contacts {:?}", run.landings.len(), run.fell, run.max_penetration, run.contact.iter().take(3).collect::<Vec<_>>());
+    for h in &ours.heel_heights {
+        assert!((0.045..0.052).contains(h), "{:?}", ours.heel_heights);
+    }
+    assert!(run.max_heel_lift < 1e-3, "{}", run.max_heel_lift);
+    assert!(run.contact.len() > 2000, "{}", run.contact.len());
+    for c in &run.contact {
+        assert!((c.cop - c.model_cop).abs() < 2e-3, "{c:?}");
+        // Near the ankle, 0.10 m behind the toe, as the analytic run's (docs/robots.md).
+        assert!((-0.105..-0.095).contains(&c.cop), "{c:?}");
+    }
+    for m in crosscheck::feet_closed_loop_metrics(&sk, &gait, &x0, &run, 10) {
+        assert!(m.passed(), "{} {} > {}", m.name, m.value, m.tolerance);
     }
 }
