@@ -6,6 +6,8 @@
 //!   analytic stance model; re-rooted at each impact.
 //! - [`floating`]: a free-floating multibody with point-foot colliders on a ground collider,
 //!   where rapier's contact solver makes the impacts and holds the stance foot.
+//! - [`footed`]: the walkers with feet (book ch. 10) from their robot files, pinned at the
+//!   stance toe (welded: the flat phase; hinged: the roll) and floating on heel and toe balls.
 
 pub mod body;
 pub mod crosscheck;
