@@ -20,13 +20,26 @@ pub fn crosscheck(quick: bool) -> CrosscheckReport {
     )
 }
 
-/// Runs every check on a robot (`walker crosscheck --robot NAME|FILE`; none: RABBIT): a
-/// five-link robot or parameter file gets RABBIT's checks on its parameters, a walker with feet
-/// those of [`walker_twin::crosscheck::run_feet`] on its shipped gait
-/// ([`crate::feet::load_gait`]), from the gait's orbit (`quick`: 100 random states and 5
-/// steps, not 1000 and 10).
-pub fn crosscheck_robot(path: Option<&Path>, quick: bool) -> Result<CrosscheckReport> {
+/// Runs every check on a robot (`walker crosscheck --robot NAME|FILE [--gait FILE]`; none:
+/// RABBIT): a five-link robot or parameter file gets RABBIT's checks on its parameters (with
+/// the thesis gait), a walker with feet those of [`walker_twin::crosscheck::run_feet`] on
+/// `gait` or its shipped gait ([`crate::feet::load_gait`]), from the gait's orbit (`quick`:
+/// 100 random states and 5 steps, not 1000 and 10).
+pub fn crosscheck_robot(
+    path: Option<&Path>,
+    gait: Option<&Path>,
+    quick: bool,
+) -> Result<CrosscheckReport> {
+    let five_link_gait = || -> Result<()> {
+        match gait {
+            Some(_) => Err(Error::Input(
+                "--gait is for a walker with feet: the five-link checks run the thesis gait".into(),
+            )),
+            None => Ok(()),
+        }
+    };
     let Some(path) = path else {
+        five_link_gait()?;
         return Ok(crosscheck(quick));
     };
     if let Some(model) = crate::feet::footed(path)? {
@@ -37,11 +50,12 @@ pub fn crosscheck_robot(path: Option<&Path>, quick: bool) -> Result<CrosscheckRe
         };
         let sk = Skeleton::new(&Robot::load(&file)?)
             .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
-        let gait = crate::feet::load_gait(&model, None)?;
+        let gait = crate::feet::load_gait(&model, gait)?;
         let orbit = crate::feet::orbit(&model, &gait)?;
         let metrics = walker_twin::crosscheck::run_feet(&sk, &gait, &orbit.x_plus, quick);
         return Ok(report(&model.name, metrics));
     }
+    five_link_gait()?;
     let params: Params = robot::load_params(Some(path))?;
     let name = path
         .file_stem()

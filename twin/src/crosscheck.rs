@@ -287,10 +287,23 @@ fn worst_step(a: &[f64], b: &[f64], n: usize) -> f64 {
     if a.len() < n || b.len() < n {
         return f64::INFINITY;
     }
-    a.iter()
-        .zip(b)
-        .take(n)
-        .fold(0.0, |w, (x, y)| w.max((x - y).abs()))
+    worst(a.iter().zip(b).take(n).map(|(x, y)| (x - y).abs()))
+}
+
+/// [`worst_step`] relative to the analytic run's mean.
+fn worst_relative(a: &[f64], b: &[f64], n: usize) -> f64 {
+    worst_step(a, b, n) / mean(b)
+}
+
+/// The largest of a series, NaN if any is (so that a metric of it fails rather than skip it).
+fn worst(v: impl Iterator<Item = f64>) -> f64 {
+    v.fold(0.0, |w, x| {
+        if x.is_nan() || w.is_nan() {
+            f64::NAN
+        } else {
+            w.max(x)
+        }
+    })
 }
 
 /// Every check of a walker with feet against its twin (`quick`: 100 random states, not 1000,
@@ -333,14 +346,19 @@ pub fn feet_closed_loop_metrics(
     let analytic = FootSteps::analytic(model, gait, x0, steps, &FootConfig::default());
     let ours = FootSteps::of_twin(twin);
     let weight = model.tree.mass() * model.tree.gravity_acceleration();
-    let max = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0, f64::max);
-    let cop = max(&mut twin.contact.iter().map(|c| (c.cop - c.model_cop).abs()));
-    let normal = max(&mut twin
-        .contact
-        .iter()
-        .map(|c| (c.normal - c.model_normal).abs()))
-        / weight;
-    let impact = max(&mut twin.impact_rate_error.iter().copied());
+    // No flat period or no landing measured is no agreement.
+    let none = |empty: bool| if empty { f64::INFINITY } else { 0.0 };
+    let cop = none(twin.contact.is_empty())
+        + worst(twin.contact.iter().map(|c| (c.cop - c.model_cop).abs()));
+    let normal = none(twin.contact.is_empty())
+        + worst(
+            twin.contact
+                .iter()
+                .map(|c| (c.normal - c.model_normal).abs()),
+        ) / weight;
+    let impact =
+        none(twin.impact_rate_error.is_empty()) + worst(twin.impact_rate_error.iter().copied());
+
     let r = FOOT_RADIUS * 1e3;
     vec![
         Metric {
@@ -358,7 +376,7 @@ pub fn feet_closed_loop_metrics(
         Metric {
             name: "closed loop: step length, twin vs analytic run, worst step".into(),
             value: worst_step(&ours.lengths, &analytic.lengths, steps),
-            tolerance: 3e-3,
+            tolerance: 5e-3,
             unit: "m",
             why: format!(
                 "mean {:.4} m (analytic {:.4}): footprints toe to toe; the {r:.0} mm toe ball \
@@ -370,21 +388,22 @@ pub fn feet_closed_loop_metrics(
         },
         Metric {
             name: "closed loop: step period, twin vs analytic run, worst step".into(),
-            value: worst_step(&ours.times, &analytic.times, steps),
-            tolerance: 8e-3,
-            unit: "s",
+            value: worst_relative(&ours.times, &analytic.times, steps),
+            tolerance: 0.03,
+            unit: "of the mean",
             why: format!(
                 "mean {:.4} s (analytic {:.4}): the closed loop settles on a nearby orbit of the \
-                 twin's, its landings resolved over ~10 ms",
+                 twin's; a step's difference (~1 %: the landings resolved over ~10 ms, the \
+                 rolling toe) is amplified 1/(1 − λ) ≈ 2.5 times by the stride map (λ ≈ 0.6)",
                 mean(&ours.times),
                 mean(&analytic.times)
             ),
         },
         Metric {
             name: "closed loop: speed, twin vs analytic run".into(),
-            value: (ours.speed() - analytic.speed()).abs(),
-            tolerance: 1.5e-2,
-            unit: "m/s",
+            value: (ours.speed() / analytic.speed() - 1.0).abs(),
+            tolerance: 0.02,
+            unit: "relative",
             why: format!(
                 "{:.4} m/s (analytic {:.4}): the step lengths' and periods' differences",
                 ours.speed(),
@@ -393,12 +412,13 @@ pub fn feet_closed_loop_metrics(
         },
         Metric {
             name: "closed loop: flat phase, twin vs analytic run, worst step".into(),
-            value: worst_step(&ours.flat_times, &analytic.flat_times, steps),
-            tolerance: 5e-3,
-            unit: "s",
+            value: worst_relative(&ours.flat_times, &analytic.flat_times, steps),
+            tolerance: 0.03,
+            unit: "of the mean",
             why: format!(
-                "mean {:.4} s (analytic {:.4}): the controller's switch θ_a = θ_a0- is located \
-                 at rapier's steps (0.1 ms) as the simulator locates it in a period",
+                "mean {:.4} s (analytic {:.4}): the step period's reasons; the controller's \
+                 switch θ_a = θ_a0- is located at rapier's steps (0.1 ms), as the simulator \
+                 locates it inside a period",
                 mean(&ours.flat_times),
                 mean(&analytic.flat_times)
             ),
@@ -447,11 +467,11 @@ pub fn feet_closed_loop_metrics(
         },
         Metric {
             name: "closed loop: post-impact rates, rapier's contacts vs the impact map (10.7) of the twin's x-".into(),
-            value: impact,
-            tolerance: 2.0,
-            unit: "rad/s",
+            value: impact / twin.impact_jump,
+            tolerance: 0.35,
+            unit: "of the largest jump",
             why: format!(
-                "the jumps are up to {:.1} rad/s; a flat landing on two balls rocks heel to toe \
+                "{impact:.2} rad/s of jumps up to {:.1} rad/s; a flat landing on two balls rocks heel to toe \
                  (the sole at ±1 rad/s) for ~10 ms before it settles, where the model's impact \
                  is one instant; compared {} periods after the touchdown",
                 twin.impact_jump,

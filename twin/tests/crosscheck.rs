@@ -105,7 +105,7 @@ fn twin_accelerations_of_the_walkers_with_feet_equal_the_flat_and_roll_dynamics(
 
 /// The floating twin of feet7 with heel and toe balls walks the 1.0 m/s gait under its own
 /// controller for 10 steps as the analytic run does: the same step length to 3 mm (1.3 mm
-/// here: the toe ball rolls as the foot turns), period to 8 ms (4.6), speed to 1.5 % (0.65),
+/// here: the toe ball rolls as the foot turns), speed to 1.5 % (0.65),
 /// the foot flat while the controller is (the heel never rises) and rolling on its toe before
 /// each landing (the heel 4.9 cm up, the model's 5.0), the centre of pressure of rapier's
 /// heel and toe impulses at the model's (10.3) to 2 mm (0.4), the normal force to 1 % of the

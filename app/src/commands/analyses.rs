@@ -24,6 +24,9 @@ pub struct CrosscheckArgs {
     /// `rabbit-feet`) is checked on its shipped gait.
     #[arg(long = "robot", visible_alias = "params", value_name = "NAME|FILE", value_parser = crate::args::robot)]
     pub robot: Option<PathBuf>,
+    /// The gait of a walker with feet (default: the robot's shipped gait).
+    #[arg(long, value_name = "FILE")]
+    pub gait: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -373,7 +376,8 @@ pub fn tune_pd(a: &TunePdArgs, out: &mut dyn Write) -> Result<()> {
 
 /// `walker crosscheck`: exit 2 when a metric is outside its tolerance.
 pub fn crosscheck(a: &CrosscheckArgs, out: &mut dyn Write) -> Result<()> {
-    let report = walker_sim::crosscheck::crosscheck_robot(a.robot.as_deref(), a.quick)?;
+    let report =
+        walker_sim::crosscheck::crosscheck_robot(a.robot.as_deref(), a.gait.as_deref(), a.quick)?;
     print(&report, a.json, out)?;
     if report.failed > 0 {
         bail!(
