@@ -12,7 +12,7 @@
 //! | stride map (thesis 6.2) | [`poincare::poincare`] | [`poincare::PoincareReport`] |
 //! | basin of attraction (thesis 6.1) | [`basin::basin`] | [`basin::BasinReport`] (+ CSV, heatmap) |
 //! | PD gain search (thesis §3.6.1) | [`tune::tune_pd`] | [`tune::TuneReport`] |
-//! | rapier2d cross-check | [`crosscheck::crosscheck`] | [`crosscheck::CrosscheckReport`] |
+//! | rapier2d cross-check | [`crosscheck::crosscheck`], [`crosscheck::crosscheck_robot`] | [`crosscheck::CrosscheckReport`] |
 //! | gait design (thesis 3.66) | [`design::optimize`] | [`design::DesignReport`] |
 //! | stride-to-stride PI direction (book 7.27–7.28) | [`stride::directions`] | [`stride::StrideReport`] |
 //! | walkers with feet (book ch. 10): run, stride map, design | [`feet::run`], [`feet::poincare`], [`feet::optimize`] | [`feet::FeetRunReport`], [`feet::FeetPoincareReport`], [`feet::FeetDesignReport`] |
