@@ -155,7 +155,7 @@ fn crosscheck_reports_every_metric_within_its_tolerance() {
 }
 
 /// `walker crosscheck --robot feet7` checks the walker with feet against its rapier twin with
-/// heel and toe contacts: 14 metrics, all within their tolerances (their numbers are tested in
+/// heel and toe contacts: 15 metrics, all within their tolerances (their numbers are tested in
 /// `twin/tests/crosscheck.rs`).
 #[test]
 fn crosscheck_of_the_walker_with_feet_holds() {
@@ -164,7 +164,7 @@ fn crosscheck_of_the_walker_with_feet_holds() {
     let v = run.json();
     assert_eq!(v["robot"], "feet7");
     let metrics = v["metrics"].as_array().unwrap();
-    assert_eq!(metrics.len(), 14);
+    assert_eq!(metrics.len(), 15);
     for m in metrics {
         assert_eq!(m["passed"], true, "{m}");
     }

@@ -479,6 +479,15 @@ pub fn feet_closed_loop_metrics(
             ),
         },
         Metric {
+            name: "closed loop: the old stance foot's time on the ground after a landing".into(),
+            value: twin.max_double_support,
+            tolerance: 0.02,
+            unit: "s",
+            why: "the model's lifts at the impact (HI4.F, its velocity upward); rapier's once its \
+                  contact has unloaded, while the landing rocks"
+                .into(),
+        },
+        Metric {
             name: "closed loop: stance-toe slip (its material point, the ball's rolling taken out)".into(),
             value: twin.max_slip,
             tolerance: 5e-3,

@@ -595,7 +595,9 @@ pub struct FootedLoop {
     pub max_slip: f64,
     /// The deepest a heel or toe went into the ground, m.
     pub max_penetration: f64,
-    /// Per flat period after [`SETTLE`]: the centre of pressure (m from the stance toe) and the
+    /// The longest the old stance foot stayed on the ground after a landing (s).
+    pub max_double_support: f64,
+    /// Per flat period after [`SETTLE`] in single support: the centre of pressure (m from the stance toe) and the
     /// normal force (N) of rapier's contact impulses over the period, and the model's (10.3)
     /// at the twin's state and torques at its start.
     pub contact: Vec<ContactSample>,
@@ -614,6 +616,9 @@ pub const IMPACT_TICKS: usize = 3;
 /// One flat period's ground force: rapier's against the model's.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactSample {
+    /// The period's start (s) and the time since the step's (s).
+    pub t: f64,
+    pub since_landing: f64,
     pub cop: f64,
     pub model_cop: f64,
     pub normal: f64,
@@ -636,10 +641,11 @@ fn join(q: &DVector<f64>, dq: &DVector<f64>) -> FootState {
 
 impl FootedLoop {
     /// Walks `steps` steps of `gait` on the floating twin from the post-impact state `x0`
-    /// (leg 1 standing, flat), control period `period`, rapier steps of `dt`, ground
-    /// friction `mu`. The controller begins its roll itself, at `θ_a = θ_{a,0}⁻`, checked
+    /// (leg 1 standing, flat), the control period and ground friction of `config`, rapier
+    /// steps of `dt`. The controller begins its roll itself, at `θ_a = θ_{a,0}⁻`, checked
     /// every rapier step (the simulator locates that switch inside a period: so does this).
-    /// Stops at a fall: the hip below `min_hip` or no landing for 2 s.
+    /// Stops at a fall: the hip below `config.min_hip_height` or no landing within
+    /// `config.max_step_time`.
     pub fn run(
         sk: &Skeleton,
         gait: &FeetGait,
@@ -660,6 +666,7 @@ impl FootedLoop {
             max_heel_lift: 0.0,
             max_slip: 0.0,
             max_penetration: 0.0,
+            max_double_support: 0.0,
             contact: Vec::new(),
             impact_rate_error: Vec::new(),
             impact_jump: 0.0,
@@ -698,7 +705,9 @@ impl FootedLoop {
                 .then(|| model.flat(&q, &dq, &DVector::from_column_slice(&u)))
                 .flatten();
             let (s, o) = (twin.stance, 1 - twin.stance);
+            let period_start = twin.t;
             let mut impulse = [0.0; 2];
+            let mut swing_impulse = 0.0;
             let mut ran = 0;
             let mut landed = false;
             for _ in 0..substeps {
@@ -707,6 +716,7 @@ impl FootedLoop {
                 ran += 1;
                 impulse[0] += twin.normal_impulse(sk.toe[s]);
                 impulse[1] += twin.normal_impulse(sk.heel[s]);
+                swing_impulse += twin.normal_impulse(sk.toe[o]) + twin.normal_impulse(sk.heel[o]);
                 for c in 0..sk.points.len() {
                     out.max_penetration = out.max_penetration.max(-twin.point(sk, c).y);
                 }
@@ -748,11 +758,21 @@ impl FootedLoop {
                     break;
                 }
             }
-            if let (Some(m), false, true) = (predicted, landed, ran == substeps) {
+            // The old stance foot still on the ground after a landing: double support, which
+            // the model does not have (its old stance foot lifts at the impact, HI4.F).
+            if swing_impulse > 0.0 && !landed {
+                let since = twin.t - step_start;
+                out.max_double_support = out.max_double_support.max(since);
+            }
+            if let (Some(m), false, true, false) =
+                (predicted, landed, ran == substeps, swing_impulse > 0.0)
+            {
                 let normal = (impulse[0] + impulse[1]) / (ran as f64 * dt);
                 let (toe, heel) = (twin.point(sk, sk.toe[s]), twin.point(sk, sk.heel[s]));
                 let cop = impulse[1] * (heel.x - toe.x) / (impulse[0] + impulse[1]);
                 out.contact.push(ContactSample {
+                    t: period_start,
+                    since_landing: period_start - step_start,
                     cop,
                     model_cop: m.cop,
                     normal,
