@@ -413,6 +413,11 @@ const BAD_VALUES: &[(&[&str], &[&str], &str)] = &[
     (&["golden", "{}"], &["--bogus"], "--bogus"),
     // Anything else.
     (&["crosscheck", "{}"], &["--quick=yes", "--bogus"], "--"),
+    (
+        &["crosscheck", "--quick", "--gait", "{}"],
+        &["assets/gaits/feet7-1.0.json"],
+        "--gait",
+    ),
     (&["{}"], &["walk", "--bogus"], "walk"),
 ];
 

@@ -50,8 +50,8 @@ pub fn crosscheck_robot(
         };
         let sk = Skeleton::new(&Robot::load(&file)?)
             .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
-        let gait = crate::feet::load_gait(&model, gait)?;
-        let orbit = crate::feet::orbit(&model, &gait)?;
+        let gait = crate::feet::load_gait(&sk.model, gait)?;
+        let orbit = crate::feet::orbit(&sk.model, &gait)?;
         let metrics = walker_twin::crosscheck::run_feet(&sk, &gait, &orbit.x_plus, quick);
         return Ok(report(&model.name, metrics));
     }
