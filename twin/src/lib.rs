@@ -6,10 +6,13 @@
 //!   analytic stance model; re-rooted at each impact.
 //! - [`floating`]: a free-floating multibody with point-foot colliders on a ground collider,
 //!   where rapier's contact solver makes the impacts and holds the stance foot.
+//! - [`footed`]: the walkers with feet (book ch. 10) from their robot files, pinned at the
+//!   stance toe (welded: the flat phase; hinged: the roll) and floating on heel and toe balls.
 
 pub mod body;
 pub mod crosscheck;
 pub mod floating;
+pub mod footed;
 pub mod metric;
 pub mod pinned;
 
