@@ -9,7 +9,7 @@ use super::body::{self, Body, Part, Piece, Shape, Shown, v2};
 use super::palette::{color, color32};
 use super::panel::{JOINT_COLORS, LIMIT_COLOR, banner, side_and_bottom, small_plot};
 use super::plot::finite;
-use super::resources::{Headless, Layout, RobotChoice};
+use super::resources::Layout;
 use super::scene::{
     GRF_COLOR, GRF_SCALE, MainCamera, PUSH_COLOR, PUSH_SCALE, ThickGizmos, arrow, draw_ground,
     draw_spring, draw_trail, spawn_body, spawn_ground,
@@ -836,13 +836,16 @@ fn phase_label(phase: Phase) -> (&'static str, egui::Color32) {
 fn feet_panels(
     mut contexts: EguiContexts,
     mut live: ResMut<FeetLive>,
-    layout: Res<Layout>,
-    headless: Option<Res<Headless>>,
     mut overlays: ResMut<Overlays>,
-    choice: Option<ResMut<RobotChoice>>,
+    shell: super::panel::Shell,
 ) -> bevy::prelude::Result {
     let ctx = contexts.ctx_mut()?;
     let live: &mut FeetLive = &mut live;
+    let super::panel::Shell {
+        layout,
+        headless,
+        choice,
+    } = shell;
     let headless = headless.is_some();
     side_and_bottom(
         ctx,

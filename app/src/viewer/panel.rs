@@ -36,18 +36,30 @@ pub struct Teach<'w> {
     lessons: Res<'w, super::lesson::LessonFiles>,
 }
 
+/// Where the panels are shown, for either walker: the layout, whether headless, and the
+/// window's robot picker (absent headless).
+#[derive(bevy::ecs::system::SystemParam)]
+pub struct Shell<'w> {
+    pub layout: Res<'w, Layout>,
+    pub headless: Option<Res<'w, Headless>>,
+    pub choice: Option<ResMut<'w, RobotChoice>>,
+}
+
 pub fn panels(
     mut contexts: EguiContexts,
     mut live: ResMut<Live>,
-    layout: Res<Layout>,
     gaits: Res<GaitFiles>,
-    headless: Option<Res<Headless>>,
     mut stability: ResMut<super::stability::Stability>,
     mut teach: Teach,
-    choice: Option<ResMut<RobotChoice>>,
+    shell: Shell,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     let live: &mut Live = &mut live;
+    let Shell {
+        layout,
+        headless,
+        choice,
+    } = shell;
     side_and_bottom(
         ctx,
         &layout,
