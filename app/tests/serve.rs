@@ -967,3 +967,97 @@ fn a_walker_with_feet_is_deterministic_and_takes_its_scenario() {
         "{err}"
     );
 }
+
+/// A walker with feet's teaching views on the page (book ch. 10): the `views` message carries
+/// its gait's orbit in both phases, finite, and the restricted Poincaré map's fixed point and
+/// slope, the `Orbit`'s; each sample carries the robot's `(θ, ζ)` on its phase's zero
+/// dynamics, `zero_dynamics_point` of its state (the same run simulated here); each frame the
+/// stride map's steps, which sit near the fixed point, and the cobweb of the map from the
+/// first. Two tabs at the same `?at=T` get the same views and frame.
+#[test]
+fn a_walker_with_feet_has_its_zero_dynamics_and_stride_map_on_the_page() {
+    use walker_sim::control::feet::orbit::zero_dynamics_point;
+    use walker_sim::physics::feet::hybrid::split;
+    let server = Server::start(&["--robot", "feet7"]);
+    let open = || {
+        let mut tab = Tab::open_at(&server, "/ws?at=2.5");
+        assert_eq!(tab.next("hello").unwrap()["robot"], "feet7");
+        let views = tab.next("views").unwrap();
+        let frame = tab.next("frame").unwrap();
+        (views, frame)
+    };
+    let (views, frame) = open();
+    assert_eq!(open(), (views.clone(), frame.clone()), "deterministic");
+
+    // The same run here: the session's (feet7 on its shipped gait, no push) to the same time.
+    let robot = walker_sim::physics::robot::find("feet7");
+    let mut here = walker_app::serve::feet::FeetSession::start(
+        &robot,
+        &walker_sim::control::Scenario::default(),
+    )
+    .unwrap();
+    here.live.run_for(2.5);
+    let orbit = &here.live.orbit;
+
+    let v = &views["feet"];
+    let f64s = |p: &serde_json::Value| -> Vec<[f64; 2]> {
+        p.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| [x[0].as_f64().unwrap(), x[1].as_f64().unwrap()])
+            .collect()
+    };
+    let (flat, roll) = (f64s(&v["flat"]), f64s(&v["roll"]));
+    assert!(flat.len() > 10 && roll.len() > 10, "{} {}", flat.len(), roll.len());
+    for p in flat.iter().chain(&roll) {
+        assert!(p[0].is_finite() && p[1].is_finite() && p[1] >= 0.0, "{p:?}");
+    }
+    assert_eq!(v["rolls"], true);
+    let star = v["zeta_star"].as_f64().unwrap();
+    assert_eq!(star, orbit.zeta_a_minus);
+    assert_eq!(v["slope"].as_f64().unwrap(), orbit.slope);
+    assert!(orbit.slope.abs() < 1.0, "{}", orbit.slope);
+    // The switch leaves the flat phase at its ζ_a-, the fixed point, and lands on the roll's
+    // first point at (δ_a^u)² ζ_a- (10.49); the impact ends on the flat phase's first.
+    let switch = f64s(&v["switch"]);
+    assert!((switch[0][1] / star - 1.0).abs() < 1e-3, "{switch:?} {star}");
+    assert!(
+        (switch[1][1] - orbit.delta_au.powi(2) * switch[0][1]).abs() < 1e-6 * star,
+        "{switch:?}"
+    );
+    assert_eq!(switch[1], roll[0]);
+    assert_eq!(f64s(&v["impact"])[1], flat[0]);
+
+    // The robot's point now: zero_dynamics_point of the state, on the phase it is in.
+    let s = here.live.sample().unwrap();
+    let sample = &frame["sample"];
+    assert_eq!(sample["t"].as_f64().unwrap(), s.t);
+    assert_eq!(sample["phase"], s.phase.as_str());
+    let (q, dq) = split(&s.x);
+    let (theta, zeta) = zero_dynamics_point(&here.live.model, s.phase, &q, &dq);
+    assert_eq!(sample["zd"], serde_json::json!([theta, zeta]));
+    // Walking on its orbit, the robot's ζ is the orbit's scale (within the orbit's range).
+    let top = flat.iter().chain(&roll).map(|p| p[1]).fold(0.0, f64::max);
+    assert!(zeta > 0.0 && zeta < 1.2 * top, "{zeta} {top}");
+
+    // The stride map: at least a step, each near ζ_a-; the cobweb starts on the identity at
+    // the first and goes up to the map ρ(z) = ζ* + slope (z − ζ*) (10.85).
+    let st = &frame["steps"];
+    let zeta_steps: Vec<f64> = st["zeta"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|z| z.as_f64().unwrap())
+        .collect();
+    assert!(zeta_steps.len() >= 2, "{zeta_steps:?}");
+    for z in &zeta_steps {
+        assert!((z / star - 1.0).abs() < 0.01, "{z} {star}");
+    }
+    let web = f64s(&st["web"]);
+    let z0 = zeta_steps[0];
+    assert_eq!(web[0], [z0, z0]);
+    let rho = star + orbit.slope * (z0 - star);
+    assert!((web[1][1] - rho).abs() < 1e-9 * star, "{web:?}");
+    let range = f64s(&serde_json::json!([st["range"]]))[0];
+    assert!(range[0] < star.min(z0) && range[1] > star.max(z0), "{range:?}");
+}

@@ -99,7 +99,9 @@ function disableAll() {
 }
 
 // RABBIT's controls a walker with feet cannot use yet: greyed out, with the server's reason.
-const RABBIT_ONLY = ["controller", "speed", "stride", "mass", "noise", "timeline", "teach-on", "save", "export"];
+const RABBIT_ONLY = ["controller", "speed", "stride", "mass", "noise", "timeline", "save", "export"];
+// RABBIT's teaching views a walker with feet does not have yet: greyed, saying so.
+const RABBIT_VIEWS = ["teach-constraints", "teach-energy"];
 
 function fillSelectors(h) {
   const fill = (select, values, label, chosen) => {
@@ -125,7 +127,8 @@ function fillSelectors(h) {
   $("intro").textContent = feet ? `${h.robot}: walking with feet (book ch. 10)` : "Drag the torso to push it on a spring.";
   $("note").textContent = feet ? h.feet.not_yet : "";
   $("feet-panel").hidden = !feet;
-  $("teach").hidden = feet || !$("teach-on").checked;
+  $("teach").hidden = !$("teach-on").checked;
+  for (const id of RABBIT_VIEWS) $(id).classList.toggle("off", feet);
   if (feet) feetKey(h.feet.palette);
   if (watchOnly) disableAll();
   resize();
@@ -166,8 +169,7 @@ $("teach").hidden = !$("teach-on").checked;
 // the plots' history. The page's goldens wait for it.
 function ready() {
   // (A follower follows: `at` is the followed session's business.)
-  // (A walker with feet has no teaching views.)
-  return Boolean(frame && frame.paused && (views || (hello && hello.feet)) && (startAt === null || followed || historyReceived));
+  return Boolean(frame && frame.paused && views && (startAt === null || followed || historyReceived));
 }
 
 function resize() {
@@ -443,6 +445,7 @@ const ORBIT = "#8c8c9a", BOUND = "#d64541", ROBOT = "#e8902a";
 const OUTPUTS = ["#d73c32", "#3269d7", "#f09628", "#3caac8"];
 function teaching(shown, tr) {
   const s = shown.length ? shown[shown.length - 1] : null;
+  if (hello && hello.feet) return teachingFeet(s, shown);
   // The virtual constraints.
   const yLegend = ["y1", "y2", "y3", "y4"].map((n, i) => [n, OUTPUTS[i]]);
   if (shown.length > 1 && s.y) {
@@ -497,6 +500,38 @@ function teaching(shown, tr) {
     const p = chart("teach-energy", "energy (J)", eLegend, tr, extent(e.flat()), balance);
     [COLORS[3], COLORS[0], "#555"].forEach((c, k) => p.path(shown.map((h, i) => [h.t, e[i][k]]), c));
   } else chart("teach-energy", "energy (J)", eLegend);
+}
+
+// The teaching views of a walker with feet (the window's, book ch. 10): the zero dynamics of
+// both phases in (θ, ζ = σ²/2), the flat part in the flat colour and the roll part in the
+// roll colour, the switch (10.49) and the impact (10.53) as dashed jumps, the robot's path
+// this step and its point now; the stride map ζ_a- of a step against the one before, on the
+// affine map of the orbit's slope and fixed point (10.85), (10.89), with the cobweb the
+// session computes. RABBIT's other views are greyed, with the reason.
+function teachingFeet(s, shown) {
+  const P = hello.feet.palette, V = views && views.feet;
+  for (const [id, title] of [["teach-constraints", "outputs y (rad)"], ["teach-energy", "energy (J)"]]) {
+    chart(id, title, [], null, null, hello.feet.views_not_yet.split(/ (?=\()/));
+  }
+  const zdLegend = [["flat", P.flat], ["roll", P.roll], ["robot", ROBOT]];
+  const stLegend = [["ρ", ORBIT], ["identity", BOUND], ["steps", ROBOT]];
+  if (!V || !s || !s.zd) { chart("teach-zd", "zero dynamics", zdLegend); chart("teach-stride", "stride map ζ_a-", stLegend); return; }
+  const trail = shown.filter((h) => h.step === s.step && h.zd).map((h) => h.zd);
+  const all = [...V.flat, ...V.roll, ...trail];
+  const [x0, x1] = extent(all.map((p) => p[0]));
+  const [, y1] = extent(all.map((p) => p[1]), 0, 0);
+  const p = chart("teach-zd", "zero dynamics", zdLegend, [x0, x1], [0, 1.08 * y1], [V.deltas, "θ against ζ = σ²/2, in (kg m²)²/s²"]);
+  p.path(V.flat, P.flat, null, 2); p.path(V.roll, P.roll, null, 2);
+  p.path(V.switch, ORBIT, [5, 4]); p.path(V.impact, ORBIT, [5, 4]);
+  p.path(trail, ROBOT + "99"); p.dot(s.zd, ROBOT, 3.5);
+  const st = frame && frame.steps ? frame.steps : { zeta: [], web: [], range: [V.zeta_star * 0.9, V.zeta_star * 1.1] };
+  const [lo, hi] = st.range, rho = (z) => V.zeta_star + V.slope * (z - V.zeta_star);
+  const q = chart("teach-stride", "stride map ζ_a-", stLegend, [lo, hi], [lo, hi],
+    `fixed point ζ_a- = ${V.zeta_star.toFixed(1)}, slope ${V.slope.toFixed(3)}`);
+  q.path([[lo, rho(lo)], [hi, rho(hi)]], ORBIT, null, 2); q.path([[lo, lo], [hi, hi]], BOUND, [3, 3]);
+  q.path(st.web, ROBOT + "80", null, 1);
+  for (let k = 0; k + 1 < st.zeta.length; k++) q.dot([st.zeta[k], st.zeta[k + 1]], ROBOT, 2.5);
+  q.dot([V.zeta_star, V.zeta_star], ORBIT, 3.5);
 }
 
 // The mouse spring: press on the torso, drag, release.

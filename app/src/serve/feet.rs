@@ -4,26 +4,36 @@
 //! phase, the centre of pressure, the foot-rotation indicator, the ground's force at the
 //! centre of pressure, the pushes) in the window's colours (`walker_sim::picture::palette`).
 //!
+//! Its teaching views are the window's ([`crate::viewer::teach::feet`]): the zero dynamics
+//! of both phases and the stride map in `ζ_a-`, the orbit's curves in a `views` message
+//! ([`crate::serve::views::feet_curves`]), the robot's `(θ, ζ)` in each sample and its steps'
+//! `ζ_a-` in each frame.
+//!
 //! What RABBIT's page has that a walker with feet cannot do yet (controllers, library speeds,
-//! the stride layer, the mass and noise sliders, the timeline, the teaching views, saving and
-//! exporting a run) is refused in one line and greyed out on the page, with [`NOT_YET`].
+//! the stride layer, the mass and noise sliders, the timeline, the constraints, impact and
+//! energy views, saving and exporting a run) is refused in one line and greyed out on the
+//! page, with [`NOT_YET`] (and [`VIEWS_NOT_YET`] on the views).
 
 use crate::serve::protocol::{Action, Choices};
 use crate::viewer::body::{Part, Shape, Shown};
 use crate::viewer::feet::FeetLive;
 use crate::viewer::scene::{GRF_SCALE, MAX_ARROW, PUSH_SCALE};
+use crate::viewer::teach::feet::{FeetView, StrideMap, point};
 use serde_json::{Value, json};
 use std::path::Path;
 use walker_sim::control::Scenario;
-use walker_sim::physics::feet::DOF;
+use walker_sim::physics::feet::{DOF, Feet};
 use walker_sim::physics::feet::hybrid::FootSample;
 use walker_sim::physics::{Leg, Outcome, Vec2};
 use walker_sim::picture::palette::{self, Rgba};
 
 /// Why the page greys out RABBIT's other controls for a walker with feet (one line).
 pub const NOT_YET: &str = "A walker with feet runs its gait's controller (book ch. 10): \
-     controllers, library speeds, the stride layer, mass and noise, the timeline, the teaching \
-     views, save and export are RABBIT's only for now.";
+     controllers, library speeds, the stride layer, mass and noise, the timeline, the \
+     constraints, impact and energy views, save and export are RABBIT's only for now.";
+/// Why the page greys out the teaching views a walker with feet does not have (one line,
+/// the window's `--overlay` refusal's).
+pub const VIEWS_NOT_YET: &str = "not yet for a robot with feet (it has zero-dynamics, stride-map)";
 
 /// The push button's push for a walker with feet: the window's default (40 N forward for
 /// 0.2 s, as RABBIT's `Settings`).
@@ -91,6 +101,7 @@ impl FeetSession {
             "feet": {
                 "sole": self.live.model.sole,
                 "not_yet": NOT_YET,
+                "views_not_yet": VIEWS_NOT_YET,
                 // Metres of arrow per newton, the window's.
                 "grf_scale": GRF_SCALE,
                 "push_scale": PUSH_SCALE,
@@ -156,9 +167,21 @@ impl FeetSession {
         }
     }
 
+    /// What the teaching views read of the run (the window's [`FeetView`]).
+    pub fn view(&self) -> FeetView<'_> {
+        FeetView {
+            model: &self.live.model,
+            orbit: &self.live.orbit,
+            samples: &self.live.sim.samples,
+            impacts: &self.live.sim.impacts,
+            step: self.live.sim.step(),
+        }
+    }
+
     /// What the page draws now: the body's bones (ends, radius, part) and discs, the support
     /// interval and its phase, the centre of pressure, the foot-rotation indicator, the
-    /// ground's force, the pushes; the panel's numbers; the plots' sample. (`fell`, the
+    /// ground's force, the pushes; the panel's numbers; the plots' sample; the stride map's
+    /// steps, its cobweb and range ([`StrideMap`]). (`fell`, the
     /// followers and the pace are the session's.)
     pub fn frame(&self) -> Value {
         let live = &self.live;
@@ -188,6 +211,7 @@ impl FeetSession {
         let (heel, toe) = live.stance_heel_toe();
         let sample = live.sample();
         let push = sample.map(|s| s.push).unwrap_or_default();
+        let stride = StrideMap::of(&self.view());
         json!({
             "type": "frame",
             "t": live.time(),
@@ -220,7 +244,12 @@ impl FeetSession {
                 "stance": match live.stance_leg() { Leg::One => "leg 1", Leg::Two => "leg 2" },
                 "speed": live.last_step_speed(),
             },
-            "sample": sample.map(plotted),
+            "sample": sample.map(|s| plotted(&live.model, s)),
+            "steps": {
+                "zeta": stride.measured,
+                "web": stride.web,
+                "range": [stride.range.0, stride.range.1],
+            },
         })
     }
 
@@ -243,7 +272,7 @@ impl FeetSession {
                 }
                 take
             })
-            .map(plotted)
+            .map(|s| plotted(&self.live.model, s))
             .collect();
         samples.reverse();
         json!({"type": "history", "samples": samples})
@@ -256,8 +285,9 @@ impl FeetSession {
 
 /// What the plots show of one period: the angles (the stance sole's last), the torques, the
 /// friction ratio |F_T / F_N| (against μ = 0.6, book ch. 6), the step, the centre of pressure
-/// and the foot-rotation indicator from the stance toe.
-fn plotted(s: &FootSample) -> Value {
+/// and the foot-rotation indicator from the stance toe; the teaching views' `zd = [θ, ζ]` on
+/// its phase's zero dynamics ((10.43), (10.48)) and the phase.
+fn plotted(model: &Feet, s: &FootSample) -> Value {
     let ratio = if s.force.y > 1.0 {
         (s.force.x / s.force.y).abs()
     } else {
@@ -271,5 +301,7 @@ fn plotted(s: &FootSample) -> Value {
         "ratio": ratio,
         "cop": s.cop,
         "fri": s.fri,
+        "zd": point(model, s),
+        "phase": s.phase.as_str(),
     })
 }

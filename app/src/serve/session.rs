@@ -322,15 +322,20 @@ pub(crate) fn run(
         last = now;
         pace.update(now, walker.time(), walker.running());
         if now >= next_frame {
+            // The teaching views' curves, when the gait changed.
+            let views = match &walker {
+                Walker::Point(live) => curves.changed(live),
+                Walker::Feet(feet) => curves.changed_feet(feet),
+            };
+            if let Some(views) = views {
+                let text = views.to_string();
+                broadcast.retain("views", &text);
+                if ws.send_text(&text).is_err() {
+                    return;
+                }
+            }
             let mut f = match &walker {
                 Walker::Point(live) => {
-                    if let Some(views) = curves.changed(live) {
-                        let text = views.to_string();
-                        broadcast.retain("views", &text);
-                        if ws.send_text(&text).is_err() {
-                            return;
-                        }
-                    }
                     let viewed = live.viewed().map(|s| s.t.to_bits());
                     let shown = live.view_time();
                     // Back to live after a look back, or a new run (a reset, another robot, a

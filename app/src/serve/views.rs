@@ -9,8 +9,15 @@
 //!   step ([`Steps`]);
 //! - the curves of the gait followed (the HZD orbit, the `V_max` bound, the restricted
 //!   Poincaré map) change only with the gait: a `views` message when they do ([`Curves`]).
+//!
+//! A walker with feet has the window's two views of it ([`crate::viewer::teach::feet`]): its
+//! samples carry `(θ, ζ)` and its frames the stride map's steps ([`crate::serve::feet`]); its
+//! `views` message the orbit of both phases and the map's fixed point and slope
+//! ([`feet_curves`]).
 
+use crate::serve::feet::FeetSession;
 use crate::viewer::live::{Live, STRIDE_MAP_STEPS};
+use crate::viewer::teach::feet::OrbitCurves;
 use crate::viewer::teach::quantities::{
     existence_bound, impacts_before, orbit, phase_point, zero_dynamics,
 };
@@ -54,13 +61,42 @@ pub fn curves(live: &Live) -> Value {
     })
 }
 
-/// What the curves are drawn from: the gait followed and the controller (its model).
+/// The curves of a walker with feet's gait, as a `views` message: the orbit's `(θ, ζ)` in
+/// both phases, the switch (10.49) and the impact (10.53) as jumps ([`OrbitCurves`]), the
+/// restricted Poincaré map's fixed point `ζ_a-` and slope ((10.85), (10.89)).
+pub fn feet_curves(feet: &FeetSession) -> Value {
+    let o = &feet.live.orbit;
+    let c = OrbitCurves::of(o);
+    json!({
+        "type": "views",
+        "gait": feet.live.gait_label(),
+        "feet": {
+            "flat": c.flat,
+            "roll": c.roll,
+            "switch": c.switch,
+            "impact": c.impact,
+            "rolls": c.rolls,
+            "zeta_star": o.zeta_a_minus,
+            "slope": o.slope,
+            "deltas": c.deltas(o),
+        },
+    })
+}
+
+/// What the curves are drawn from: the gait followed and the controller (its model); for a
+/// walker with feet, its gait and its orbit's fixed point.
 #[derive(Debug, Clone, PartialEq)]
-struct Key {
-    controller: String,
-    gait: String,
-    alpha: Alpha,
-    theta: (f64, f64),
+enum Key {
+    Point {
+        controller: String,
+        gait: String,
+        alpha: Alpha,
+        theta: (f64, f64),
+    },
+    Feet {
+        gait: String,
+        zeta_star: u64,
+    },
 }
 
 /// Sends the curves again only when what they are drawn from changes.
@@ -73,17 +109,31 @@ impl Curves {
     /// The `views` message, when the gait followed (or the controller) changed since the last.
     pub fn changed(&mut self, live: &Live) -> Option<Value> {
         let gait = live.session.controller.inner.following();
-        let key = Key {
+        let key = Key::Point {
             controller: live.settings.controller.clone(),
             gait: gait.name.clone(),
             alpha: gait.alpha,
             theta: (gait.theta_plus, gait.theta_minus),
         };
+        self.fresh(key).then(|| curves(live))
+    }
+
+    /// The same for a walker with feet: when its gait (its orbit) changed.
+    pub fn changed_feet(&mut self, feet: &FeetSession) -> Option<Value> {
+        let key = Key::Feet {
+            gait: feet.live.gait_label(),
+            zeta_star: feet.live.orbit.zeta_a_minus.to_bits(),
+        };
+        self.fresh(key).then(|| feet_curves(feet))
+    }
+
+    /// Whether `key` is not the last one's (and keeps it).
+    fn fresh(&mut self, key: Key) -> bool {
         if self.key.as_ref() == Some(&key) {
-            return None;
+            return false;
         }
         self.key = Some(key);
-        Some(curves(live))
+        true
     }
 }
 

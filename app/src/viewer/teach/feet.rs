@@ -86,11 +86,63 @@ fn orbit_part(orbit: &Orbit, phase: Phase) -> Vec<[f64; 2]> {
         .collect()
 }
 
-/// A sample's point on its phase's zero dynamics.
-fn point(model: &Feet, s: &FootSample) -> [f64; 2] {
+/// A sample's point `(θ, ζ)` on its phase's zero dynamics ((10.43), (10.48)).
+pub fn point(model: &Feet, s: &FootSample) -> [f64; 2] {
     let (q, dq) = split(&s.x);
     let (theta, zeta) = zero_dynamics_point(model, s.phase, &q, &dq);
     [theta, zeta]
+}
+
+/// What the zero-dynamics view draws of a gait's orbit, for both front ends (the window's
+/// egui view, the page's `views` message): `(θ, ζ)` of each phase, the switch
+/// `ζ_u+ = (δ_a^u)² ζ_a-` (10.49) and the impact `ζ_a+ = (δ_u^a)² ζ_u-` (10.53) as jumps
+/// (two points each; none for a switch a flat-footed gait does not make).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OrbitCurves {
+    pub flat: Vec<[f64; 2]>,
+    pub roll: Vec<[f64; 2]>,
+    pub switch: Vec<[f64; 2]>,
+    pub impact: Vec<[f64; 2]>,
+    /// The gait rolls on its toe (else it is flat-footed, (10.116)).
+    pub rolls: bool,
+}
+
+impl OrbitCurves {
+    pub fn of(o: &Orbit) -> OrbitCurves {
+        let first = |p: Phase| o.samples.iter().find(|s| s.phase == p);
+        let last = |p: Phase| o.samples.iter().rfind(|s| s.phase == p);
+        OrbitCurves {
+            flat: orbit_part(o, Phase::Flat),
+            roll: orbit_part(o, Phase::Roll),
+            // From the flat phase's end to the roll's start, and from the step's last sample
+            // to the next step's first.
+            switch: jump(last(Phase::Flat), first(Phase::Roll)),
+            impact: jump(o.samples.last(), first(Phase::Flat)),
+            rolls: o.samples.iter().any(|s| s.phase == Phase::Roll),
+        }
+    }
+
+    /// The jumps' factors: the switch's and the impact's `δ²`, or the flat-footed impact's.
+    pub fn deltas(&self, o: &Orbit) -> String {
+        if self.rolls {
+            format!(
+                "(δ_a^u)² = {:.3}  (δ_u^a)² = {:.3}",
+                o.delta_au.powi(2),
+                o.delta_ua.powi(2)
+            )
+        } else {
+            format!("(δ_a^a)² = {:.3} (flat-footed)", o.delta_ua.powi(2))
+        }
+    }
+}
+
+/// The robot's path this step on the zero dynamics, oldest first (its last point is now).
+pub fn this_step(run: &FeetView) -> Vec<[f64; 2]> {
+    run.samples
+        .iter()
+        .filter(|s| s.step == run.step)
+        .map(|s| point(run.model, s))
+        .collect()
 }
 
 fn zero_dynamics_view(ui: &mut egui::Ui, run: &FeetView) {
@@ -103,25 +155,18 @@ fn zero_dynamics_view(ui: &mut egui::Ui, run: &FeetView) {
         "(θ, ζ = σ²/2):",
         &[("flat", flat), ("roll", roll), ("robot", LIVE_COLOR)],
     );
-    let o = run.orbit;
-    let first = |p: Phase| o.samples.iter().find(|s| s.phase == p);
-    let last = |p: Phase| o.samples.iter().rfind(|s| s.phase == p);
-    // The switch from the flat phase's end to the roll's start, and the impact from the
-    // step's last sample to the next step's first.
-    let switch = jump(last(Phase::Flat), first(Phase::Roll));
-    let impact = jump(o.samples.last(), first(Phase::Flat));
-    let this_step: Vec<&FootSample> = run.samples.iter().filter(|s| s.step == run.step).collect();
-    let trail: Vec<[f64; 2]> = this_step.iter().map(|s| point(run.model, s)).collect();
-    let now = this_step.last().map(|s| point(run.model, s));
+    let c = OrbitCurves::of(run.orbit);
+    let trail = this_step(run);
+    let now = trail.last().copied();
     plot_with(
         ui,
         "teach-feet-zd",
         vec![
-            ("flat".into(), flat, orbit_part(o, Phase::Flat)),
-            ("roll".into(), roll, orbit_part(o, Phase::Roll)),
+            ("flat".into(), flat, c.flat.clone()),
+            ("roll".into(), roll, c.roll.clone()),
         ],
         |p| {
-            for (name, pts) in [("switch", switch), ("impact", impact)] {
+            for (name, pts) in [("switch", c.switch.clone()), ("impact", c.impact.clone())] {
                 p.line(
                     Line::new(name, finite(pts))
                         .color(ORBIT_COLOR)
@@ -140,19 +185,11 @@ fn zero_dynamics_view(ui: &mut egui::Ui, run: &FeetView) {
         "flat: dζ_a/dθ_a = I_a (u_A − G) by the ankle's law (10.48); roll: ζ_u = ζ_u+ − V_u(θ) \
          (10.43); the switch scales ζ by (δ_a^u)² (10.49), the impact by (δ_u^a)² (10.53)",
     );
-    let deltas = if o.samples.iter().any(|s| s.phase == Phase::Roll) {
-        format!(
-            "(δ_a^u)² = {:.3}  (δ_u^a)² = {:.3}",
-            o.delta_au.powi(2),
-            o.delta_ua.powi(2)
-        )
-    } else {
-        format!("(δ_a^a)² = {:.3} (flat-footed)", o.delta_ua.powi(2))
-    };
     ui.label(
         egui::RichText::new(format!(
-            "{deltas}   ζ_a- = {:.1}   (ζ in (kg m²)²/s²)",
-            o.zeta_a_minus
+            "{}   ζ_a- = {:.1}   (ζ in (kg m²)²/s²)",
+            c.deltas(run.orbit),
+            run.orbit.zeta_a_minus
         ))
         .small(),
     );
@@ -188,6 +225,58 @@ pub fn zeta_a_minus(model: &Feet, samples: &[FootSample], impacts: &[Landing]) -
     }
 }
 
+/// What the stride map draws, for both front ends: the run's `ζ_a-` of each step kept
+/// ([`zeta_a_minus`]), the restricted Poincaré map's fixed point and slope ((10.85),
+/// (10.89)), the cobweb of the map from the first step kept, and the plot's range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StrideMap {
+    pub measured: Vec<f64>,
+    pub star: f64,
+    pub slope: f64,
+    pub web: Vec<[f64; 2]>,
+    pub range: (f64, f64),
+}
+
+/// The cobweb's iterations of the map.
+const WEB_STEPS: usize = 8;
+
+impl StrideMap {
+    pub fn of(run: &FeetView) -> StrideMap {
+        let o = run.orbit;
+        let (slope, star) = (o.slope, o.zeta_a_minus);
+        let measured = zeta_a_minus(run.model, run.samples, run.impacts);
+        let (lo, hi) = measured
+            .iter()
+            .chain([star].iter())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(*v), b.max(*v))
+            });
+        let pad = 0.15 * (hi - lo).max(0.05 * star.abs());
+        let m = StrideMap {
+            web: Vec::new(),
+            measured,
+            star,
+            slope,
+            range: (lo - pad, hi + pad),
+        };
+        let web = m
+            .measured
+            .first()
+            .map_or(Vec::new(), |z| cobweb(|z| m.rho(z), *z, WEB_STEPS));
+        StrideMap { web, ..m }
+    }
+
+    /// The restricted Poincaré map, affine in `ζ_a-` about its fixed point ((10.85), (10.89)).
+    pub fn rho(&self, z: f64) -> f64 {
+        self.star + self.slope * (z - self.star)
+    }
+
+    /// The robot's `(ζ-_k, ζ-_k+1)`.
+    pub fn pairs(&self) -> Vec<[f64; 2]> {
+        self.measured.windows(2).map(|w| [w[0], w[1]]).collect()
+    }
+}
+
 fn stride_map_view(ui: &mut egui::Ui, run: &FeetView) {
     legend(
         ui,
@@ -198,31 +287,19 @@ fn stride_map_view(ui: &mut egui::Ui, run: &FeetView) {
             ("steps", LIVE_COLOR),
         ],
     );
-    let o = run.orbit;
-    let (slope, star) = (o.slope, o.zeta_a_minus);
-    let rho = |z: f64| star + slope * (z - star);
-    let measured = zeta_a_minus(run.model, run.samples, run.impacts);
-    let (lo, hi) = measured
-        .iter()
-        .chain([star].iter())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(*v), b.max(*v))
-        });
-    let pad = 0.15 * (hi - lo).max(0.05 * star.abs());
-    let (lo, hi) = (lo - pad, hi + pad);
-    let web = measured.first().map_or(Vec::new(), |z| cobweb(rho, *z, 8));
-    let pairs: Vec<[f64; 2]> = measured.windows(2).map(|w| [w[0], w[1]]).collect();
+    let m = StrideMap::of(run);
+    let (star, slope, (lo, hi)) = (m.star, m.slope, m.range);
     plot_with(
         ui,
         "teach-feet-stride",
         vec![
-            ("ρ".into(), ORBIT_COLOR, vec![[lo, rho(lo)], [hi, rho(hi)]]),
+            ("ρ".into(), ORBIT_COLOR, vec![[lo, m.rho(lo)], [hi, m.rho(hi)]]),
             ("identity".into(), BOUND_COLOR, vec![[lo, lo], [hi, hi]]),
         ],
         |p| {
-            p.line(Line::new("cobweb", finite(web)).color(LIVE_COLOR.gamma_multiply(0.5)));
+            p.line(Line::new("cobweb", finite(m.web.clone())).color(LIVE_COLOR.gamma_multiply(0.5)));
             p.points(
-                Points::new("steps", finite(pairs))
+                Points::new("steps", finite(m.pairs()))
                     .radius(2.5)
                     .color(LIVE_COLOR),
             );
