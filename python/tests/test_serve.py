@@ -176,7 +176,7 @@ def test_the_robot_selector_switches_the_tab_to_a_walker_with_feet_and_back(serv
     # Its bones and markers, its panel; RABBIT's own controls greyed out, with the reason.
     assert wait(browser, "return frame && frame.feet && frame.bones.length") == 7
     assert browser.find_element(By.ID, "feet-panel").is_displayed()
-    for control in ["controller", "mass", "noise", "timeline", "save", "export", "teach-on"]:
+    for control in ["controller", "mass", "noise", "timeline", "save", "export"]:
         assert not browser.find_element(By.ID, control).is_enabled(), control
     assert "RABBIT's only" in browser.find_element(By.ID, "note").text
     # The support interval is drawn in its phase's colour (the window's), the centre of
@@ -195,9 +195,19 @@ def test_the_robot_selector_switches_the_tab_to_a_walker_with_feet_and_back(serv
     assert browser.execute_script(colour_pixels, palette[phase]) > 100, phase
     assert browser.execute_script(colour_pixels, palette["cop"]) > 50
     browser.find_element(By.ID, "pause").click()
+    # Its teaching views (opened now: the strip makes the scene smaller): the zero dynamics of
+    # both phases and the stride map drawn; RABBIT's other views greyed, with the reason.
+    browser.find_element(By.ID, "teach-on").click()
+    assert wait(browser, "return views && views.feet && views.feet.roll.length > 0")
+    assert wait(browser, f"{INK} return ink('teach-zd') > 500 && ink('teach-stride') > 500")
+    for canvas in ["teach-constraints", "teach-energy"]:
+        assert "off" in browser.find_element(By.ID, canvas).get_attribute("class"), canvas
     # The gait selector restarts the run on another gait; speed × reaches the session.
+    star = browser.execute_script("return views.feet.zeta_star")
     Select(browser.find_element(By.ID, "gait")).select_by_value("feet7-0.8.json")
     assert wait(browser, "return frame.gait === 'feet7-0.8' && frame.t < 0.5")
+    # Another gait, another orbit: its curves come again.
+    assert wait(browser, "return views.gait === 'feet7-0.8' && views.feet.zeta_star") != star
     rate = browser.find_element(By.ID, "rate")
     rate.click()
     rate.send_keys(Keys.END)
