@@ -1008,7 +1008,12 @@ fn a_walker_with_feet_has_its_zero_dynamics_and_stride_map_on_the_page() {
             .collect()
     };
     let (flat, roll) = (f64s(&v["flat"]), f64s(&v["roll"]));
-    assert!(flat.len() > 10 && roll.len() > 10, "{} {}", flat.len(), roll.len());
+    assert!(
+        flat.len() > 10 && roll.len() > 10,
+        "{} {}",
+        flat.len(),
+        roll.len()
+    );
     for p in flat.iter().chain(&roll) {
         assert!(p[0].is_finite() && p[1].is_finite() && p[1] >= 0.0, "{p:?}");
     }
@@ -1020,7 +1025,10 @@ fn a_walker_with_feet_has_its_zero_dynamics_and_stride_map_on_the_page() {
     // The switch leaves the flat phase at its ζ_a-, the fixed point, and lands on the roll's
     // first point at (δ_a^u)² ζ_a- (10.49); the impact ends on the flat phase's first.
     let switch = f64s(&v["switch"]);
-    assert!((switch[0][1] / star - 1.0).abs() < 1e-3, "{switch:?} {star}");
+    assert!(
+        (switch[0][1] / star - 1.0).abs() < 1e-3,
+        "{switch:?} {star}"
+    );
     assert!(
         (switch[1][1] - orbit.delta_au.powi(2) * switch[0][1]).abs() < 1e-6 * star,
         "{switch:?}"
@@ -1059,5 +1067,8 @@ fn a_walker_with_feet_has_its_zero_dynamics_and_stride_map_on_the_page() {
     let rho = star + orbit.slope * (z0 - star);
     assert!((web[1][1] - rho).abs() < 1e-9 * star, "{web:?}");
     let range = f64s(&serde_json::json!([st["range"]]))[0];
-    assert!(range[0] < star.min(z0) && range[1] > star.max(z0), "{range:?}");
+    assert!(
+        range[0] < star.min(z0) && range[1] > star.max(z0),
+        "{range:?}"
+    );
 }

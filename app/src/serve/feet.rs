@@ -22,8 +22,8 @@ use crate::viewer::teach::feet::{FeetView, StrideMap, point};
 use serde_json::{Value, json};
 use std::path::Path;
 use walker_sim::control::Scenario;
-use walker_sim::physics::feet::{DOF, Feet};
 use walker_sim::physics::feet::hybrid::FootSample;
+use walker_sim::physics::feet::{DOF, Feet};
 use walker_sim::physics::{Leg, Outcome, Vec2};
 use walker_sim::picture::palette::{self, Rgba};
 

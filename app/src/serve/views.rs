@@ -90,7 +90,8 @@ enum Key {
     Point {
         controller: String,
         gait: String,
-        alpha: Alpha,
+        // (Boxed: the variants' sizes.)
+        alpha: Box<Alpha>,
         theta: (f64, f64),
     },
     Feet {
@@ -112,7 +113,7 @@ impl Curves {
         let key = Key::Point {
             controller: live.settings.controller.clone(),
             gait: gait.name.clone(),
-            alpha: gait.alpha,
+            alpha: Box::new(gait.alpha),
             theta: (gait.theta_plus, gait.theta_minus),
         };
         self.fresh(key).then(|| curves(live))
@@ -232,6 +233,37 @@ mod tests {
         assert!(curves.changed(&live).is_none());
         live.set_controller("mpc");
         assert!(curves.changed(&live).is_some());
+    }
+
+    /// A walker with feet's curves: sent once per gait, again for another gait (its orbit),
+    /// not for a reset on the same one.
+    #[test]
+    fn a_walker_with_feet_gets_its_curves_again_only_for_another_gait() {
+        let robot = walker_sim::physics::robot::find("feet7");
+        let mut feet = FeetSession::start(&robot, &Scenario::default()).unwrap();
+        let mut curves = Curves::default();
+        let first = curves.changed_feet(&feet).unwrap();
+        feet.live.run_for(0.5);
+        assert!(curves.changed_feet(&feet).is_none());
+        feet.live.reset_to(None);
+        assert!(curves.changed_feet(&feet).is_none());
+        let other = feet
+            .live
+            .gaits
+            .iter()
+            .find(|g| g.to_string_lossy().ends_with("feet7-0.8.json"))
+            .unwrap()
+            .clone();
+        feet.live.reset_to(Some(other));
+        let again = curves.changed_feet(&feet).unwrap();
+        assert_eq!(again["gait"], "feet7-0.8");
+        let star = |v: &Value| v["feet"]["zeta_star"].as_f64().unwrap();
+        assert!(
+            star(&again) < 0.8 * star(&first),
+            "{} {}",
+            star(&again),
+            star(&first)
+        );
     }
 
     /// On the walk the outputs stay small and the stride map's steps sit near ζ*; the energy

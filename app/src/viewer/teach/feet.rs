@@ -293,11 +293,17 @@ fn stride_map_view(ui: &mut egui::Ui, run: &FeetView) {
         ui,
         "teach-feet-stride",
         vec![
-            ("ρ".into(), ORBIT_COLOR, vec![[lo, m.rho(lo)], [hi, m.rho(hi)]]),
+            (
+                "ρ".into(),
+                ORBIT_COLOR,
+                vec![[lo, m.rho(lo)], [hi, m.rho(hi)]],
+            ),
             ("identity".into(), BOUND_COLOR, vec![[lo, lo], [hi, hi]]),
         ],
         |p| {
-            p.line(Line::new("cobweb", finite(m.web.clone())).color(LIVE_COLOR.gamma_multiply(0.5)));
+            p.line(
+                Line::new("cobweb", finite(m.web.clone())).color(LIVE_COLOR.gamma_multiply(0.5)),
+            );
             p.points(
                 Points::new("steps", finite(m.pairs()))
                     .radius(2.5)
