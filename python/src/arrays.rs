@@ -271,3 +271,23 @@ fn shape_text(shape: &[usize]) -> String {
         ),
     }
 }
+
+/// `f` of each of `rows` as an `(n, k)` float array (a run's samples as columns).
+pub fn table<T>(py: Python<'_>, rows: &[T], k: usize, f: impl Fn(&T) -> Vec<f64>) -> Py<PyAny> {
+    let flat: Vec<f64> = rows.iter().flat_map(f).collect();
+    Array2::from_shape_vec((rows.len(), k), flat)
+        .expect("k numbers a row")
+        .into_pyarray(py)
+        .into_any()
+        .unbind()
+}
+
+/// `f` of each of `rows` as an `(n,)` array of its type (float, integer, bool).
+pub fn series<T, V: numpy::Element>(py: Python<'_>, rows: &[T], f: impl Fn(&T) -> V) -> Py<PyAny> {
+    rows.iter()
+        .map(f)
+        .collect::<Vec<V>>()
+        .into_pyarray(py)
+        .into_any()
+        .unbind()
+}

@@ -2,13 +2,11 @@
 //! `walker simulate --scenario FILE --json` makes ([`walker_sim::feet::run_scenario`]), its
 //! report and its samples as arrays.
 
+use crate::arrays::{series, table};
 use crate::convert::to_python;
-use numpy::IntoPyArray;
-use numpy::ndarray::Array2;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use walker_sim::control::Scenario;
-use walker_sim::physics::feet::hybrid::FootSample;
 use walker_sim::physics::feet::{DOF, Feet, INPUTS, Phase};
 
 /// One finished run of a walker with feet: the report `walker simulate --json` prints, and
@@ -82,48 +80,19 @@ pub fn simulate(py: Python<'_>, model: &Feet, spec: &Scenario) -> PyResult<FeetR
         .detach(|| walker_sim::feet::run_scenario(model, spec, &origin))
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let s = &run.samples;
-    let n = s.len();
-    let matrix = |k: usize, f: &dyn Fn(&FootSample) -> Vec<f64>| -> Py<PyAny> {
-        let flat: Vec<f64> = s.iter().flat_map(f).collect();
-        Array2::from_shape_vec((n, k), flat)
-            .expect("n rows")
-            .into_pyarray(py)
-            .into_any()
-            .unbind()
-    };
-    let column = |f: &dyn Fn(&FootSample) -> f64| -> Py<PyAny> {
-        s.iter()
-            .map(f)
-            .collect::<Vec<f64>>()
-            .into_pyarray(py)
-            .into_any()
-            .unbind()
-    };
     Ok(FeetRunResult {
         report: to_python(py, &run.report)?.unbind(),
-        t: column(&|x| x.t),
-        q: matrix(DOF, &|x| x.x.as_slice()[..DOF].to_vec()),
-        dq: matrix(DOF, &|x| x.x.as_slice()[DOF..].to_vec()),
-        u: matrix(INPUTS, &|x| x.u.as_slice().to_vec()),
-        force: matrix(2, &|x| vec![x.force.x, x.force.y]),
-        cop: column(&|x| x.cop),
-        fri: column(&|x| x.fri),
-        rolling: s
-            .iter()
-            .map(|x| x.phase == Phase::Roll)
-            .collect::<Vec<bool>>()
-            .into_pyarray(py)
-            .into_any()
-            .unbind(),
-        step: s
-            .iter()
-            .map(|x| x.step as i64)
-            .collect::<Vec<i64>>()
-            .into_pyarray(py)
-            .into_any()
-            .unbind(),
-        stance_x: column(&|x| x.stance_x),
-        push: matrix(2, &|x| {
+        t: series(py, s, |x| x.t),
+        q: table(py, s, DOF, |x| x.x.as_slice()[..DOF].to_vec()),
+        dq: table(py, s, DOF, |x| x.x.as_slice()[DOF..].to_vec()),
+        u: table(py, s, INPUTS, |x| x.u.as_slice().to_vec()),
+        force: table(py, s, 2, |x| vec![x.force.x, x.force.y]),
+        cop: series(py, s, |x| x.cop),
+        fri: series(py, s, |x| x.fri),
+        rolling: series(py, s, |x| x.phase == Phase::Roll),
+        step: series(py, s, |x| x.step as i64),
+        stance_x: series(py, s, |x| x.stance_x),
+        push: table(py, s, 2, |x| {
             let p = x.push.total();
             vec![p.x, p.y]
         }),

@@ -2,9 +2,8 @@
 //! checked by the same code (`Scenario::parse`, `Scenario::validate`), so a bad field raises
 //! `ValueError` with the command line's one-line message.
 
+use crate::arrays::{series, table};
 use crate::convert::{to_python, toml_value};
-use numpy::IntoPyArray;
-use numpy::ndarray::Array2;
 use pyo3::exceptions::{PyAttributeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -290,55 +289,19 @@ pub fn simulate(
         .detach(|| walker_sim::run::run(&spec))
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let samples = &run.trajectory.samples;
-    let n = samples.len();
-    let matrix = |k: usize, f: &dyn Fn(&walker_sim::physics::Sample) -> Vec<f64>| -> Py<PyAny> {
-        let flat: Vec<f64> = samples.iter().flat_map(f).collect();
-        Array2::from_shape_vec((n, k), flat)
-            .expect("n rows")
-            .into_pyarray(py)
-            .into_any()
-            .unbind()
-    };
-    let column = |f: &dyn Fn(&walker_sim::physics::Sample) -> f64| -> Py<PyAny> {
-        samples
-            .iter()
-            .map(f)
-            .collect::<Vec<f64>>()
-            .into_pyarray(py)
-            .into_any()
-            .unbind()
-    };
     let result = RunResult {
         report: to_python(py, &run.report())?.unbind(),
-        t: column(&|s| s.t),
-        q: matrix(5, &|s| s.state.q.as_slice().to_vec()),
-        dq: matrix(5, &|s| s.state.dq.as_slice().to_vec()),
-        u: matrix(4, &|s| s.u.as_slice().to_vec()),
-        grf: matrix(2, &|s| vec![s.grf.tangential, s.grf.normal]),
-        push: matrix(2, &|s| vec![s.push.x, s.push.y]),
-        push_hip: matrix(2, &|s| vec![s.push_hip.x, s.push_hip.y]),
-        stance_leg: samples
-            .iter()
-            .map(|s| leg_number(s.stance_leg))
-            .collect::<Vec<i8>>()
-            .into_pyarray(py)
-            .into_any()
-            .unbind(),
-        step: samples
-            .iter()
-            .map(|s| s.step as i64)
-            .collect::<Vec<i64>>()
-            .into_pyarray(py)
-            .into_any()
-            .unbind(),
-        stance_foot_x: column(&|s| s.stance_foot_x),
-        fallback: samples
-            .iter()
-            .map(|s| s.fallback)
-            .collect::<Vec<bool>>()
-            .into_pyarray(py)
-            .into_any()
-            .unbind(),
+        t: series(py, samples, |s| s.t),
+        q: table(py, samples, 5, |s| s.state.q.as_slice().to_vec()),
+        dq: table(py, samples, 5, |s| s.state.dq.as_slice().to_vec()),
+        u: table(py, samples, 4, |s| s.u.as_slice().to_vec()),
+        grf: table(py, samples, 2, |s| vec![s.grf.tangential, s.grf.normal]),
+        push: table(py, samples, 2, |s| vec![s.push.x, s.push.y]),
+        push_hip: table(py, samples, 2, |s| vec![s.push_hip.x, s.push_hip.y]),
+        stance_leg: series(py, samples, |s| leg_number(s.stance_leg)),
+        step: series(py, samples, |s| s.step as i64),
+        stance_foot_x: series(py, samples, |s| s.stance_foot_x),
+        fallback: series(py, samples, |s| s.fallback),
     };
     Ok(Bound::new(py, result)?.into_any().unbind())
 }
