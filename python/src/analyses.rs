@@ -140,10 +140,20 @@ pub fn optimize_gait<'py>(
     Ok(report)
 }
 
-/// The analytic plant against its rapier2d multibody twin (`walker crosscheck`).
+/// The analytic plant against its rapier2d multibody twin (`walker crosscheck [--robot NAME|FILE
+/// --gait FILE]`): RABBIT's, or a walker with feet's on heel and toe contacts.
 #[pyfunction]
-#[pyo3(signature = (quick = true))]
-pub fn crosscheck(py: Python<'_>, quick: bool) -> PyResult<Bound<'_, PyAny>> {
-    let report = py.detach(|| walker_sim::crosscheck::crosscheck(quick));
+#[pyo3(signature = (quick = true, robot = None, gait = None))]
+pub fn crosscheck(
+    py: Python<'_>,
+    quick: bool,
+    robot: Option<PathBuf>,
+    gait: Option<PathBuf>,
+) -> PyResult<Bound<'_, PyAny>> {
+    let report = py
+        .detach(|| {
+            walker_sim::crosscheck::crosscheck_robot(robot.as_deref(), gait.as_deref(), quick)
+        })
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
     to_python(py, &report)
 }

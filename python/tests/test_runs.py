@@ -148,3 +148,14 @@ def test_basin_and_design_and_crosscheck_return_their_reports():
     assert d["converged"] and d["gait"]["alpha"]
     c = walker.crosscheck(quick=True)
     assert c["schema_version"] >= 1
+
+
+def test_the_twin_of_a_walker_with_feet_is_the_command_lines(walker_bin):
+    ours = walker.crosscheck(quick=True, robot="feet7")
+    theirs = cli_json(walker_bin, "crosscheck", "--robot", "feet7", "--quick")
+    assert ours == theirs
+    assert ours["robot"] == "feet7" and ours["failed"] == 0 and len(ours["metrics"]) == 15
+    with pytest.raises(ValueError, match="atlas"):
+        walker.crosscheck(robot="atlas")
+    with pytest.raises(ValueError, match="--gait is for a walker with feet"):
+        walker.crosscheck(gait="assets/gaits/feet7-1.0.json")
