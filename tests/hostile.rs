@@ -776,6 +776,37 @@ fn a_robot_with_feet_refuses_what_it_cannot_run() {
         assert!(run.stderr.contains(flags[0]), "{}", run.stderr);
         assert!(!std::path::Path::new(out).exists(), "{args:?} made {out}");
     }
+    // A push of a walker with feet beyond 10 kN either way, from a scenario or a flag: the
+    // same line from every command that runs one, nothing written.
+    let dir = std::env::temp_dir().join(format!("walker-feet-pushes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, push) in [
+        ("huge", "force = 1e300"),
+        ("up", "force = 1.0\nvertical = 1e300"),
+    ] {
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(
+            &file,
+            format!("robot = \"feet7\"\nsteps = 2\n[[push]]\n{push}\nstep = 0\n"),
+        )
+        .unwrap();
+        let f = file.to_str().unwrap();
+        for args in [
+            vec!["simulate", "--scenario", f],
+            vec!["headless", "--scenario", f, "--frames", "2", "--out", out],
+            vec!["serve", "--bind", "127.0.0.1:0", "--scenario", f],
+        ] {
+            refused(&args, "a push must be finite and at most 10000 N each way");
+            assert!(!std::path::Path::new(out).exists(), "{args:?} made {out}");
+        }
+    }
+    refused(
+        &[
+            "headless", "--robot", "feet7", "--push", "1e300", "--frames", "2", "--out", out,
+        ],
+        "--push: a push must be finite and at most 10000 N",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
     // A scenario for a walker with feet: the fields it does not run are named.
     let book = repo().join("assets/scenarios/book-7.4.2.toml");
     let run = refused(

@@ -207,13 +207,24 @@ pub fn run(model: &Feet, gait: &FeetGait, steps: usize, scale: f64) -> Result<Fe
 
 /// Runs `scenario` (from `origin`, for messages: its file, or "the scenario") on the walker
 /// with feet `model`, as `walker simulate --scenario` and `walker.simulate` do: its gait
-/// (or the robot's shipped one) from the orbit, its steps (1 to 1000), its pushes; a field
-/// a walker with feet does not run is refused by name.
+/// (or the robot's shipped one) from the orbit, its steps, its pushes ([`check_scenario`]).
 pub fn run_scenario(
     model: &Feet,
     scenario: &crate::control::Scenario,
     origin: &str,
 ) -> Result<FeetRun> {
+    check_scenario(model, scenario, origin)?;
+    let gait = load_gait(model, scenario.gait.as_deref())?;
+    run_pushed(model, &gait, scenario.steps, 1.0, &scenario.push)
+}
+
+/// What a walker with feet runs of `scenario`: its steps (1 to 1000) and finite pushes of at
+/// most 10 kN; a field it does not run is refused by name.
+pub fn check_scenario(
+    model: &Feet,
+    scenario: &crate::control::Scenario,
+    origin: &str,
+) -> Result<()> {
     let fields = unsupported(scenario);
     if !fields.is_empty() {
         return Err(Error::Input(format!(
@@ -229,17 +240,36 @@ pub fn run_scenario(
             "{origin}: steps must be in 1..=1000 for a robot with feet (got {steps})"
         )));
     }
-    if scenario
-        .push
-        .iter()
-        .any(|p| !(p.force.is_finite() && p.vertical.is_finite()) || p.force.abs() > 1e4)
-    {
-        return Err(Error::Input(format!(
-            "{origin}: a push must be a finite force of at most 10000 N"
-        )));
+    check_pushes(&scenario.push, origin)
+}
+
+/// The most a push of a walker with feet may be, each component (N).
+pub const MAX_PUSH_N: f64 = 1e4;
+
+/// Pushes a walker with feet runs: each component finite and at most [`MAX_PUSH_N`]
+/// (`--push`, a scenario's `[[push]]`, the window's, the page's, Python's alike).
+pub fn check_pushes(pushes: &[PushSpec], origin: &str) -> Result<()> {
+    let bad = |v: f64| !(v.is_finite() && v.abs() <= MAX_PUSH_N);
+    match pushes.iter().find(|p| bad(p.force) || bad(p.vertical)) {
+        Some(p) => Err(Error::Input(format!(
+            "{origin}: a push must be finite and at most {MAX_PUSH_N} N each way (got {:?}, {:?} N)",
+            p.force, p.vertical
+        ))),
+        None => Ok(()),
     }
-    let gait = load_gait(model, scenario.gait.as_deref())?;
-    run_pushed(model, &gait, steps, 1.0, &scenario.push)
+}
+
+/// The robots of `assets/robots` the simulator runs: of RABBIT's five-link shape, or with
+/// feet (the window's and the page's robot pickers).
+pub fn runnable_robots() -> Vec<String> {
+    robot::names()
+        .into_iter()
+        .filter(|n| {
+            let file = robot::find(n);
+            Robot::load(&file).and_then(|r| r.five_link()).is_ok()
+                || footed(&file).is_ok_and(|f| f.is_some())
+        })
+        .collect()
 }
 
 /// The fields of `scenario` a walker with feet does not run (yet): everything but its
@@ -365,14 +395,23 @@ impl PushSchedule {
     }
 }
 
-/// [`run`] with a scenario's pushes (see [`push_of`]).
-pub fn run_pushed(
+/// A run ready to tick: the simulator from the gait's orbit (its velocities scaled by
+/// `scale`), `steps` steps long, its controller, and `pushes` scheduled; and the orbit.
+pub struct Start {
+    pub sim: FootedSim,
+    pub controller: FeetHzd,
+    pub schedule: PushSchedule,
+    pub orbit: Box<Orbit>,
+}
+
+/// The [`Start`] of `gait` on `model` (every front end's: the CLI, the window, Python).
+pub fn start(
     model: &Feet,
     gait: &FeetGait,
     steps: usize,
     scale: f64,
     pushes: &[PushSpec],
-) -> Result<FeetRun> {
+) -> Result<Start> {
     let orbit = orbit(model, gait)?;
     let mut x0 = orbit.x_plus;
     for v in x0.as_mut_slice()[DOF..].iter_mut() {
@@ -383,8 +422,29 @@ pub fn run_pushed(
         ..FootConfig::default()
     };
     let mut sim = FootedSim::new(model.clone(), config, x0);
-    let mut schedule = PushSchedule::start(&mut sim, pushes);
-    let mut ctl = controller(model, gait);
+    let schedule = PushSchedule::start(&mut sim, pushes);
+    Ok(Start {
+        sim,
+        controller: controller(model, gait),
+        schedule,
+        orbit: Box::new(orbit),
+    })
+}
+
+/// [`run`] with a scenario's pushes (see [`push_of`]).
+pub fn run_pushed(
+    model: &Feet,
+    gait: &FeetGait,
+    steps: usize,
+    scale: f64,
+    pushes: &[PushSpec],
+) -> Result<FeetRun> {
+    let Start {
+        mut sim,
+        controller: mut ctl,
+        mut schedule,
+        orbit,
+    } = start(model, gait, steps, scale, pushes)?;
     let outcome = loop {
         schedule.fire(&mut sim, gait);
         if let Some(outcome) = sim.tick(&mut ctl) {

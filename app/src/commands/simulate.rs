@@ -130,12 +130,7 @@ fn simulate_feet(
             }
             let gait = walker_sim::feet::load_gait(model, a.run.gait.as_deref())?;
             let pushes = a.run.push_flags();
-            if pushes
-                .iter()
-                .any(|p| !p.force.is_finite() || p.force.abs() > 1e4)
-            {
-                bail!("--push must be a finite force of at most 10000 N");
-            }
+            walker_sim::feet::check_pushes(&pushes, "--push")?;
             walker_sim::feet::run_pushed(model, &gait, steps, 1.0, &pushes)?
         }
     };

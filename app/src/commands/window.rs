@@ -342,12 +342,7 @@ pub fn feet_live(
         bail!("--push-step needs --push");
     }
     let pushes = run.push_flags();
-    if pushes
-        .iter()
-        .any(|p| !p.force.is_finite() || p.force.abs() > 1e4)
-    {
-        bail!("--push must be a finite force of at most 10000 N");
-    }
+    walker_sim::feet::check_pushes(&pushes, "--push")?;
     viewer::feet::FeetLive::new(robot, run.gait.as_deref(), steps, pushes)
 }
 
@@ -367,6 +362,8 @@ pub fn feet_live_of(
             fields.join(", ")
         );
     }
+    let origin = path.map_or("the scenario".into(), |p| p.display().to_string());
+    walker_sim::feet::check_pushes(&scenario.push, &origin)?;
     if !(1..=100_000).contains(&scenario.steps) {
         bail!(
             "steps must be in 1..=100000 for a robot with feet (got {})",

@@ -133,17 +133,7 @@ impl Choices {
     /// The robots of `assets/robots/` the simulator runs: RABBIT's shape, or a walker with
     /// feet (book ch. 10).
     pub fn runnable_robots() -> Vec<String> {
-        use walker_sim::physics::robot;
-        robot::names()
-            .into_iter()
-            .filter(|n| {
-                let file = robot::find(n);
-                walker_sim::physics::Robot::load(&file)
-                    .and_then(|r| r.five_link())
-                    .is_ok()
-                    || walker_sim::feet::footed(&file).is_ok_and(|f| f.is_some())
-            })
-            .collect()
+        walker_sim::feet::runnable_robots()
     }
 }
 

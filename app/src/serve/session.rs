@@ -64,7 +64,7 @@ impl Walker {
         let own = crate::commands::window::feet_scenario(server.clone())
             .ok()
             .flatten()
-            .is_some_and(|(robot, _)| robot == file);
+            .is_some_and(|(robot, _)| same_file(&robot, &file));
         let footed = walker_sim::feet::footed(&file).map_err(|e| format!("{e:#}"))?;
         let next = match (own, footed, &mut *self) {
             (true, ..) => Walker::start(server),
@@ -765,4 +765,13 @@ pub fn export(live: &Live, hello: &Value) -> String {
             crate::serve::page::WALKER_JS
         ),
     )
+}
+
+/// Whether two paths name one file (`assets/robots/feet7.toml`, `./assets/robots/...`, the
+/// absolute path the picker resolves to).
+fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    }
 }

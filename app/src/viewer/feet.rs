@@ -28,7 +28,7 @@ use walker_sim::control::scenario::PushSpec;
 use walker_sim::feet::PushSchedule;
 use walker_sim::physics::Leg;
 use walker_sim::physics::disturbance::{Push, PushPoint, PushWindow};
-use walker_sim::physics::feet::hybrid::{FootConfig, FootSample, FootedSim, split};
+use walker_sim::physics::feet::hybrid::{FootSample, FootState, FootedSim, split};
 use walker_sim::physics::feet::{DOF, Feet, Phase};
 use walker_sim::physics::robot::Robot;
 use walker_sim::physics::trajectory::Outcome;
@@ -300,6 +300,8 @@ impl Points {
 #[derive(Resource)]
 pub struct FeetLive {
     pub model: Feet,
+    /// The robot file.
+    pub robot: PathBuf,
     geometry: Geometry,
     body: Body,
     /// The gait walked, and its file (`None`: the robot's shipped one).
@@ -335,30 +337,23 @@ pub struct FeetLive {
     pub push_duration: f64,
     /// The mouse spring's anchor (world, m) while the torso is held.
     pub drag_anchor: Option<P2>,
+    /// The push button's force (N) and the time it ends (s): one at a time, a press
+    /// replaces it (as RABBIT's).
+    button: Option<(P2, f64)>,
+    /// How many of the simulator's pushes are the scenario's: the user's (the button's, the
+    /// spring's) follow them, given anew before each tick.
+    scenario_pushes: usize,
+}
+
+/// The simulator and controller of `gait` from its orbit, pushed by `pushes` (as the CLI's
+/// run starts; the error says the gait cannot be walked).
+fn start(model: &Feet, gait: &FeetGait, steps: usize, pushes: &[PushSpec]) -> Result<Started> {
+    let s = walker_sim::feet::start(model, gait, steps, 1.0, pushes)?;
+    Ok((s.sim, s.controller, s.schedule, s.orbit))
 }
 
 /// A run started: the simulator, the controller, the pushes waiting, the orbit.
 type Started = (FootedSim, FeetHzd, PushSchedule, Box<Orbit>);
-
-/// The simulator and controller of `gait` from its orbit, pushed by `pushes`.
-fn start(model: &Feet, gait: &FeetGait, steps: usize, pushes: &[PushSpec]) -> Result<Started> {
-    let orbit = match Orbit::new(model, gait, 200) {
-        Some(o) if o.exists => o,
-        _ => bail!(
-            "gait `{}` has no orbit robot `{}` can walk",
-            gait.name,
-            model.name
-        ),
-    };
-    let config = FootConfig {
-        steps,
-        ..FootConfig::default()
-    };
-    let mut sim = FootedSim::new(model.clone(), config, orbit.x_plus);
-    let schedule = PushSchedule::start(&mut sim, pushes);
-    let controller = walker_sim::feet::controller(model, gait);
-    Ok((sim, controller, schedule, Box::new(orbit)))
-}
 
 impl FeetLive {
     /// A run of the robot file `robot` (a walker with feet) on `gait` (none: its shipped
@@ -393,6 +388,7 @@ impl FeetLive {
         gaits.dedup();
         Ok(FeetLive {
             model,
+            robot: robot.to_path_buf(),
             geometry,
             body,
             gait: g,
@@ -415,6 +411,8 @@ impl FeetLive {
             push_direction_deg: 0.0,
             push_duration: 0.2,
             drag_anchor: None,
+            button: None,
+            scenario_pushes: 0,
         })
     }
 
@@ -442,6 +440,8 @@ impl FeetLive {
                 self.error = None;
                 self.ended_at = None;
                 self.drag_anchor = None;
+                self.button = None;
+                self.scenario_pushes = 0;
             }
             Err(e) => self.error = Some(format!("{e:#}")),
         }
@@ -451,7 +451,6 @@ impl FeetLive {
     pub fn run_for(&mut self, seconds: f64) {
         self.target += seconds;
         while self.sim.outcome().is_none() && self.sim.time() + 1e-9 < self.target {
-            self.schedule.fire(&mut self.sim, &self.gait);
             self.pull();
             self.sim.tick(&mut self.controller);
             let t = self.sim.time();
@@ -571,20 +570,12 @@ impl FeetLive {
     }
 
     /// A push on the torso's centre of mass of `force` (N) for `duration` (s) from now (the
-    /// panel's button; the page's). Not finite, or not a positive duration: nothing.
+    /// panel's button; the page's), in place of one still acting. Not finite, or not a
+    /// positive duration: nothing.
     pub fn push_now(&mut self, force: P2, duration: f64) {
-        if !(force.iter().all(|f| f.is_finite()) && duration.is_finite() && duration > 0.0) {
-            return;
+        if force.iter().all(|f| f.is_finite()) && duration.is_finite() && duration > 0.0 {
+            self.button = Some((force, self.sim.time() + duration));
         }
-        let start = self.sim.time();
-        self.sim.pushes.push(Push {
-            force,
-            window: PushWindow::Time {
-                start,
-                end: start + duration,
-            },
-            at: PushPoint::TorsoCom,
-        });
     }
 
     /// Sets the mouse spring's anchor (world, m), or releases it (`None`, or not finite).
@@ -592,41 +583,59 @@ impl FeetLive {
         self.drag_anchor = anchor.filter(|a| a.iter().all(|v| v.is_finite()));
     }
 
-    /// Before a tick: forgets the pushes that have ended, and gives the simulator the mouse
-    /// spring's force for this control period, from the torso's centre of mass now.
+    /// Before a tick: the scenario's pushes due (their schedule), then the user's for this
+    /// control period alone: the button's while it lasts, the mouse spring's from the torso's
+    /// centre of mass now. Last period's user pushes are taken off first, so that nothing
+    /// accumulates and a period cut short (a switch, a landing) holds each force once.
     fn pull(&mut self) {
+        self.sim.pushes.truncate(self.scenario_pushes);
+        self.schedule.fire(&mut self.sim, &self.gait);
+        self.scenario_pushes = self.sim.pushes.len();
         let now = self.sim.time();
-        self.sim
-            .pushes
-            .retain(|p| !matches!(p.window, PushWindow::Time { end, .. } if end <= now));
-        let Some(anchor) = self.drag_anchor else {
-            return;
-        };
-        let (p, v) = self.torso_com();
-        self.sim.pushes.push(Push {
-            force: super::live::spring_force(anchor, p, v),
+        let during = |force: P2| Push {
+            force,
             window: PushWindow::Time {
                 start: now,
-                end: now + self.sim.config.control_period,
+                end: f64::INFINITY,
             },
             at: PushPoint::TorsoCom,
-        });
+        };
+        self.button = self.button.filter(|(_, end)| now < *end);
+        if let Some((force, _)) = self.button {
+            self.sim.pushes.push(during(force));
+        }
+        if let Some(anchor) = self.drag_anchor {
+            let (p, v) = self.torso_com();
+            self.sim
+                .pushes
+                .push(during(super::live::spring_force(anchor, p, v)));
+        }
     }
 
     /// The torso's centre of mass in the world and its velocity (m, m/s).
     fn torso_com(&self) -> (P2, P2) {
-        let (q, dq) = split(self.sim.state());
+        self.torso_com_at(self.sim.state(), self.stance_x())
+    }
+
+    /// The torso's centre of mass and its velocity at the state `x` of a step whose stance
+    /// toe is at `stance_x`.
+    fn torso_com_at(&self, x: &FootState, stance_x: f64) -> (P2, P2) {
+        let (q, dq) = split(x);
         let root = self.geometry.root;
         let v = self.model.tree.com_jacobian(root, &q) * dq;
         (
-            self.world(self.model.tree.com(root, &q)),
+            self.model.tree.com(root, &q) + P2::new(stance_x, 0.0),
             P2::new(v[0], v[1]),
         )
     }
 
-    /// The robot's name (its file's `name`, `feet7`).
+    /// The robot's name: its file's (`feet7` for `assets/robots/feet7.toml`), as RABBIT's
+    /// run and the page name theirs.
     pub fn robot_name(&self) -> String {
-        self.model.name.clone()
+        self.robot
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .map_or_else(|| self.model.name.clone(), str::to_string)
     }
 
     /// The gait's name as the panel shows it.
@@ -654,9 +663,8 @@ impl FeetLive {
     /// The torso's centre of mass and the hip in the world (m) now: where a push acts and
     /// the mouse spring pulls ([`Self::push_points`]).
     pub fn torso_com_and_hip(&self) -> (P2, P2) {
-        let q = self.q();
-        let com = self.model.tree.com(self.geometry.root, &q);
-        (self.world(com), self.world(self.model.tree.root_point(&q)))
+        let hip = self.world(self.model.tree.root_point(&self.q()));
+        (self.torso_com().0, hip)
     }
 }
 
@@ -1233,7 +1241,7 @@ mod tests {
             .iter()
             .filter(|s| s.push.torso.x == 150.0);
         assert!((200..=201).contains(&acted.count()));
-        assert!(pushed.sim.pushes.is_empty());
+        assert!(pushed.sim.pushes.is_empty() && pushed.button.is_none());
         assert!(hip_x(&pushed) > hip_x(&free) + 0.005);
         // The spring pulls the torso back toward an anchor behind it, at most DRAG_MAX_N.
         let pulled = run(&|l| {
@@ -1251,6 +1259,44 @@ mod tests {
         assert!(hip_x(&pulled) < hip_x(&free) - 0.005);
         // Only this period's pull is held: the list stays one push long.
         assert_eq!(pulled.sim.pushes.len(), 1);
+        // Pressed again and again (paused, say): one push, the last press's, not their sum.
+        let mut l = live("feet7", None, 10);
+        l.paused = true;
+        for _ in 0..300 {
+            l.push_now(P2::new(40.0, 0.0), 0.2);
+        }
+        l.run_for(0.05);
+        assert!(l.sim.samples.iter().all(|s| s.push.torso.x == 40.0));
+        // Held across the periods a switch or a landing cuts short: each period holds the
+        // spring's force at its own start, once.
+        let mut l = live("feet7", None, 10);
+        l.run_for(0.05);
+        let anchor = l.torso().0 + P2::new(0.3, 0.0);
+        l.set_drag(Some(anchor));
+        let from = l.sim.samples.len();
+        l.run_for(0.6);
+        assert!(
+            l.outcome().is_none() && !l.sim.impacts.is_empty(),
+            "{:?}",
+            l.outcome()
+        );
+        let held = &l.sim.samples[from..];
+        let short = held
+            .windows(2)
+            .filter(|w| w[1].t - w[0].t < 0.999e-3)
+            .count();
+        assert!(short >= 2, "a switch and a landing in the second: {short}");
+        for s in held {
+            let (p, v) = l.torso_com_at(&s.x, s.stance_x);
+            let f = super::super::live::spring_force(anchor, p, v);
+            assert!(
+                (s.push.torso - f).norm() < 1e-9,
+                "t {}: {} for {}",
+                s.t,
+                s.push.torso,
+                f
+            );
+        }
         // Released, or NaN: no spring; a NaN push is ignored.
         let mut l = run(&|l| {
             l.set_drag(Some(P2::new(f64::NAN, 0.0)));
@@ -1269,7 +1315,7 @@ mod tests {
     /// the discrete controller (and rabbit-feet's clipped torques, docs/robots.md) move it.
     #[test]
     fn the_stride_map_measures_each_steps_zeta_at_the_end_of_its_flat_phase() {
-        for (robot, within) in [("feet7", 0.01), ("rabbit-feet", 0.03)] {
+        for (robot, within) in [("feet7", 0.006), ("rabbit-feet", 0.025)] {
             let mut l = live(robot, None, 12);
             l.run_for(20.0);
             assert!(

@@ -258,7 +258,7 @@ fn open_window(
     let shared = stats.clone();
     let title = title.to_string();
     let choice = resources::RobotChoice {
-        names: walker_sim::physics::robot::names(),
+        names: walker_sim::feet::runnable_robots(),
         current: robot.to_string(),
         picked: None,
     };
