@@ -773,23 +773,27 @@ mod feet {
     fn walker_optimize_from_a_gait_with_feet_keeps_its_kind() {
         let gait = repo().join("assets/gaits/rabbit-feet-0.945.json");
         let out = scratch("rabbit-feet-again.json");
-        let run = walker(&[
-            "optimize",
-            "--robot",
-            "rabbit-feet",
-            "--from",
-            gait.to_str().unwrap(),
-            "--speed",
-            "0.945",
-            "--mu",
-            "0.5",
-            "--max-iterations",
-            "30",
-            "--quiet",
-            "--json",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        // The §11.4 specification from a gait file, and `extra` flags.
+        let redesign = |from: &std::path::Path, extra: &[&str]| {
+            let mut args = vec![
+                "optimize",
+                "--robot",
+                "rabbit-feet",
+                "--speed",
+                "0.945",
+                "--mu",
+                "0.5",
+                "--max-iterations",
+                "30",
+                "--quiet",
+                "--json",
+                "--from",
+                from.to_str().unwrap(),
+            ];
+            args.extend_from_slice(extra);
+            walker(&args)
+        };
+        let run = redesign(&gait, &["--out", out.to_str().unwrap()]);
         assert_eq!(run.code, 0, "{}", run.stderr);
         let r: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
         assert_eq!(r["converged"], true, "{r}");
@@ -809,21 +813,7 @@ mod feet {
         v["gamma"] = serde_json::json!([1.0, 1.0, 1.0, 1.0, 1.0, 1.0]);
         let leftover = scratch("rabbit-feet-gamma.json");
         std::fs::write(&leftover, v.to_string()).unwrap();
-        let run = walker(&[
-            "optimize",
-            "--robot",
-            "rabbit-feet",
-            "--from",
-            leftover.to_str().unwrap(),
-            "--speed",
-            "0.945",
-            "--mu",
-            "0.5",
-            "--max-iterations",
-            "30",
-            "--quiet",
-            "--json",
-        ]);
+        let run = redesign(&leftover, &[]);
         let r: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
         assert_eq!(r["converged"], true, "{r}");
         let run = walker(&[
