@@ -386,6 +386,8 @@ impl FeetLive {
             .collect();
         gaits.sort();
         gaits.dedup();
+        // The scenario's pushes of a fixed window are the simulator's from the start.
+        let fixed_pushes = sim.pushes.len();
         Ok(FeetLive {
             model,
             robot: robot.to_path_buf(),
@@ -412,7 +414,7 @@ impl FeetLive {
             push_duration: 0.2,
             drag_anchor: None,
             button: None,
-            scenario_pushes: 0,
+            scenario_pushes: fixed_pushes,
         })
     }
 
@@ -431,6 +433,8 @@ impl FeetLive {
                 if path.is_some() {
                     self.gait_path = path;
                 }
+                // The scenario's pushes of a fixed window are the simulator's from the start.
+                self.scenario_pushes = sim.pushes.len();
                 self.sim = sim;
                 self.controller = controller;
                 self.schedule = schedule;
@@ -441,7 +445,6 @@ impl FeetLive {
                 self.ended_at = None;
                 self.drag_anchor = None;
                 self.button = None;
-                self.scenario_pushes = 0;
             }
             Err(e) => self.error = Some(format!("{e:#}")),
         }
@@ -1337,6 +1340,29 @@ mod tests {
             let change = |k: usize| (z[k + 1] - z[k]).abs();
             let (first, last) = (change(1), change(z.len() - 2));
             assert!(last < 0.5 * first, "{robot}: {z:?}");
+        }
+    }
+
+    /// A push of a fixed window (`--push N --push-step K`) acts through its step with the
+    /// user's pushes given around it, after a reset too.
+    #[test]
+    fn a_push_of_a_step_acts_beside_the_users() {
+        use walker_sim::control::scenario::PushSpec;
+        let path = walker_sim::physics::robot::resolve("feet7").unwrap();
+        let push = PushSpec {
+            force: 30.0,
+            step: Some(1),
+            ..PushSpec::default()
+        };
+        let mut l = FeetLive::new(&path, None, 10, vec![push]).unwrap();
+        for _ in 0..2 {
+            l.push_now(P2::new(5.0, 0.0), 0.05);
+            l.run_for(1.2);
+            let in_step = |k: usize| l.sim.samples.iter().filter(move |s| s.step == k);
+            assert!(in_step(1).count() > 100);
+            assert!(in_step(1).all(|s| (s.push.torso.x - 30.0).abs() < 1e-12));
+            assert!(in_step(0).take(40).all(|s| s.push.torso.x == 5.0));
+            l.reset_to(None);
         }
     }
 }
