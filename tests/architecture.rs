@@ -31,6 +31,7 @@ const CONTROL_LAYERS: &[&str] = &[
     "stability",
     "design",
     "feet",
+    "running",
 ];
 
 /// Crates a front end may link and the library must not.

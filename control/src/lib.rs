@@ -19,6 +19,7 @@ pub mod controllers;
 pub mod design;
 pub mod feet;
 pub mod gait;
+pub mod running;
 pub mod scenario;
 pub mod stability;
 

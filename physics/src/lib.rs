@@ -19,6 +19,7 @@ pub mod linalg;
 pub mod params;
 pub mod rnea;
 pub mod robot;
+pub mod running;
 pub mod state;
 pub mod text;
 pub mod trajectory;

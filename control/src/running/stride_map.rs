@@ -1,0 +1,1 @@
+//! The closed-form stride map of running (book 9.31–9.44).

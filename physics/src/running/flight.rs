@@ -1,0 +1,1 @@
+//! The flight phase (book 3.79–3.85).
