@@ -30,6 +30,9 @@ pub struct Model {
     mass_moments: Mat5,
     /// `mu_j = sum_b m_b w_bj`.
     first_moments: Weights,
+    /// `M_ij - mu_i mu_j / m`: the mass moments about the total centre of mass, which make
+    /// the flight phase's mass matrix (book 3.81).
+    centroidal_moments: Mat5,
     /// Link inertias about their centres of mass, absolute-angle order.
     inertia: Weights,
     /// `A` of `th = A q + pi/2`.
@@ -63,6 +66,8 @@ impl Model {
             mass_moments += w * w.transpose() * geometry.mass[b];
         }
         let first_moments = geometry.first_moments();
+        let centroidal_moments =
+            mass_moments - first_moments * first_moments.transpose() / geometry.total_mass();
         let inertia = Weights::from_column_slice(&geometry.inertia);
         let (bh, bk) = (params.friction.hip, params.friction.knee);
         Ok(Model {
@@ -70,6 +75,7 @@ impl Model {
             geometry,
             mass_moments,
             first_moments,
+            centroidal_moments,
             inertia,
             angle_map: kinematics::angle_map(),
             friction: Weights::new(bh, bh, bk, bk, 0.0),
@@ -180,17 +186,29 @@ impl Model {
 
     /// [`Model::absolute_terms`] with the pose of `x.q` already evaluated.
     pub fn absolute_terms_at(&self, pose: Pose, x: &State) -> AbsoluteTerms {
+        self.absolute_terms_of(pose, x, &self.mass_moments, self.params.gravity)
+    }
+
+    /// The absolute-angle terms for the mass moments `moments` and gravity `gravity`: the
+    /// stance's (`M`, g) and the flight's about the centre of mass (`M - mu mu^T / m`, 0).
+    pub(crate) fn absolute_terms_of(
+        &self,
+        pose: Pose,
+        x: &State,
+        moments: &Mat5,
+        gravity: f64,
+    ) -> AbsoluteTerms {
         let dth = kinematics::absolute_rates(&x.dq);
         let (c, s) = (&pose.cos, &pose.sin);
         // Dth_ij = M_ij cos(th_i - th_j) + delta_ij I_i, and the bias Cth th' + Gth with
         // (Cth th')_i = sum_j M_ij sin(th_i - th_j) th'_j^2: each pair i < j once.
         let w2 = dth.component_mul(&dth);
         let mut inertia = Mat5::zeros();
-        let mut bias = self.first_moments.component_mul(c) * self.params.gravity;
+        let mut bias = self.first_moments.component_mul(c) * gravity;
         for i in 0..5 {
-            inertia[(i, i)] = self.mass_moments[(i, i)] + self.inertia[i];
+            inertia[(i, i)] = moments[(i, i)] + self.inertia[i];
             for j in i + 1..5 {
-                let m = self.mass_moments[(i, j)];
+                let m = moments[(i, j)];
                 let cos_ij = c[i] * c[j] + s[i] * s[j];
                 let sin_ij = s[i] * c[j] - c[i] * s[j];
                 inertia[(i, j)] = m * cos_ij;
@@ -207,6 +225,11 @@ impl Model {
         }
     }
 
+    /// The mass moments about the centre of mass, `M - mu mu^T / m` (book 3.81).
+    pub(crate) fn centroidal_moments(&self) -> &Mat5 {
+        &self.centroidal_moments
+    }
+
     /// The stance dynamics at `x`, factorised once: accelerations for any generalised force.
     pub fn stance(&self, x: &State) -> Stance {
         self.stance_at(Pose::new(&x.q), x)
@@ -214,11 +237,7 @@ impl Model {
 
     /// [`Model::stance`] with the pose of `x.q` already evaluated.
     pub fn stance_at(&self, pose: Pose, x: &State) -> Stance {
-        let terms = self.absolute_terms_at(pose, x);
-        Stance {
-            chol: Cholesky5::new(&terms.inertia),
-            terms,
-        }
+        Stance::from_terms(self.absolute_terms_at(pose, x))
     }
 
     /// Forward dynamics of the pinned model, thesis (2.13)–(2.14) with friction and an
@@ -239,19 +258,36 @@ impl Model {
     /// [`Model::accelerate`] with forces at the torso's centre of mass and at the hip: each
     /// adds `J_p^T f` on the absolute angles, `J_p` the point's Jacobian (thesis 2.12).
     pub fn accelerate_external(&self, st: &Stance, u: &Torques, ext: Option<&External>) -> Rates {
-        let mut force = to_absolute(&(Self::input(u) - st.terms.friction));
-        if let Some(e) = ext {
-            let (c, s) = (&st.terms.pose.cos, &st.terms.pose.sin);
-            for (w, f) in [
-                (&self.geometry.com[Link::Torso as usize], e.torso),
-                (&self.geometry.hip, e.hip),
-            ] {
-                if f != Vec2::zeros() {
-                    force += Weights::from_fn(|j, _| w[j] * (-s[j] * f.x + c[j] * f.y));
-                }
+        let forces = ext.map(|e| self.external_points(e));
+        let force = self.absolute_force(&st.terms, u, forces.as_ref().map_or(&[], |f| &f[..]));
+        st.accelerate_absolute(&force)
+    }
+
+    /// The points (weights) and forces of an [`External`]: the torso's centre of mass, the hip.
+    pub(crate) fn external_points(&self, e: &External) -> [(Weights, Vec2); 2] {
+        [
+            (self.geometry.com[Link::Torso as usize], e.torso),
+            (self.geometry.hip, e.hip),
+        ]
+    }
+
+    /// The generalised force on the absolute angles: the inputs less the joint friction, and
+    /// `J_p^T f` of each force `f` at a point of weights `w` (thesis 2.12), the weights taken
+    /// from the origin of the coordinates (the stance foot; in flight the centre of mass).
+    pub(crate) fn absolute_force(
+        &self,
+        terms: &AbsoluteTerms,
+        u: &Torques,
+        forces: &[(Weights, Vec2)],
+    ) -> Weights {
+        let mut force = to_absolute(&(Self::input(u) - terms.friction));
+        let (c, s) = (&terms.pose.cos, &terms.pose.sin);
+        for (w, f) in forces {
+            if *f != Vec2::zeros() {
+                force += Weights::from_fn(|j, _| w[j] * (-s[j] * f.x + c[j] * f.y));
             }
         }
-        st.accelerate_absolute(&force)
+        force
     }
 
     /// [`Model::forward_dynamics`] with forces at the torso and the hip.
@@ -418,7 +454,15 @@ pub struct Stance {
 }
 
 impl Stance {
-    fn accelerate_absolute(&self, force: &Weights) -> Rates {
+    /// Factorises `terms` (the stance's or the flight's).
+    pub(crate) fn from_terms(terms: AbsoluteTerms) -> Stance {
+        Stance {
+            chol: Cholesky5::new(&terms.inertia),
+            terms,
+        }
+    }
+
+    pub(crate) fn accelerate_absolute(&self, force: &Weights) -> Rates {
         match &self.chol {
             Some(ch) => to_relative(&ch.solve(&(force - self.terms.bias))),
             None => Rates::repeat(f64::NAN),
