@@ -55,6 +55,13 @@ impl Impact {
 impl Model {
     /// The impact map `Delta(x-)` of thesis (2.19)–(2.23).
     pub fn impact(&self, pre: &State) -> Impact {
+        self.impact_moving(pre, &Vec2::zeros())
+    }
+
+    /// The same impact with the old stance foot (the origin of `q_e`'s `p_e`) moving at
+    /// `foot_velocity` before it: `qe'- = (q'-, p_e'-)`. In walking it is at rest; at the end
+    /// of a flight it is in the air (book 3.98, the running landing).
+    pub fn impact_moving(&self, pre: &State, foot_velocity: &Vec2) -> Impact {
         let pose = Pose::new(&pre.q);
         let de: Mat7 = self.extended_mass_matrix(pre);
         let j2 = pose.jacobian(&self.geometry.swing_foot);
@@ -70,6 +77,7 @@ impl Model {
         lhs.fixed_view_mut::<2, 7>(7, 0).copy_from(&e2);
         let mut dqe = Vec7::zeros();
         dqe.fixed_rows_mut::<5>(0).copy_from(&pre.dq);
+        dqe.fixed_rows_mut::<2>(5).copy_from(foot_velocity);
         let mut rhs = SVector::<f64, 9>::zeros();
         rhs.fixed_rows_mut::<7>(0).copy_from(&(de * dqe));
         let sol = lhs

@@ -8,3 +8,4 @@
 
 pub mod flight;
 pub mod ground;
+pub mod landing;
