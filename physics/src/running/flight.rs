@@ -110,6 +110,14 @@ impl FlightState {
     pub fn is_finite(&self) -> bool {
         self.to_vector().iter().all(|v| v.is_finite())
     }
+
+    /// The acceleration of leg end 1 under the flight accelerations `acc`: `p1 = p_cm −
+    /// sum (mu/m) e(th)`, so `p1'' = p_cm'' − (the momentum rate about leg end 1) / m`. At
+    /// take-off the leg must leave the ground: `y1'' > 0` (book §3.5, HGR2).
+    pub fn leg_end_one_acceleration(&self, model: &Model, acc: &FlightAcceleration) -> Vec2 {
+        let pose = Pose::new(&self.q);
+        acc.com - model.momentum_rate(&pose, &self.dq, &acc.ddq) / model.total_mass()
+    }
 }
 
 impl Model {
@@ -286,7 +294,7 @@ mod tests {
         // Leg end 1's acceleration: p1 = p_cm - sum (mu/m) e(th): p1'' = p_cm'' - (momentum
         // rate about the foot) / m = 0.
         let pose = Pose::new(&x.q);
-        let p1 = acc.com - model.momentum_rate(&pose, &x.dq, &ddq) / model.total_mass();
+        let p1 = xf.leg_end_one_acceleration(&model, &acc);
         assert!(p1.norm() < 1e-10, "{p1}");
         // And its mass matrix is D - m J_cm^T J_cm (book 3.89).
         let mu = model.first_moments() / model.total_mass();
