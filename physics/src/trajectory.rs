@@ -100,6 +100,14 @@ pub enum FallReason {
     LandedTilted,
     /// The old stance foot did not lift off after an impact (book HI4.F).
     NoLiftoff,
+    /// Running: no flight could be planned from the take-off, or the flight controller's
+    /// first torques would not lift the leg end off the ground (`ÿ_1 <= 0`, book §3.5).
+    TakeOffFailed,
+    /// Running: the leg that took off came back to the ground before the other landed, or
+    /// was on the ground at the landing.
+    FlightScuff,
+    /// Running: the landing impulse lies outside the friction cone (book HGR4–5).
+    LandingOutsideCone,
 }
 
 impl FallReason {
@@ -116,6 +124,9 @@ impl FallReason {
             FallReason::HeelDown => "heel-down",
             FallReason::LandedTilted => "landed-tilted",
             FallReason::NoLiftoff => "no-liftoff",
+            FallReason::TakeOffFailed => "take-off-failed",
+            FallReason::FlightScuff => "flight-scuff",
+            FallReason::LandingOutsideCone => "landing-outside-cone",
         }
     }
 }

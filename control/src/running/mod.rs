@@ -1,6 +1,7 @@
 //! Running gaits and their control (book ch. 9).
 //!
 //! - [`gait`]: a running gait, its file and its checks (§9.5);
+//! - [`controller`]: computed torque in stance, the planned flight in the air (§9.3–9.5);
 //! - [`design`]: running gaits by optimisation (§9.5, §9.8.2.4), on the SQP of gait design;
 //! - [`flight`]: the flight plan of every take-off and the flight controller: the body on a
 //!   degree-4 polynomial to the landing configuration, `a5` solved for the torso's landing
@@ -8,6 +9,7 @@
 //! - [`stride_map`]: the closed-form restricted Poincaré map of running, Theorem 9.2–9.4
 //!   (9.31)–(9.44).
 
+pub mod controller;
 pub mod design;
 pub mod flight;
 pub mod gait;

@@ -8,4 +8,5 @@
 
 pub mod flight;
 pub mod ground;
+pub mod hybrid;
 pub mod landing;
