@@ -335,7 +335,7 @@ pub fn effort(samples: &[FootSample]) -> Effort {
 /// time window, or from the first tick of its step whose phase ([`FeetGait::step_phase`])
 /// reaches `onset_phase` (at the step's impact if it never does), for `duration`, as
 /// [`crate::control::scenario::Session`] fires RABBIT's.
-fn push_of(spec: &PushSpec) -> Option<Push> {
+pub(crate) fn push_of(spec: &PushSpec) -> Option<Push> {
     let force = Vec2::new(spec.force, spec.vertical);
     let window = match (spec.step, spec.start, spec.end, spec.onset_phase) {
         (Some(k), _, _, None) => PushWindow::Step(k),

@@ -51,6 +51,7 @@ pub mod picture;
 pub mod poincare;
 pub mod report;
 pub mod run;
+pub mod running;
 pub mod stride;
 pub mod sweep;
 pub mod tune;

@@ -1,0 +1,350 @@
+//! RABBIT running (book ch. 9) from the front ends: which gait files run, a run with its
+//! stride table, and the stride map measured in simulation beside the closed form.
+
+use crate::control::controllers::ctpd::{Gains, THESIS_LIMITS};
+use crate::control::gait::hzd::on_manifold;
+use crate::control::running::controller::RunningHzd;
+use crate::control::running::gait::RunGait;
+use crate::error::{Error, Result};
+use crate::physics::disturbance::Disturbances;
+use crate::physics::running::hybrid::{Phase, RunEvent, RunSim, RunTrajectory};
+use crate::physics::trajectory::Outcome;
+use crate::physics::{Model, SimConfig, State, Torques};
+use crate::report::SCHEMA_VERSION;
+use serde::Serialize;
+use std::fmt;
+use std::path::Path;
+
+/// Whether the gait file at `path` is a running gait (`"kind": "run"`); unreadable files
+/// are not (the walking loader then names the problem).
+pub fn is_running_gait(path: &Path) -> bool {
+    crate::physics::text::read_text(path)
+        .map(|t| RunGait::is_running(&t))
+        .unwrap_or(false)
+}
+
+/// A running gait file, checked on `model`.
+pub fn load_gait(model: &Model, path: &Path) -> Result<RunGait> {
+    Ok(RunGait::load(path, model)?)
+}
+
+/// How a run is set up.
+#[derive(Debug, Clone)]
+pub struct RunSetup {
+    /// Strides (landings) to run.
+    pub strides: usize,
+    /// Enforce the friction cone in stance (book §9.5: μ 0.6).
+    pub enforce_friction: bool,
+    pub mu: f64,
+    /// Torque limits, if saturated.
+    pub limits: Option<Torques>,
+    pub disturbances: Disturbances,
+}
+
+impl Default for RunSetup {
+    fn default() -> Self {
+        RunSetup {
+            strides: 10,
+            enforce_friction: true,
+            mu: 0.6,
+            limits: None,
+            disturbances: Disturbances::default(),
+        }
+    }
+}
+
+/// The motors' limits of RABBIT (thesis §3.7), for a saturated run.
+pub fn motor_limits() -> Torques {
+    Torques::from_column_slice(&THESIS_LIMITS)
+}
+
+/// The simulator configuration of a running run.
+pub fn sim_config(setup: &RunSetup) -> SimConfig {
+    let mut config = SimConfig {
+        steps: setup.strides,
+        mu: setup.mu,
+        ..SimConfig::default()
+    };
+    config.limits.enforce_friction = setup.enforce_friction;
+    config
+}
+
+/// The controller of a running gait.
+pub fn controller(model: &Model, gait: &RunGait, setup: &RunSetup) -> RunningHzd {
+    RunningHzd::new(
+        model.clone(),
+        gait.clone(),
+        Gains::thesis(),
+        setup.limits,
+        SimConfig::default().control_period,
+    )
+}
+
+/// The take-off state on the stance manifold at `θ−` with `ζ = σ² / 2`, σ the angular
+/// momentum about the stance leg end (book 9.36's coordinate).
+pub fn take_off_state(model: &Model, gait: &RunGait, zeta: f64) -> State {
+    let (q, lambda) = on_manifold(&gait.stance, gait.stance.theta_minus);
+    let per_rate = (model.mass_matrix(&q) * lambda)[4];
+    let sigma = (2.0 * zeta.max(0.0)).sqrt();
+    State::new(q, lambda * (sigma / per_rate))
+}
+
+/// `ζ = σ² / 2` of a stance state, σ its angular momentum about the stance leg end.
+pub fn zeta_of(model: &Model, x: &State) -> f64 {
+    let sigma = (model.mass_matrix(&x.q) * x.dq)[4];
+    0.5 * sigma * sigma
+}
+
+/// One stride as it happened.
+#[derive(Debug, Clone, Serialize)]
+pub struct StrideRow {
+    /// ζ at the take-off that began the stride.
+    pub zeta_take_off: f64,
+    pub flight_time: f64,
+    pub stance_time: f64,
+    /// World x travelled by the stance leg end to the next (the landing point's advance).
+    pub length: f64,
+    pub speed: f64,
+}
+
+/// How a run went, stride by stride.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunningReport {
+    pub schema_version: u32,
+    pub gait: String,
+    pub outcome: String,
+    pub strides: usize,
+    pub rows: Vec<StrideRow>,
+    pub max_torque: [f64; 4],
+    pub max_friction_ratio: f64,
+    pub peak_normal_force: f64,
+    /// Flights whose `a5` could not land the torso at its angle.
+    pub torso_misses: usize,
+    /// Share of the run's time in flight.
+    pub flight_share: f64,
+}
+
+impl fmt::Display for RunningReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "running gait {}: {}", self.gait, self.outcome)?;
+        writeln!(
+            f,
+            " stride  ζ take-off  flight (s)  stance (s)  length (m)  speed (m/s)"
+        )?;
+        for (i, r) in self.rows.iter().enumerate() {
+            writeln!(
+                f,
+                "{:7} {:11.2} {:11.4} {:11.4} {:11.4} {:12.3}",
+                i + 1,
+                r.zeta_take_off,
+                r.flight_time,
+                r.stance_time,
+                r.length,
+                r.speed
+            )?;
+        }
+        writeln!(
+            f,
+            "peak torques {:.1} {:.1} {:.1} {:.1} N m; friction ratio at most {:.3}; peak \
+             normal force {:.0} N; {:.0} % of the time in flight; {} torso misses",
+            self.max_torque[0],
+            self.max_torque[1],
+            self.max_torque[2],
+            self.max_torque[3],
+            self.max_friction_ratio,
+            self.peak_normal_force,
+            100.0 * self.flight_share,
+            self.torso_misses
+        )
+    }
+}
+
+/// A finished run.
+pub struct RunningRun {
+    pub trajectory: RunTrajectory,
+    pub outcome: Outcome,
+    pub report: RunningReport,
+}
+
+/// Runs `gait` from its orbit's take-off (ζ scaled by `speed_factor²`: 1 is on the orbit).
+pub fn run(model: &Model, gait: &RunGait, setup: &RunSetup, zeta_factor: f64) -> RunningRun {
+    let mut ctl = controller(model, gait, setup);
+    let zeta = zeta_of(model, &gait.stance.x_minus) * zeta_factor;
+    let x0 = take_off_state(model, gait, zeta);
+    let sim = RunSim::from_take_off(
+        model.clone(),
+        sim_config(setup),
+        setup.disturbances.clone(),
+        x0,
+        0.0,
+        &mut ctl,
+    );
+    let (trajectory, outcome) = sim.run(&mut ctl);
+    let report = report(model, gait, &trajectory, &outcome, ctl.torso_misses);
+    RunningRun {
+        trajectory,
+        outcome,
+        report,
+    }
+}
+
+fn outcome_text(outcome: &Outcome) -> String {
+    match outcome {
+        Outcome::Walked { steps } => format!("ran {steps} strides"),
+        Outcome::Fell { step, time, reason } => {
+            format!("fell in stride {} at t = {time:.3} s ({reason})", step + 1)
+        }
+    }
+}
+
+fn report(
+    model: &Model,
+    gait: &RunGait,
+    trajectory: &RunTrajectory,
+    outcome: &Outcome,
+    torso_misses: usize,
+) -> RunningReport {
+    // A stride: take-off, landing, the next take-off.
+    let mut rows = Vec::new();
+    let events = &trajectory.events;
+    let take_offs: Vec<(f64, f64, State)> = events
+        .iter()
+        .filter_map(|e| match e {
+            RunEvent::TakeOff {
+                t, foot_x, state, ..
+            } => Some((*t, *foot_x, *state)),
+            _ => None,
+        })
+        .collect();
+    let landings: Vec<(f64, f64)> = events
+        .iter()
+        .filter_map(|e| match e {
+            RunEvent::Landing { t, point_x, .. } => Some((*t, *point_x)),
+            _ => None,
+        })
+        .collect();
+    for (k, pair) in take_offs.windows(2).enumerate() {
+        let ((t0, x0, s0), (t1, x1, _)) = (pair[0], pair[1]);
+        let Some(&(tl, _)) = landings.get(k) else {
+            break;
+        };
+        rows.push(StrideRow {
+            zeta_take_off: zeta_of(model, &s0),
+            flight_time: tl - t0,
+            stance_time: t1 - tl,
+            length: x1 - x0,
+            speed: (x1 - x0) / (t1 - t0),
+        });
+    }
+    let mut max_torque = [0.0f64; 4];
+    let mut max_ratio = 0.0f64;
+    let mut peak_normal = 0.0f64;
+    let mut flight = 0usize;
+    for s in &trajectory.samples {
+        for (m, u) in max_torque.iter_mut().zip(s.u.iter()) {
+            *m = m.max(u.abs());
+        }
+        match s.phase {
+            Phase::Stance => {
+                if s.grf.normal > 0.0 {
+                    max_ratio = max_ratio.max(s.grf.friction_ratio());
+                }
+                peak_normal = peak_normal.max(s.grf.normal);
+            }
+            Phase::Flight => flight += 1,
+        }
+    }
+    RunningReport {
+        schema_version: SCHEMA_VERSION,
+        gait: gait.name.clone(),
+        outcome: outcome_text(outcome),
+        strides: rows.len(),
+        rows,
+        max_torque,
+        max_friction_ratio: max_ratio,
+        peak_normal_force: peak_normal,
+        torso_misses,
+        flight_share: flight as f64 / trajectory.samples.len().max(1) as f64,
+    }
+}
+
+/// The stride map measured in simulation: ζ at one take-off to ζ at the next, from states
+/// on the stance manifold at `θ−` (book 9.23, 9.37).
+pub fn simulated_map(model: &Model, gait: &RunGait, setup: &RunSetup, zeta: f64) -> Option<f64> {
+    let mut ctl = controller(model, gait, setup);
+    let x0 = take_off_state(model, gait, zeta);
+    let mut config = sim_config(setup);
+    config.steps = 2;
+    let mut sim = RunSim::from_take_off(
+        model.clone(),
+        config,
+        setup.disturbances.clone(),
+        x0,
+        0.0,
+        &mut ctl,
+    );
+    loop {
+        let next = sim.trajectory.events.iter().skip(1).find_map(|e| match e {
+            RunEvent::TakeOff { state, .. } => Some(zeta_of(model, state)),
+            _ => None,
+        });
+        if next.is_some() {
+            return next;
+        }
+        if sim.tick(&mut ctl, crate::physics::Vec2::zeros()).is_some() {
+            return None;
+        }
+    }
+}
+
+/// The fixed point and slope of the simulated stride map.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct MeasuredMap {
+    pub zeta_star: f64,
+    pub slope: f64,
+}
+
+/// Finds the simulated map's fixed point by the secant method from the gait's orbit, and
+/// its slope by central differences of ±1 %.
+pub fn measure_map(model: &Model, gait: &RunGait, setup: &RunSetup) -> Result<MeasuredMap> {
+    let f = |z: f64| simulated_map(model, gait, setup, z).map(|p| p - z);
+    let fail = || {
+        Error::Analysis(format!(
+            "the running gait {} falls from its own orbit",
+            gait.name
+        ))
+    };
+    let mut z0 = zeta_of(model, &gait.stance.x_minus);
+    let mut f0 = f(z0).ok_or_else(fail)?;
+    let mut z1 = z0 * 1.01;
+    let mut f1 = f(z1).ok_or_else(fail)?;
+    for _ in 0..30 {
+        if (z1 - z0).abs() < 1e-9 * z1.abs() || f1 == f0 {
+            break;
+        }
+        let z2 = z1 - f1 * (z1 - z0) / (f1 - f0);
+        (z0, f0) = (z1, f1);
+        z1 = z2;
+        f1 = f(z1).ok_or_else(fail)?;
+    }
+    let h = 0.01 * z1;
+    let up = simulated_map(model, gait, setup, z1 + h).ok_or_else(fail)?;
+    let down = simulated_map(model, gait, setup, z1 - h).ok_or_else(fail)?;
+    Ok(MeasuredMap {
+        zeta_star: z1,
+        slope: (up - down) / (2.0 * h),
+    })
+}
+
+/// A push of a running run: during a stride (`step`, counted in landings) or a time window,
+/// bounded as every front end bounds a push ([`crate::feet::check_pushes`]).
+pub fn push_of(spec: &crate::control::scenario::PushSpec) -> Result<crate::physics::Push> {
+    crate::feet::check_pushes(std::slice::from_ref(spec), "--push")?;
+    crate::feet::push_of(spec).ok_or_else(|| {
+        Error::Input(
+            "a push of a running run acts during a stride (`step`) or a time window \
+             (`start`, `end`); `onset_phase` is not yet"
+                .into(),
+        )
+    })
+}
