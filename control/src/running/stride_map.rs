@@ -6,9 +6,9 @@
 //!
 //! Signs: the book's σ₁ is the angular momentum about the stance leg end, positive clockwise,
 //! for a robot running toward +x (book Remark 3.9). The project's σ
-//! ([`conjugate_momentum`](crate::gait::hzd::conjugate_momentum), `σ = −(D q')_5`) is minus the counter-clockwise angular momentum
-//! about the stance foot, that is the same clockwise angular momentum, and the project also
-//! moves toward +x with `y` up. So σ₁ = σ, the book's `x_cm`, `y_cm`, λ_x, λ_y are the
+//! ([`conjugate_momentum`](crate::gait::hzd::conjugate_momentum), `σ = −(D q')_5`) is minus
+//! the counter-clockwise angular momentum about the stance foot, that is the same clockwise
+//! angular momentum, and the project also moves toward +x with `y` up. So σ₁ = σ, the book's `x_cm`, `y_cm`, λ_x, λ_y are the
 //! project's (centre of mass relative to the stance leg end), and the book's formulas apply
 //! unchanged; ζ = σ²/2 would be the same under either sign anyway.
 
@@ -103,7 +103,7 @@ pub enum StrideMapError {
     )]
     Degenerate { chi: f64, beta: f64 },
     #[error(
-        "no flight phase: the centre of mass must land higher than it takes off (α < 0) while moving down at take-off (book Remark 9.1(5))"
+        "no flight phase: the centre of mass would land higher than it takes off (α ≤ 0) while moving down at take-off (λ_y ≤ 0; book Remark 9.1(5))"
     )]
     NoFlight,
     #[error("the domain (9.39) is empty: δ_e(ζ) never exceeds V^max = {v_zero_max}")]
@@ -196,9 +196,10 @@ impl StrideMapCoefficients {
     /// those that solve the unsquared equation are crossings of V^max, and ζ_min is the
     /// largest. With δ_e(0) = α/2 > V^max there is also an interval (0, r₁) in D_ρ below the
     /// crossings: there δ(σ) < 0, a landing that sends the robot backward over the stance
-    /// (dδ/dσ ≥ χ − |β| > 0, so δ changes sign only at the minimum of δ_e), which is not
-    /// running; it is left out. No flight (Remark 9.1(5)) is an error. Without any crossing the domain is the radicand's (from 0, or
-    /// −α/(2β²) when α < 0) if δ_e > V^max there, else empty.
+    /// (with α ≥ 0, dδ/dσ ≥ χ − |β| > 0, so δ changes sign only at the minimum of δ_e),
+    /// which is not running; it is left out. No flight (Remark 9.1(5)) is an error. Without
+    /// any crossing the domain is the radicand's (from 0, or from −α/(2β²) when α < 0) if
+    /// δ_e > V^max there, else empty.
     /// book (9.39), (9.40)
     pub fn zeta_min(&self) -> Result<f64, StrideMapError> {
         if !self.flies() {
@@ -297,8 +298,9 @@ impl StrideMapCoefficients {
     }
 
     /// The fixed point ζ* of ρ in the domain: the book's root (9.43) when it is one, else the
-    /// quadratic's other root (which is the fixed point when the centre of mass lands ahead
-    /// of the leg end, or when ((χ+β)²−1)((χ−β)²−1) < 0).
+    /// quadratic's other root if that one is. The book derives (9.43) for a centre of mass
+    /// landing behind the leg end; squaring admits a root of ρ(ζ) = ζ with the other sign of
+    /// the square root, so each root is checked against ρ itself rather than assumed.
     /// book (9.43)
     pub fn fixed_point(&self) -> Result<f64, StrideMapError> {
         let roots = self.fixed_point_roots()?;
@@ -455,47 +457,18 @@ mod tests {
 
     /// Table 9.1 as printed: v, V(θ⁻), V^max, x⁺, y⁺, x⁻, y⁻ (cm), λ_x (10⁻²), λ_y (10⁻³),
     /// α, β (10⁻²), χ, ζ_min, ζ*, μ, "χ − |β|".
+    #[rustfmt::skip]
     const TABLE_9_1: [[f64; 16]; 10] = [
-        [
-            0.50, -66.0, 21.0, -6.8, 62.4, 14.0, 69.8, 3.74, 5.4, 9.12, -1.37, 0.926, 53.0, 151.0,
-            0.695, 0.832,
-        ],
-        [
-            0.75, -114.0, 36.0, -8.8, 62.1, 18.4, 68.8, 3.83, 3.3, 14.26, -1.07, 0.926, 88.0,
-            275.0, 0.708, 0.838,
-        ],
-        [
-            1.00, -168.0, 54.0, -10.9, 61.5, 22.6, 67.5, 3.95, 2.3, 19.04, -0.92, 0.931, 125.0,
-            434.0, 0.729, 0.850,
-        ],
-        [
-            1.25, -219.0, 74.0, -12.9, 60.5, 26.4, 65.7, 4.09, 2.0, 23.34, -0.96, 0.940, 164.0,
-            615.0, 0.754, 0.866,
-        ],
-        [
-            1.50, -258.0, 100.0, -15.1, 59.3, 29.6, 63.8, 4.27, 2.3, 27.33, -1.29, 0.955, 206.0,
-            801.0, 0.785, 0.887,
-        ],
-        [
-            1.75, -274.0, 134.0, -17.7, 58.1, 32.3, 61.7, 4.48, 3.0, 30.84, -1.99, 0.976, 253.0,
-            982.0, 0.826, 0.914,
-        ],
-        [
-            2.00, -285.0, 167.0, -20.1, 56.7, 34.6, 59.7, 4.69, 3.3, 32.77, -2.47, 0.990, 294.0,
-            1162.0, 0.856, 0.932,
-        ],
-        [
-            2.25, -306.0, 123.0, -17.5, 55.6, 34.0, 59.1, 4.78, 3.9, 29.56, -2.52, 0.986, 231.0,
-            1327.0, 0.859, 0.922,
-        ],
-        [
-            2.50, -309.0, 81.0, -14.4, 54.7, 32.5, 59.0, 4.85, 5.0, 23.69, -2.66, 0.984, 161.0,
-            1503.0, 0.870, 0.916,
-        ],
-        [
-            2.75, -260.0, 70.0, -13.2, 55.2, 29.8, 58.6, 4.91, 5.0, 15.91, -2.45, 0.994, 127.0,
-            1729.0, 0.908, 0.940,
-        ],
+        [0.50, -66.0, 21.0, -6.8, 62.4, 14.0, 69.8, 3.74, 5.4, 9.12, -1.37, 0.926, 53.0, 151.0, 0.695, 0.832],
+        [0.75, -114.0, 36.0, -8.8, 62.1, 18.4, 68.8, 3.83, 3.3, 14.26, -1.07, 0.926, 88.0, 275.0, 0.708, 0.838],
+        [1.00, -168.0, 54.0, -10.9, 61.5, 22.6, 67.5, 3.95, 2.3, 19.04, -0.92, 0.931, 125.0, 434.0, 0.729, 0.850],
+        [1.25, -219.0, 74.0, -12.9, 60.5, 26.4, 65.7, 4.09, 2.0, 23.34, -0.96, 0.940, 164.0, 615.0, 0.754, 0.866],
+        [1.50, -258.0, 100.0, -15.1, 59.3, 29.6, 63.8, 4.27, 2.3, 27.33, -1.29, 0.955, 206.0, 801.0, 0.785, 0.887],
+        [1.75, -274.0, 134.0, -17.7, 58.1, 32.3, 61.7, 4.48, 3.0, 30.84, -1.99, 0.976, 253.0, 982.0, 0.826, 0.914],
+        [2.00, -285.0, 167.0, -20.1, 56.7, 34.6, 59.7, 4.69, 3.3, 32.77, -2.47, 0.990, 294.0, 1162.0, 0.856, 0.932],
+        [2.25, -306.0, 123.0, -17.5, 55.6, 34.0, 59.1, 4.78, 3.9, 29.56, -2.52, 0.986, 231.0, 1327.0, 0.859, 0.922],
+        [2.50, -309.0, 81.0, -14.4, 54.7, 32.5, 59.0, 4.85, 5.0, 23.69, -2.66, 0.984, 161.0, 1503.0, 0.870, 0.916],
+        [2.75, -260.0, 70.0, -13.2, 55.2, 29.8, 58.6, 4.91, 5.0, 15.91, -2.45, 0.994, 127.0, 1729.0, 0.908, 0.940],
     ];
 
     /// The rows, with the table's own α, β, χ (and the ends at a given mass).
