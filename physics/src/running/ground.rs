@@ -21,7 +21,7 @@
 //!   sign of `v` (at steady sliding `d = sgn(v) ϑᵉ/ϑᵃ`); it is the friction magnitude along
 //!   the sliding, and the force on the leg end, returned here, is its opposite.
 //! - **The normal force never pulls**: where the damping exceeds the spring (the leg end
-//!   leaving faster than `k/λᵃ ≈ 0.28 m/s`) the printed `F_n` is negative; it is clamped at
+//!   leaving faster than about `k/λᵃ = 0.28 m/s`) the printed `F_n` is negative; it is clamped at
 //!   0, and the friction uses the clamped force (the printed `|F_n|` would give friction from
 //!   a pulling contact).
 //! - **Out of contact** (`z > 0`, and at `z = 0` where `|z|ⁿ = 0`) both forces are zero, and
