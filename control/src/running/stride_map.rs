@@ -864,4 +864,37 @@ mod tests {
         assert!((slope - cf.mu).abs() < 1e-5, "{slope} vs μ {}", cf.mu);
         assert!((stride(cf.zeta_star) / cf.zeta_star - 1.0).abs() < 1e-10);
     }
+
+    /// Theorem 9.4(c) on the mechanics: strides from below and above ζ* (flight and landing
+    /// by momentum, stance through the closed-loop plant) converge to ζ* monotonically, the
+    /// error shrinking each stride by a factor that tends to μ.
+    #[test]
+    fn strides_converge_monotonically() {
+        let model = Model::rabbit();
+        let gait = running_stance();
+        let c = coefficients_of(&model, &gait);
+        let cf = c.closed_form().unwrap();
+        for start in [0.5 * cf.zeta_star, 2.0 * cf.zeta_star] {
+            assert!(start > cf.zeta_min);
+            let mut zeta = start;
+            let mut ratio = 0.0;
+            for _ in 0..12 {
+                let (sigma_plus, _) = fly(&model, &gait, (2.0 * zeta).sqrt());
+                let next = 0.5 * stance(&model, &gait, sigma_plus).powi(2);
+                assert!(
+                    (next - cf.zeta_star) * (zeta - cf.zeta_star) > 0.0,
+                    "monotone"
+                );
+                assert!((next - cf.zeta_star).abs() < (zeta - cf.zeta_star).abs());
+                ratio = (next - cf.zeta_star) / (zeta - cf.zeta_star);
+                zeta = next;
+            }
+            assert!(
+                (ratio - cf.mu).abs() < 0.01,
+                "from {start}: last ratio {ratio}, μ {}",
+                cf.mu
+            );
+            assert!((zeta / cf.zeta_star - 1.0).abs() < 0.01 * (start / cf.zeta_star - 1.0).abs());
+        }
+    }
 }
