@@ -7,7 +7,8 @@
 //!   degree-4 polynomial to the landing configuration, `a5` solved for the torso's landing
 //!   angle (9.51)–(9.57), and the computed torque of (9.20);
 //! - [`stride_map`]: the closed-form restricted Poincaré map of running, Theorem 9.2–9.4
-//!   (9.31)–(9.44).
+//!   (9.31)–(9.44): the coefficients α, β, χ, V_zero(θ⁻), V^max of a gait read as a running
+//!   stance phase, and the fixed point ζ*, its slope μ and the domain's ζ_min.
 
 pub mod controller;
 pub mod design;
