@@ -751,7 +751,8 @@ mod tests {
 
     /// A ballistic flight from the take-off state on the manifold with momentum σ⁻, and the
     /// angular momentum about the landing point at landing, which the impact keeps (book
-    /// 3.114): σ⁺, computed from the links' momenta, not from (9.33). Also the flight time.
+    /// 3.114): σ⁺, computed from the links' momenta, not from (9.33), and checked against the
+    /// links of a landing state in q(θ⁺). Also the flight time.
     fn fly(model: &Model, gait: &Gait, sigma_minus: f64) -> (f64, f64) {
         let g0 = model.params.gravity;
         let m = model.total_mass();
@@ -780,7 +781,23 @@ mod tests {
         assert!(leg_end.x > 0.0, "the leg lands ahead of the take-off point");
         let v_land = Vec2::new(v.x, v.y - g0 * t);
         let cross = |a: &Vec2, b: &Vec2| a.x * b.y - a.y * b.x;
-        (sigma_cm - m * cross(&r, &v_land), t)
+        let sigma_plus = sigma_cm - m * cross(&r, &v_land);
+        // The same from the links of a landing state: configuration q(θ⁺) with its leg end at
+        // the landing point, turning rigidly (q_b' = 0) at the rate that keeps σ_cm, its
+        // centre of mass moving at v_land; its angular momentum about the landing point.
+        let spin = |rate: f64| State::new(q_plus, Rates::new(0.0, 0.0, 0.0, 0.0, rate));
+        let mu = model.first_moments() / m;
+        let about_com =
+            |x: &State| model.angular_momentum(x, &leg_end, &Vec2::zeros(), &landing_com);
+        let landing = spin(-sigma_cm / about_com(&spin(1.0)));
+        let leg_end_velocity = v_land - Pose::new(&q_plus).velocity(&mu, &landing.dq);
+        let about_leg_end =
+            -model.angular_momentum(&landing, &leg_end, &leg_end_velocity, &leg_end);
+        assert!(
+            (about_leg_end - sigma_plus).abs() < 1e-12 * sigma_plus.abs(),
+            "{about_leg_end} vs {sigma_plus}"
+        );
+        (sigma_plus, t)
     }
 
     /// The stance phase by the mechanics: the closed-loop plant with the HZD input u* (book
