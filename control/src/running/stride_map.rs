@@ -628,7 +628,8 @@ mod tests {
                 "{common:?}"
             );
         }
-        // With 32 kg the ends give α, β and χ far from the table's.
+        // With 32 kg the ends give α, β and χ − 1 short of the table's in every row: α by
+        // (32/m_α)² ≈ 0.73–0.76, β by 32/m_β ≈ 0.85–0.87.
         for row in table(32.0) {
             let e = row.ends;
             let c = row.coefficients;
@@ -637,7 +638,13 @@ mod tests {
                 "{}",
                 row.speed
             );
-            assert!(((e.chi() - 1.0) / (c.chi - 1.0) - 32.0 / 37.0).abs() < 0.3);
+            // χ − 1 scales with the mass: 32/m_χ of the row's printed χ − 1, 0.79–0.96.
+            let chi_ratio = (e.chi() - 1.0) / (c.chi - 1.0);
+            assert!(
+                chi_ratio > 0.75 && chi_ratio < 0.97,
+                "{}: {chi_ratio}",
+                row.speed
+            );
         }
     }
 
