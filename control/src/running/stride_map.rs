@@ -628,7 +628,8 @@ mod tests {
                 "{common:?}"
             );
         }
-        // With 32 kg the ends give α, β and χ far from the table's.
+        // With 32 kg the ends give α, β and χ − 1 short of the table's in every row: α by
+        // (32/m_α)² ≈ 0.73–0.76, β by 32/m_β ≈ 0.85–0.87.
         for row in table(32.0) {
             let e = row.ends;
             let c = row.coefficients;
@@ -637,7 +638,13 @@ mod tests {
                 "{}",
                 row.speed
             );
-            assert!(((e.chi() - 1.0) / (c.chi - 1.0) - 32.0 / 37.0).abs() < 0.3);
+            // χ − 1 scales with the mass: 32/m_χ of the row's printed χ − 1, 0.79–0.96.
+            let chi_ratio = (e.chi() - 1.0) / (c.chi - 1.0);
+            assert!(
+                chi_ratio > 0.75 && chi_ratio < 0.97,
+                "{}: {chi_ratio}",
+                row.speed
+            );
         }
     }
 
@@ -751,7 +758,8 @@ mod tests {
 
     /// A ballistic flight from the take-off state on the manifold with momentum σ⁻, and the
     /// angular momentum about the landing point at landing, which the impact keeps (book
-    /// 3.114): σ⁺, computed from the links' momenta, not from (9.33). Also the flight time.
+    /// 3.114): σ⁺, computed from the links' momenta, not from (9.33), and checked against the
+    /// links of a landing state in q(θ⁺). Also the flight time.
     fn fly(model: &Model, gait: &Gait, sigma_minus: f64) -> (f64, f64) {
         let g0 = model.params.gravity;
         let m = model.total_mass();
@@ -780,7 +788,23 @@ mod tests {
         assert!(leg_end.x > 0.0, "the leg lands ahead of the take-off point");
         let v_land = Vec2::new(v.x, v.y - g0 * t);
         let cross = |a: &Vec2, b: &Vec2| a.x * b.y - a.y * b.x;
-        (sigma_cm - m * cross(&r, &v_land), t)
+        let sigma_plus = sigma_cm - m * cross(&r, &v_land);
+        // The same from the links of a landing state: configuration q(θ⁺) with its leg end at
+        // the landing point, turning rigidly (q_b' = 0) at the rate that keeps σ_cm, its
+        // centre of mass moving at v_land; its angular momentum about the landing point.
+        let spin = |rate: f64| State::new(q_plus, Rates::new(0.0, 0.0, 0.0, 0.0, rate));
+        let mu = model.first_moments() / m;
+        let about_com =
+            |x: &State| model.angular_momentum(x, &leg_end, &Vec2::zeros(), &landing_com);
+        let landing = spin(-sigma_cm / about_com(&spin(1.0)));
+        let leg_end_velocity = v_land - Pose::new(&q_plus).velocity(&mu, &landing.dq);
+        let about_leg_end =
+            -model.angular_momentum(&landing, &leg_end, &leg_end_velocity, &leg_end);
+        assert!(
+            (about_leg_end - sigma_plus).abs() < 1e-12 * sigma_plus.abs(),
+            "{about_leg_end} vs {sigma_plus}"
+        );
+        (sigma_plus, t)
     }
 
     /// The stance phase by the mechanics: the closed-loop plant with the HZD input u* (book
