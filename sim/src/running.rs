@@ -84,9 +84,11 @@ pub fn controller(model: &Model, gait: &RunGait, setup: &RunSetup) -> RunningHzd
 /// momentum about the stance leg end (book 9.36's coordinate).
 pub fn take_off_state(model: &Model, gait: &RunGait, zeta: f64) -> State {
     let (q, lambda) = on_manifold(&gait.stance, gait.stance.theta_minus);
-    let per_rate = (model.mass_matrix(&q) * lambda)[4];
+    // The walker runs toward +x, clockwise about its stance leg end: (D q')_5 = (D λ)_5 θ'
+    // is negative for θ' > 0 (the phase's σ of `conjugate_momentum` is its opposite).
+    let inertia = -(model.mass_matrix(&q) * lambda)[4];
     let sigma = (2.0 * zeta.max(0.0)).sqrt();
-    State::new(q, lambda * (sigma / per_rate))
+    State::new(q, lambda * (sigma / inertia))
 }
 
 /// `ζ = σ² / 2` of a stance state, σ its angular momentum about the stance leg end.
@@ -346,5 +348,78 @@ pub fn push_of(spec: &crate::control::scenario::PushSpec) -> Result<crate::physi
              (`start`, `end`); `onset_phase` is not yet"
                 .into(),
         )
+    })
+}
+
+/// The stride map of a running gait, in closed form and in simulation.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunningPoincareReport {
+    pub schema_version: u32,
+    pub gait: String,
+    /// Book (9.33): the coefficients of the closed form on this gait.
+    pub alpha: f64,
+    pub beta: f64,
+    pub chi: f64,
+    pub v_zero_minus: f64,
+    pub v_zero_max: f64,
+    /// Book (9.43), (9.44), (9.39): the closed form's fixed point, slope and domain.
+    pub zeta_star: f64,
+    pub mu: f64,
+    pub zeta_min: f64,
+    /// The same measured in simulation (the plant, the running controller, friction
+    /// enforced), from take-off states on the stance manifold.
+    pub simulated_zeta_star: f64,
+    pub simulated_slope: f64,
+}
+
+impl fmt::Display for RunningPoincareReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "running gait {}: the stride map in ζ = σ²/2 at take-off",
+            self.gait
+        )?;
+        writeln!(
+            f,
+            "closed form (book 9.33): α = {:.3}, β = {:.5}, χ = {:.4}, V(θ−) = {:.2}, V^max = {:.2}",
+            self.alpha, self.beta, self.chi, self.v_zero_minus, self.v_zero_max
+        )?;
+        writeln!(
+            f,
+            "fixed point ζ* = {:.2} (9.43), slope μ = {:.4} (9.44), domain ζ > {:.2} (9.39)",
+            self.zeta_star, self.mu, self.zeta_min
+        )?;
+        writeln!(
+            f,
+            "simulated: ζ* = {:.2} ({:+.2} %), slope {:.4} ({:+.2} %)",
+            self.simulated_zeta_star,
+            100.0 * (self.simulated_zeta_star / self.zeta_star - 1.0),
+            self.simulated_slope,
+            100.0 * (self.simulated_slope / self.mu - 1.0)
+        )
+    }
+}
+
+/// The closed-form stride map of `gait` beside the simulated one.
+pub fn poincare(model: &Model, gait: &RunGait) -> Result<RunningPoincareReport> {
+    use crate::control::running::stride_map::coefficients_of;
+    let c = coefficients_of(model, &gait.stance);
+    let closed = c
+        .closed_form()
+        .map_err(|e| Error::Analysis(format!("running gait {}: {e}", gait.name)))?;
+    let measured = measure_map(model, gait, &RunSetup::default())?;
+    Ok(RunningPoincareReport {
+        schema_version: SCHEMA_VERSION,
+        gait: gait.name.clone(),
+        alpha: c.alpha,
+        beta: c.beta,
+        chi: c.chi,
+        v_zero_minus: c.v_zero_minus,
+        v_zero_max: c.v_zero_max,
+        zeta_star: closed.zeta_star,
+        mu: closed.mu,
+        zeta_min: closed.zeta_min,
+        simulated_zeta_star: measured.zeta_star,
+        simulated_slope: measured.slope,
     })
 }

@@ -292,6 +292,33 @@ pub fn stride_direction(a: &StrideDirectionArgs, out: &mut dyn Write) -> Result<
 
 /// `walker poincare`.
 pub fn poincare(a: &PoincareArgs, out: &mut dyn Write) -> Result<()> {
+    if let Some(path) = a.gait.as_deref()
+        && walker_sim::running::is_running_gait(path)
+    {
+        let mut unused = a.mpc.given();
+        if a.controller != "ctpd" {
+            unused.push("--controller");
+        }
+        if a.torso_mass_scale != 1.0 {
+            unused.push("--torso-mass-scale");
+        }
+        if a.method != "both" {
+            unused.push("--method");
+        }
+        if a.params.is_some() {
+            unused.push("--robot/--params");
+        }
+        if !unused.is_empty() {
+            bail!(
+                "{} not yet for a running gait ({}: --gait and --json are)",
+                unused.join(", "),
+                path.display()
+            );
+        }
+        let model = walker_sim::physics::Model::rabbit();
+        let gait = walker_sim::running::load_gait(&model, path)?;
+        return print(&walker_sim::running::poincare(&model, &gait)?, a.json, out);
+    }
     if let Some(model) = walker_sim::feet::footed_robot(a.params.as_deref())? {
         let mut unused = a.mpc.given();
         if a.controller != "ctpd" {
