@@ -524,3 +524,203 @@ impl RunSim {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::Rates;
+
+    /// Constant torques in stance and in flight, taking off when the phase `-q1 - q3/2 - q5`
+    /// (book 6.111b) passes `theta_minus`.
+    struct Constant {
+        stance: Torques,
+        flight: Torques,
+        theta_minus: f64,
+    }
+
+    impl RunController for Constant {
+        fn stance(&mut self, _t: f64, _x: &State) -> Torques {
+            self.stance
+        }
+        fn flight(&mut self, _t: f64, _x: &FlightState) -> Torques {
+            self.flight
+        }
+        fn take_off_surface(&self, q: &Config) -> f64 {
+            self.theta_minus - (-q[0] - 0.5 * q[2] - q[4])
+        }
+        fn on_take_off(&mut self, _t: f64, _x: &FlightState) -> bool {
+            true
+        }
+        fn on_landing(&mut self, _t: f64, _post: &State) {}
+        fn on_impact(&mut self, _t: f64, _post: &State) {}
+    }
+
+    fn standing() -> State {
+        State::new(Config::new(3.3, 3.0, -0.3, -0.6, 0.0), Rates::zeros())
+    }
+
+    fn config(enforce_friction: bool) -> SimConfig {
+        let mut c = SimConfig {
+            steps: 3,
+            ..SimConfig::default()
+        };
+        c.limits.enforce_friction = enforce_friction;
+        c
+    }
+
+    /// Without torques every body falls alike at take-off: the leg end accelerates at −g,
+    /// it cannot leave the ground (book §3.5: the flight controller must give ÿ1 > 0).
+    #[test]
+    fn a_take_off_the_flight_torques_do_not_lift_fails() {
+        let mut c = Constant {
+            stance: Torques::zeros(),
+            flight: Torques::zeros(),
+            theta_minus: 0.0,
+        };
+        let x = standing();
+        let sim = RunSim::from_take_off(
+            Model::rabbit(),
+            config(true),
+            Disturbances::default(),
+            x,
+            0.0,
+            &mut c,
+        );
+        let (trajectory, outcome) = sim.run(&mut c);
+        assert!(
+            matches!(
+                outcome,
+                Outcome::Fell {
+                    reason: FallReason::TakeOffFailed,
+                    ..
+                }
+            ),
+            "{outcome:?}"
+        );
+        assert!(matches!(trajectory.events[0], RunEvent::TakeOff { .. }));
+        // The same take-off with the take-off leg's knee bending hard lifts it off.
+        let model = Model::rabbit();
+        let fx = FlightState::from_stance(&model, &x, Vec2::zeros());
+        let lift = |u: Torques| {
+            let acc = model.flight_acceleration(&fx, &u, None);
+            fx.leg_end_one_acceleration(&model, &acc).y
+        };
+        assert!(lift(Torques::zeros()) < 0.0);
+        assert!(
+            lift(Torques::new(0.0, 0.0, 60.0, 0.0)) > 0.0
+                || lift(Torques::new(0.0, 0.0, -60.0, 0.0)) > 0.0
+        );
+    }
+
+    /// Stance forces are checked at every tick: the reason given is the force recorded.
+    #[test]
+    fn a_stance_that_pulls_or_slides_falls_with_its_reason() {
+        let mut seen = (false, false);
+        for (k, u) in [
+            Torques::new(80.0, 0.0, 0.0, 0.0),
+            Torques::new(-80.0, 0.0, 0.0, 0.0),
+            Torques::new(0.0, 0.0, 80.0, 0.0),
+            Torques::new(0.0, 0.0, -80.0, 0.0),
+            Torques::new(60.0, -60.0, 60.0, -60.0),
+            Torques::new(-60.0, 60.0, -60.0, 60.0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let mut c = Constant {
+                stance: u,
+                flight: Torques::zeros(),
+                theta_minus: 10.0,
+            };
+            let sim = RunSim::from_stance(
+                Model::rabbit(),
+                config(true),
+                Disturbances::default(),
+                standing(),
+                0.0,
+                &c,
+            );
+            let (trajectory, outcome) = sim.run(&mut c);
+            let last = trajectory.samples.last().unwrap();
+            match outcome {
+                Outcome::Fell {
+                    reason: FallReason::StanceLiftoff,
+                    ..
+                } => {
+                    // A pulling stance foot, or the swing foot's impact would pull (walking's
+                    // reason for an impulse that does not push): the swing foot was coming down
+                    // near the ground.
+                    let pose = Pose::new(&last.state.q);
+                    let swing = pose.position(&Model::rabbit().geometry.swing_foot);
+                    let down = pose
+                        .velocity(&Model::rabbit().geometry.swing_foot, &last.state.dq)
+                        .y
+                        < 0.0;
+                    assert!(
+                        last.grf.normal < 0.0 || (swing.y < 0.05 && down),
+                        "{k}: {:?}, swing foot at {swing:?}",
+                        last.grf
+                    );
+                    seen.0 |= last.grf.normal < 0.0;
+                }
+                Outcome::Fell {
+                    reason: FallReason::Slip,
+                    ..
+                } => {
+                    assert!(
+                        last.grf.tangential.abs() > 0.6 * last.grf.normal,
+                        "{k}: {:?}",
+                        last.grf
+                    );
+                    seen.1 = true;
+                }
+                other => assert!(
+                    matches!(other, Outcome::Fell { .. }),
+                    "{k}: constant torques do not run: {other:?}"
+                ),
+            }
+        }
+        assert!(seen.0 && seen.1, "both reasons among the cases: {seen:?}");
+    }
+
+    /// Flights kicked off by constant torques end in the landing checks' reasons: a landing
+    /// impulse outside the cone, the take-off leg back on the ground first, or a take-off
+    /// that does not lift; none diverges.
+    #[test]
+    fn landings_are_checked() {
+        let model = Model::rabbit();
+        let mut reasons = Vec::new();
+        for knee in [-80.0, 80.0] {
+            for hip in [-60.0, 0.0, 60.0] {
+                let mut c = Constant {
+                    stance: Torques::zeros(),
+                    flight: Torques::new(hip, -hip, knee, 0.0),
+                    theta_minus: 0.0,
+                };
+                let mut x = standing();
+                x.dq = Rates::new(-1.0, 1.0, 3.0, -1.0, -1.5);
+                let sim = RunSim::from_take_off(
+                    model.clone(),
+                    config(false),
+                    Disturbances::default(),
+                    x,
+                    0.0,
+                    &mut c,
+                );
+                let (_, outcome) = sim.run(&mut c);
+                if let Outcome::Fell { reason, .. } = outcome {
+                    reasons.push(reason);
+                }
+            }
+        }
+        assert_eq!(reasons.len(), 6, "constant torques do not run: {reasons:?}");
+        for r in [
+            FallReason::LandingOutsideCone,
+            FallReason::FlightScuff,
+            FallReason::TakeOffFailed,
+        ] {
+            assert!(reasons.contains(&r), "{r:?} among {reasons:?}");
+        }
+        assert!(!reasons.contains(&FallReason::Diverged), "{reasons:?}");
+    }
+}
