@@ -13,6 +13,7 @@ mod feet_run;
 mod model;
 mod render;
 mod robot;
+mod running;
 mod scenario;
 mod sweep;
 

@@ -322,6 +322,51 @@ impl Model {
         ))
     }
 
+    /// Accelerations of the flight phase, book (3.85): `(ddq, com_acceleration)`, `(5,), (2,)`
+    /// or `(n, 5), (n, 2)`. A flight state is the pinned model's angles `q` and rates `dq`
+    /// about leg end 1 (the leg that took off) and the world position `com` and velocity
+    /// `com_velocity` of the centre of mass (m, m/s). The centre of mass is ballistic,
+    /// `(0, -g)`; `A(q) q'' + C_A q' + F q' = B u` moves the angles about it.
+    fn flight_acceleration<'py>(
+        &self,
+        q: &Bound<'py, PyAny>,
+        dq: &Bound<'py, PyAny>,
+        com: &Bound<'py, PyAny>,
+        com_velocity: &Bound<'py, PyAny>,
+        u: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let plant = self.plant("flight_acceleration")?;
+        crate::running::flight_acceleration(plant, (q, dq, com, com_velocity), u)
+    }
+
+    /// The landing impact of leg end 2 at the end of a flight, book (3.95)–(3.98): rigid,
+    /// inelastic, the landing point at rest after it. A dict of arrays: `dq` the post-impact
+    /// rates in the pre-impact labels, `com_velocity` the post-impact centre-of-mass velocity,
+    /// `impulse` the ground's impulse on leg end 2 (N s; tangential, normal), `point` the
+    /// landing point and `other_leg_end` leg end 1 (m, world), `q_plus` and `dq_plus` the
+    /// stance state after relabelling (the landing leg is the stance leg). One state or `n`.
+    fn landing<'py>(
+        &self,
+        q: &Bound<'py, PyAny>,
+        dq: &Bound<'py, PyAny>,
+        com: &Bound<'py, PyAny>,
+        com_velocity: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        let plant = self.plant("landing")?;
+        crate::running::landing(plant, (q, dq, com, com_velocity))
+    }
+
+    /// The angular momentum about the centre of mass `σ_cm` (kg m²/s, counter-clockwise), of
+    /// the angles and rates alone: a float, or `(n,)`. Constant in flight (book 9.18).
+    fn centroidal_momentum<'py>(
+        &self,
+        q: &Bound<'py, PyAny>,
+        dq: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let plant = self.plant("centroidal_momentum")?;
+        crate::running::centroidal_momentum(plant, q, dq)
+    }
+
     /// The stance foot's ground reaction (N; tangential, normal) under torques `u` and an
     /// optional torso push, from the extended model with the foot pinned (thesis 2.14–2.16).
     /// A robot with feet takes `phase` (default `"flat"`); its reaction is the ground's on
@@ -497,7 +542,11 @@ impl FiveLinkRow for Driven {
     }
 }
 
-fn scalars_out(py: Python<'_>, out: Vec<f64>, batched: bool) -> PyResult<Bound<'_, PyAny>> {
+pub(crate) fn scalars_out(
+    py: Python<'_>,
+    out: Vec<f64>,
+    batched: bool,
+) -> PyResult<Bound<'_, PyAny>> {
     if batched {
         Ok(numpy::IntoPyArray::into_pyarray(out, py).into_any())
     } else {

@@ -29,6 +29,9 @@ def test_every_public_name_is_documented():
             assert doc and len(doc) > 20, name
     assert "(2.9)" in walker.Model.mass_matrix.__doc__
     assert "(2.18)" in walker.Model.impact.__doc__
+    assert "(3.85)" in walker.Model.flight_acceleration.__doc__
+    assert "(3.98)" in walker.Model.landing.__doc__
+    assert "9.18" in walker.Model.centroidal_momentum.__doc__
 
 
 def test_the_example_runs_and_draws(tmp_path, monkeypatch):

@@ -70,6 +70,17 @@ class Model:
         """Newton-Euler: D q'' + C q' + G."""
     def impact(self, q: ArrayLike, dq: ArrayLike) -> tuple[Array, Array, Array]:
         """Thesis (2.18)-(2.20): (q_plus, dq_plus, impulse F2)."""
+    def flight_acceleration(
+        self, q: ArrayLike, dq: ArrayLike, com: ArrayLike, com_velocity: ArrayLike, u: ArrayLike
+    ) -> tuple[Array, Array]:
+        """Flight, book (3.85): (ddq, com_acceleration), (5,), (2,) or (n, 5), (n, 2); the
+        pinned model's angles and rates about leg end 1 and the world centre of mass."""
+    def landing(self, q: ArrayLike, dq: ArrayLike, com: ArrayLike, com_velocity: ArrayLike) -> dict[str, Array]:
+        """The landing impact of leg end 2, book (3.98): dq (post-impact rates, pre-impact labels),
+        com_velocity (post-impact), impulse (N s; tangential, normal), point, other_leg_end,
+        q_plus and dq_plus (relabelled)."""
+    def centroidal_momentum(self, q: ArrayLike, dq: ArrayLike) -> float | Array:
+        """sigma_cm, the angular momentum about the centre of mass (kg m^2/s, counter-clockwise)."""
     def ground_reaction(
         self, q: ArrayLike, dq: ArrayLike, u: ArrayLike, push: ArrayLike | None = None, phase: str | None = None
     ) -> Array: ...
