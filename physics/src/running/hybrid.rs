@@ -436,7 +436,7 @@ impl RunSim {
         let u = controller.flight(self.t, &fx);
         let acc = self.plant.flight_acceleration(&fx, &u, None);
         let lift = fx.leg_end_one_acceleration(&self.plant, &acc).y;
-        if !(lift > 0.0) {
+        if lift.is_nan() || lift <= 0.0 {
             return self.fall(FallReason::TakeOffFailed);
         }
         self.event = self.event_value(controller);
