@@ -423,3 +423,146 @@ pub fn poincare(model: &Model, gait: &RunGait) -> Result<RunningPoincareReport> 
         simulated_slope: measured.slope,
     })
 }
+
+/// The robustness run of book §9.6.2: the compliant ground (9.58), the plant's masses and
+/// inertias off by up to ±20 %, the torques saturated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CompliantSetup {
+    pub strides: usize,
+    /// Each link's mass and inertia scaled by `1 + error` (torso, femurs, tibias).
+    pub mass_error: [f64; 3],
+    pub inertia_error: [f64; 3],
+    /// Symmetric saturation of every joint, N m (§9.6.2: 150).
+    pub saturation: f64,
+}
+
+impl CompliantSetup {
+    /// §9.6.2's errors, read as: torso +20 %, femurs −20 %, tibias +20 % on the masses and
+    /// the opposite on the inertias (the book gives the size, not the signs).
+    pub fn book() -> CompliantSetup {
+        CompliantSetup {
+            strides: 30,
+            mass_error: [0.2, -0.2, 0.2],
+            inertia_error: [-0.2, 0.2, -0.2],
+            saturation: 150.0,
+        }
+    }
+}
+
+/// What §9.6.2 reports: the stride map's fixed point and the speed against the prediction,
+/// and the ground's forces and penetration (Fig. 9.20).
+#[derive(Debug, Clone, Serialize)]
+pub struct CompliantReport {
+    pub schema_version: u32,
+    pub gait: String,
+    pub outcome: String,
+    /// ζ at each take-off (σ about the stance leg end), and each stride's speed.
+    pub zeta: Vec<f64>,
+    pub speed: Vec<f64>,
+    /// The rigid-ground prediction: the closed form's ζ* and the orbit's speed.
+    pub predicted_zeta_star: f64,
+    pub predicted_speed: f64,
+    pub peak_normal_force: f64,
+    pub peak_tangential_force: f64,
+    /// The penetration at mid-stance, averaged over the strides, m.
+    pub mid_stance_penetration: f64,
+    pub max_penetration: f64,
+}
+
+/// The plant of §9.6.2: RABBIT with its masses and inertias scaled.
+pub fn perturbed_plant(setup: &CompliantSetup) -> Result<Model> {
+    let mut p = crate::physics::Params::RABBIT;
+    for (link, (dm, di)) in [&mut p.torso, &mut p.femur, &mut p.tibia]
+        .into_iter()
+        .zip(setup.mass_error.iter().zip(&setup.inertia_error))
+    {
+        link.mass *= 1.0 + dm;
+        link.inertia *= 1.0 + di;
+    }
+    Ok(Model::new(p)?)
+}
+
+/// Runs `gait` on the compliant ground from its orbit's take-off state, resting in the ground.
+pub fn compliant_run(
+    model: &Model,
+    gait: &RunGait,
+    setup: &CompliantSetup,
+) -> Result<CompliantReport> {
+    use crate::physics::running::compliant::CompliantSim;
+    use crate::physics::running::ground::CompliantGround;
+    let plant = perturbed_plant(setup)?;
+    let run_setup = RunSetup {
+        strides: setup.strides,
+        limits: Some(Torques::repeat(setup.saturation)),
+        ..RunSetup::default()
+    };
+    let mut ctl = controller(model, gait, &run_setup);
+    let mut config = sim_config(&run_setup);
+    config.limits.enforce_friction = false;
+    // Start in stance a little before take-off: the orbit's take-off state moved back along
+    // the manifold is not needed; the stance controller starts from the take-off state.
+    let sim = CompliantSim::new(
+        plant,
+        CompliantGround::book(),
+        config,
+        &gait.stance.x_minus,
+        0.0,
+    );
+    let done = sim.run(&mut ctl);
+    let outcome = done
+        .outcome()
+        .map_or("unfinished".to_string(), |o| outcome_text(&o));
+    let take_offs: Vec<_> = done
+        .switches
+        .iter()
+        .filter(|s| s.phase == Phase::Flight)
+        .collect();
+    let zeta = take_offs.iter().map(|s| s.zeta).collect();
+    let speed = take_offs
+        .windows(2)
+        .map(|w| (w[1].x - w[0].x) / (w[1].t - w[0].t))
+        .collect();
+    let mut peak_n = 0.0f64;
+    let mut peak_t = 0.0f64;
+    let mut max_pen = 0.0f64;
+    for s in &done.samples {
+        for (f, h) in s.forces.iter().zip(&s.heights) {
+            peak_n = peak_n.max(f.normal);
+            peak_t = peak_t.max(f.tangential.abs());
+            max_pen = max_pen.max(-h);
+        }
+    }
+    // Mid-stance: the sample halfway between each landing and the next take-off.
+    let switches = &done.switches;
+    let mut mids = Vec::new();
+    for w in switches.windows(2) {
+        if w[0].phase == Phase::Stance && w[1].phase == Phase::Flight {
+            let t = 0.5 * (w[0].t + w[1].t);
+            if let Some(s) = done.samples.iter().find(|s| s.t >= t) {
+                mids.push(-s.heights[s.stance_leg]);
+            }
+        }
+    }
+    let closed = crate::control::running::stride_map::coefficients_of(model, &gait.stance)
+        .closed_form()
+        .map(|c| c.zeta_star)
+        .unwrap_or(f64::NAN);
+    let orbit = gait
+        .stats
+        .as_ref()
+        .and_then(|s| s.get("speed"))
+        .and_then(|v| v.as_f64());
+    Ok(CompliantReport {
+        schema_version: SCHEMA_VERSION,
+        gait: gait.name.clone(),
+        outcome,
+        zeta,
+        speed,
+        predicted_zeta_star: closed,
+        predicted_speed: orbit.unwrap_or(f64::NAN),
+        peak_normal_force: peak_n,
+        peak_tangential_force: peak_t,
+        mid_stance_penetration: mids.iter().sum::<f64>() / mids.len().max(1) as f64,
+        max_penetration: max_pen,
+    })
+}
