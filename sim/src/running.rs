@@ -39,6 +39,8 @@ pub struct RunSetup {
     /// Torque limits, if saturated.
     pub limits: Option<Torques>,
     pub disturbances: Disturbances,
+    /// s, the controller's zero-order hold (thesis §3.7: 1 ms).
+    pub control_period: f64,
 }
 
 impl Default for RunSetup {
@@ -49,6 +51,7 @@ impl Default for RunSetup {
             mu: 0.6,
             limits: None,
             disturbances: Disturbances::default(),
+            control_period: SimConfig::default().control_period,
         }
     }
 }
@@ -63,6 +66,7 @@ pub fn sim_config(setup: &RunSetup) -> SimConfig {
     let mut config = SimConfig {
         steps: setup.strides,
         mu: setup.mu,
+        control_period: setup.control_period,
         ..SimConfig::default()
     };
     config.limits.enforce_friction = setup.enforce_friction;
@@ -76,7 +80,7 @@ pub fn controller(model: &Model, gait: &RunGait, setup: &RunSetup) -> RunningHzd
         gait.clone(),
         Gains::thesis(),
         setup.limits,
-        SimConfig::default().control_period,
+        setup.control_period,
     )
 }
 

@@ -122,8 +122,17 @@ impl RunningHzd {
 }
 
 impl RunController for RunningHzd {
+    /// Computed torque (9.4) at the state half a control period ahead, predicted with the
+    /// law's own acceleration at `x`: the torques are held over the period, and taking them
+    /// at its middle makes the hold's error second order, as in flight. At 1 kHz the plain
+    /// law lets a run settle 1 % below the closed form's fixed point (the take-off states lag
+    /// the manifold) with flight torques near 190 N m (the torso's landing costs `a5`); with
+    /// the lead it settles 0.3 % above it with the design's 100 N m (`docs/running.md`).
     fn stance(&mut self, t: f64, x: &State) -> Torques {
-        self.stance.control(t, x)
+        let u0 = self.stance.control(t, x);
+        let ddq = self.model.forward_dynamics(x, &u0, None);
+        let mid = State::new(x.q + x.dq * self.lead, x.dq + ddq * self.lead);
+        self.stance.control(t, &mid)
     }
 
     fn flight(&mut self, _t: f64, x: &FlightState) -> Torques {

@@ -66,6 +66,9 @@ pub struct CompliantSim {
     stance_leg: usize,
     t: f64,
     strides: usize,
+    /// Whether each leg end has been out of the ground since its last stance (only such a
+    /// leg end can land, or scuff).
+    airborne: [bool; 2],
     outcome: Option<Outcome>,
 }
 
@@ -104,6 +107,7 @@ impl CompliantSim {
             stance_leg: 0,
             t: 0.0,
             strides: 0,
+            airborne: [false, true],
             outcome: None,
         }
     }
@@ -227,6 +231,7 @@ impl CompliantSim {
         for (leg, (p, _)) in self.leg_ends(&f).iter().enumerate() {
             if p.y > 0.0 {
                 self.x[14 + leg] = 0.0;
+                self.airborne[leg] = true;
             }
         }
         let seen = Self::seen_from(&f, self.stance_leg);
@@ -251,10 +256,11 @@ impl CompliantSim {
             Phase::Flight => {
                 let other = 1 - self.stance_leg;
                 let ends = self.leg_ends(&f);
-                if ends[self.stance_leg].0.y < -LANDING_DEPTH {
+                if self.airborne[self.stance_leg] && ends[self.stance_leg].0.y < -LANDING_DEPTH {
                     return self.fall(FallReason::FlightScuff);
                 }
-                if ends[other].0.y < -LANDING_DEPTH {
+                if self.airborne[other] && ends[other].0.y < -LANDING_DEPTH {
+                    self.airborne[other] = false;
                     self.stance_leg = other;
                     self.phase = Phase::Stance;
                     self.strides += 1;
