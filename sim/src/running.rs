@@ -554,7 +554,7 @@ pub fn compliant_run(
     let orbit = gait
         .stats
         .as_ref()
-        .and_then(|s| s.get("speed"))
+        .and_then(|s| s.get("speed_m_s"))
         .and_then(|v| v.as_f64());
     Ok(CompliantReport {
         schema_version: SCHEMA_VERSION,
