@@ -3,7 +3,7 @@
 
 use crate::control::controllers::ctpd::{Gains, THESIS_LIMITS};
 use crate::control::gait::hzd::on_manifold;
-use crate::control::running::controller::RunningHzd;
+use crate::control::running::controller::{LandingUpdate, RunningHzd};
 use crate::control::running::gait::RunGait;
 use crate::error::{Error, Result};
 use crate::physics::disturbance::Disturbances;
@@ -277,7 +277,19 @@ fn report(
 /// The stride map measured in simulation: ζ at one take-off to ζ at the next, from states
 /// on the stance manifold at `θ−` (book 9.23, 9.37).
 pub fn simulated_map(model: &Model, gait: &RunGait, setup: &RunSetup, zeta: f64) -> Option<f64> {
+    simulated_map_with(model, gait, setup, zeta, None)
+}
+
+/// [`simulated_map`] under §9.7's update of the landing configuration.
+pub fn simulated_map_with(
+    model: &Model,
+    gait: &RunGait,
+    setup: &RunSetup,
+    zeta: f64,
+    update: Option<LandingUpdate>,
+) -> Option<f64> {
     let mut ctl = controller(model, gait, setup);
+    ctl.event = update;
     let x0 = take_off_state(model, gait, zeta);
     let mut config = sim_config(setup);
     config.steps = 2;
@@ -313,7 +325,18 @@ pub struct MeasuredMap {
 /// Finds the simulated map's fixed point by the secant method from the gait's orbit, and
 /// its slope by central differences of ±1 %.
 pub fn measure_map(model: &Model, gait: &RunGait, setup: &RunSetup) -> Result<MeasuredMap> {
-    let f = |z: f64| simulated_map(model, gait, setup, z).map(|p| p - z);
+    measure_map_with(model, gait, setup, None)
+}
+
+/// [`measure_map`] under §9.7's update of the landing configuration.
+pub fn measure_map_with(
+    model: &Model,
+    gait: &RunGait,
+    setup: &RunSetup,
+    update: Option<LandingUpdate>,
+) -> Result<MeasuredMap> {
+    let map = |z: f64| simulated_map_with(model, gait, setup, z, update);
+    let f = |z: f64| map(z).map(|p| p - z);
     let fail = || {
         Error::Analysis(format!(
             "the running gait {} falls from its own orbit",
@@ -334,8 +357,8 @@ pub fn measure_map(model: &Model, gait: &RunGait, setup: &RunSetup) -> Result<Me
         f1 = f(z1).ok_or_else(fail)?;
     }
     let h = 0.01 * z1;
-    let up = simulated_map(model, gait, setup, z1 + h).ok_or_else(fail)?;
-    let down = simulated_map(model, gait, setup, z1 - h).ok_or_else(fail)?;
+    let up = map(z1 + h).ok_or_else(fail)?;
+    let down = map(z1 - h).ok_or_else(fail)?;
     Ok(MeasuredMap {
         zeta_star: z1,
         slope: (up - down) / (2.0 * h),
@@ -568,5 +591,116 @@ pub fn compliant_run(
         peak_tangential_force: peak_t,
         mid_stance_penetration: mids.iter().sum::<f64>() / mids.len().max(1) as f64,
         max_penetration: max_pen,
+    })
+}
+
+/// Book §9.7: the slope of the stride map placed by event-based control of the landing
+/// configuration (9.59)–(9.61).
+#[derive(Debug, Clone, Serialize)]
+pub struct EventReport {
+    pub schema_version: u32,
+    pub gait: String,
+    /// The open loop's simulated fixed point and slope μ.
+    pub zeta_star: f64,
+    pub mu: f64,
+    /// (9.61)'s sensitivities to the landing leg's hip (`w1`) and the torso (`w2`), per rad.
+    pub b1: f64,
+    pub b2: f64,
+    /// The gains placing `μ + k1 b1 + k2 b2 = μ_d`, with `k2 = ratio k1`.
+    pub k1: f64,
+    pub k2: f64,
+    pub mu_d: f64,
+    /// The closed loop's simulated fixed point and slope.
+    pub closed_zeta_star: f64,
+    pub closed_slope: f64,
+    /// ζ at each take-off of a run started 10 % fast (book Fig. 9.25).
+    pub zeta: Vec<f64>,
+}
+
+impl fmt::Display for EventReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "running gait {}: event-based control of the landing (book §9.7)",
+            self.gait
+        )?;
+        writeln!(
+            f,
+            "open loop: ζ* = {:.2}, μ = {:.4}; b1 = {:.2}, b2 = {:.2} per rad",
+            self.zeta_star, self.mu, self.b1, self.b2
+        )?;
+        writeln!(
+            f,
+            "gains k1 = {:.3e}, k2 = {:.3e} place μ_d = {:.4}; measured: ζ* = {:.2}, slope {:.4}",
+            self.k1, self.k2, self.mu_d, self.closed_zeta_star, self.closed_slope
+        )
+    }
+}
+
+/// Places the stride map's slope at `mu_d` with `k2 = ratio k1` (book §9.7.2: μ_d = 2/3,
+/// `0.3 < ratio < 0.35`), `b1` and `b2` by central differences of ±`h` rad.
+pub fn event_based(model: &Model, gait: &RunGait, mu_d: f64, ratio: f64) -> Result<EventReport> {
+    let setup = RunSetup::default();
+    let open = measure_map(model, gait, &setup)?;
+    let h = 0.001;
+    let at = |w1: f64, w2: f64| {
+        let update = LandingUpdate {
+            zeta_star: open.zeta_star,
+            w1_0: w1,
+            w2_0: w2,
+            ..LandingUpdate::default()
+        };
+        simulated_map_with(model, gait, &setup, open.zeta_star, Some(update)).ok_or_else(|| {
+            Error::Analysis(format!(
+                "running gait {}: a landing moved by ({w1}, {w2}) rad falls",
+                gait.name
+            ))
+        })
+    };
+    let b1 = (at(h, 0.0)? - at(-h, 0.0)?) / (2.0 * h);
+    let b2 = (at(0.0, h)? - at(0.0, -h)?) / (2.0 * h);
+    let k1 = (mu_d - open.slope) / (b1 + ratio * b2);
+    let update = LandingUpdate {
+        k1,
+        k2: ratio * k1,
+        zeta_star: open.zeta_star,
+        ..LandingUpdate::default()
+    };
+    let closed = measure_map_with(model, gait, &setup, Some(update))?;
+    let mut ctl = controller(model, gait, &setup);
+    ctl.event = Some(update);
+    let x0 = take_off_state(model, gait, open.zeta_star * 1.21);
+    let mut config = sim_config(&setup);
+    config.steps = 12;
+    let sim = RunSim::from_take_off(
+        model.clone(),
+        config,
+        setup.disturbances.clone(),
+        x0,
+        0.0,
+        &mut ctl,
+    );
+    let (trajectory, _) = sim.run(&mut ctl);
+    let zeta = trajectory
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            RunEvent::TakeOff { state, .. } => Some(zeta_of(model, state)),
+            _ => None,
+        })
+        .collect();
+    Ok(EventReport {
+        schema_version: SCHEMA_VERSION,
+        gait: gait.name.clone(),
+        zeta_star: open.zeta_star,
+        mu: open.slope,
+        b1,
+        b2,
+        k1,
+        k2: ratio * k1,
+        mu_d,
+        closed_zeta_star: closed.zeta_star,
+        closed_slope: closed.slope,
+        zeta,
     })
 }

@@ -18,7 +18,7 @@
 //! the (moved) stance manifold; the configuration is no longer the same every stride. Each
 //! such flight is counted (`torso_misses`).
 
-use super::flight::{FlightError, FlightPlan, LandingTarget, flight_torques};
+use super::flight::{FlightError, FlightPlan, LandingTarget, MAX_A5_CHANGE, flight_torques};
 use super::gait::{RunGait, flight_gains};
 use crate::controllers::ctpd::{ComputedTorque, Gains, saturate};
 use crate::gait::{Gait, phase};
@@ -48,12 +48,16 @@ pub struct RunningHzd {
     pub offset: (f64, f64),
 }
 
-/// The gains of (9.59)–(9.61): `w1 = k1 (ζ − ζ*)`, `w2 = k2 (ζ − ζ*)`, rad per (kg m²/s)².
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The law of (9.59)–(9.61): `w1 = w1_0 + k1 (ζ − ζ*)`, `w2 = w2_0 + k2 (ζ − ζ*)`, gains in
+/// rad per (kg m²/s)²; the constant offsets `w_0` (zero in the book's law) give the map's
+/// sensitivities `b1`, `b2` of (9.61) by differences.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LandingUpdate {
     pub k1: f64,
     pub k2: f64,
     pub zeta_star: f64,
+    pub w1_0: f64,
+    pub w2_0: f64,
 }
 
 /// The stance gait whose virtual constraints start from the landing configuration moved by
@@ -107,11 +111,14 @@ impl RunningHzd {
         0.5 * sigma * sigma
     }
 
-    /// The plan from a take-off, the torso solved if it can be.
+    /// The plan from a take-off, the torso solved if it can be: within [`MAX_A5_CHANGE`]
+    /// of the orbit's `a5*`, and with first torques that lift the leg off the ground. If
+    /// not, the plan keeps `a5*` (`false`).
     pub fn plan(&self, x: &FlightState) -> Result<(FlightPlan, bool), FlightError> {
-        match FlightPlan::new(&self.model, &self.target, x, &self.gait.a5) {
-            Ok(p) => Ok((p, true)),
-            Err(FlightError::NoTorsoSolution) => {
+        let solved = FlightPlan::new(&self.model, &self.target, x, &self.gait.a5);
+        match solved {
+            Ok(p) if self.gait.take_off_lift(&self.model, &p).1 > 0.0 => Ok((p, true)),
+            Ok(_) | Err(FlightError::NoTorsoSolution) => {
                 let mut p = FlightPlan::unsolved(&self.model, &self.target, x, &self.gait.a5)?;
                 p.q5_landing = p.torso_at(&self.model, 1.0);
                 Ok((p, false))
@@ -156,7 +163,7 @@ impl RunController for RunningHzd {
         let (w1, w2) = match self.event {
             Some(e) => {
                 let dz = self.zeta(x) - e.zeta_star;
-                (e.k1 * dz, e.k2 * dz)
+                (e.w1_0 + e.k1 * dz, e.w2_0 + e.k2 * dz)
             }
             None => (0.0, 0.0),
         };

@@ -43,10 +43,12 @@ const GAUSS: [(f64, f64); 3] = [
 ];
 /// Intervals of the torso integral over τ.
 const INTERVALS: usize = 8;
-/// The longest Gauss–Newton step in `a5`, rad, and the largest `a5` (a bump of `a5 / 16`
-/// mid-flight: beyond 30 rad the limbs would swing through the ground).
-const MAX_A5_STEP: f64 = 5.0;
-const MAX_A5: f64 = 30.0;
+/// The longest Gauss–Newton step in `a5`, rad, and how far `a5` may go from the orbit's
+/// `a5*` (a bump of `(a5 − a5*) / 16` in each joint mid-flight): beyond 2 rad the curvature
+/// of the bump, `12 (a5 − a5*) / t_f²`, asks for hundreds of N m in a 0.13 s flight, and the
+/// first torques of a flight may push the take-off leg back into the ground.
+const MAX_A5_STEP: f64 = 1.0;
+pub const MAX_A5_CHANGE: f64 = 2.0;
 
 /// The degree-4 polynomial of (9.54) for one flight, all four joints.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -232,6 +234,7 @@ impl FlightPlan {
     fn solve_torso(&mut self, model: &Model) -> Result<(), FlightError> {
         let plan = self;
         let q5_target = plan.q5_target;
+        let a5_star = plan.polynomial.a5;
         for _ in 0..12 {
             let r = plan.torso_at_landing(model) - q5_target;
             if !r.is_finite() {
@@ -256,7 +259,7 @@ impl FlightPlan {
                 step *= MAX_A5_STEP / step.norm();
             }
             plan.polynomial.a5 -= step;
-            if plan.polynomial.a5.norm() > MAX_A5 {
+            if (plan.polynomial.a5 - a5_star).norm() > MAX_A5_CHANGE {
                 return Err(FlightError::NoTorsoSolution);
             }
         }
