@@ -18,7 +18,7 @@
 //! the (moved) stance manifold; the configuration is no longer the same every stride. Each
 //! such flight is counted (`torso_misses`).
 
-use super::flight::{FlightError, FlightPlan, LandingTarget, MAX_A5_CHANGE, flight_torques};
+use super::flight::{FlightError, FlightPlan, LandingTarget, flight_torques};
 use super::gait::{RunGait, flight_gains};
 use crate::controllers::ctpd::{ComputedTorque, Gains, saturate};
 use crate::gait::{Gait, phase};
@@ -111,7 +111,7 @@ impl RunningHzd {
         0.5 * sigma * sigma
     }
 
-    /// The plan from a take-off, the torso solved if it can be: within [`MAX_A5_CHANGE`]
+    /// The plan from a take-off, the torso solved if it can be: within [`super::flight::MAX_A5_CHANGE`]
     /// of the orbit's `a5*`, and with first torques that lift the leg off the ground. If
     /// not, the plan keeps `a5*` (`false`).
     pub fn plan(&self, x: &FlightState) -> Result<(FlightPlan, bool), FlightError> {
