@@ -704,3 +704,44 @@ pub fn event_based(model: &Model, gait: &RunGait, mu_d: f64, ratio: f64) -> Resu
         zeta,
     })
 }
+
+/// Whether `scenario` runs: its gait is a running gait file.
+pub fn is_running_scenario(scenario: &crate::control::Scenario) -> bool {
+    scenario.gait.as_deref().is_some_and(is_running_gait)
+}
+
+/// A scenario of a running gait, as `walker simulate --scenario` and `walker.simulate` run
+/// it: its gait, strides (`steps`, 1 to 1000) and `[[push]]`es (by stride or time window);
+/// every other field is refused by name, the robot must be RABBIT.
+pub fn run_scenario(scenario: &crate::control::Scenario, origin: &str) -> Result<RunningRun> {
+    let mut fields = crate::feet::unsupported(scenario);
+    if scenario.params.is_some() {
+        fields.push("robot/params");
+    }
+    if !fields.is_empty() {
+        return Err(Error::Input(format!(
+            "{origin}: {} not yet for a running gait (gait, steps and [[push]] are)",
+            fields.join(", ")
+        )));
+    }
+    let strides = scenario.steps;
+    if strides == 0 || strides > 1000 {
+        return Err(Error::Input(format!(
+            "{origin}: steps must be in 1..=1000 for a running gait (got {strides})"
+        )));
+    }
+    let model = Model::rabbit();
+    let path = scenario
+        .gait
+        .as_deref()
+        .ok_or_else(|| Error::Input(format!("{origin}: a running scenario names its gait")))?;
+    let gait = load_gait(&model, path)?;
+    let mut setup = RunSetup {
+        strides,
+        ..RunSetup::default()
+    };
+    for p in &scenario.push {
+        setup.disturbances.pushes.push(push_of(p)?);
+    }
+    Ok(run(&model, &gait, &setup, 1.0))
+}

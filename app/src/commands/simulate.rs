@@ -23,10 +23,12 @@ pub struct SimulateArgs {
 }
 
 pub fn simulate(a: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<()> {
-    if let Some(gait) = a.run.gait.as_deref()
-        && walker_sim::running::is_running_gait(gait)
+    if a.run
+        .gait
+        .as_deref()
+        .is_some_and(walker_sim::running::is_running_gait)
     {
-        return simulate_running(a, gait, out);
+        return simulate_running(a, out);
     }
     if let Some(model) = walker_sim::feet::footed_robot(a.run.params.as_deref())? {
         let scenario = a
@@ -38,6 +40,9 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) -> R
         return simulate_feet(a, &model, scenario.as_ref(), out);
     }
     let scenario = a.run.scenario()?;
+    if walker_sim::running::is_running_scenario(&scenario) {
+        return simulate_running(a, out);
+    }
     // A scenario whose robot has feet (`robot = "feet7"`).
     if let Some(model) = walker_sim::feet::footed_robot(scenario.params.as_deref())? {
         return simulate_feet(a, &model, Some(&scenario), out);
@@ -148,45 +153,34 @@ fn simulate_feet(
 }
 
 /// A running gait (book ch. 9): `--steps` strides (10) from the orbit's take-off, friction
-/// enforced (μ 0.6), the pushes of `--push` (during stride `--push-step`), the stride table
-/// or `--json`.
-fn simulate_running(a: &SimulateArgs, gait: &std::path::Path, out: &mut dyn Write) -> Result<()> {
+/// enforced (μ 0.6), the pushes of the scenario and of `--push` (during stride
+/// `--push-step`), the stride table or `--json`.
+fn simulate_running(a: &SimulateArgs, out: &mut dyn Write) -> Result<()> {
     let mut unused = a.run.point_foot_flags();
-    unused.retain(|f| *f != "--enforce-friction");
+    unused.retain(|f| *f != "--enforce-friction" && *f != "--scenario");
     if a.csv.is_some() {
         unused.push("--csv");
     }
-    if a.run.params.is_some() {
-        unused.push("--robot/--params");
-    }
     if !unused.is_empty() {
         bail!(
-            "{} not yet for a running gait ({}: --gait, --steps, --push, --push-step and \
-             --json are)",
-            unused.join(", "),
-            gait.display()
+            "{} not yet for a running gait (--gait, --scenario, --steps, --push, --push-step \
+             and --json are)",
+            unused.join(", ")
         );
     }
     if a.run.push_step_without_push() {
         bail!("--push-step needs --push");
     }
-    let strides = a.run.steps.unwrap_or(10);
-    if strides == 0 || strides > 1000 {
-        bail!("--steps must be in 1..=1000 for a running gait (got {strides})");
+    let mut scenario = a.run.scenario()?;
+    if a.run.scenario.is_none() {
+        scenario.steps = a.run.steps.unwrap_or(10);
     }
-    let model = walker_sim::physics::Model::rabbit();
-    let gait = walker_sim::running::load_gait(&model, gait)?;
-    let mut setup = walker_sim::running::RunSetup {
-        strides,
-        ..Default::default()
-    };
-    for p in a.run.push_flags() {
-        setup
-            .disturbances
-            .pushes
-            .push(walker_sim::running::push_of(&p)?);
-    }
-    let run = walker_sim::running::run(&model, &gait, &setup, 1.0);
+    let origin = a
+        .run
+        .scenario
+        .as_deref()
+        .map_or("the command line".into(), |p| p.display().to_string());
+    let run = walker_sim::running::run_scenario(&scenario, &origin)?;
     if a.json {
         writeln!(out, "{}", serde_json::to_string_pretty(&run.report)?)?;
     } else {
