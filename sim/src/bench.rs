@@ -369,6 +369,7 @@ pub fn bench(quick: bool) -> Result<BenchReport> {
 
     rows.extend(sweep_rows(quick)?);
     rows.extend(stride_rows(batches, target, &model)?);
+    rows.extend(running_rows(batches, target, &model)?);
 
     // The headline: the thesis' 0.8 m/s design from its initial guess (3.67)/(3.68).
     let design = walker_control::design::Design::new(
@@ -401,6 +402,93 @@ pub fn bench(quick: bool) -> Result<BenchReport> {
             })
             .collect(),
     })
+}
+
+/// Running (book ch. 9) on the shipped `run-1.0` gait: the flight and the landing, the plan
+/// of one flight (a5 solved), one stride in the 1 kHz loop, the closed form and the
+/// simulated stride map. None when the gait file is not there.
+fn running_rows(batches: usize, target: f64, model: &Model) -> Result<Vec<(String, f64, String)>> {
+    use walker_physics::running::flight::FlightState;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/gaits/run-1.0.json");
+    let path = std::path::Path::new(path);
+    if !path.is_file() {
+        return Ok(Vec::new());
+    }
+    let gait = crate::running::load_gait(model, path)?;
+    let x = gait.stance.x_minus;
+    let take_off = FlightState::from_stance(model, &x, Vec2::zeros());
+    let u = Torques::new(20.0, -30.0, 10.0, 5.0);
+    let mut rows = Vec::new();
+    let flight = median_seconds(batches, target, || {
+        black_box(model.flight_acceleration(black_box(&take_off), &u, None));
+    });
+    rows.push(("flight dynamics (book 3.85)".into(), flight, String::new()));
+    let target_landing = gait.landing(model);
+    let plan = median_seconds(batches, target, || {
+        black_box(
+            walker_control::running::flight::FlightPlan::new(
+                model,
+                &target_landing,
+                black_box(&take_off),
+                &gait.a5,
+            )
+            .ok(),
+        );
+    });
+    rows.push((
+        "flight plan, a5 solved (book 9.51–9.57)".into(),
+        plan,
+        "once per take-off".into(),
+    ));
+    let pre = gait
+        .orbit_flight(model)
+        .map_err(|e| Error::Analysis(format!("run-1.0: {e:?}")))?
+        .reference(model, 1.0);
+    let landing = median_seconds(batches, target, || {
+        black_box(model.landing(black_box(&pre)));
+    });
+    rows.push(("landing impact (book 3.98)".into(), landing, String::new()));
+    let setup = crate::running::RunSetup {
+        strides: 1,
+        ..Default::default()
+    };
+    let stride = median_seconds(batches.min(5), 0.0, || {
+        black_box(crate::running::run(model, &gait, &setup, 1.0));
+    });
+    rows.push((
+        "one running stride, 1 kHz (flight, landing, stance)".into(),
+        stride,
+        format!(
+            "{:.3} s of running",
+            gait.stats
+                .as_ref()
+                .and_then(|s| s["period_s"].as_f64())
+                .unwrap_or(f64::NAN)
+        ),
+    ));
+    let closed = median_seconds(batches, target, || {
+        black_box(
+            walker_control::running::stride_map::coefficients_of(model, &gait.stance)
+                .closed_form()
+                .ok(),
+        );
+    });
+    rows.push((
+        "closed-form stride map (book 9.33–9.44)".into(),
+        closed,
+        String::new(),
+    ));
+    let measured = median_seconds(batches.min(3), 0.0, || {
+        black_box(
+            crate::running::measure_map(model, &gait, &crate::running::RunSetup::default()).ok(),
+        );
+    });
+    rows.push((
+        "simulated stride map, fixed point and slope".into(),
+        measured,
+        "walker poincare of a running gait".into(),
+    ));
+    Ok(rows)
 }
 
 /// The 201x201 push-recovery map of `docs/sweeps.md` (force -80..80 N x onset phase 0..1 of
