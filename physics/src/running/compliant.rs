@@ -69,6 +69,9 @@ pub struct CompliantSim {
     /// Whether each leg end has been out of the ground since its last stance (only such a
     /// leg end can land, or scuff).
     airborne: [bool; 2],
+    /// In flight: whether the flight has been planned again since the take-off leg end
+    /// left the ground.
+    replanned: bool,
     outcome: Option<Outcome>,
 }
 
@@ -108,6 +111,7 @@ impl CompliantSim {
             t: 0.0,
             strides: 0,
             airborne: [false, true],
+            replanned: false,
             outcome: None,
         }
     }
@@ -249,6 +253,7 @@ impl CompliantSim {
                     x: foot.x,
                 });
                 self.phase = Phase::Flight;
+                self.replanned = false;
                 if !controller.on_take_off(self.t, &seen) {
                     return self.fall(FallReason::TakeOffFailed);
                 }
@@ -256,6 +261,14 @@ impl CompliantSim {
             Phase::Flight => {
                 let other = 1 - self.stance_leg;
                 let ends = self.leg_ends(&f);
+                // The take-off leg end goes on pushing until it leaves the ground: the
+                // ballistic flight begins then, and is planned again from there.
+                if !self.replanned && ends[self.stance_leg].0.y > 0.0 {
+                    self.replanned = true;
+                    if !controller.on_take_off(self.t, &seen) {
+                        return self.fall(FallReason::TakeOffFailed);
+                    }
+                }
                 if self.airborne[self.stance_leg] && ends[self.stance_leg].0.y < -LANDING_DEPTH {
                     return self.fall(FallReason::FlightScuff);
                 }
