@@ -3,6 +3,7 @@
 //! of the window's speed selector. `scripts/gait-library` regenerates them.
 
 use crate::gait::Gait;
+use crate::running::gait::RunGait;
 use std::path::{Path, PathBuf};
 
 /// The folder the window and the scripts use, relative to the working directory.
@@ -36,17 +37,25 @@ pub struct LibraryGait {
 /// The gait files of a folder.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct GaitLibrary {
-    /// Every `*.json`, sorted by path.
+    /// Every walking `*.json`, sorted by path (the running gaits, `"kind": "run"`, are in
+    /// [`GaitLibrary::running`]).
     pub files: Vec<PathBuf>,
     /// The designed gaits with a finite speed, slowest first.
     pub speeds: Vec<LibraryGait>,
+    /// The running gait files (`"kind": "run"`, [`RunGait`]), sorted by path.
+    pub running: Vec<PathBuf>,
 }
 
 impl GaitLibrary {
     /// Reads `dir` (an unreadable folder or gait file is left out, not an error: the window
     /// opens without a library).
     pub fn scan(dir: &Path) -> GaitLibrary {
-        let files = walker_physics::text::files_in(dir, "json");
+        let (running, files): (Vec<PathBuf>, Vec<PathBuf>) =
+            walker_physics::text::files_in(dir, "json")
+                .into_iter()
+                .partition(|p| {
+                    walker_physics::text::read_text(p).is_ok_and(|t| RunGait::is_running(&t))
+                });
         let mut speeds: Vec<LibraryGait> = files
             .iter()
             .filter_map(|p| {
@@ -61,7 +70,11 @@ impl GaitLibrary {
             })
             .collect();
         speeds.sort_by(|a, b| a.speed.total_cmp(&b.speed));
-        GaitLibrary { files, speeds }
+        GaitLibrary {
+            files,
+            speeds,
+            running,
+        }
     }
 }
 
@@ -113,5 +126,31 @@ impl GaitLibrary {
             .map(|g| format!("{}", (g.speed * 100.0).round() / 100.0))
             .collect::<Vec<_>>()
             .join(", ")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Running gait files (`"kind": "run"`) are not walking gaits: the library lists them
+    /// apart, and every file it offers as a walking gait loads as one.
+    #[test]
+    fn the_library_sets_running_gaits_apart() {
+        let dir = std::env::temp_dir().join(format!("walker-library-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("walk.json"), Gait::thesis().to_json()).unwrap();
+        let run = r#"{"kind": "run", "name": "r", "stance": {}, "a5": [0, 0, 0, 0]}"#;
+        std::fs::write(dir.join("run-1.0.json"), run).unwrap();
+        let library = GaitLibrary::scan(&dir);
+        assert_eq!(library.files, vec![dir.join("walk.json")]);
+        assert_eq!(library.running, vec![dir.join("run-1.0.json")]);
+        std::fs::remove_dir_all(&dir).unwrap();
+        // The shipped library: its walking files load as walking gaits.
+        let shipped = GaitLibrary::scan(&default_dir());
+        assert!(!shipped.files.is_empty());
+        for f in &shipped.files {
+            Gait::load(f).unwrap_or_else(|e| panic!("{e}"));
+        }
     }
 }

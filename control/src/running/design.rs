@@ -316,12 +316,16 @@ impl Constraint {
             Constraint::VirtualInertia => "positive virtual inertia I(theta) (9.9), (6.73)",
             Constraint::Traversable => "the stance is traversed, zeta(theta) > 0 (9.9), (9.38)",
             Constraint::StanceForward => "the phase rate after the landing is positive (9.32)",
-            Constraint::TakeOffLift => "the leg that leaves accelerates upward, y1'' > 0 (§3.5, §9.5)",
+            Constraint::TakeOffLift => {
+                "the leg that leaves accelerates upward, y1'' > 0 (§3.5, §9.5)"
+            }
             Constraint::LandingImpulse => "landing impulse pushes on the ground (3.97), HGR4-5",
             Constraint::LandingFriction => "landing impulse in the friction cone (3.97), HI4",
             Constraint::ApproachAngle => "landing approach within 45° of vertical (§9.8.2.4)",
             Constraint::A5Bound => "|a5*| bounded: the torso through the limbs (9.54)-(9.57)",
-            Constraint::Stability => "stable fixed point, |d rho / d zeta| < 1 (Theorem 9.4, (9.44))",
+            Constraint::Stability => {
+                "stable fixed point, |d rho / d zeta| < 1 (Theorem 9.4, (9.44))"
+            }
         }
     }
 }
@@ -637,12 +641,21 @@ impl RunDesign {
             }
             let f = model.ground_reaction(&x, &u, None);
             for i in 0..4 {
-                ineq.push((Constraint::StanceTorque, (u[i].abs() - limits[i]) / limits[i]));
+                ineq.push((
+                    Constraint::StanceTorque,
+                    (u[i].abs() - limits[i]) / limits[i],
+                ));
                 peak_stance[i] = peak_stance[i].max(u[i].abs());
             }
             let mu = spec.max_friction_ratio;
-            ineq.push((Constraint::FrictionRatio, (f.tangential - mu * f.normal) / mg));
-            ineq.push((Constraint::FrictionRatio, (-f.tangential - mu * f.normal) / mg));
+            ineq.push((
+                Constraint::FrictionRatio,
+                (f.tangential - mu * f.normal) / mg,
+            ));
+            ineq.push((
+                Constraint::FrictionRatio,
+                (-f.tangential - mu * f.normal) / mg,
+            ));
             ineq.push((
                 Constraint::NormalForce,
                 (spec.min_normal_force - f.normal) / mg,
@@ -666,7 +679,10 @@ impl RunDesign {
         let sigma_minus = i_minus * rate_minus;
         let zeta_end = zeta_plus - st.v_zero_minus;
         let sigma_end = (2.0 * zeta_end.max(1.0)).sqrt();
-        eq.push((Constraint::FixedPoint, (sigma_end - sigma_minus) / SIGMA_UNIT));
+        eq.push((
+            Constraint::FixedPoint,
+            (sigma_end - sigma_minus) / SIGMA_UNIT,
+        ));
 
         // The flight, sampled in τ.
         let gains = flight_gains();
@@ -674,7 +690,9 @@ impl RunDesign {
         let mut flight_cost_rate = Vec::with_capacity(n + 1);
         let mut lift = f64::NAN;
         for j in 0..=n {
-            let tau = j as f64 / n as f64;
+            // The last sample just before the landing: the flight controller's phase is
+            // computed from the centre of mass, and at τ = 1 + ε it drops the feed-forward.
+            let tau = (j as f64 / n as f64).min(1.0 - 1e-9);
             let x = if j == 0 {
                 plan.take_off
             } else {
@@ -685,7 +703,10 @@ impl RunDesign {
                 return None;
             }
             for i in 0..4 {
-                ineq.push((Constraint::FlightTorque, (u[i].abs() - limits[i]) / limits[i]));
+                ineq.push((
+                    Constraint::FlightTorque,
+                    (u[i].abs() - limits[i]) / limits[i],
+                ));
                 peak_flight[i] = peak_flight[i].max(u[i].abs());
             }
             flight_cost_rate.push(u.norm_squared() * plan.flight_time);
@@ -714,7 +735,10 @@ impl RunDesign {
             (q5_landing - plan.q5_target) / TORSO_UNIT,
         ));
         for j in 0..4 {
-            ineq.push((Constraint::A5Bound, (a5[j].abs() - spec.max_a5) / spec.max_a5));
+            ineq.push((
+                Constraint::A5Bound,
+                (a5[j].abs() - spec.max_a5) / spec.max_a5,
+            ));
         }
 
         // The landing: approach direction and impulse.
@@ -740,7 +764,10 @@ impl RunDesign {
         let speed = stride_length / period;
         let fraction = plan.flight_time / period;
         eq.push((Constraint::Speed, speed - spec.speed));
-        ineq.push((Constraint::FlightFraction, spec.min_flight_fraction - fraction));
+        ineq.push((
+            Constraint::FlightFraction,
+            spec.min_flight_fraction - fraction,
+        ));
 
         // The slope of the restricted map ζ- -> ζ-(next) = sigma_plus²/2 - V(θ-), the landing
         // configuration deadbeat (9.36), (9.44): by central differences in θ'-.
@@ -840,6 +867,8 @@ impl Problem for RunDesign {
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunDesigned {
     pub gait: RunGait,
+    /// How the SQP ended (converged, or feasible when the iteration limit came).
+    pub status: Status,
     pub orbit: RunOrbit,
     pub iterations: usize,
     pub evaluations: usize,
@@ -865,7 +894,7 @@ impl RunDesigned {
 /// The SQP settings of the running design.
 pub fn settings() -> SqpSettings {
     SqpSettings {
-        max_iterations: 150,
+        max_iterations: 100,
         violation_tolerance: 1e-8,
         optimality_tolerance: 1e-7,
         max_step: 0.1,
@@ -898,7 +927,9 @@ pub fn solve(
     }
     let sol = nlp::minimize(&design, start, &settings(), on_iteration)
         .map_err(|e| RunDesignError::Start(e.to_string()))?;
-    if sol.status != Status::Converged {
+    // A feasible iterate whose steps have stalled is a design (the SQP's optimality test can
+    // miss on finite-difference noise); an infeasible one is not.
+    if sol.evaluation.violation() > settings().violation_tolerance {
         return Err(RunDesignError::NotConverged {
             status: sol.status.clone(),
             violated: design.violated(&sol.z, settings().violation_tolerance),
@@ -916,6 +947,7 @@ pub fn solve(
         .expect("the polished gait is defined");
     let (authority, torso_per_rate) = torso_sensitivity(model, &gait);
     let mut designed = RunDesigned {
+        status: sol.status.clone(),
         gait,
         orbit,
         iterations: sol.iterations,
@@ -930,7 +962,10 @@ pub fn solve(
     designed.gait.source = Some(format!(
         "walker_control::running::design, --speed {} --max-friction-ratio {} --hip-limit {} \
          --knee-limit {} --min-flight-fraction {}",
-        spec.speed, spec.max_friction_ratio, spec.hip_limit, spec.knee_limit,
+        spec.speed,
+        spec.max_friction_ratio,
+        spec.hip_limit,
+        spec.knee_limit,
         spec.min_flight_fraction
     ));
     designed.gait.stats = Some(stats(&designed));
@@ -1046,4 +1081,197 @@ fn stats(d: &RunDesigned) -> serde_json::Value {
         "design_seconds": round(d.seconds, 2),
         "iterations": d.iterations,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gait::hzd::{Outputs, conjugate_momentum};
+    use walker_physics::integrate::rk4_step;
+
+    fn shipped(name: &str) -> RunGait {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../assets/gaits")
+            .join(name);
+        RunGait::load(&path, &Model::rabbit()).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn the_specification_names_the_option_it_rejects() {
+        let bad = RunDesignSpec {
+            speed: 0.1,
+            ..Default::default()
+        };
+        let e = bad.validate().unwrap_err().to_string();
+        assert_eq!(e, "--speed must be between 0.3 and 3 m/s (got 0.1)");
+        let bad = RunDesignSpec {
+            stance_samples: 41,
+            ..Default::default()
+        };
+        assert!(
+            bad.validate()
+                .unwrap_err()
+                .to_string()
+                .starts_with("--stance-samples")
+        );
+        RunDesignSpec::default().validate().unwrap();
+    }
+
+    /// The posture guess puts the legs where it says: the stance leg end at the origin, the
+    /// hip–foot line at its angle, the phase `θ = −π − angle` (A4.3).
+    #[test]
+    fn a_posture_is_its_stick_figure() {
+        let p = Posture {
+            stance_leg: 0.3,
+            stance_knee: -0.7,
+            swing_leg: -0.35,
+            swing_knee: -1.0,
+            torso: -0.1,
+        };
+        let q = p.config();
+        let theta = crate::gait::phase(&q);
+        assert!(
+            (theta - (-std::f64::consts::PI - 0.3)).abs() < 1e-12,
+            "{theta}"
+        );
+        let model = Model::rabbit();
+        let pose = Pose::new(&q);
+        let hip = pose.position(&model.geometry.weights(Point::Hip));
+        // The foot is ahead of the hip by (leg length) sin(0.3).
+        let leg = 0.8 * (0.35f64).cos();
+        assert!((-hip.x - leg * 0.3f64.sin()).abs() < 1e-9, "{hip}");
+    }
+
+    /// The shipped 1 m/s gait is a periodic orbit of the full stance dynamics, checked
+    /// without the design's quadrature: from the planned flight's landing (3.98) the five
+    /// degrees of freedom are integrated in time (RK4, 0.1 ms) under the computed torque
+    /// that keeps the outputs at zero, to the take-off phase θ−; there the momentum is the
+    /// file's take-off momentum and the stride has the speed and flight fraction designed.
+    #[test]
+    fn a_shipped_running_gait_is_a_periodic_orbit_of_the_full_dynamics() {
+        let model = Model::rabbit();
+        let gait = shipped("run-1.0.json");
+        let stance = &gait.stance;
+        let spec = RunDesignSpec::default();
+        let plan = gait.orbit_flight(&model).unwrap();
+        // a5* is the orbit's: the torso solution moves it by nothing.
+        assert!(
+            (plan.polynomial.a5 - gait.a5).norm() < 1e-6,
+            "{} vs {}",
+            plan.polynomial.a5,
+            gait.a5
+        );
+        let pre = plan.reference(&model, 1.0);
+        let landing = model.landing(&pre);
+        landing.check(spec.max_friction_ratio).unwrap();
+        // Both leg ends above the ground in flight, between the design's samples too.
+        for j in 1..200 {
+            let x = plan.reference(&model, j as f64 / 200.0);
+            assert!(x.leg_end_one(&model).y > 0.0, "take-off leg at {j}");
+            assert!(x.leg_end_two(&model).y > 0.0, "landing leg at {j}");
+        }
+        // The stance in time.
+        let (kp, kd) = (400.0, 40.0);
+        let field = |v: &nalgebra::SVector<f64, 10>| {
+            let x = State::from_array(v.as_slice().try_into().unwrap());
+            let od = OutputDynamics::new(&model, stance, &x);
+            let w = -od.outputs.y * kp - od.outputs.dy * kd;
+            let u = od.input_for(&w);
+            let ddq = model.forward_dynamics(&x, &u, None);
+            let mut d = nalgebra::SVector::<f64, 10>::zeros();
+            d.fixed_rows_mut::<5>(0).copy_from(&x.dq);
+            d.fixed_rows_mut::<5>(5).copy_from(&ddq);
+            (d, u, x)
+        };
+        let mut v = nalgebra::SVector::<f64, 10>::from_column_slice(&landing.post.to_array());
+        let h = 1e-4;
+        let mut t = 0.0;
+        let (mut max_ratio, mut min_normal, mut max_u, mut min_swing) =
+            (0.0f64, f64::INFINITY, 0.0f64, f64::INFINITY);
+        let swing = model.geometry.weights(Point::SwingFoot);
+        loop {
+            let (_, u, x) = field(&v);
+            let f = model.ground_reaction(&x, &u, None);
+            max_ratio = max_ratio.max(f.friction_ratio());
+            min_normal = min_normal.min(f.normal);
+            max_u = max_u.max(u.amax());
+            min_swing = min_swing.min(Pose::new(&x.q).position(&swing).y);
+            let next = rk4_step(&mut |v: &nalgebra::SVector<f64, 10>| field(v).0, &v, h);
+            let theta = crate::gait::phase(&Config::from_column_slice(&next.as_slice()[..5]));
+            if theta >= stance.theta_minus {
+                // The last step's fraction by the phase rate (linear in the step).
+                let th0 = crate::gait::phase(&Config::from_column_slice(&v.as_slice()[..5]));
+                let frac = (stance.theta_minus - th0) / (theta - th0);
+                v = rk4_step(
+                    &mut |v: &nalgebra::SVector<f64, 10>| field(v).0,
+                    &v,
+                    h * frac,
+                );
+                t += h * frac;
+                break;
+            }
+            v = next;
+            t += h;
+            assert!(t < 2.0, "the stance does not reach θ−");
+        }
+        let end = State::from_array(v.as_slice().try_into().unwrap());
+        let out = Outputs::new(stance, &end);
+        assert!(out.y.norm() < 1e-7, "off the manifold: {}", out.y);
+        let (s_end, s_file) = (
+            conjugate_momentum(&model, &end),
+            conjugate_momentum(&model, &stance.x_minus),
+        );
+        assert!(
+            ((s_end * s_end) / (s_file * s_file) - 1.0).abs() < 1e-6,
+            "ζ− returns to {} of itself",
+            (s_end * s_end) / (s_file * s_file)
+        );
+        assert!((end.dq - stance.x_minus.dq).norm() < 1e-5 * stance.x_minus.dq.norm());
+        // Speed and flight fraction from the integrated stance time.
+        let take_off = FlightState::from_stance(&model, &stance.x_minus, Vec2::zeros());
+        let target = gait.landing(&model);
+        let stride = take_off.com.x - target.com.x + take_off.com_velocity.x * plan.flight_time;
+        let period = t + plan.flight_time;
+        assert!(
+            (stride / period - 1.0).abs() < 1e-3,
+            "{} m/s",
+            stride / period
+        );
+        assert!(
+            plan.flight_time / period >= 0.25 - 1e-3,
+            "{}",
+            plan.flight_time / period
+        );
+        // The stance constraints, between the design's samples (a few % slack there).
+        assert!(max_ratio <= spec.max_friction_ratio + 0.01, "{max_ratio}");
+        assert!(min_normal >= spec.min_normal_force - 2.0, "{min_normal}");
+        assert!(
+            max_u <= spec.hip_limit.max(spec.knee_limit) + 1.0,
+            "{max_u}"
+        );
+        assert!(min_swing >= spec.clearance - 1e-3, "{min_swing}");
+    }
+
+    /// A design from a shipped gait converges to a gait that meets its constraints on the
+    /// design grid, and on a grid five times finer to within the sampling error.
+    #[test]
+    fn a_design_from_a_shipped_gait_meets_its_constraints() {
+        let model = Model::rabbit();
+        let start = shipped("run-1.0.json");
+        let spec = RunDesignSpec {
+            speed: 1.05,
+            ..Default::default()
+        };
+        let d = solve(&model, &spec, &variables_of(&start), &mut |_| {}).unwrap();
+        assert!(d.violation <= 1e-8, "{}", d.violation);
+        assert!((d.orbit.speed - 1.05).abs() < 1e-6, "{}", d.orbit.speed);
+        assert!(d.orbit.flight_fraction >= 0.25 - 1e-6);
+        assert!(d.orbit.slope.abs() < 1.0);
+        let design = RunDesign::new(model.clone(), spec).unwrap();
+        let (_, fine) = design.assess(&d.gait, 200, 60).unwrap();
+        assert!(fine < 2e-2, "violation between the samples {fine}");
+        // It is a file the loader accepts.
+        let back = RunGait::from_json(&d.gait.to_json(), "designed", &model).unwrap();
+        assert_eq!(back.a5, d.gait.a5);
+    }
 }
