@@ -146,11 +146,14 @@ mod tests {
         assert_eq!(library.files, vec![dir.join("walk.json")]);
         assert_eq!(library.running, vec![dir.join("run-1.0.json")]);
         std::fs::remove_dir_all(&dir).unwrap();
-        // The shipped library: its walking files load as walking gaits.
+        // The shipped library: its running gaits are set apart, and none is offered as a
+        // walking gait or a speed of the selector.
         let shipped = GaitLibrary::scan(&default_dir());
-        assert!(!shipped.files.is_empty());
-        for f in &shipped.files {
-            Gait::load(f).unwrap_or_else(|e| panic!("{e}"));
-        }
+        let is_run = |p: &PathBuf| p.file_name().unwrap().to_string_lossy().starts_with("run-");
+        assert!(shipped.running.len() >= 4, "{:?}", shipped.running);
+        assert!(shipped.running.iter().all(is_run));
+        assert!(!shipped.files.iter().any(is_run));
+        assert!(!shipped.speeds.iter().any(|g| is_run(&g.path)));
+        assert!(!shipped.speeds.is_empty());
     }
 }

@@ -1264,7 +1264,9 @@ mod tests {
         };
         let d = solve(&model, &spec, &variables_of(&start), &mut |_| {}).unwrap();
         assert!(d.violation <= 1e-8, "{}", d.violation);
-        assert!((d.orbit.speed - 1.05).abs() < 1e-6, "{}", d.orbit.speed);
+        // The speed is an equality of the design grid; the file's fixed point is put on the
+        // fine grid afterwards, which moves the take-off rate by ~1e-6 and the speed by ~3e-6.
+        assert!((d.orbit.speed - 1.05).abs() < 1e-5, "{}", d.orbit.speed);
         assert!(d.orbit.flight_fraction >= 0.25 - 1e-6);
         assert!(d.orbit.slope.abs() < 1.0);
         let design = RunDesign::new(model.clone(), spec).unwrap();
