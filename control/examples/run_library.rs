@@ -10,18 +10,17 @@ use walker_control::running::design::{
 };
 use walker_physics::Model;
 
-/// The spec of a library gait: the defaults, with the joint-rate bound loosened above
-/// 1.2 m/s (5 rad/s cannot swing the legs through a faster stride: see docs/running-design.md).
+/// The spec of a library gait: the defaults (book §9.8.2.4: |u| ≤ 100 N m, |q'| ≤ 5 rad/s,
+/// friction ratio ≤ 0.6), with the torque, rate and friction bounds multiplied by `relax`.
 fn spec(speed: f64, relax: f64) -> RunDesignSpec {
     let base = RunDesignSpec {
         speed,
         ..RunDesignSpec::default()
     };
-    let rate = if speed > 1.25 { 8.0 } else { base.max_rate };
     RunDesignSpec {
         hip_limit: base.hip_limit * relax,
         knee_limit: base.knee_limit * relax,
-        max_rate: rate * relax,
+        max_rate: base.max_rate * relax,
         max_friction_ratio: base.max_friction_ratio * relax,
         ..base
     }

@@ -1,0 +1,38 @@
+//! Redesigns shipped running gaits under other bounds, from their own solutions (printed,
+//! not saved): `cargo run --release -p walker-control --example run_variant -- HIP KNEE RATE
+//! [speeds...]`, e.g. `75 50 5` for the motors' torque limits.
+use walker_control::running::design::{RunDesignSpec, solve, variables_of};
+use walker_control::running::gait::RunGait;
+use walker_physics::Model;
+
+fn main() {
+    let model = Model::rabbit();
+    let args: Vec<f64> = std::env::args().skip(1).map(|a| a.parse().unwrap()).collect();
+    let (hip, knee, rate) = (args[0], args[1], args[2]);
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/gaits");
+    for &v in &args[3..] {
+        let gait = RunGait::load(&dir.join(format!("run-{v:.1}.json")), &model).unwrap();
+        let spec = RunDesignSpec {
+            speed: v,
+            hip_limit: hip,
+            knee_limit: knee,
+            max_rate: rate,
+            ..RunDesignSpec::default()
+        };
+        let clock = std::time::Instant::now();
+        match solve(&model, &spec, &variables_of(&gait), &mut |_| {}) {
+            Ok(d) => {
+                let s = d.gait.stats.unwrap();
+                println!(
+                    "{v} m/s: {:.1} s, cost {}, peak {}, slope {}, friction {}",
+                    clock.elapsed().as_secs_f64(),
+                    s["cost"],
+                    s["peak_torque_nm"],
+                    s["slope"],
+                    s["max_friction_ratio"]
+                );
+            }
+            Err(e) => println!("{v} m/s: {:.1} s, {e}", clock.elapsed().as_secs_f64()),
+        }
+    }
+}
