@@ -7,7 +7,10 @@ use walker_physics::Model;
 
 fn main() {
     let model = Model::rabbit();
-    let args: Vec<f64> = std::env::args().skip(1).map(|a| a.parse().unwrap()).collect();
+    let args: Vec<f64> = std::env::args()
+        .skip(1)
+        .map(|a| a.parse().unwrap())
+        .collect();
     let (hip, knee, rate) = (args[0], args[1], args[2]);
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/gaits");
     for &v in &args[3..] {
@@ -17,6 +20,9 @@ fn main() {
             hip_limit: hip,
             knee_limit: knee,
             max_rate: rate,
+            max_torso_per_rate: std::env::var("TORSO_PER_RATE")
+                .ok()
+                .map(|v| v.parse().unwrap()),
             ..RunDesignSpec::default()
         };
         let clock = std::time::Instant::now();
@@ -24,12 +30,14 @@ fn main() {
             Ok(d) => {
                 let s = d.gait.stats.unwrap();
                 println!(
-                    "{v} m/s: {:.1} s, cost {}, peak {}, slope {}, friction {}",
+                    "{v} m/s: {:.1} s, cost {}, peak {}, slope {}, friction {}, torso/rate {}, a5/% {}",
                     clock.elapsed().as_secs_f64(),
                     s["cost"],
                     s["peak_torque_nm"],
                     s["slope"],
-                    s["max_friction_ratio"]
+                    s["max_friction_ratio"],
+                    s["torso_per_take_off_rate"],
+                    s["a5_per_percent_of_sigma"]
                 );
             }
             Err(e) => println!("{v} m/s: {:.1} s, {e}", clock.elapsed().as_secs_f64()),

@@ -91,6 +91,10 @@ pub struct RunDesignSpec {
     pub max_a5: f64,
     /// Bound on |dρ/dζ| of the restricted stride map (Theorem 9.4 asks < 1).
     pub max_slope: f64,
+    /// Bound on `|∂q5_landing/∂θ'−|` at fixed `a5` (rad per rad/s), if any: the torso lands
+    /// at its angle, to first order, whatever the take-off speed, so the deadbeat landing
+    /// needs no `a5` for the stride-to-stride change of `σ−` (not a book constraint).
+    pub max_torso_per_rate: Option<f64>,
     /// Stance phase intervals (even: Simpson's rule) and flight τ intervals (even).
     pub stance_samples: usize,
     pub flight_samples: usize,
@@ -113,6 +117,7 @@ impl Default for RunDesignSpec {
             min_lift: 1.0,
             max_a5: 3.0,
             max_slope: 0.95,
+            max_torso_per_rate: None,
             stance_samples: 40,
             flight_samples: 12,
         }
@@ -236,6 +241,13 @@ impl RunDesignSpec {
                 self.max_slope
             ));
         }
+        if let Some(b) = self.max_torso_per_rate
+            && !within(b, 0.0, 1.0)
+        {
+            return bad(format!(
+                "--max-torso-per-rate must be between 0 and 1 rad per rad/s (got {b})"
+            ));
+        }
         if !(8..=400).contains(&self.stance_samples) || self.stance_samples % 2 == 1 {
             return bad(format!(
                 "--stance-samples must be even and between 8 and 400 (got {})",
@@ -287,6 +299,7 @@ pub enum Constraint {
     ApproachAngle,
     A5Bound,
     Stability,
+    TorsoPerRate,
 }
 
 impl Constraint {
@@ -325,6 +338,9 @@ impl Constraint {
             Constraint::A5Bound => "|a5*| bounded: the torso through the limbs (9.54)-(9.57)",
             Constraint::Stability => {
                 "stable fixed point, |d rho / d zeta| < 1 (Theorem 9.4, (9.44))"
+            }
+            Constraint::TorsoPerRate => {
+                "torso landing insensitive to the take-off speed, |dq5/dtheta'-| bounded (9.57)"
             }
         }
     }
@@ -778,6 +794,18 @@ impl RunDesign {
         let dzeta = i_minus * i_minus * rate_minus;
         let slope = dzeta_next / dzeta;
         ineq.push((Constraint::Stability, slope.abs() - spec.max_slope));
+
+        if let Some(bound) = spec.max_torso_per_rate {
+            let torso = |r: f64| {
+                let (q, lambda) = on_manifold(gait, gait.theta_minus);
+                let x = FlightState::from_stance(model, &State::new(q, lambda * r), Vec2::zeros());
+                FlightPlan::unsolved(model, &target, &x, a5)
+                    .ok()
+                    .map(|p| p.torso_at(model, 1.0))
+            };
+            let d = (torso(rate_minus + e)? - torso(rate_minus - e)?) / (2.0 * e);
+            ineq.push((Constraint::TorsoPerRate, (d.abs() - bound) / 0.01));
+        }
 
         let orbit = RunOrbit {
             gait: gait.clone(),
