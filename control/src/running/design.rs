@@ -417,7 +417,7 @@ pub fn variables_of(gait: &RunGait) -> DVector<f64> {
 pub fn gait_of(z: &DVector<f64>, name: &str) -> Option<(Gait, Body)> {
     let alpha = Alpha::from_fn(|i, k| z[i * 7 + k]);
     let (tp, tm) = (z[THETA_PLUS], z[THETA_MINUS]);
-    if !(tm - tp > 0.05) || !z.iter().all(|v| v.is_finite()) {
+    if tm - tp <= 0.05 || !z.iter().all(|v| v.is_finite()) {
         return None;
     }
     let mut gait = Gait {

@@ -183,11 +183,11 @@ impl FlightPlan {
         }
         // (C.58): y0 + vy t - g t²/2 = y_cm^{s+}, the later root.
         let disc = v0.y * v0.y + 2.0 * g * (y0 - target.com.y);
-        if !(disc >= 0.0) {
+        if disc.is_nan() || disc < 0.0 {
             return Err(FlightError::NoLanding);
         }
         let flight_time = (v0.y + disc.sqrt()) / g;
-        if !(flight_time > 1e-4) {
+        if flight_time.is_nan() || flight_time <= 1e-4 {
             return Err(FlightError::NoLanding);
         }
         let landing_velocity = Vec2::new(v0.x, v0.y - g * flight_time);
@@ -248,7 +248,7 @@ impl FlightPlan {
                 jac[j] = (p.torso_at_landing(model) - q5_target - r) / h;
             }
             let n2 = jac.norm_squared();
-            if !(n2 > 1e-14) {
+            if n2.is_nan() || n2 <= 1e-14 {
                 return Err(FlightError::NoTorsoSolution);
             }
             let mut step = jac * (r / n2);
@@ -261,7 +261,8 @@ impl FlightPlan {
             }
         }
         plan.q5_landing = plan.torso_at_landing(model);
-        if !((plan.q5_landing - q5_target).abs() < 1e-8) {
+        let miss = (plan.q5_landing - q5_target).abs();
+        if miss.is_nan() || miss >= 1e-8 {
             return Err(FlightError::NoTorsoSolution);
         }
         Ok(())

@@ -171,7 +171,7 @@ impl RunGait {
             ));
         }
         let (u, lift) = self.take_off_lift(model, &plan);
-        if !(lift > 0.0) || !u.iter().all(|v| v.is_finite()) {
+        if lift.is_nan() || lift <= 0.0 || !u.iter().all(|v| v.is_finite()) {
             return Err(format!(
                 "at take-off (`stance.x_minus`) the foot would need to pull on the ground: the \
                  flight controller's torques give it a vertical acceleration of {lift:.3} m/s², \
