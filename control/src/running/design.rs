@@ -1170,17 +1170,25 @@ mod tests {
         assert!((-hip.x - leg * 0.3f64.sin()).abs() < 1e-9, "{hip}");
     }
 
-    /// The shipped 1 m/s gait is a periodic orbit of the full stance dynamics, checked
+    /// The shipped gaits are periodic orbits of the full stance dynamics, checked
     /// without the design's quadrature: from the planned flight's landing (3.98) the five
     /// degrees of freedom are integrated in time (RK4, 0.1 ms) under the computed torque
     /// that keeps the outputs at zero, to the take-off phase θ−; there the momentum is the
     /// file's take-off momentum and the stride has the speed and flight fraction designed.
     #[test]
-    fn a_shipped_running_gait_is_a_periodic_orbit_of_the_full_dynamics() {
+    fn the_shipped_running_gaits_are_periodic_orbits_of_the_full_dynamics() {
+        for speed in [0.6, 0.8, 1.0, 1.2, 1.5, 2.0] {
+            check_orbit(&shipped(&format!("run-{speed:.1}.json")), speed);
+        }
+    }
+
+    fn check_orbit(gait: &RunGait, speed: f64) {
         let model = Model::rabbit();
-        let gait = shipped("run-1.0.json");
         let stance = &gait.stance;
-        let spec = RunDesignSpec::default();
+        let spec = RunDesignSpec {
+            speed,
+            ..RunDesignSpec::default()
+        };
         let plan = gait.orbit_flight(&model).unwrap();
         // a5* is the orbit's: the torso solution moves it by nothing.
         assert!(
@@ -1260,8 +1268,10 @@ mod tests {
         let target = gait.landing(&model);
         let stride = take_off.com.x - target.com.x + take_off.com_velocity.x * plan.flight_time;
         let period = t + plan.flight_time;
+        // The design's speed is exact on its 40-interval Simpson grid; the stance time of
+        // the time integration differs from that quadrature by up to 6e-5 relative (0.6 m/s).
         assert!(
-            (stride / period - 1.0).abs() < 1e-3,
+            (stride / period - speed).abs() < 2e-4 * speed,
             "{} m/s",
             stride / period
         );
