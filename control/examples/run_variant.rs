@@ -14,7 +14,13 @@ fn main() {
     let (hip, knee, rate) = (args[0], args[1], args[2]);
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/gaits");
     for &v in &args[3..] {
-        let gait = RunGait::load(&dir.join(format!("run-{v:.1}.json")), &model).unwrap();
+        // FROM=FILE starts from another gait file (e.g. a saved variant); SAVE=DIR keeps the
+        // results as DIR/run-variant-SPEED.json.
+        let from = std::env::var("FROM").map_or_else(
+            |_| dir.join(format!("run-{v:.1}.json")),
+            std::path::PathBuf::from,
+        );
+        let gait = RunGait::load(&from, &model).unwrap();
         let spec = RunDesignSpec {
             speed: v,
             hip_limit: hip,
@@ -28,6 +34,10 @@ fn main() {
         let clock = std::time::Instant::now();
         match solve(&model, &spec, &variables_of(&gait), &mut |_| {}) {
             Ok(d) => {
+                if let Ok(out) = std::env::var("SAVE") {
+                    let path = std::path::Path::new(&out).join(format!("run-variant-{v}.json"));
+                    std::fs::write(path, d.gait.to_json()).unwrap();
+                }
                 let s = d.gait.stats.unwrap();
                 println!(
                     "{v} m/s: {:.1} s, cost {}, peak {}, slope {}, friction {}, torso/rate {}, a5/% {}",
