@@ -1145,6 +1145,23 @@ mod tests {
         RunDesignSpec::default().validate().unwrap();
     }
 
+    /// A walking arc as a guess is the walking gait itself on that arc: the Bézier of a
+    /// sub-interval, and the same phases.
+    #[test]
+    fn a_walking_arc_is_the_walking_gait_on_the_arc() {
+        let walk = Gait::thesis();
+        let z = guess_from_walking(&walk, 0.1, 0.8, 1.5);
+        let (g, a5) = gait_of(&z, "arc").unwrap();
+        assert_eq!(a5, Body::zeros());
+        for s in [0.0, 0.3, 0.77, 1.0] {
+            let theta = g.theta_plus + s * g.phase_span();
+            let (q, _) = on_manifold(&g, theta);
+            let (qw, _) = on_manifold(&walk, theta);
+            assert!((q - qw).norm() < 1e-10, "{q} vs {qw}");
+        }
+        assert!((crate::gait::phase_rate(&g.x_minus.dq) - 1.5).abs() < 1e-12);
+    }
+
     /// The posture guess puts the legs where it says: the stance leg end at the origin, the
     /// hip–foot line at its angle, the phase `θ = −π − angle` (A4.3).
     #[test]
