@@ -1,6 +1,7 @@
 //! Redesigns shipped running gaits under other bounds, from their own solutions (printed,
 //! not saved): `cargo run --release -p walker-control --example run_variant -- HIP KNEE RATE
-//! [speeds...]`, e.g. `75 50 5` for the motors' torque limits.
+//! [speeds...]`, e.g. `75 50 5` for the motors' torque limits; `TORSO_PER_RATE=0.002`,
+//! `MAX_SLOPE=0.8` set those bounds, `FROM=FILE` and `SAVE=DIR` the start and the output.
 use walker_control::running::design::{RunDesignSpec, solve, variables_of};
 use walker_control::running::gait::RunGait;
 use walker_physics::Model;
@@ -29,6 +30,7 @@ fn main() {
             max_torso_per_rate: std::env::var("TORSO_PER_RATE")
                 .ok()
                 .map(|v| v.parse().unwrap()),
+            max_slope: std::env::var("MAX_SLOPE").map_or(0.95, |v| v.parse().unwrap()),
             ..RunDesignSpec::default()
         };
         let clock = std::time::Instant::now();
