@@ -745,3 +745,170 @@ pub fn run_scenario(scenario: &crate::control::Scenario, origin: &str) -> Result
     }
     Ok(run(&model, &gait, &setup, 1.0))
 }
+#[cfg(test)]
+mod scratch {
+    use super::*;
+    #[test]
+    fn scratch_dt() {
+        let model = Model::rabbit();
+        let gait = load_gait(&model, Path::new(&format!("{}/../assets/gaits/run-0.6.json", env!("CARGO_MANIFEST_DIR")))).unwrap();
+        let setup = RunSetup::default();
+        for z in [101.8, 102.8, 103.8, 104.78] {
+            let mut ctl = controller(&model, &gait, &setup);
+            let x0 = take_off_state(&model, &gait, z);
+            let mut config = sim_config(&setup);
+            config.steps = 2;
+            let sim = RunSim::from_take_off(model.clone(), config, Disturbances::default(), x0, 0.0, &mut ctl);
+            let p0 = ctl.plan.unwrap();
+            let (t, o) = sim.run(&mut ctl);
+            let zs: Vec<f64> = t.events.iter().filter_map(|e| match e { RunEvent::TakeOff { state, .. } => Some(zeta_of(&model, state)), _ => None }).collect();
+            eprintln!("z {z}: {o:?} misses {} a5-a5* {:.3?} zs {:?} tf {:.4}", ctl.torso_misses, (p0.polynomial.a5 - gait.a5).as_slice(), zs, p0.flight_time);
+        }
+    }
+}
+
+/// A running gait design from the command line (book §9.5, §9.8.2.4).
+#[derive(Debug, Clone)]
+pub struct RunDesignRequest {
+    pub spec: crate::control::running::design::RunDesignSpec,
+    /// Start from this running gait; by default the shipped one nearest in speed.
+    pub from: Option<std::path::PathBuf>,
+    pub out: Option<std::path::PathBuf>,
+    pub name: Option<String>,
+}
+
+/// What a running design found.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunDesignReport {
+    pub schema_version: u32,
+    pub converged: bool,
+    /// The start: a gait file.
+    pub start: String,
+    pub name: String,
+    pub seconds: f64,
+    pub iterations: usize,
+    /// The designed gait's statistics (the file's `stats`), when it converged.
+    pub stats: Option<serde_json::Value>,
+    /// The violated constraints by name when it did not.
+    pub violated: Vec<String>,
+    pub out: Option<String>,
+}
+
+impl fmt::Display for RunDesignReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if !self.converged {
+            writeln!(f, "the running design from {} did not converge:", self.start)?;
+            for v in &self.violated {
+                writeln!(f, "  violated: {v}")?;
+            }
+            return Ok(());
+        }
+        writeln!(
+            f,
+            "running gait {} designed from {} in {:.1} s ({} SQP iterations)",
+            self.name, self.start, self.seconds, self.iterations
+        )?;
+        if let Some(s) = &self.stats {
+            let num = |k: &str| s.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
+            writeln!(
+                f,
+                "speed {:.3} m/s, stride {:.3} m in {:.3} s, flight {:.0} % ({:.3} s)",
+                num("speed_m_s"),
+                num("stride_length_m"),
+                num("period_s"),
+                100.0 * num("flight_fraction"),
+                num("flight_time_s")
+            )?;
+            writeln!(
+                f,
+                "peak torques {} N m; friction ratio at most {:.3}; cost {:.0} (N m)² s/m; \
+                 ζ* = {:.2}, slope {:.4}",
+                s.get("peak_torque_nm").map_or("?".into(), |v| v.to_string()),
+                num("max_friction_ratio"),
+                num("cost"),
+                num("zeta_star"),
+                num("slope")
+            )?;
+        }
+        if let Some(out) = &self.out {
+            writeln!(f, "written to {out}")?;
+        }
+        Ok(())
+    }
+}
+
+/// The shipped running gait nearest to `speed` (from `dir`).
+pub fn nearest_gait(model: &Model, dir: &Path, speed: f64) -> Option<(std::path::PathBuf, RunGait)> {
+    crate::library::GaitLibrary::scan(dir)
+        .running
+        .into_iter()
+        .filter_map(|p| load_gait(model, &p).ok().map(|g| (p, g)))
+        .min_by(|a, b| {
+            let v = |g: &RunGait| {
+                g.stats.as_ref().and_then(|s| s["speed_m_s"].as_f64()).unwrap_or(f64::INFINITY)
+            };
+            (v(&a.1) - speed).abs().total_cmp(&(v(&b.1) - speed).abs())
+        })
+}
+
+/// Designs a running gait; writes it to `out` (atomically) when it converged.
+pub fn optimize(
+    request: &RunDesignRequest,
+    on_iteration: &mut dyn FnMut(&crate::control::design::nlp::Progress),
+) -> Result<RunDesignReport> {
+    use crate::control::running::design::{RunDesignError, solve, variables_of};
+    request
+        .spec
+        .validate()
+        .map_err(|e| Error::Input(e.to_string()))?;
+    let model = Model::rabbit();
+    let (start, gait) = match &request.from {
+        Some(p) => (p.clone(), load_gait(&model, p)?),
+        None => nearest_gait(&model, Path::new(crate::library::DEFAULT_DIR), request.spec.speed)
+            .ok_or_else(|| {
+                Error::Input(format!(
+                    "no running gait to start from in {} (give --from)",
+                    crate::library::DEFAULT_DIR
+                ))
+            })?,
+    };
+    let start_name = start.display().to_string();
+    let name = request
+        .name
+        .clone()
+        .unwrap_or_else(|| format!("run-{}", request.spec.speed));
+    match solve(&model, &request.spec, &variables_of(&gait), on_iteration) {
+        Ok(mut d) => {
+            d.gait.name = name.clone();
+            if let Some(out) = &request.out {
+                crate::files::write_atomic("--out", out, d.gait.to_json().as_bytes())?;
+            }
+            Ok(RunDesignReport {
+                schema_version: SCHEMA_VERSION,
+                converged: true,
+                start: start_name,
+                name,
+                seconds: d.seconds,
+                iterations: d.iterations,
+                stats: d.gait.stats.clone(),
+                violated: Vec::new(),
+                out: request.out.as_ref().map(|p| p.display().to_string()),
+            })
+        }
+        Err(RunDesignError::NotConverged { violated, .. }) => Ok(RunDesignReport {
+            schema_version: SCHEMA_VERSION,
+            converged: false,
+            start: start_name,
+            name,
+            seconds: f64::NAN,
+            iterations: 0,
+            stats: None,
+            violated: violated
+                .iter()
+                .map(|(c, by)| format!("{} (by {by:.2e})", c.describe()))
+                .collect(),
+            out: None,
+        }),
+        Err(e) => Err(Error::Input(e.to_string())),
+    }
+}

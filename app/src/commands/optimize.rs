@@ -82,6 +82,15 @@ pub struct OptimizeArgs {
     /// A robot with feet: the fraction of each torque limit the orbit may use, in (0, 1].
     #[arg(long, allow_hyphen_values = true)]
     pub torque_margin: Option<f64>,
+    /// A running gait (book §9.5, §9.8.2.4) for RABBIT, from `--from` or the shipped running
+    /// gait nearest to `--speed`; reads `--speed`, `--hip-limit`, `--knee-limit` (100 N m
+    /// unless given), `--friction-ratio`, `--max-iterations` is not used.
+    #[arg(long)]
+    pub run: bool,
+    /// A running gait: the largest stance friction ratio |F_T|/F_N, in (0, 2] (default 0.6;
+    /// the book's 0.7 less a margin to the μ 0.6 of the simulations).
+    #[arg(long, allow_hyphen_values = true)]
+    pub friction_ratio: Option<f64>,
 }
 
 /// `--ankle-law`.
@@ -130,6 +139,12 @@ impl OptimizeArgs {
 
 /// Runs the design; returns whether it converged (the exit code is 1 otherwise).
 pub fn optimize(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<bool> {
+    if a.run {
+        return optimize_run(a, out, err);
+    }
+    if a.friction_ratio.is_some() {
+        anyhow::bail!("--friction-ratio only for a running gait (give --run)");
+    }
     if let Some(model) = walker_sim::feet::footed_robot(a.params.as_deref())? {
         return optimize_feet(a, &model, out, err);
     }
@@ -362,4 +377,90 @@ fn optimize_feet(
         writeln!(err, "wrote {}", path.display())?;
     }
     Ok(report.converged)
+}
+
+/// A running gait (`--run`): [`walker_sim::running::optimize`]. The walking design's flags
+/// that a running design does not read are refused when given.
+fn optimize_run(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> Result<bool> {
+    use walker_sim::control::running::design::RunDesignSpec;
+    let defaults = OptimizeArgs::parse_defaults();
+    let unused: Vec<&str> = [
+        ("--step-length", a.step_length != defaults.step_length),
+        ("--mu", a.mu != defaults.mu),
+        ("--min-normal-force", a.min_normal_force != defaults.min_normal_force),
+        ("--min-hip-height", a.min_hip_height != defaults.min_hip_height),
+        ("--swing-clearance", a.swing_clearance != defaults.swing_clearance),
+        ("--max-torso-lean", a.max_torso_lean.is_some()),
+        ("--samples", a.samples != defaults.samples),
+        ("--robot", a.params.is_some()),
+        ("--no-refine", a.no_refine),
+        ("--flat-footed", a.flat_footed),
+        ("--ankle-law", a.ankle_law.is_some()),
+        ("--fri", a.fri.is_some()),
+        ("--min-slope", a.min_slope.is_some()),
+        ("--torque-margin", a.torque_margin.is_some()),
+        ("--max-iterations", a.max_iterations != defaults.max_iterations),
+    ]
+    .iter()
+    .filter(|(_, given)| *given)
+    .map(|(n, _)| *n)
+    .collect();
+    if !unused.is_empty() {
+        anyhow::bail!("{} not for a running design (--run)", unused.join(", "));
+    }
+    let base = RunDesignSpec::default();
+    // The walking defaults (75/50 N m) are the motors'; a running design's are the book's
+    // 100 N m unless the flags were given.
+    let limit = |given: f64, default: f64, run_default: f64| {
+        if given == default { run_default } else { given }
+    };
+    let spec = RunDesignSpec {
+        speed: a.speed,
+        hip_limit: limit(a.hip_limit, defaults.hip_limit, base.hip_limit),
+        knee_limit: limit(a.knee_limit, defaults.knee_limit, base.knee_limit),
+        max_friction_ratio: a.friction_ratio.unwrap_or(base.max_friction_ratio),
+        ..base
+    };
+    let request = walker_sim::running::RunDesignRequest {
+        spec,
+        from: a.from.clone(),
+        out: a.out.clone(),
+        name: a.name.clone(),
+    };
+    if let Some(path) = &request.out {
+        walker_sim::files::check_writable("--out", path)?;
+    }
+    let mut header = true;
+    let report = walker_sim::running::optimize(&request, &mut |p| {
+        if a.quiet {
+            return;
+        }
+        if std::mem::take(&mut header) {
+            let _ = writeln!(err, " iter          cost  max violation      step");
+        }
+        let _ = writeln!(
+            err,
+            "{:5} {:13.4} {:14.3e} {:9.2e}",
+            p.iteration, p.cost, p.violation, p.step
+        );
+    })?;
+    if a.json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
+    } else {
+        write!(out, "{report}")?;
+    }
+    Ok(report.converged)
+}
+
+impl OptimizeArgs {
+    /// The flags' defaults, to tell a flag given from one left alone.
+    fn parse_defaults() -> OptimizeArgs {
+        use clap::Parser;
+        #[derive(Parser)]
+        struct Wrap {
+            #[command(flatten)]
+            args: OptimizeArgs,
+        }
+        Wrap::parse_from(["optimize"]).args
+    }
 }
