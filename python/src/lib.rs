@@ -14,6 +14,7 @@ mod model;
 mod render;
 mod robot;
 mod running;
+mod running_run;
 mod scenario;
 mod sweep;
 
@@ -26,6 +27,7 @@ fn _walker(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scenario::Scenario>()?;
     m.add_class::<scenario::RunResult>()?;
     m.add_class::<feet_run::FeetRunResult>()?;
+    m.add_class::<running_run::RunningRunResult>()?;
     m.add_class::<episode::Episode>()?;
     m.add_function(wrap_pyfunction!(scenario::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(analyses::zero_dynamics, m)?)?;

@@ -264,8 +264,9 @@ impl RunResult {
 }
 
 /// Runs `scenario` (a `Scenario`, a path or a dict; `fields` laid over it) to its end, as
-/// `walker simulate` does, and returns its report and samples: a `RunResult`, or a
-/// `FeetRunResult` for a robot with feet (`robot = "feet7"`).
+/// `walker simulate` does, and returns its report and samples: a `RunResult`, a
+/// `RunningRunResult` for a running gait (`"kind": "run"`), or a `FeetRunResult` for a robot
+/// with feet (`robot = "feet7"`).
 #[pyfunction]
 #[pyo3(signature = (scenario = None, /, **fields))]
 pub fn simulate(
@@ -278,6 +279,10 @@ pub fn simulate(
         spec = with_fields(&spec, f)?;
         spec.validate()
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    }
+    if walker_sim::running::is_running_scenario(&spec) {
+        let run = crate::running_run::simulate(py, &spec)?;
+        return Ok(Bound::new(py, run)?.into_any().unbind());
     }
     if let Some(model) = walker_sim::feet::footed_robot(spec.params.as_deref())
         .map_err(|e| PyValueError::new_err(e.to_string()))?
