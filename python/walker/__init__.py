@@ -9,7 +9,8 @@ command line's to the bit.
   dynamics, the impact map (2.18)-(2.20), ground reaction, kinematics), one state or ``n``.
 - :class:`RobotTree`: the stance dynamics (D, C q', G, contacts and their Jacobians) of any
   robot file (``assets/robots/*.toml``, ``docs/robots.md``), pinned at one of its contacts.
-- :class:`Scenario`, :func:`simulate`: the scenario files of ``walker simulate``.
+- :class:`Scenario`, :func:`simulate`: the scenario files of ``walker simulate`` (walking,
+  running gaits and the walker with feet).
 - :func:`zero_dynamics`, :func:`poincare`, :func:`basin`, :func:`optimize_gait`,
   :func:`crosscheck`: the analyses, returning the reports of ``walker <command> --json``.
 - :func:`render`: frames of a scenario at given times (the window's scene: ground, walker,
@@ -28,6 +29,7 @@ from ._walker import (
     Model,
     RobotTree,
     RunResult,
+    RunningRunResult,
     Scenario,
     basin,
     crosscheck,
@@ -47,6 +49,7 @@ __all__ = [
     "Model",
     "RobotTree",
     "RunResult",
+    "RunningRunResult",
     "Scenario",
     "basin",
     "crosscheck",

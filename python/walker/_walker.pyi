@@ -136,6 +136,26 @@ class FeetRunResult:
     @property
     def outcome(self) -> str: ...
 
+class RunningRunResult:
+    """One finished run of a running gait (``"kind": "run"``, book ch. 9): its report and its
+    1 kHz samples. ``phase`` is 0 in stance and 1 in flight; ``q``, ``dq`` and ``base`` are
+    about the end of ``leg`` (the stance leg, or in flight the leg that took off)."""
+
+    report: dict[str, Any]
+    outcome: Literal["ran", "fell"]
+    t: Array
+    phase: npt.NDArray[np.int8]
+    leg: npt.NDArray[np.int8]
+    q: Array
+    dq: Array
+    base: Array
+    com: Array
+    com_velocity: Array
+    u: Array
+    grf: Array
+    push: Array
+    stride: npt.NDArray[np.int64]
+
 class Episode:
     """A run stepped tick by tick (1 kHz), for learning code."""
 
@@ -161,7 +181,7 @@ class Episode:
     @property
     def fall(self) -> tuple[int, float] | None: ...
 
-def simulate(scenario: Scenario | PathArg | dict[str, Any] | None = None, /, **fields: Any) -> RunResult | FeetRunResult: ...
+def simulate(scenario: Scenario | PathArg | dict[str, Any] | None = None, /, **fields: Any) -> RunResult | RunningRunResult | FeetRunResult: ...
 def zero_dynamics(gait: PathArg | None = None, params: PathArg | None = None) -> dict[str, Any]: ...
 def poincare(controller: str = "ctpd", torso_mass_scale: float = 1.0, gait: PathArg | None = None, params: PathArg | None = None, method: Literal["variational", "stencil", "both"] = "variational") -> dict[str, Any]: ...
 def basin(scenario: Scenario | PathArg | dict[str, Any] | None = None, nx: int = 21, ny: int = 21, q5_range: tuple[float, float] = (-0.2, 0.2), dq5dot_range: tuple[float, float] = (-1.5, 1.5), steps: int = 6) -> dict[str, Any]: ...
