@@ -745,27 +745,6 @@ pub fn run_scenario(scenario: &crate::control::Scenario, origin: &str) -> Result
     }
     Ok(run(&model, &gait, &setup, 1.0))
 }
-#[cfg(test)]
-mod scratch {
-    use super::*;
-    #[test]
-    fn scratch_dt() {
-        let model = Model::rabbit();
-        let gait = load_gait(&model, Path::new(&format!("{}/../assets/gaits/run-0.6.json", env!("CARGO_MANIFEST_DIR")))).unwrap();
-        let setup = RunSetup::default();
-        for z in [101.8, 102.8, 103.8, 104.78] {
-            let mut ctl = controller(&model, &gait, &setup);
-            let x0 = take_off_state(&model, &gait, z);
-            let mut config = sim_config(&setup);
-            config.steps = 2;
-            let sim = RunSim::from_take_off(model.clone(), config, Disturbances::default(), x0, 0.0, &mut ctl);
-            let p0 = ctl.plan.unwrap();
-            let (t, o) = sim.run(&mut ctl);
-            let zs: Vec<f64> = t.events.iter().filter_map(|e| match e { RunEvent::TakeOff { state, .. } => Some(zeta_of(&model, state)), _ => None }).collect();
-            eprintln!("z {z}: {o:?} misses {} a5-a5* {:.3?} zs {:?} tf {:.4}", ctl.torso_misses, (p0.polynomial.a5 - gait.a5).as_slice(), zs, p0.flight_time);
-        }
-    }
-}
 
 /// A running gait design from the command line (book §9.5, §9.8.2.4).
 #[derive(Debug, Clone)]
@@ -797,7 +776,11 @@ pub struct RunDesignReport {
 impl fmt::Display for RunDesignReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if !self.converged {
-            writeln!(f, "the running design from {} did not converge:", self.start)?;
+            writeln!(
+                f,
+                "the running design from {} did not converge:",
+                self.start
+            )?;
             for v in &self.violated {
                 writeln!(f, "  violated: {v}")?;
             }
@@ -823,7 +806,8 @@ impl fmt::Display for RunDesignReport {
                 f,
                 "peak torques {} N m; friction ratio at most {:.3}; cost {:.0} (N m)² s/m; \
                  ζ* = {:.2}, slope {:.4}",
-                s.get("peak_torque_nm").map_or("?".into(), |v| v.to_string()),
+                s.get("peak_torque_nm")
+                    .map_or("?".into(), |v| v.to_string()),
                 num("max_friction_ratio"),
                 num("cost"),
                 num("zeta_star"),
@@ -838,14 +822,21 @@ impl fmt::Display for RunDesignReport {
 }
 
 /// The shipped running gait nearest to `speed` (from `dir`).
-pub fn nearest_gait(model: &Model, dir: &Path, speed: f64) -> Option<(std::path::PathBuf, RunGait)> {
+pub fn nearest_gait(
+    model: &Model,
+    dir: &Path,
+    speed: f64,
+) -> Option<(std::path::PathBuf, RunGait)> {
     crate::library::GaitLibrary::scan(dir)
         .running
         .into_iter()
         .filter_map(|p| load_gait(model, &p).ok().map(|g| (p, g)))
         .min_by(|a, b| {
             let v = |g: &RunGait| {
-                g.stats.as_ref().and_then(|s| s["speed_m_s"].as_f64()).unwrap_or(f64::INFINITY)
+                g.stats
+                    .as_ref()
+                    .and_then(|s| s["speed_m_s"].as_f64())
+                    .unwrap_or(f64::INFINITY)
             };
             (v(&a.1) - speed).abs().total_cmp(&(v(&b.1) - speed).abs())
         })
@@ -864,13 +855,17 @@ pub fn optimize(
     let model = Model::rabbit();
     let (start, gait) = match &request.from {
         Some(p) => (p.clone(), load_gait(&model, p)?),
-        None => nearest_gait(&model, Path::new(crate::library::DEFAULT_DIR), request.spec.speed)
-            .ok_or_else(|| {
-                Error::Input(format!(
-                    "no running gait to start from in {} (give --from)",
-                    crate::library::DEFAULT_DIR
-                ))
-            })?,
+        None => nearest_gait(
+            &model,
+            Path::new(crate::library::DEFAULT_DIR),
+            request.spec.speed,
+        )
+        .ok_or_else(|| {
+            Error::Input(format!(
+                "no running gait to start from in {} (give --from)",
+                crate::library::DEFAULT_DIR
+            ))
+        })?,
     };
     let start_name = start.display().to_string();
     let name = request

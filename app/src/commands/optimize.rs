@@ -387,9 +387,18 @@ fn optimize_run(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> R
     let unused: Vec<&str> = [
         ("--step-length", a.step_length != defaults.step_length),
         ("--mu", a.mu != defaults.mu),
-        ("--min-normal-force", a.min_normal_force != defaults.min_normal_force),
-        ("--min-hip-height", a.min_hip_height != defaults.min_hip_height),
-        ("--swing-clearance", a.swing_clearance != defaults.swing_clearance),
+        (
+            "--min-normal-force",
+            a.min_normal_force != defaults.min_normal_force,
+        ),
+        (
+            "--min-hip-height",
+            a.min_hip_height != defaults.min_hip_height,
+        ),
+        (
+            "--swing-clearance",
+            a.swing_clearance != defaults.swing_clearance,
+        ),
         ("--max-torso-lean", a.max_torso_lean.is_some()),
         ("--samples", a.samples != defaults.samples),
         ("--robot", a.params.is_some()),
@@ -399,7 +408,10 @@ fn optimize_run(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> R
         ("--fri", a.fri.is_some()),
         ("--min-slope", a.min_slope.is_some()),
         ("--torque-margin", a.torque_margin.is_some()),
-        ("--max-iterations", a.max_iterations != defaults.max_iterations),
+        (
+            "--max-iterations",
+            a.max_iterations != defaults.max_iterations,
+        ),
     ]
     .iter()
     .filter(|(_, given)| *given)

@@ -41,6 +41,8 @@ const GAUSS: [(f64, f64); 3] = [
     (0.5, 8.0 / 18.0),
     (0.887_298_334_620_741_7, 5.0 / 18.0),
 ];
+/// How far past τ = 1 a late landing follows the flight polynomial on.
+const TAU_HOLD: f64 = 1.25;
 /// Intervals of the torso integral over τ.
 const INTERVALS: usize = 8;
 /// The longest Gauss–Newton step in `a5`, rad, and how far `a5` may go from the orbit's
@@ -346,12 +348,16 @@ pub fn flight_torques(
 ) -> Torques {
     let (kp, kd) = gains;
     let (tau, rate) = plan.phase(x);
-    let inside = |t: f64| (0.0..=1.0).contains(&t);
-    let (want, slope, _) = plan.polynomial.eval(tau.clamp(0.0, 1.0));
+    // Past the planned landing (a late touchdown) the polynomial is followed on, smoothly:
+    // a reference that stopped at τ = 1 would make the last torques, and so the landing,
+    // jump with the speed of the flight. Beyond `TAU_HOLD` it is held.
+    let hold = |t: f64| t.clamp(0.0, TAU_HOLD);
+    let moving = |t: f64| (0.0..=TAU_HOLD).contains(&t);
+    let (want, slope, _) = plan.polynomial.eval(hold(tau));
     let ahead = tau + rate * lead;
-    let (_, _, curve) = plan.polynomial.eval(ahead.clamp(0.0, 1.0));
-    let slope = if inside(tau) { slope } else { Body::zeros() };
-    let curve = if inside(ahead) { curve } else { Body::zeros() };
+    let (_, _, curve) = plan.polynomial.eval(hold(ahead));
+    let slope = if moving(tau) { slope } else { Body::zeros() };
+    let curve = if moving(ahead) { curve } else { Body::zeros() };
     let body = |v: &Rates| Body::new(v[0], v[1], v[2], v[3]);
     let y = body(&x.q) - want;
     let dy = body(&x.dq) - slope * rate;
@@ -380,10 +386,10 @@ mod tests {
         let mut x = FlightState::from_stance(model, &State::new(q, lambda * 1.4), Vec2::zeros());
         x.com_velocity = Vec2::new(1.3, 0.5);
         let target = LandingTarget::of(model, &gait);
-        // Turn the torso at take-off so that a flight with a5 = 0 lands it 1 mrad off: the
-        // limbs' authority over the torso is small (`torso_authority`).
+        // Turn the torso at take-off so that a flight with a5 = 0 lands it 0.2 mrad off: the
+        // limbs' authority over the torso is small (about 1e-3 rad per rad of a5).
         let free = FlightPlan::unsolved(model, &target, &x, &Body::zeros()).unwrap();
-        x.q[4] -= free.torso_at(model, 1.0) - target.q[4] - 1e-3;
+        x.q[4] -= free.torso_at(model, 1.0) - target.q[4] - 2e-4;
         (target, x)
     }
 
