@@ -70,6 +70,9 @@ pub struct FloatingTwin {
     pub world: PhysicsWorld,
     torso: RigidBodyHandle,
     legs: [Leg; 2],
+    /// The foot balls (by physical leg) and the ground, for their contact impulses.
+    balls: [ColliderHandle; 2],
+    ground: ColliderHandle,
     any_joint: MultibodyJointHandle,
     /// The physical leg (0 or 1) in stance.
     pub stance: usize,
@@ -96,7 +99,7 @@ impl FloatingTwin {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, -params.gravity);
         world.integration_parameters.dt = dt;
-        ground(&mut world, MU);
+        let ground = ground(&mut world, MU);
         let body = |world: &mut PhysicsWorld, link: Link| {
             world.insert_body(
                 RigidBodyBuilder::dynamic()
@@ -127,9 +130,11 @@ impl FloatingTwin {
             };
             let femur = body(&mut world, femur_link);
             let tibia = body(&mut world, tibia_link);
-            foot_ball(&mut world, tibia, Vector::new(lt, 0.0), MU);
-            Leg { femur, tibia }
+            let ball = foot_ball(&mut world, tibia, Vector::new(lt, 0.0), MU);
+            (Leg { femur, tibia }, ball)
         });
+        let balls = legs.each_ref().map(|(_, b)| *b);
+        let legs = legs.map(|(l, _)| l);
         let joint = |a1: f64| {
             RevoluteJointBuilder::new()
                 .local_anchor1(Vector::new(a1, 0.0))
@@ -150,6 +155,8 @@ impl FloatingTwin {
             world,
             torso,
             legs,
+            balls,
+            ground,
             any_joint: any_joint.expect("two legs"),
             stance: 0,
             params,
@@ -255,7 +262,41 @@ impl FloatingTwin {
         })
     }
 
-    fn advance(&mut self, u: &Torques, torso_force: Vec2) {
+    /// The ground's normal impulse on a physical leg's foot ball over the last step (N s).
+    pub fn normal_impulse(&self, leg: usize) -> f64 {
+        self.world
+            .narrow_phase
+            .contact_pair(self.balls[leg], self.ground)
+            .map_or(0.0, |p| p.total_impulse().y.abs())
+    }
+
+    /// World position and velocity of the stance label's leg end and of the walker's centre
+    /// of mass, `(foot, foot velocity, com, com velocity)`, from the multibody's coordinates
+    /// (the root's are the torso's centre of mass) and the model's geometry: valid in the air
+    /// too, and before rapier's first step has computed the bodies' mass properties.
+    pub fn motion(&self, model: &Model) -> (Vec2, Vec2, Vec2, Vec2) {
+        let (r, v) = body::read::<7>(&self.world, self.any_joint);
+        let x = self.state();
+        let pose = Pose::new(&x.q);
+        let e = Vec2::new(r[2].cos(), r[2].sin());
+        let arm = self.params.torso.com * e;
+        let hip = Vec2::new(r[0], r[1]) - arm;
+        let hip_v = Vec2::new(v[0], v[1]) - v[2] * Vec2::new(-arm.y, arm.x);
+        let foot = hip - pose.position(&model.geometry.hip);
+        let foot_v = hip_v - pose.jacobian(&model.geometry.hip) * x.dq;
+        let mu = model.first_moments() / model.total_mass();
+        (
+            foot,
+            foot_v,
+            foot + pose.position(&mu),
+            foot_v + pose.jacobian(&mu) * x.dq,
+        )
+    }
+
+    /// One rapier step of `dt` with the joint torques `u` (labelled by the stance leg) and a
+    /// force on the torso's centre of mass, without the walking step's landing logic (the
+    /// clock is the caller's).
+    pub fn advance(&mut self, u: &Torques, torso_force: Vec2) {
         let (s, o) = (self.stance, 1 - self.stance);
         let mut order = [self.torso; 5];
         order[Link::StanceFemur as usize] = self.legs[s].femur;

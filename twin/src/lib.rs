@@ -15,5 +15,6 @@ pub mod floating;
 pub mod footed;
 pub mod metric;
 pub mod pinned;
+pub mod running;
 
 pub use pinned::PinnedTwin;
