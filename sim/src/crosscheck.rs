@@ -24,12 +24,17 @@ pub fn crosscheck(quick: bool) -> CrosscheckReport {
 /// RABBIT): a five-link robot or parameter file gets RABBIT's checks on its parameters (with
 /// the thesis gait), a walker with feet those of [`walker_twin::crosscheck::run_feet`] on
 /// `gait` or its shipped gait ([`crate::feet::load_gait`]), from the gait's orbit (`quick`:
-/// 100 random states and 5 steps, not 1000 and 10).
+/// 100 random states and 5 steps, not 1000 and 10). A running gait (`"kind": "run"`) on
+/// RABBIT or a five-link robot gets [`walker_twin::running::run_running`]: the floating twin
+/// running it against the exact run (`quick`: 4 strides, not 10).
 pub fn crosscheck_robot(
     path: Option<&Path>,
     gait: Option<&Path>,
     quick: bool,
 ) -> Result<CrosscheckReport> {
+    if let Some(file) = gait.filter(|g| crate::running::is_running_gait(g)) {
+        return crosscheck_running(path, file, quick);
+    }
     let five_link_gait = || -> Result<()> {
         match gait {
             Some(_) => Err(Error::Input(
@@ -63,6 +68,32 @@ pub fn crosscheck_robot(
     Ok(report(
         &name,
         walker_twin::crosscheck::run(&Model::new(params)?, quick),
+    ))
+}
+
+/// `walker crosscheck [--robot FILE] --gait RUN.json`: the running twin's metrics on
+/// RABBIT or a five-link robot.
+fn crosscheck_running(path: Option<&Path>, gait: &Path, quick: bool) -> Result<CrosscheckReport> {
+    let (name, model) = match path {
+        None => ("rabbit".to_string(), Model::rabbit()),
+        Some(path) => {
+            if crate::feet::footed(path)?.is_some() {
+                return Err(Error::Input(format!(
+                    "{}: a running gait is for a five-link point-foot walker, not a walker with feet",
+                    gait.display()
+                )));
+            }
+            let params: Params = robot::load_params(Some(path))?;
+            let name = path
+                .file_stem()
+                .map_or("robot".into(), |s| s.to_string_lossy().into_owned());
+            (name, Model::new(params)?)
+        }
+    };
+    let run = crate::running::load_gait(&model, gait)?;
+    Ok(report(
+        &name,
+        walker_twin::running::run_running(&model, &run, quick),
     ))
 }
 

@@ -84,13 +84,15 @@ pub struct Strides {
     pub strides: Vec<Stride>,
     /// Why it stopped early, if it did.
     pub fell: Option<String>,
-    /// The largest stance normal force, N (the twin's: averaged over a control period, from
-    /// [`SETTLE`] after each landing).
+    /// The largest stance normal force from [`SETTLE`] after each landing, N (the twin's
+    /// averaged over each control period from rapier's contact impulses, the exact run's at
+    /// each control sample).
     pub peak_normal: f64,
     /// The twin only: deepest foot penetration and largest stance-foot slip, m.
     pub max_penetration: f64,
     pub max_slip: f64,
-    /// The twin only: the largest normal force in the first [`SETTLE`] after a landing, N.
+    /// The largest normal force in the first [`SETTLE`] after a landing, N (the twin's
+    /// includes rapier's resolution of the touchdown).
     pub landing_peak: f64,
 }
 
@@ -150,12 +152,25 @@ pub fn exact(model: &Model, gait: &RunGait, strides: usize) -> Strides {
             RunEvent::Impact { .. } => {}
         }
     }
-    let peak_normal = trajectory
+    // The stance normal force from SETTLE after each landing (as the twin's is taken), and
+    // the largest at all.
+    let (mut peak_normal, mut landing_peak) = (0.0f64, 0.0f64);
+    for s in trajectory
         .samples
         .iter()
         .filter(|s| s.phase == Phase::Stance)
-        .map(|s| s.grf.normal)
-        .fold(0.0, f64::max);
+    {
+        let since = landings
+            .iter()
+            .rev()
+            .find(|&&tl| tl <= s.t + 1e-12)
+            .map_or(f64::INFINITY, |tl| s.t - tl);
+        if since >= SETTLE - 1e-9 {
+            peak_normal = peak_normal.max(s.grf.normal);
+        } else {
+            landing_peak = landing_peak.max(s.grf.normal);
+        }
+    }
     Strides {
         strides: rows(model, &take_offs, &landings),
         fell: match outcome {
@@ -168,7 +183,7 @@ pub fn exact(model: &Model, gait: &RunGait, strides: usize) -> Strides {
         peak_normal,
         max_penetration: 0.0,
         max_slip: 0.0,
-        landing_peak: 0.0,
+        landing_peak,
     }
 }
 
@@ -440,46 +455,55 @@ pub fn metrics(exact: &Strides, twin: &Strides, n: usize) -> Vec<Metric> {
     out.push(relative(
         "running twin: mean stride length",
         &|r| r.length,
-        0.02,
-        "the landing resolved over a few soft-contact steps and the twin's own orbit",
+        0.01,
+        "1 % is 4.6 mm: the stance foot's slip (held to 5 mm below) adds to each stride",
     ));
     out.push(relative(
         "running twin: mean stride period",
         &|r| r.period,
-        0.03,
-        "as the walking twins' step period: the twin's closed loop settles on its own nearby orbit",
+        0.01,
+        "the twin settles on its own orbit, ζ up to 3 % off (below); σ and the speeds go as \
+         √ζ, half of that",
     ));
     out.push(relative(
         "running twin: mean flight time",
         &|r| r.flight_time,
-        0.05,
-        "a short phase (a few tens of ms) against the take-off and landing instants, each \
-         located to a rapier step or resolved over a few",
+        0.02,
+        "the take-off's vertical speed goes as √ζ (up to 1.5 %), and the landing is found \
+         to a rapier step (0.1 ms of 131)",
     ));
     let (sa, sb) = (speed(exact), speed(twin));
     out.push(match why_missing("running twin: speed") {
         Some(w) => Metric {
             name: "running twin: speed".into(),
             value: f64::NAN,
-            tolerance: 0.02,
+            tolerance: 0.01,
             unit: "",
             why: w,
         },
         None => Metric {
             name: "running twin: speed".into(),
             value: (sb - sa).abs() / sa,
-            tolerance: 0.02,
+            tolerance: 0.01,
             unit: "relative",
-            why: format!("twin {sb:.4} m/s, exact {sa:.4} m/s: length over period"),
+            why: format!(
+                "twin {sb:.4} m/s, exact {sa:.4} m/s: total length over total time, the two above"
+            ),
         },
     });
     out.push(relative(
         "running twin: mean ζ at take-off",
         &|r| r.zeta_take_off,
         0.03,
-        "ζ is the stride map's state (book 9.36): the twin's fixed point against the exact one",
+        "ζ is the stride map's state (book 9.36): each landing the contact resolves over a few \
+         steps perturbs it (the twin's strides scatter ±1 %), and the map's fixed point moves \
+         by the perturbation over 1 − its slope",
     ));
     let (pa, pb) = (exact.peak_normal, twin.peak_normal);
+    let fall_note = twin
+        .fell
+        .as_ref()
+        .map_or(String::new(), |f| format!("; {f}"));
     out.push(Metric {
         name: "running twin: peak stance normal force".into(),
         value: if pa > 0.0 && pb > 0.0 {
@@ -487,11 +511,12 @@ pub fn metrics(exact: &Strides, twin: &Strides, n: usize) -> Vec<Metric> {
         } else {
             f64::NAN
         },
-        tolerance: 0.1,
+        tolerance: 0.05,
         unit: "relative",
         why: format!(
-            "twin {pb:.0} N (1 ms averages from {:.0} ms after each landing; the landing's \
-             own peak {:.0} N), exact {pa:.0} N (1 ms samples)",
+            "twin {pb:.0} N (1 ms averages from {:.0} ms after each landing; in the landing's \
+             resolution up to {:.0} N), exact {pa:.0} N (1 ms samples): the normal force goes \
+             with ζ (up to 3 %) and the averaging{fall_note}",
             SETTLE * 1e3,
             twin.landing_peak
         ),
@@ -524,24 +549,103 @@ mod tests {
             .then(|| RunGait::load(&path, model).expect("the running gait loads"))
     }
 
+    /// The twin runs the gait's strides without a fall, close to the exact run: every metric
+    /// within its tolerance (docs/twin.md, "Running").
     #[test]
-    fn running_twin_prints() {
+    fn running_twin_runs_the_gait() {
         let model = Model::rabbit();
         let Some(gait) = gait(&model) else {
+            eprintln!("no assets/gaits/run-1.0.json: skipped");
             return;
         };
-        let e = exact(&model, &gait, 4);
-        let t = twin(&model, &gait, 4, DT);
-        println!("exact {e:#?}\ntwin {t:#?}");
-        for m in metrics(&e, &t, 4) {
-            println!(
-                "{} {:.4e} {} tol {:.1e}: {}",
+        let n = 4;
+        let (e, t) = (exact(&model, &gait, n), twin(&model, &gait, n, DT));
+        assert_eq!(e.strides.len(), n, "{:?}", e.fell);
+        assert_eq!(t.strides.len(), n, "{:?}", t.fell);
+        assert!(t.fell.is_none(), "{:?}", t.fell);
+        // The twin takes off from the same state (the orbit's), then runs its own strides.
+        assert_eq!(t.strides[0].zeta_take_off, e.strides[0].zeta_take_off);
+        for (a, b) in e.strides.iter().zip(&t.strides) {
+            assert!((a.length - b.length).abs() < 5e-3, "{a:?} {b:?}");
+            assert!((a.flight_time - b.flight_time).abs() < 2e-3, "{a:?} {b:?}");
+            assert!((a.period - b.period).abs() < 5e-3, "{a:?} {b:?}");
+        }
+        let metrics = metrics(&e, &t, n);
+        assert_eq!(metrics.len(), 9);
+        for m in &metrics {
+            assert!(
                 m.passed(),
+                "{}: {} {} > {}: {}",
+                m.name,
                 m.value,
                 m.unit,
                 m.tolerance,
                 m.why
             );
+        }
+    }
+
+    /// A twin that does not run fails every stride metric and says why.
+    #[test]
+    fn a_twin_that_falls_fails_its_metrics_with_the_reason() {
+        let row = Stride {
+            zeta_take_off: 314.0,
+            flight_time: 0.131,
+            stance_time: 0.326,
+            length: 0.458,
+            period: 0.457,
+        };
+        let exact = Strides {
+            strides: vec![row; 4],
+            fell: None,
+            peak_normal: 867.0,
+            max_penetration: 0.0,
+            max_slip: 0.0,
+            landing_peak: 867.0,
+        };
+        let fell = Strides {
+            strides: Vec::new(),
+            fell: Some("the twin fell at t = 0.140 s in stride 1: hip below 0.4 m".into()),
+            peak_normal: 0.0,
+            max_penetration: 0.0,
+            max_slip: 0.0,
+            landing_peak: 0.0,
+        };
+        let m = metrics(&exact, &fell, 4);
+        let failed: Vec<_> = m.iter().filter(|m| !m.passed()).collect();
+        assert_eq!(failed.len(), 7, "{m:#?}");
+        assert_eq!(m[0].value, 4.0);
+        assert!(
+            failed
+                .iter()
+                .all(|m| m.why.contains("hip below 0.4 m") || m.name.contains("normal force")),
+            "{m:#?}"
+        );
+    }
+
+    /// The numbers of docs/twin.md: 10 strides at three rapier steps.
+    #[test]
+    #[ignore = "diagnostic: prints the sweep"]
+    fn running_twin_sweep() {
+        let model = Model::rabbit();
+        let Some(gait) = gait(&model) else {
+            return;
+        };
+        let e = exact(&model, &gait, 10);
+        println!("exact {e:#?}");
+        for dt in [2e-4, 1e-4, 5e-5] {
+            let t = twin(&model, &gait, 10, dt);
+            println!("dt {dt}: twin {t:#?}");
+            for m in metrics(&e, &t, 10) {
+                println!(
+                    "{} {} {:.4e} {}: {}",
+                    m.passed(),
+                    m.name,
+                    m.value,
+                    m.unit,
+                    m.why
+                );
+            }
         }
     }
 }

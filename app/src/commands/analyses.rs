@@ -17,14 +17,15 @@ pub struct CrosscheckArgs {
     #[arg(long)]
     pub json: bool,
     /// 100 random states instead of 1000 for the instantaneous checks (and 5 steps, not 10,
-    /// for a walker with feet).
+    /// for a walker with feet; 4 strides, not 10, for a running gait).
     #[arg(long)]
     pub quick: bool,
     /// The robot: a name or a robot file (default: RABBIT); a walker with feet (`feet7`,
     /// `rabbit-feet`) is checked on its shipped gait.
     #[arg(long = "robot", visible_alias = "params", value_name = "NAME|FILE", value_parser = crate::args::robot)]
     pub robot: Option<PathBuf>,
-    /// The gait of a walker with feet (default: the robot's shipped gait).
+    /// The gait of a walker with feet (default: the robot's shipped gait), or a running
+    /// gait (`"kind": "run"`): the floating twin runs it beside the exact run.
     #[arg(long, value_name = "FILE")]
     pub gait: Option<PathBuf>,
 }
