@@ -8,6 +8,8 @@
 //!   where rapier's contact solver makes the impacts and holds the stance foot.
 //! - [`footed`]: the walkers with feet (book ch. 10) from their robot files, pinned at the
 //!   stance toe (welded: the flat phase; hinged: the roll) and floating on heel and toe balls.
+//! - [`running`]: the floating twin running (book ch. 9) under the running controller,
+//!   against the exact hybrid run.
 
 pub mod body;
 pub mod crosscheck;
