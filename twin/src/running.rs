@@ -13,12 +13,14 @@
 //! Two small functions of `walker-sim`'s `running` module are repeated here (the twin does
 //! not depend on it): [`zeta_of`] and [`take_off_state`].
 
-use crate::floating::FloatingTwin;
+use crate::body;
+use crate::floating::{FOOT_RADIUS, FloatingTwin};
 use crate::metric::Metric;
 use walker_control::Gains;
 use walker_control::gait::hzd::on_manifold;
 use walker_control::running::controller::RunningHzd;
 use walker_control::running::gait::RunGait;
+use walker_physics::kinematics::Link;
 use walker_physics::running::flight::FlightState;
 use walker_physics::running::hybrid::{Phase, RunController, RunEvent, RunSim};
 use walker_physics::{Disturbances, Model, Outcome, SimConfig, State, Torques, Vec2};
@@ -227,6 +229,18 @@ impl RunningTwin {
         }
     }
 
+    /// World x of a physical leg's contact point: its ball's centre plus the radius times
+    /// its tibia's angle, which rolling leaves unchanged (the model's foot is a point).
+    pub fn contact_x(&self, leg: usize) -> f64 {
+        let (th, _) = body::absolute_state(&self.twin.state());
+        let tibia = if leg == self.twin.stance {
+            Link::StanceTibia
+        } else {
+            Link::SwingTibia
+        };
+        self.twin.feet()[leg].x + FOOT_RADIUS * th[tibia as usize]
+    }
+
     fn take_off(&mut self) -> bool {
         self.phase = Phase::Flight;
         self.event_time = self.twin.t;
@@ -273,7 +287,7 @@ impl RunningTwin {
             Phase::Stance => {
                 let x = self.twin.state();
                 if self.controller.take_off_surface(&x.q) <= 0.0 {
-                    let foot_x = feet[s].x;
+                    let foot_x = self.contact_x(s);
                     return Some(if self.take_off() {
                         TwinEvent::TakeOff { foot_x, state: x }
                     } else {
@@ -301,7 +315,9 @@ impl RunningTwin {
                     self.event_time = self.twin.t;
                     let post = self.twin.state();
                     self.controller.on_landing(self.twin.t, &post);
-                    return Some(TwinEvent::Landing { foot_x: feet[o].x });
+                    return Some(TwinEvent::Landing {
+                        foot_x: self.contact_x(o),
+                    });
                 }
             }
         }
@@ -331,7 +347,8 @@ pub fn twin(model: &Model, gait: &RunGait, strides: usize, dt: f64) -> Strides {
         out.fell = Some("no flight could be planned from the orbit's take-off".into());
         return out;
     };
-    let mut take_offs = vec![(0.0, 0.0, x0)];
+    let start_x = run.contact_x(run.twin.stance);
+    let mut take_offs = vec![(0.0, start_x, x0)];
     let mut landings = Vec::new();
     let substeps = (CONTROL_PERIOD / dt).round().max(1.0) as usize;
     let mut stance_range = (0.0f64, 0.0f64);
@@ -356,7 +373,7 @@ pub fn twin(model: &Model, gait: &RunGait, strides: usize, dt: f64) -> Strides {
             }
             if run.phase == Phase::Stance {
                 impulse += run.twin.normal_impulse(run.twin.stance);
-                let x = feet[run.twin.stance].x;
+                let x = run.contact_x(run.twin.stance);
                 stance_range = (stance_range.0.min(x), stance_range.1.max(x));
             }
             match event {
@@ -456,7 +473,8 @@ pub fn metrics(exact: &Strides, twin: &Strides, n: usize) -> Vec<Metric> {
         "running twin: mean stride length",
         &|r| r.length,
         0.01,
-        "1 % is 4.6 mm: the stance foot's slip (held to 5 mm below) adds to each stride",
+        "contact points, rolling taken out; the length follows ζ (the exact run's strides \
+         lengthen 0.46 mm per unit of ζ), and 1 % (4.6 mm) is the length at a ζ 3 % off",
     ));
     out.push(relative(
         "running twin: mean stride period",
@@ -526,7 +544,9 @@ pub fn metrics(exact: &Strides, twin: &Strides, n: usize) -> Vec<Metric> {
         value: twin.max_slip,
         tolerance: 5e-3,
         unit: "m",
-        why: "velocity-level friction, as the walking twin's".into(),
+        why: "the contact point's travel in a stance (the ball's centre plus r times the \
+              tibia's angle: rolling taken out); velocity-level friction, as the walking twins'"
+            .into(),
     });
     out.push(Metric {
         name: "running twin: deepest foot penetration".into(),
