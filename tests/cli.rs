@@ -176,6 +176,34 @@ fn crosscheck_of_the_walker_with_feet_holds() {
     assert_eq!(v["failed"], 0);
 }
 
+/// `walker crosscheck --gait RUN.json` runs the floating twin on a running gait beside the
+/// exact run: 9 metrics, all within their tolerances (their numbers are tested in
+/// `twin/src/running.rs`); a running gait is refused for a walker with feet.
+#[test]
+fn crosscheck_of_a_running_gait_holds() {
+    let gait = repo().join("assets/gaits/run-1.0.json");
+    if !gait.exists() {
+        eprintln!("no assets/gaits/run-1.0.json: skipped");
+        return;
+    }
+    let path = gait.to_str().unwrap();
+    let run = walker(&["crosscheck", "--gait", path, "--json", "--quick"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let v = run.json();
+    assert_eq!(v["robot"], "rabbit");
+    let metrics = v["metrics"].as_array().unwrap();
+    assert_eq!(metrics.len(), 9);
+    for m in metrics {
+        assert_eq!(m["passed"], true, "{m}");
+        assert!(m["name"].as_str().unwrap().starts_with("running twin"));
+    }
+    assert_eq!(v["failed"], 0);
+    assert_one_line_error(
+        &["crosscheck", "--robot", "feet7", "--gait", path],
+        "not a walker with feet",
+    );
+}
+
 /// The top-level fields of an object, sorted.
 fn keys(v: &serde_json::Value) -> Vec<String> {
     let mut k: Vec<String> = v.as_object().expect("an object").keys().cloned().collect();
