@@ -164,3 +164,51 @@ fn running_gait_files_that_cannot_run_are_refused() {
         "`a5`",
     );
 }
+
+/// Book §9.7: moving the landing configuration stride to stride, `w = K (ζ − ζ*)` on the
+/// landing leg's hip and the torso with `k2 = 0.33 k1` (Fig. 9.21's best ratio), places the
+/// stride map's slope at μ_d = 2/3 (Fig. 9.25: ≈ 0.66) without moving the fixed point, on the
+/// book's 1.5 m/s (our gait).
+#[test]
+fn event_based_control_places_the_slope_at_two_thirds() {
+    let model = Model::rabbit();
+    let gait = running::load_gait(&model, &repo().join("assets/gaits/run-1.5.json")).unwrap();
+    let r = running::event_based(&model, &gait, 2.0 / 3.0, 0.33).unwrap();
+    assert!(
+        (r.closed_slope - 2.0 / 3.0).abs() < 0.02,
+        "slope {} (open loop {}): {r}",
+        r.closed_slope,
+        r.mu
+    );
+    assert!(
+        (r.closed_zeta_star / r.zeta_star - 1.0).abs() < 1e-3,
+        "{} vs {}",
+        r.closed_zeta_star,
+        r.zeta_star
+    );
+    // The book's gains are of this size (k1 = 7.8e-5, k2 = 2.6e-5 for a 37 kg robot).
+    assert!(r.k1 > 1e-5 && r.k1 < 1e-3, "{r}");
+    // From 10 % faster (ζ × 1.21) the run converges toward ζ*, faster than without the
+    // update (μ = 0.93): after 11 strides the error is under half the open loop's.
+    let open = running::run(
+        &model,
+        &gait,
+        &RunSetup {
+            strides: 12,
+            ..RunSetup::default()
+        },
+        1.21,
+    );
+    let open_last = open.report.rows[10].zeta_take_off - r.zeta_star;
+    let last = r.zeta[11] - r.zeta_star;
+    assert!(
+        last.abs() < 0.5 * open_last.abs(),
+        "closed {:?}, open {:?}",
+        r.zeta,
+        open.report
+            .rows
+            .iter()
+            .map(|x| x.zeta_take_off)
+            .collect::<Vec<_>>()
+    );
+}
