@@ -291,3 +291,16 @@ pub fn series<T, V: numpy::Element>(py: Python<'_>, rows: &[T], f: impl Fn(&T) -
         .into_any()
         .unbind()
 }
+
+/// One number per row as a numpy array, or a float for a single state.
+pub(crate) fn scalars_out(
+    py: Python<'_>,
+    out: Vec<f64>,
+    batched: bool,
+) -> PyResult<Bound<'_, PyAny>> {
+    if batched {
+        Ok(numpy::IntoPyArray::into_pyarray(out, py).into_any())
+    } else {
+        Ok(pyo3::types::PyFloat::new(py, out[0]).into_any())
+    }
+}

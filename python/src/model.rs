@@ -2,7 +2,9 @@
 //! method takes one state (`(5,)` arrays) or `n` of them (`(n, 5)`) and computes in Rust; the
 //! numbers are the Rust crate's own (`walker_physics::Model`), bit for bit.
 
-use crate::arrays::{at, common_len, flat, map_rows, matrices_out, row_major, rows, vectors_out};
+use crate::arrays::{
+    at, common_len, flat, map_rows, matrices_out, row_major, rows, scalars_out, vectors_out,
+};
 use crate::convert::toml_value;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -539,18 +541,6 @@ impl FiveLinkRow for Driven {
             at(&self.u, i),
             self.push_at(i),
         )
-    }
-}
-
-pub(crate) fn scalars_out(
-    py: Python<'_>,
-    out: Vec<f64>,
-    batched: bool,
-) -> PyResult<Bound<'_, PyAny>> {
-    if batched {
-        Ok(numpy::IntoPyArray::into_pyarray(out, py).into_any())
-    } else {
-        Ok(pyo3::types::PyFloat::new(py, out[0]).into_any())
     }
 }
 

@@ -109,7 +109,7 @@ pub fn centroidal_momentum<'py>(
         };
         [plant.centroidal_momentum(&x)]
     });
-    crate::model::scalars_out(py, out, batched)
+    crate::arrays::scalars_out(py, out, batched)
 }
 
 /// The keys of `Model.landing`'s dict and their widths, in the order of a row.

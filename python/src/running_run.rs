@@ -4,7 +4,6 @@
 
 use crate::arrays::{series, table};
 use crate::convert::to_python;
-use crate::scenario::leg_number;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use walker_sim::control::Scenario;
@@ -92,7 +91,7 @@ pub fn simulate(py: Python<'_>, spec: &Scenario) -> PyResult<RunningRunResult> {
             Phase::Stance => STANCE,
             Phase::Flight => FLIGHT,
         }),
-        leg: series(py, s, |x| leg_number(x.leg)),
+        leg: series(py, s, |x| x.leg.number() as i8),
         q: table(py, s, 5, |x| x.state.q.as_slice().to_vec()),
         dq: table(py, s, 5, |x| x.state.dq.as_slice().to_vec()),
         base: table(py, s, 2, |x| xy(&x.base)),

@@ -53,8 +53,8 @@ def test_the_gait_of_the_command_line_gives_its_report(walker_bin, run):
     theirs = cli_json(walker_bin, "simulate", "--gait", GAIT, "--steps", "10")
     assert bits(run.report) == bits(theirs)
     assert run.outcome == "ran" and run.report["outcome"] == "ran 10 strides"
-    assert run.report["gait"] == "run-1" and len(run.report["rows"]) == run.report["strides"] > 0
-    assert repr(run).startswith("walker.RunningRunResult(gait=run-1, outcome=ran 10 strides, strides=")
+    assert run.report["gait"] == "run-1.0" and len(run.report["rows"]) == run.report["strides"] > 0
+    assert repr(run).startswith("walker.RunningRunResult(gait=run-1.0, outcome=ran 10 strides, strides=")
 
 
 @pytest.mark.parametrize("force", [20.0, -5.0])

@@ -119,6 +119,8 @@ pub struct RunningReport {
     pub schema_version: u32,
     pub gait: String,
     pub outcome: String,
+    /// The complete strides (take-off to take-off) in `rows`: one fewer than the landings
+    /// the outcome counts, whose last ends the run.
     pub strides: usize,
     pub rows: Vec<StrideRow>,
     pub max_torque: [f64; 4],

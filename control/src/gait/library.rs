@@ -3,7 +3,6 @@
 //! of the window's speed selector. `scripts/gait-library` regenerates them.
 
 use crate::gait::Gait;
-use crate::running::gait::RunGait;
 use std::path::{Path, PathBuf};
 
 /// The folder the window and the scripts use, relative to the working directory.
@@ -42,7 +41,7 @@ pub struct GaitLibrary {
     pub files: Vec<PathBuf>,
     /// The designed gaits with a finite speed, slowest first.
     pub speeds: Vec<LibraryGait>,
-    /// The running gait files (`"kind": "run"`, [`RunGait`]), sorted by path.
+    /// The running gait files (`"kind": "run"`, `crate::running::gait::RunGait`), sorted by path.
     pub running: Vec<PathBuf>,
 }
 
@@ -54,7 +53,8 @@ impl GaitLibrary {
             walker_physics::text::files_in(dir, "json")
                 .into_iter()
                 .partition(|p| {
-                    walker_physics::text::read_text(p).is_ok_and(|t| RunGait::is_running(&t))
+                    walker_physics::text::read_text(p)
+                        .is_ok_and(|t| crate::gait::is_running_text(&t))
                 });
         let mut speeds: Vec<LibraryGait> = files
             .iter()

@@ -92,6 +92,15 @@ struct GaitFile {
     stats: Option<serde_json::Value>,
 }
 
+/// Whether a gait file's text is a running gait's (`"kind": "run"`, book ch. 9; read by
+/// `crate::running::gait`): the gait library tells the two kinds apart with it.
+pub fn is_running_text(text: &str) -> bool {
+    serde_json::from_str::<serde_json::Value>(text)
+        .ok()
+        .and_then(|v| v.get("kind").and_then(|k| k.as_str().map(|k| k == "run")))
+        .unwrap_or(false)
+}
+
 /// Bounds of a gait file's numbers: angles (rad), rates (rad/s), and how far x- may lie from
 /// the gait's own end of step.
 const MAX_ANGLE: f64 = std::f64::consts::TAU;

@@ -59,10 +59,7 @@ pub fn flight_gains() -> Gains {
 impl RunGait {
     /// Whether a gait file's text is a running gait's (`"kind": "run"`).
     pub fn is_running(text: &str) -> bool {
-        serde_json::from_str::<serde_json::Value>(text)
-            .ok()
-            .and_then(|v| v.get("kind").and_then(|k| k.as_str().map(|k| k == "run")))
-            .unwrap_or(false)
+        crate::gait::is_running_text(text)
     }
 
     /// Reads and checks a running gait on `model`: the numbers are finite, the orbit's
