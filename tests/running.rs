@@ -67,9 +67,14 @@ fn every_running_gait_runs_fifty_strides() {
             "{}: {last:?}",
             path.display()
         );
+        // The closed loop stays near the design's own friction ratio (0.14–0.30), far inside
+        // the enforced 0.6.
+        let ratio = gait.stats.as_ref().unwrap()["max_friction_ratio"]
+            .as_f64()
+            .unwrap();
         assert!(
-            r.max_friction_ratio <= 0.6,
-            "{}: {}",
+            r.max_friction_ratio <= ratio + 0.05,
+            "{}: {} against {ratio}",
             path.display(),
             r.max_friction_ratio
         );
@@ -189,7 +194,7 @@ fn event_based_control_places_the_slope_at_two_thirds() {
     // The book's gains are of this size (k1 = 7.8e-5, k2 = 2.6e-5 for a 37 kg robot).
     assert!(r.k1 > 1e-5 && r.k1 < 1e-3, "{r}");
     // From 10 % faster (ζ × 1.21) the run converges toward ζ*, faster than without the
-    // update (μ = 0.93): after 11 strides the error is under half the open loop's.
+    // update (μ = 0.93): ten strides on the error is under half the open loop's.
     let open = running::run(
         &model,
         &gait,
@@ -200,7 +205,7 @@ fn event_based_control_places_the_slope_at_two_thirds() {
         1.21,
     );
     let open_last = open.report.rows[10].zeta_take_off - r.zeta_star;
-    let last = r.zeta[11] - r.zeta_star;
+    let last = r.zeta[10] - r.zeta_star;
     assert!(
         last.abs() < 0.5 * open_last.abs(),
         "closed {:?}, open {:?}",
@@ -210,5 +215,28 @@ fn event_based_control_places_the_slope_at_two_thirds() {
             .iter()
             .map(|x| x.zeta_take_off)
             .collect::<Vec<_>>()
+    );
+}
+
+/// Book §9.6: a run on the compliant ground (9.58) with Table 9.2's constants and §9.6.2's
+/// model errors sinks the stance leg end about 3 mm (the book's "≈ 3 mm"; 2.5 mm carries
+/// RABBIT's weight statically) and lands with a force peak of thousands of newtons (Fig. 9.20:
+/// ≈ 8000 N). It does not converge as the book's does: ζ grows stride after stride
+/// (docs/running.md, "A run on the compliant ground").
+#[test]
+fn a_run_on_the_compliant_ground_sinks_about_three_millimetres() {
+    let model = Model::rabbit();
+    let gait = running::load_gait(&model, &repo().join("assets/gaits/run-1.5.json")).unwrap();
+    let mut setup = running::CompliantSetup::book();
+    setup.strides = 5;
+    let r = running::compliant_run(&model, &gait, &setup).unwrap();
+    assert_eq!(r.outcome, "ran 5 strides", "{r:?}");
+    assert!(
+        r.mid_stance_penetration > 0.002 && r.mid_stance_penetration < 0.004,
+        "{r:?}"
+    );
+    assert!(
+        r.peak_normal_force > 2000.0 && r.peak_normal_force.is_finite(),
+        "{r:?}"
     );
 }

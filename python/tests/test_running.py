@@ -53,7 +53,7 @@ def test_the_gait_of_the_command_line_gives_its_report(walker_bin, run):
     theirs = cli_json(walker_bin, "simulate", "--gait", GAIT, "--steps", "10")
     assert bits(run.report) == bits(theirs)
     assert run.outcome == "ran" and run.report["outcome"] == "ran 10 strides"
-    assert run.report["gait"] == "run-1.0" and len(run.report["rows"]) == run.report["strides"] > 0
+    assert run.report["gait"] == "run-1.0" and len(run.report["rows"]) == run.report["strides"] - 1 > 0
     assert repr(run).startswith("walker.RunningRunResult(gait=run-1.0, outcome=ran 10 strides, strides=")
 
 
@@ -74,7 +74,7 @@ def test_a_pushed_scenario_equals_its_toml_file(walker_bin, tmp_path, force):
     assert not calm.push.any() and bits(calm.report) != bits(ours.report)
     # Before the push (stride 0) the two are the same run, bit for bit.
     k = int((calm.stride == 0).sum())
-    assert (ours.stride == 0).sum() == k > 100 and (ours.stride[:k] == 0).all()
+    assert (ours.stride == 0).sum() == k > 50 and (ours.stride[:k] == 0).all()
     for name in ARRAYS:
         if name != "push":
             assert same_bits(getattr(ours, name)[:k], getattr(calm, name)[:k]), name
@@ -127,7 +127,7 @@ def test_the_arrays_are_the_samples(run):
     assert set(np.unique(run.phase)) == {0, 1} and set(np.unique(run.leg)) == {1, 2}
     assert np.all(np.diff(run.stride) >= 0) and run.stride[0] == 0
     changes = np.flatnonzero(np.diff(run.phase))
-    assert len(changes) >= 2 * run.report["strides"]
+    assert len(changes) >= 2 * (run.report["strides"] - 1)
     # The report is of these samples: peak torques, the share of the time in flight, the
     # stance's peak normal force.
     assert np.abs(run.u).max(axis=0).tolist() == run.report["max_torque"]

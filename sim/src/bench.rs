@@ -448,15 +448,16 @@ fn running_rows(batches: usize, target: f64, model: &Model) -> Result<Vec<(Strin
         black_box(model.landing(black_box(&pre)));
     });
     rows.push(("landing impact (book 3.98)".into(), landing, String::new()));
+    // Two landings: a flight, a stance, the next flight (one stride, and one flight more).
     let setup = crate::running::RunSetup {
-        strides: 1,
+        strides: 2,
         ..Default::default()
     };
     let stride = median_seconds(batches.min(5), 0.0, || {
         black_box(crate::running::run(model, &gait, &setup, 1.0));
     });
     rows.push((
-        "one running stride, 1 kHz (flight, landing, stance)".into(),
+        "a running stride and a flight, 1 kHz".into(),
         stride,
         format!(
             "{:.3} s of running",

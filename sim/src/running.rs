@@ -119,9 +119,9 @@ pub struct RunningReport {
     pub schema_version: u32,
     pub gait: String,
     pub outcome: String,
-    /// The complete strides (take-off to take-off) in `rows`: one fewer than the landings
-    /// the outcome counts, whose last ends the run.
+    /// The strides run: landings, as the outcome counts them (the last ends the run).
     pub strides: usize,
+    /// Each complete stride, take-off to take-off: one fewer than `strides`.
     pub rows: Vec<StrideRow>,
     pub max_torque: [f64; 4],
     pub max_friction_ratio: f64,
@@ -266,7 +266,7 @@ fn report(
         schema_version: SCHEMA_VERSION,
         gait: gait.name.clone(),
         outcome: outcome_text(outcome),
-        strides: rows.len(),
+        strides: landings.len(),
         rows,
         max_torque,
         max_friction_ratio: max_ratio,
@@ -720,6 +720,7 @@ pub fn run_scenario(scenario: &crate::control::Scenario, origin: &str) -> Result
     if scenario.params.is_some() {
         fields.push("robot/params");
     }
+
     if !fields.is_empty() {
         return Err(Error::Input(format!(
             "{origin}: {} not yet for a running gait (gait, steps and [[push]] are)",
@@ -857,23 +858,25 @@ pub fn optimize(
     let model = Model::rabbit();
     let (start, gait) = match &request.from {
         Some(p) => (p.clone(), load_gait(&model, p)?),
-        None => nearest_gait(
-            &model,
-            Path::new(crate::library::DEFAULT_DIR),
-            request.spec.speed,
-        )
-        .ok_or_else(|| {
-            Error::Input(format!(
-                "no running gait to start from in {} (give --from)",
-                crate::library::DEFAULT_DIR
-            ))
-        })?,
+        None => crate::feet::gait_dirs()
+            .iter()
+            .find_map(|dir| nearest_gait(&model, dir, request.spec.speed))
+            .ok_or_else(|| {
+                Error::Input(format!(
+                    "no running gait to start from in {} (give --from)",
+                    crate::feet::gait_dirs()
+                        .iter()
+                        .map(|d| d.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            })?,
     };
     let start_name = start.display().to_string();
     let name = request
         .name
         .clone()
-        .unwrap_or_else(|| format!("run-{}", request.spec.speed));
+        .unwrap_or_else(|| format!("run-{:.1}", request.spec.speed));
     match solve(&model, &request.spec, &variables_of(&gait), on_iteration) {
         Ok(mut d) => {
             d.gait.name = name.clone();

@@ -563,10 +563,10 @@ mod tests {
     use super::*;
     use std::path::Path;
 
+    /// The shipped `run-1.0` (a checkout without it fails here, not silently).
     fn gait(model: &Model) -> Option<RunGait> {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/gaits/run-1.0.json");
-        path.exists()
-            .then(|| RunGait::load(&path, model).expect("the running gait loads"))
+        Some(RunGait::load(&path, model).expect("the shipped running gait loads"))
     }
 
     /// The twin runs the gait's strides without a fall, close to the exact run: every metric

@@ -19,12 +19,14 @@ pub struct OptimizeArgs {
     /// Friction coefficient of the stance and impact cones (3.55), in (0, 5].
     #[arg(long, allow_hyphen_values = true, default_value_t = 0.6)]
     pub mu: f64,
-    /// Hip torque limit (3.65), N m, in (0, 10000].
-    #[arg(long, allow_hyphen_values = true, default_value_t = 75.0)]
-    pub hip_limit: f64,
-    /// Knee torque limit (3.65), N m, in (0, 10000].
-    #[arg(long, allow_hyphen_values = true, default_value_t = 50.0)]
-    pub knee_limit: f64,
+    /// Hip torque limit (3.65), N m, in (0, 10000] (default 75; a running design's: 100,
+    /// in [1, 1000]).
+    #[arg(long, allow_hyphen_values = true)]
+    pub hip_limit: Option<f64>,
+    /// Knee torque limit (3.65), N m, in (0, 10000] (default 50; a running design's: 100,
+    /// in [1, 1000]).
+    #[arg(long, allow_hyphen_values = true)]
+    pub knee_limit: Option<f64>,
     /// Least stance normal force along the step (3.56), N, in [0, 10000].
     #[arg(long, allow_hyphen_values = true, default_value_t = 50.0)]
     pub min_normal_force: f64,
@@ -87,7 +89,7 @@ pub struct OptimizeArgs {
     /// unless given), `--friction-ratio`, `--max-iterations` is not used.
     #[arg(long)]
     pub run: bool,
-    /// A running gait: the largest stance friction ratio |F_T|/F_N, in (0, 2] (default 0.6;
+    /// A running gait: the largest stance friction ratio |F_T|/F_N, in [0.05, 2] (default 0.6;
     /// the book's 0.7 less a margin to the μ 0.6 of the simulations).
     #[arg(long, allow_hyphen_values = true)]
     pub friction_ratio: Option<f64>,
@@ -117,8 +119,8 @@ impl OptimizeArgs {
             speed: self.speed,
             step_length,
             mu: self.mu,
-            hip_limit: self.hip_limit,
-            knee_limit: self.knee_limit,
+            hip_limit: self.hip_limit.unwrap_or(75.0),
+            knee_limit: self.knee_limit.unwrap_or(50.0),
             min_normal_force: self.min_normal_force,
             min_hip_height: self.min_hip_height,
             swing_clearance: self.swing_clearance,
@@ -220,8 +222,8 @@ fn optimize_feet(
 ) -> Result<bool> {
     let unused: Vec<&str> = [
         ("--step-length", a.step_length != "0.4"),
-        ("--hip-limit", a.hip_limit != 75.0),
-        ("--knee-limit", a.knee_limit != 50.0),
+        ("--hip-limit", a.hip_limit.is_some()),
+        ("--knee-limit", a.knee_limit.is_some()),
         ("--min-normal-force", a.min_normal_force != 50.0),
         ("--swing-clearance", a.swing_clearance != 0.04),
         ("--max-torso-lean", a.max_torso_lean.is_some()),
@@ -421,16 +423,15 @@ fn optimize_run(a: &OptimizeArgs, out: &mut dyn Write, err: &mut dyn Write) -> R
         anyhow::bail!("{} not for a running design (--run)", unused.join(", "));
     }
     let base = RunDesignSpec::default();
-    // The walking defaults (75/50 N m) are the motors'; a running design's are the book's
-    // 100 N m unless the flags were given.
-    let limit = |given: f64, default: f64, run_default: f64| {
-        if given == default { run_default } else { given }
-    };
+    // A running design's limits are the book's 100 N m unless the flags are given.
     let spec = RunDesignSpec {
         speed: a.speed,
-        hip_limit: limit(a.hip_limit, defaults.hip_limit, base.hip_limit),
-        knee_limit: limit(a.knee_limit, defaults.knee_limit, base.knee_limit),
+        hip_limit: a.hip_limit.unwrap_or(base.hip_limit),
+        knee_limit: a.knee_limit.unwrap_or(base.knee_limit),
         max_friction_ratio: a.friction_ratio.unwrap_or(base.max_friction_ratio),
+        // As the shipped library: the torso lands at its angle whatever the take-off speed,
+        // to first order (docs/running-design.md).
+        max_torso_per_rate: Some(0.002),
         ..base
     };
     let request = walker_sim::running::RunDesignRequest {

@@ -94,11 +94,16 @@ struct GaitFile {
 
 /// Whether a gait file's text is a running gait's (`"kind": "run"`, book ch. 9; read by
 /// `crate::running::gait`): the gait library tells the two kinds apart with it.
+/// A file that is not JSON counts as a running gait when it names a `"kind"` (no walking gait
+/// file has one), so that the running loader reports its real parse error.
 pub fn is_running_text(text: &str) -> bool {
-    serde_json::from_str::<serde_json::Value>(text)
-        .ok()
-        .and_then(|v| v.get("kind").and_then(|k| k.as_str().map(|k| k == "run")))
-        .unwrap_or(false)
+    match serde_json::from_str::<serde_json::Value>(text) {
+        Ok(v) => v
+            .get("kind")
+            .and_then(|k| k.as_str())
+            .is_some_and(|k| k == "run"),
+        Err(_) => text.contains("\"kind\""),
+    }
 }
 
 /// Bounds of a gait file's numbers: angles (rad), rates (rad/s), and how far x- may lie from

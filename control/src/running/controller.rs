@@ -132,9 +132,11 @@ impl RunController for RunningHzd {
     /// Computed torque (9.4) at the state half a control period ahead, predicted with the
     /// law's own acceleration at `x`: the torques are held over the period, and taking them
     /// at its middle makes the hold's error second order, as in flight. At 1 kHz the plain
-    /// law lets a run settle 1 % below the closed form's fixed point (the take-off states lag
-    /// the manifold) with flight torques near 190 N m (the torso's landing costs `a5`); with
-    /// the lead it settles 0.3 % above it with the design's 100 N m (`docs/running.md`).
+    /// law let the first designed gait settle 1 % below the closed form's fixed point (the
+    /// take-off states lag the manifold) with flight torques near 190 N m (the torso's landing
+    /// costs `a5`); with the lead, 0.3 % above it with the design's 100 N m. The shipped
+    /// library's simulated fixed points are 0.2–0.7 % below the closed form's
+    /// (`docs/running-design.md`).
     fn stance(&mut self, t: f64, x: &State) -> Torques {
         let u0 = self.stance.control(t, x);
         let ddq = self.model.forward_dynamics(x, &u0, None);

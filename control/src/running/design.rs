@@ -171,7 +171,7 @@ impl RunDesignSpec {
         }
         if !within(self.max_friction_ratio, 0.05, 2.0) {
             return bad(format!(
-                "--max-friction-ratio must be between 0.05 and 2 (got {})",
+                "--friction-ratio must be between 0.05 and 2 (got {})",
                 self.max_friction_ratio
             ));
         }
@@ -986,15 +986,18 @@ pub fn solve(
         seconds: 0.0,
     };
     designed.seconds = clock.elapsed().as_secs_f64();
-    designed.gait.name = format!("run-{}", spec.speed);
+    designed.gait.name = format!("run-{:.1}", spec.speed);
     designed.gait.source = Some(format!(
-        "walker_control::running::design, --speed {} --max-friction-ratio {} --hip-limit {} \
-         --knee-limit {} --min-flight-fraction {}",
+        "walker optimize --run --speed {} --friction-ratio {} --hip-limit {} --knee-limit {} \
+         (min_flight_fraction {}, max_rate {}, max_slope {}, max_torso_per_rate {:?})",
         spec.speed,
         spec.max_friction_ratio,
         spec.hip_limit,
         spec.knee_limit,
-        spec.min_flight_fraction
+        spec.min_flight_fraction,
+        spec.max_rate,
+        spec.max_slope,
+        spec.max_torso_per_rate
     ));
     designed.gait.stats = Some(stats(&designed));
     Ok(designed)

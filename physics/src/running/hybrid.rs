@@ -241,17 +241,16 @@ impl RunSim {
     }
 
     /// The event function of the phase: in stance the first of the take-off surface and
-    /// the swing leg end's height to reach zero; in flight the lower leg end's height.
+    /// the swing leg end's height to reach zero; in flight the landing leg end's height (the
+    /// leg that took off starts on the ground, where an event function cannot be armed: its
+    /// return to the ground is checked after every tick instead).
     fn event_value(&self, controller: &dyn RunController) -> f64 {
         match self.body {
             Body::Stance { x, .. } => {
                 let swing = Pose::new(&x.q).position(&self.plant.geometry.swing_foot).y;
                 swing.min(controller.take_off_surface(&x.q))
             }
-            Body::Flight(f) => f
-                .leg_end_one(&self.plant)
-                .y
-                .min(f.leg_end_two(&self.plant).y),
+            Body::Flight(f) => f.leg_end_two(&self.plant).y,
         }
     }
 
@@ -270,6 +269,22 @@ impl RunSim {
         let f_ext = (!ext.is_zero()).then_some(ext);
         let dt = self.config.control_period;
         match self.body {
+            // A stance that starts on or past the take-off surface (a run started there, or
+            // a landing past it) takes off at once: the event function cannot cross.
+            Body::Stance { x, .. } if controller.take_off_surface(&x.q) <= 0.0 => {
+                return self.take_off(controller);
+            }
+            // Likewise a flight whose landing leg end is already at or below the ground,
+            // coming down, lands at once.
+            Body::Flight(fx)
+                if fx.leg_end_two(&self.plant).y <= 0.0
+                    && fx
+                        .point_velocity(&self.plant, &self.plant.geometry.swing_foot)
+                        .y
+                        < 0.0 =>
+            {
+                return self.land(controller);
+            }
             Body::Stance { x, foot } => {
                 let commanded = controller.stance(self.t, &x);
                 let u = self.noisy(&commanded);
@@ -350,10 +365,7 @@ impl RunSim {
                 }
                 let plant = &self.plant;
                 let mut f = |v: &FlightVector| plant.flight_derivative(v, &u, f_ext.as_ref());
-                let mut g = |v: &FlightVector| {
-                    let s = FlightState::from_vector(v);
-                    s.leg_end_one(plant).y.min(s.leg_end_two(plant).y)
-                };
+                let mut g = |v: &FlightVector| FlightState::from_vector(v).leg_end_two(plant).y;
                 let v0 = fx.to_vector();
                 let dx = f(&v0);
                 let mut hint = dt;
@@ -375,10 +387,15 @@ impl RunSim {
                     return self.fall(FallReason::Diverged);
                 }
                 if adv.event {
-                    if f1.leg_end_one(&self.plant).y < f1.leg_end_two(&self.plant).y {
-                        return self.fall(FallReason::FlightScuff);
-                    }
                     return self.land(controller);
+                }
+                if f1.leg_end_one(&self.plant).y < 0.0 {
+                    return self.fall(FallReason::FlightScuff);
+                }
+                if f1.point(&self.plant, &self.plant.geometry.hip).y
+                    < self.config.limits.min_hip_height
+                {
+                    return self.fall(FallReason::HipLow);
                 }
             }
         }
@@ -434,7 +451,10 @@ impl RunSim {
             return self.fall(FallReason::TakeOffFailed);
         }
         let u = controller.flight(self.t, &fx);
-        let acc = self.plant.flight_acceleration(&fx, &u, None);
+        let ext = self.disturbances.external_at(self.t, self.stride);
+        let acc = self
+            .plant
+            .flight_acceleration(&fx, &u, (!ext.is_zero()).then_some(&ext));
         let lift = fx.leg_end_one_acceleration(&self.plant, &acc).y;
         if lift.is_nan() || lift <= 0.0 {
             return self.fall(FallReason::TakeOffFailed);
@@ -714,13 +734,62 @@ mod tests {
             }
         }
         assert_eq!(reasons.len(), 6, "constant torques do not run: {reasons:?}");
-        for r in [
-            FallReason::LandingOutsideCone,
-            FallReason::FlightScuff,
-            FallReason::TakeOffFailed,
-        ] {
+        for r in [FallReason::LandingOutsideCone, FallReason::TakeOffFailed] {
             assert!(reasons.contains(&r), "{r:?} among {reasons:?}");
         }
+        assert!(
+            reasons
+                .iter()
+                .any(|r| matches!(r, FallReason::FlightScuff | FallReason::HipLow)),
+            "a flight that comes down on its take-off leg: {reasons:?}"
+        );
         assert!(!reasons.contains(&FallReason::Diverged), "{reasons:?}");
+    }
+
+    /// A hard downward push at take-off drives the take-off leg end back into the ground in
+    /// the first instants of the flight, where no event function can be armed: the tick's
+    /// check catches it at once (not a 2 s fall through the floor, `stalled`).
+    #[test]
+    fn a_flight_pushed_into_the_ground_falls_at_once() {
+        use crate::disturbance::{Push, PushPoint, PushWindow};
+        let model = Model::rabbit();
+        let mut x = standing();
+        x.dq = Rates::new(-1.0, 1.0, 3.0, -1.0, -1.5);
+        for knee in [-80.0, 80.0] {
+            let mut c = Constant {
+                stance: Torques::zeros(),
+                flight: Torques::new(0.0, 0.0, knee, 0.0),
+                theta_minus: 0.0,
+            };
+            let fx = FlightState::from_stance(&model, &x, Vec2::zeros());
+            let lift = {
+                let acc = model.flight_acceleration(&fx, &c.flight, None);
+                fx.leg_end_one_acceleration(&model, &acc).y
+            };
+            if lift <= 0.0 {
+                continue;
+            }
+            let push = Push {
+                force: Vec2::new(0.0, -3000.0),
+                window: PushWindow::Step(0),
+                at: PushPoint::TorsoCom,
+            };
+            let d = Disturbances {
+                pushes: vec![push],
+                noise: None,
+            };
+            let sim = RunSim::from_take_off(model.clone(), config(false), d, x, 0.0, &mut c);
+            let (_, outcome) = sim.run(&mut c);
+            let Outcome::Fell { time, reason, .. } = outcome else {
+                panic!("{outcome:?}");
+            };
+            assert!(time < 0.05, "{reason:?} at {time}");
+            assert!(
+                matches!(reason, FallReason::TakeOffFailed | FallReason::FlightScuff),
+                "{reason:?}"
+            );
+            return;
+        }
+        panic!("no knee torque lifts the leg");
     }
 }
