@@ -291,21 +291,28 @@ pub fn stride_direction(a: &StrideDirectionArgs, out: &mut dyn Write) -> Result<
     )
 }
 
+/// The flags of `walker poincare` given that only RABBIT's walking map reads: its controller,
+/// plant error, method and MPC settings.
+fn point_foot_poincare_flags(a: &PoincareArgs) -> Vec<&'static str> {
+    let mut given = a.mpc.given();
+    if a.controller != "ctpd" {
+        given.push("--controller");
+    }
+    if a.torso_mass_scale != 1.0 {
+        given.push("--torso-mass-scale");
+    }
+    if a.method != "both" {
+        given.push("--method");
+    }
+    given
+}
+
 /// `walker poincare`.
 pub fn poincare(a: &PoincareArgs, out: &mut dyn Write) -> Result<()> {
     if let Some(path) = a.gait.as_deref()
         && walker_sim::running::is_running_gait(path)
     {
-        let mut unused = a.mpc.given();
-        if a.controller != "ctpd" {
-            unused.push("--controller");
-        }
-        if a.torso_mass_scale != 1.0 {
-            unused.push("--torso-mass-scale");
-        }
-        if a.method != "both" {
-            unused.push("--method");
-        }
+        let mut unused = point_foot_poincare_flags(a);
         if a.params.is_some() {
             unused.push("--robot/--params");
         }
@@ -321,16 +328,7 @@ pub fn poincare(a: &PoincareArgs, out: &mut dyn Write) -> Result<()> {
         return print(&walker_sim::running::poincare(&model, &gait)?, a.json, out);
     }
     if let Some(model) = walker_sim::feet::footed_robot(a.params.as_deref())? {
-        let mut unused = a.mpc.given();
-        if a.controller != "ctpd" {
-            unused.push("--controller");
-        }
-        if a.torso_mass_scale != 1.0 {
-            unused.push("--torso-mass-scale");
-        }
-        if a.method != "both" {
-            unused.push("--method");
-        }
+        let unused = point_foot_poincare_flags(a);
         if !unused.is_empty() {
             bail!(
                 "{} not yet for a robot with feet (robot `{}`: --gait and --json are)",
