@@ -489,6 +489,31 @@ fn running_rows(batches: usize, target: f64, model: &Model) -> Result<Vec<(Strin
         measured,
         "walker poincare of a running gait".into(),
     ));
+    // The "converges in under a minute": a running design at 1.1 m/s from the
+    // shipped 1.2 m/s gait, as `walker optimize --run --speed 1.1` starts.
+    let from = path.with_file_name("run-1.2.json");
+    if from.is_file() {
+        let request = crate::running::RunDesignRequest {
+            spec: walker_control::running::design::RunDesignSpec {
+                speed: 1.1,
+                max_torso_per_rate: Some(0.002),
+                ..Default::default()
+            },
+            from: Some(from),
+            out: None,
+            name: None,
+        };
+        let mut iterations = 0;
+        let design = median_seconds(1, 0.0, || {
+            let r = crate::running::optimize(&request, &mut |_| {}).expect("the design runs");
+            iterations = r.iterations;
+        });
+        rows.push((
+            format!("running gait design 1.1 m/s from run-1.2 ({iterations} SQP iterations)"),
+            design,
+            "target < 60 s (book §9.8: fmincon)".into(),
+        ));
+    }
     Ok(rows)
 }
 
