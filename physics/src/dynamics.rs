@@ -300,6 +300,21 @@ impl Model {
         self.accelerate_external(&self.stance(x), u, ext)
     }
 
+    /// The right-hand side of the stance ODE as one vector `(q, q')` (for the integrators).
+    pub fn stance_derivative(
+        &self,
+        v: &nalgebra::SVector<f64, 10>,
+        u: &Torques,
+        ext: Option<&External>,
+    ) -> nalgebra::SVector<f64, 10> {
+        let s = State::from_vector(v);
+        let acc = self.forward_dynamics_external(&s, u, ext);
+        let mut d = nalgebra::SVector::<f64, 10>::zeros();
+        d.fixed_rows_mut::<5>(0).copy_from(&s.dq);
+        d.fixed_rows_mut::<5>(5).copy_from(&acc);
+        d
+    }
+
     /// Kinetic energy `1/2 q'^T D q'`, thesis (2.9).
     pub fn kinetic_energy(&self, x: &State) -> f64 {
         0.5 * x.dq.dot(&(self.mass_matrix(&x.q) * x.dq))

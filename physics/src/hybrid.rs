@@ -304,14 +304,7 @@ impl HybridSim {
         }
 
         let plant = &self.plant;
-        let mut f = |xv: &SVector<f64, 10>| {
-            let s = State::from_vector(xv);
-            let acc = plant.forward_dynamics_external(&s, &u, f_ext.as_ref());
-            let mut d = SVector::<f64, 10>::zeros();
-            d.fixed_rows_mut::<5>(0).copy_from(&s.dq);
-            d.fixed_rows_mut::<5>(5).copy_from(&acc);
-            d
-        };
+        let mut f = |xv: &SVector<f64, 10>| plant.stance_derivative(xv, &u, f_ext.as_ref());
         let swing_foot = plant.geometry.swing_foot;
         // The pose at the last event evaluation is the pose at the end of the tick: keep it
         // for the next tick's controller and stance terms.

@@ -313,14 +313,7 @@ impl RunSim {
                     return self.fall(FallReason::HipLow);
                 }
                 let plant = &self.plant;
-                let mut f = |v: &SVector<f64, 10>| {
-                    let s = State::from_vector(v);
-                    let acc = plant.forward_dynamics_external(&s, &u, f_ext.as_ref());
-                    let mut d = SVector::<f64, 10>::zeros();
-                    d.fixed_rows_mut::<5>(0).copy_from(&s.dq);
-                    d.fixed_rows_mut::<5>(5).copy_from(&acc);
-                    d
-                };
+                let mut f = |v: &SVector<f64, 10>| plant.stance_derivative(v, &u, f_ext.as_ref());
                 let swing_foot = plant.geometry.swing_foot;
                 let surface = |q: &Config| controller.take_off_surface(q);
                 let mut g = |v: &SVector<f64, 10>| {
